@@ -1,0 +1,123 @@
+//! Squared Euclidean distances in `f32`, and the rounding margin that keeps triangle-inequality
+//! pruning exact.
+//!
+//! Every squared distance in the crate is the sequential sum `Σ_d (x_d − c_d)²` taken in
+//! dimension order, so the scalar function and the vectorised one-to-many kernels give the same
+//! bits (Rust never contracts `a * b + c` into a fused multiply-add on its own). Pruned searches
+//! therefore return exactly what a brute-force `argmin` over [`dist2`] returns.
+
+/// Squared distance between two `dim`-vectors, summed in dimension order.
+#[inline]
+pub(crate) fn dist2(a: &[f32], b: &[f32]) -> f32 {
+    let mut sum = 0.0f32;
+    for (&x, &y) in a.iter().zip(b) {
+        let t = x - y;
+        sum += t * t;
+    }
+    sum
+}
+
+/// Squared distance evaluated in `f64` (used for inertia, where sums of many terms matter).
+#[inline]
+pub(crate) fn dist2_f64(a: &[f32], b: &[f32]) -> f64 {
+    let mut sum = 0.0f64;
+    for (&x, &y) in a.iter().zip(b) {
+        let t = f64::from(x) - f64::from(y);
+        sum += t * t;
+    }
+    sum
+}
+
+/// Relative safety factor for bounds built from computed distances.
+///
+/// A computed `sqrt(dist2)` is within about `(dim / 2 + 2)` units in the last place of the exact
+/// distance; bounds are inflated (upper) or deflated (lower) by this factor, which is several
+/// times larger, so a pruning decision taken on bounds never disagrees with a comparison of the
+/// computed squared distances.
+pub(crate) fn margin(dim: usize) -> f32 {
+    1.0 + 4.0 * (dim as f32 + 4.0) * f32::EPSILON
+}
+
+/// Transposes a row-major `rows × dim` block into `dim × rows` (dimension-major), the layout the
+/// one-to-many kernel vectorises over.
+pub(crate) fn transpose(values: &[f32], dim: usize) -> Vec<f32> {
+    let rows = values.len() / dim;
+    let mut out = vec![0.0; values.len()];
+    for (r, row) in values.chunks_exact(dim).enumerate() {
+        for (d, &v) in row.iter().enumerate() {
+            out[d * rows + r] = v;
+        }
+    }
+    out
+}
+
+/// Writes into `out[r]` the squared distance from `x` to row `r` of a dimension-major block
+/// `transposed` of `out.len()` rows; bitwise equal to [`dist2`] on each row.
+#[inline]
+pub(crate) fn dist2_to_rows(x: &[f32], transposed: &[f32], out: &mut [f32]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, as checked on the line above.
+            unsafe { dist2_to_rows_avx2(x, transposed, out) };
+            return;
+        }
+    }
+    dist2_to_rows_generic(x, transposed, out);
+}
+
+/// [`dist2_to_rows_generic`] compiled with AVX2 enabled (no FMA, so the bits do not change).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn dist2_to_rows_avx2(x: &[f32], transposed: &[f32], out: &mut [f32]) {
+    dist2_to_rows_generic(x, transposed, out);
+}
+
+#[inline(always)]
+fn dist2_to_rows_generic(x: &[f32], transposed: &[f32], out: &mut [f32]) {
+    let rows = out.len();
+    out.fill(0.0);
+    for (&xd, column) in x.iter().zip(transposed.chunks_exact(rows)) {
+        for (o, &c) in out.iter_mut().zip(column) {
+            let t = xd - c;
+            *o += t * t;
+        }
+    }
+}
+
+/// Index and value of the smallest entry, the lowest index winning ties (the brute-force rule
+/// every search in the crate reproduces).
+#[inline]
+pub(crate) fn argmin(values: &[f32]) -> (usize, f32) {
+    let mut best = 0;
+    let mut best_value = f32::INFINITY;
+    for (i, &v) in values.iter().enumerate() {
+        if v < best_value {
+            best = i;
+            best_value = v;
+        }
+    }
+    (best, best_value)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn vectorised_kernel_matches_scalar_bits() {
+        let dim = 11;
+        let rows: Vec<f32> = (0..37 * dim).map(|i| ((i * 7919) % 101) as f32 * 0.37).collect();
+        let x: Vec<f32> = (0..dim).map(|i| i as f32 * 1.3 - 2.0).collect();
+        let mut out = vec![0.0; 37];
+        dist2_to_rows(&x, &transpose(&rows, dim), &mut out);
+        for (r, row) in rows.chunks_exact(dim).enumerate() {
+            assert_eq!(out[r].to_bits(), dist2(&x, row).to_bits());
+        }
+    }
+
+    #[test]
+    fn argmin_prefers_lowest_index_on_ties() {
+        assert_eq!(argmin(&[3.0, 1.0, 1.0, 2.0]), (1, 1.0));
+    }
+}

@@ -1,0 +1,622 @@
+//! K-Means: greedy k-means++ seeding and Lloyd's iterations, accelerated with Hamerly's bounds.
+
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+use rayon::prelude::*;
+
+use crate::Error;
+use crate::distance::{argmin, dist2, dist2_f64, dist2_to_rows, margin, transpose};
+use crate::error::check_rows;
+use crate::voronoi::Voronoi;
+
+/// Points per parallel work item. Fixed, so that every floating-point reduction runs in the
+/// same order whatever the number of threads.
+const CHUNK: usize = 1024;
+
+/// Parameters of [`kmeans`] and [`kmeans_from_centroids`].
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct KMeansConfig {
+    /// Number of clusters K (Voronoi cells).
+    pub k: usize,
+    /// Upper limit on the number of centroid updates (Lloyd iterations).
+    pub max_iterations: usize,
+    /// Stop once the total squared centroid shift `Σ_k ‖c_k' − c_k‖²` of an update is at most
+    /// `tolerance` times the mean per-dimension variance of the data (scikit-learn's rule, so
+    /// the two can be compared like for like). `0` runs until no assignment changes.
+    pub tolerance: f64,
+    /// Seed of the k-means++ initialisation, the only randomness.
+    pub seed: u64,
+}
+
+impl Default for KMeansConfig {
+    fn default() -> Self {
+        Self {
+            // The coarser of the two tessellations of §9.1 (the other has 1000 cells).
+            k: 100,
+            // scikit-learn's default; with the default tolerance it is rarely reached.
+            max_iterations: 300,
+            // scikit-learn's default relative tolerance.
+            tolerance: 1e-4,
+            // Any fixed value: results are reproducible by default.
+            seed: 0,
+        }
+    }
+}
+
+/// A fitted clustering: centroids, the final assignment and the inertia of every iteration.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct KMeans {
+    centroids: Vec<f32>,
+    dim: usize,
+    labels: Vec<u32>,
+    inertia_history: Vec<f64>,
+    iterations: usize,
+    converged: bool,
+}
+
+impl KMeans {
+    /// Centroids, row-major `k × dim`.
+    pub fn centroids(&self) -> &[f32] {
+        &self.centroids
+    }
+
+    /// Dimension of the points.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// Number of clusters.
+    pub fn k(&self) -> usize {
+        self.centroids.len() / self.dim
+    }
+
+    /// Cluster of each input point: its nearest final centroid (lowest index on ties).
+    pub fn labels(&self) -> &[u32] {
+        &self.labels
+    }
+
+    /// Number of centroid updates performed.
+    pub fn iterations(&self) -> usize {
+        self.iterations
+    }
+
+    /// Whether the tolerance (or an unchanged assignment) stopped the iterations before
+    /// `max_iterations`.
+    pub fn converged(&self) -> bool {
+        self.converged
+    }
+
+    /// Entry `t` is the inertia `Σ_i ‖x_i − c_{a(i)}‖²` of the centroids after `t` updates,
+    /// each point assigned to its nearest centroid; `iterations() + 1` entries, never
+    /// increasing (Lloyd's algorithm is a descent method).
+    pub fn inertia_history(&self) -> &[f64] {
+        &self.inertia_history
+    }
+
+    /// Inertia of the final centroids and labels.
+    pub fn inertia(&self) -> f64 {
+        self.inertia_history.last().copied().unwrap_or(0.0)
+    }
+
+    /// The nearest-centroid assigner of these centroids.
+    pub fn voronoi(&self) -> Voronoi {
+        Voronoi::from_valid(self.centroids.clone(), self.dim)
+    }
+}
+
+/// Clusters row-major `points` (`n × dim`) into `config.k` clusters: k-means++ seeding, then
+/// Lloyd's iterations.
+///
+/// ```
+/// use infotheory::{KMeansConfig, kmeans};
+///
+/// let points = [0.0f32, 0.0, 0.1, 0.0, 10.0, 10.0, 10.0, 10.1];
+/// let config = KMeansConfig { k: 2, ..KMeansConfig::default() };
+/// let fit = kmeans(&points, 2, &config)?;
+/// assert_eq!(fit.labels()[0], fit.labels()[1]);
+/// assert_ne!(fit.labels()[0], fit.labels()[2]);
+/// assert!(fit.inertia() < 0.02);
+/// # Ok::<(), infotheory::Error>(())
+/// ```
+pub fn kmeans(points: &[f32], dim: usize, config: &KMeansConfig) -> Result<KMeans, Error> {
+    let n = check_rows(points, dim, "points")?;
+    check_config(config, n)?;
+    let centroids = kmeans_plus_plus(points, dim, config.k, config.seed);
+    Ok(lloyd(points, dim, centroids, config))
+}
+
+/// Runs Lloyd's iterations from given initial centroids (row-major `config.k × dim`);
+/// `config.seed` is not used.
+pub fn kmeans_from_centroids(
+    points: &[f32],
+    dim: usize,
+    centroids: Vec<f32>,
+    config: &KMeansConfig,
+) -> Result<KMeans, Error> {
+    let n = check_rows(points, dim, "points")?;
+    check_config(config, n)?;
+    if centroids.len() != config.k * dim {
+        return Err(Error::LengthMismatch {
+            what: "centroids",
+            expected: config.k * dim,
+            found: centroids.len(),
+        });
+    }
+    check_rows(&centroids, dim, "centroids")?;
+    Ok(lloyd(points, dim, centroids, config))
+}
+
+fn check_config(config: &KMeansConfig, n: usize) -> Result<(), Error> {
+    if config.k == 0 {
+        return Err(Error::Zero { what: "k" });
+    }
+    if config.k > n {
+        return Err(Error::TooManyClusters { k: config.k, n });
+    }
+    if n > u32::MAX as usize {
+        return Err(Error::InvalidConfig {
+            what: "points",
+            reason: "more than u32::MAX points",
+        });
+    }
+    if !(config.tolerance >= 0.0 && config.tolerance.is_finite()) {
+        return Err(Error::InvalidConfig {
+            what: "tolerance",
+            reason: "must be finite and non-negative",
+        });
+    }
+    Ok(())
+}
+
+/// Greedy k-means++ (Arthur & Vassilvitskii; the greedy variant of scikit-learn): each new
+/// centre is the best, by resulting potential, of `2 + ⌊ln k⌋` candidates drawn with
+/// probability proportional to the squared distance to the nearest chosen centre.
+fn kmeans_plus_plus(points: &[f32], dim: usize, k: usize, seed: u64) -> Vec<f32> {
+    let n = points.len() / dim;
+    let blocks = chunked_transpose(points, dim);
+    let trials = 2 + (k as f64).ln() as usize;
+    let mut rng = Pcg64Mcg::seed_from_u64(seed);
+    let row = |i: usize| &points[i * dim..(i + 1) * dim];
+    let first = rng.random_range(0..n);
+    let mut centroids = row(first).to_vec();
+    // Squared distance of every point to its nearest chosen centre.
+    let mut closest = vec![f32::INFINITY; n];
+    let mut chunk_sums = update_closest(&blocks, dim, row(first), &mut closest);
+    let mut candidates = Vec::with_capacity(trials);
+    for _ in 1..k {
+        let total: f64 = chunk_sums.iter().sum();
+        candidates.clear();
+        for _ in 0..trials {
+            candidates.push(if total > 0.0 {
+                sample_index(&closest, &chunk_sums, rng.random::<f64>() * total)
+            } else {
+                // Every point coincides with a centre: any choice is as good.
+                rng.random_range(0..n)
+            });
+        }
+        let potentials = candidate_potentials(points, &blocks, dim, &closest, &candidates);
+        let best = (0..trials).fold(0, |b, t| if potentials[t] < potentials[b] { t } else { b });
+        centroids.extend_from_slice(row(candidates[best]));
+        chunk_sums = update_closest(&blocks, dim, row(candidates[best]), &mut closest);
+    }
+    centroids
+}
+
+/// The points regrouped into consecutive [`CHUNK`]-point blocks, each dimension-major, so the
+/// one-to-many kernel runs over a chunk of points.
+fn chunked_transpose(points: &[f32], dim: usize) -> Vec<f32> {
+    points
+        .par_chunks(CHUNK * dim)
+        .flat_map_iter(|chunk| transpose(chunk, dim))
+        .collect()
+}
+
+/// Lowers `closest[i]` to the squared distance between point `i` and `centre`; returns the sum
+/// of `closest` over each chunk, in order.
+fn update_closest(blocks: &[f32], dim: usize, centre: &[f32], closest: &mut [f32]) -> Vec<f64> {
+    closest
+        .par_chunks_mut(CHUNK)
+        .zip(blocks.par_chunks(CHUNK * dim))
+        .map(|(out, block)| {
+            let mut d2 = vec![0.0f32; out.len()];
+            dist2_to_rows(centre, block, &mut d2);
+            let mut sum = 0.0f64;
+            for (o, d) in out.iter_mut().zip(d2) {
+                *o = o.min(d);
+                sum += f64::from(*o);
+            }
+            sum
+        })
+        .collect()
+}
+
+/// The first index whose running sum of `closest` exceeds `target`.
+fn sample_index(closest: &[f32], chunk_sums: &[f64], target: f64) -> usize {
+    let mut acc = 0.0;
+    for (c, &s) in chunk_sums.iter().enumerate() {
+        if acc + s > target {
+            for (i, &v) in closest[c * CHUNK..].iter().take(CHUNK).enumerate() {
+                acc += f64::from(v);
+                if acc > target {
+                    return c * CHUNK + i;
+                }
+            }
+        }
+        acc += s;
+    }
+    // Rounding left `target` at the very end: take the last point with positive weight.
+    closest.iter().rposition(|&v| v > 0.0).unwrap_or(0)
+}
+
+/// Potential `Σ_i min(closest_i, ‖x_i − candidate‖²)` of each candidate centre.
+fn candidate_potentials(
+    points: &[f32],
+    blocks: &[f32],
+    dim: usize,
+    closest: &[f32],
+    candidates: &[usize],
+) -> Vec<f64> {
+    let partial: Vec<Vec<f64>> = closest
+        .par_chunks(CHUNK)
+        .zip(blocks.par_chunks(CHUNK * dim))
+        .map(|(chunk, block)| {
+            let mut d2 = vec![0.0f32; chunk.len()];
+            candidates
+                .iter()
+                .map(|&cand| {
+                    dist2_to_rows(&points[cand * dim..(cand + 1) * dim], block, &mut d2);
+                    chunk
+                        .iter()
+                        .zip(&d2)
+                        .map(|(&a, &b)| f64::from(a.min(b)))
+                        .sum::<f64>()
+                })
+                .collect()
+        })
+        .collect();
+    (0..candidates.len())
+        .map(|t| partial.iter().map(|p| p[t]).sum())
+        .collect()
+}
+
+/// Per-point state of Hamerly's algorithm: an upper bound on the distance to the assigned
+/// centroid and a lower bound on the distance to every other centroid.
+struct Bounds {
+    upper: Vec<f32>,
+    lower: Vec<f32>,
+}
+
+/// Centroid-dependent quantities one assignment pass needs.
+struct CentroidGeometry {
+    /// Dimension-major copy of the centroids.
+    transposed: Vec<f32>,
+    /// Full `k × k` matrix of centroid–centroid distances.
+    between: Vec<f32>,
+    /// Half the distance from each centroid to its nearest other centroid, deflated.
+    half_gap: Vec<f32>,
+}
+
+impl CentroidGeometry {
+    fn new(centroids: &[f32], dim: usize) -> Self {
+        let k = centroids.len() / dim;
+        let transposed = transpose(centroids, dim);
+        let m = margin(dim);
+        let mut between = vec![0.0f32; k * k];
+        between
+            .par_chunks_mut(k)
+            .zip(centroids.par_chunks(dim))
+            .for_each(|(row, c)| {
+                dist2_to_rows(c, &transposed, row);
+                row.iter_mut().for_each(|v| *v = v.sqrt());
+            });
+        let half_gap = between
+            .par_chunks(k)
+            .enumerate()
+            .map(|(a, row)| {
+                let nearest = row
+                    .iter()
+                    .enumerate()
+                    .filter(|&(j, _)| j != a)
+                    .fold(f32::INFINITY, |acc, (_, &v)| acc.min(v));
+                0.5 * nearest / m
+            })
+            .collect();
+        Self {
+            transposed,
+            between,
+            half_gap,
+        }
+    }
+}
+
+/// Lloyd's algorithm from `centroids`; inputs already validated.
+fn lloyd(points: &[f32], dim: usize, mut centroids: Vec<f32>, config: &KMeansConfig) -> KMeans {
+    let n = points.len() / dim;
+    let k = config.k;
+    let tolerance = config.tolerance * mean_variance(points, dim);
+    let mut labels = vec![0u32; n];
+    let mut bounds = Bounds {
+        upper: vec![0.0; n],
+        lower: vec![0.0; n],
+    };
+    let mut geometry = CentroidGeometry::new(&centroids, dim);
+    assign_all(points, dim, &geometry, &mut labels, &mut bounds);
+    let mut dist2s = vec![0.0f64; n];
+    let mut inertia_history = Vec::new();
+    let mut iterations = 0;
+    let mut converged = false;
+    loop {
+        inertia_history.push(inertia(points, dim, &centroids, &labels, &mut dist2s));
+        if converged || iterations == config.max_iterations {
+            break;
+        }
+        relocate_empty(&mut labels, &mut bounds, &dist2s, k);
+        let updated = means(points, dim, &labels, k);
+        let drift: Vec<f32> = updated
+            .par_chunks(dim)
+            .zip(centroids.par_chunks(dim))
+            .map(|(a, b)| dist2(a, b).sqrt() * margin(dim))
+            .collect();
+        let shift: f64 = updated
+            .chunks_exact(dim)
+            .zip(centroids.chunks_exact(dim))
+            .map(|(a, b)| dist2_f64(a, b))
+            .sum();
+        centroids = updated;
+        geometry = CentroidGeometry::new(&centroids, dim);
+        let changed = assign_bounded(
+            points,
+            dim,
+            &centroids,
+            &geometry,
+            &drift,
+            &mut labels,
+            &mut bounds,
+        );
+        iterations += 1;
+        converged = changed == 0 || shift <= tolerance;
+    }
+    KMeans {
+        centroids,
+        dim,
+        labels,
+        inertia_history,
+        iterations,
+        converged,
+    }
+}
+
+/// Mean over dimensions of the per-dimension variance of the points.
+fn mean_variance(points: &[f32], dim: usize) -> f64 {
+    let n = (points.len() / dim) as f64;
+    let sums = |f: &(dyn Fn(f32) -> f64 + Sync)| -> Vec<f64> {
+        let partial: Vec<Vec<f64>> = points
+            .par_chunks(CHUNK * dim)
+            .map(|chunk| {
+                let mut s = vec![0.0; dim];
+                for row in chunk.chunks_exact(dim) {
+                    s.iter_mut().zip(row).for_each(|(s, &v)| *s += f(v));
+                }
+                s
+            })
+            .collect();
+        (0..dim).map(|d| partial.iter().map(|p| p[d]).sum()).collect()
+    };
+    let mean: Vec<f64> = sums(&f64::from).iter().map(|s| s / n).collect();
+    let squares = sums(&|v| f64::from(v) * f64::from(v));
+    squares
+        .iter()
+        .zip(&mean)
+        .map(|(s, m)| (s / n - m * m).max(0.0))
+        .sum::<f64>()
+        / dim as f64
+}
+
+/// Full assignment: distances to every centroid; sets exact bounds.
+fn assign_all(
+    points: &[f32],
+    dim: usize,
+    geometry: &CentroidGeometry,
+    labels: &mut [u32],
+    bounds: &mut Bounds,
+) {
+    let k = geometry.half_gap.len();
+    let m = margin(dim);
+    points
+        .par_chunks(CHUNK * dim)
+        .zip(labels.par_chunks_mut(CHUNK))
+        .zip(bounds.upper.par_chunks_mut(CHUNK))
+        .zip(bounds.lower.par_chunks_mut(CHUNK))
+        .for_each(|(((xs, labels), upper), lower)| {
+            let mut d2 = vec![0.0f32; k];
+            for (i, x) in xs.chunks_exact(dim).enumerate() {
+                dist2_to_rows(x, &geometry.transposed, &mut d2);
+                let (best, best_d2) = argmin(&d2);
+                let second = d2
+                    .iter()
+                    .enumerate()
+                    .filter(|&(j, _)| j != best)
+                    .fold(f32::INFINITY, |acc, (_, &v)| acc.min(v));
+                labels[i] = best as u32;
+                upper[i] = best_d2.sqrt() * m;
+                lower[i] = second.sqrt() / m;
+            }
+        });
+}
+
+/// Hamerly's assignment pass after the centroids moved by `drift` (inflated distances).
+/// Returns how many labels changed. The result equals a brute-force nearest-centroid
+/// assignment bit for bit: a point is skipped only when its bounds prove its centroid is the
+/// strict nearest, with the [`margin`] covering rounding.
+fn assign_bounded(
+    points: &[f32],
+    dim: usize,
+    centroids: &[f32],
+    geometry: &CentroidGeometry,
+    drift: &[f32],
+    labels: &mut [u32],
+    bounds: &mut Bounds,
+) -> usize {
+    let k = drift.len();
+    let m = margin(dim);
+    // Every other centroid moved by at most the largest drift, except that the centroid with
+    // the largest drift itself only sees the second largest.
+    let (far, far_drift) = drift
+        .iter()
+        .enumerate()
+        .fold((0, 0.0f32), |acc, (j, &v)| if v > acc.1 { (j, v) } else { acc });
+    let second_drift = drift
+        .iter()
+        .enumerate()
+        .filter(|&(j, _)| j != far)
+        .fold(0.0f32, |acc, (_, &v)| acc.max(v));
+    let row = |j: usize| &centroids[j * dim..(j + 1) * dim];
+    points
+        .par_chunks(CHUNK * dim)
+        .zip(labels.par_chunks_mut(CHUNK))
+        .zip(bounds.upper.par_chunks_mut(CHUNK))
+        .zip(bounds.lower.par_chunks_mut(CHUNK))
+        .map(|(((xs, labels), upper), lower)| {
+            let mut changed = 0;
+            for (i, x) in xs.chunks_exact(dim).enumerate() {
+                let a = labels[i] as usize;
+                let others = if a == far { second_drift } else { far_drift };
+                upper[i] = (upper[i] + drift[a]) * m;
+                lower[i] = ((lower[i] - others) / m).max(0.0);
+                let z = lower[i].max(geometry.half_gap[a]);
+                if upper[i] < z {
+                    continue;
+                }
+                let d_a2 = dist2(x, row(a));
+                let d_a = d_a2.sqrt();
+                upper[i] = d_a * m;
+                if upper[i] < z {
+                    continue;
+                }
+                // Only centroids within 2·d_a of c_a can be nearer than c_a (triangle
+                // inequality); the others bound the second-nearest distance from below.
+                let reach = 2.0 * d_a * m;
+                let (mut best, mut best_d2) = (a, d_a2);
+                let mut second_d2 = f32::INFINITY;
+                let mut skipped = f32::INFINITY;
+                for (j, &between) in geometry.between[a * k..(a + 1) * k].iter().enumerate() {
+                    if j == a {
+                        continue;
+                    }
+                    if between > reach {
+                        skipped = skipped.min(between);
+                        continue;
+                    }
+                    let d2 = dist2(x, row(j));
+                    if d2 < best_d2 || (d2 == best_d2 && j < best) {
+                        second_d2 = best_d2;
+                        best = j;
+                        best_d2 = d2;
+                    } else if d2 < second_d2 {
+                        second_d2 = d2;
+                    }
+                }
+                upper[i] = best_d2.sqrt() * m;
+                lower[i] = (second_d2.sqrt().min(skipped - d_a) / m).max(0.0);
+                if best != a {
+                    labels[i] = best as u32;
+                    changed += 1;
+                }
+            }
+            changed
+        })
+        .sum()
+}
+
+/// Inertia of `labels` under `centroids`, evaluated in `f64` in a fixed order; also stores
+/// each point's squared distance in `dist2s`.
+fn inertia(
+    points: &[f32],
+    dim: usize,
+    centroids: &[f32],
+    labels: &[u32],
+    dist2s: &mut [f64],
+) -> f64 {
+    let partial: Vec<f64> = points
+        .par_chunks(CHUNK * dim)
+        .zip(labels.par_chunks(CHUNK))
+        .zip(dist2s.par_chunks_mut(CHUNK))
+        .map(|((xs, labels), out)| {
+            let mut sum = 0.0;
+            for ((x, &l), o) in xs.chunks_exact(dim).zip(labels).zip(out) {
+                let l = l as usize;
+                *o = dist2_f64(x, &centroids[l * dim..(l + 1) * dim]);
+                sum += *o;
+            }
+            sum
+        })
+        .collect();
+    partial.iter().sum()
+}
+
+/// Empty-cluster rule: each empty cluster, in index order, takes the point farthest from its
+/// centroid (largest squared distance, lowest index on ties) among clusters that keep at least
+/// one point. The moved point's bounds are reset so the next pass recomputes it.
+fn relocate_empty(labels: &mut [u32], bounds: &mut Bounds, dist2s: &[f64], k: usize) {
+    let mut counts = vec![0usize; k];
+    for &l in labels.iter() {
+        counts[l as usize] += 1;
+    }
+    if counts.iter().all(|&c| c > 0) {
+        return;
+    }
+    let mut order: Vec<usize> = (0..labels.len()).collect();
+    order.sort_by(|&a, &b| dist2s[b].total_cmp(&dist2s[a]).then(a.cmp(&b)));
+    let mut donors = order.into_iter();
+    for empty in 0..k {
+        if counts[empty] > 0 {
+            continue;
+        }
+        // k ≤ n guarantees a donor with two or more points while a cluster is empty.
+        for p in donors.by_ref() {
+            let from = labels[p] as usize;
+            if counts[from] > 1 {
+                counts[from] -= 1;
+                counts[empty] = 1;
+                labels[p] = empty as u32;
+                bounds.upper[p] = f32::INFINITY;
+                bounds.lower[p] = 0.0;
+                break;
+            }
+        }
+    }
+}
+
+/// Cluster means, each summed in `f64` in point order.
+fn means(points: &[f32], dim: usize, labels: &[u32], k: usize) -> Vec<f32> {
+    // Counting sort of the point indices by label keeps each cluster's points in index order.
+    let mut starts = vec![0usize; k + 1];
+    for &l in labels {
+        starts[l as usize + 1] += 1;
+    }
+    for j in 0..k {
+        starts[j + 1] += starts[j];
+    }
+    let mut fill = starts.clone();
+    let mut members = vec![0u32; labels.len()];
+    for (i, &l) in labels.iter().enumerate() {
+        members[fill[l as usize]] = i as u32;
+        fill[l as usize] += 1;
+    }
+    let mut out = vec![0.0f32; k * dim];
+    out.par_chunks_mut(dim).enumerate().for_each(|(j, c)| {
+        let members = &members[starts[j]..starts[j + 1]];
+        let mut sum = vec![0.0f64; dim];
+        for &i in members {
+            let x = &points[i as usize * dim..(i as usize + 1) * dim];
+            sum.iter_mut().zip(x).for_each(|(s, &v)| *s += f64::from(v));
+        }
+        let count = members.len() as f64;
+        c.iter_mut()
+            .zip(&sum)
+            .for_each(|(c, &s)| *c = (s / count) as f32);
+    });
+    out
+}

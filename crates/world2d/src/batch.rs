@@ -1,0 +1,175 @@
+//! Many worlds stepped in parallel into caller-provided contiguous buffers.
+
+use rayon::prelude::*;
+
+use crate::env::{DISTANCE_DIM, Step, World, WorldConfig};
+use crate::error::Error;
+use crate::render::AGENT_SIZE;
+
+/// Output buffers of a batch call, one row per world, written in place.
+pub struct BatchBuffers<'a> {
+    /// `n × 11` distance observations.
+    pub distances: &'a mut [f32],
+    /// `n × 84 × 84` agent images, or `None` to skip rendering.
+    pub images: Option<&'a mut [u8]>,
+    /// `n` rewards.
+    pub rewards: &'a mut [f32],
+    /// `n` termination flags (target in the goal).
+    pub terminated: &'a mut [bool],
+    /// `n` truncation flags (step limit).
+    pub truncated: &'a mut [bool],
+    /// `n` executed actions (after action noise).
+    pub executed: &'a mut [u32],
+}
+
+/// A vector of independent worlds with next-step autoreset: the step after an episode ended
+/// resets that world (its action is ignored, reward 0, both flags false), as Gymnasium 1.x's
+/// default `AutoresetMode.NEXT_STEP` prescribes.
+///
+/// World `i` is seeded from `(seed, i)` only, so results do not depend on the thread count.
+pub struct Batch {
+    worlds: Vec<World>,
+    pending_reset: Vec<bool>,
+}
+
+/// Seed of world `index` in a batch seeded with `seed` (SplitMix64 finaliser).
+#[must_use]
+pub fn derive_seed(seed: u64, index: u64) -> u64 {
+    let mut z = seed ^ index.wrapping_add(1).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+impl Batch {
+    /// `n` worlds with the same configuration.
+    pub fn new(config: WorldConfig, n: usize, seed: u64) -> Result<Self, Error> {
+        if n == 0 {
+            return Err(Error::InvalidConfig("a batch needs at least one world".into()));
+        }
+        let worlds = (0..n as u64)
+            .map(|i| World::new(config, derive_seed(seed, i)))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Self {
+            worlds,
+            pending_reset: vec![false; n],
+        })
+    }
+
+    /// Number of worlds.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.worlds.len()
+    }
+
+    /// Always false: a batch has at least one world.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.worlds.is_empty()
+    }
+
+    /// The worlds, for inspection.
+    #[must_use]
+    pub fn worlds(&self) -> &[World] {
+        &self.worlds
+    }
+
+    /// Re-seeds every world from `seed` and starts new episodes.
+    pub fn reset(&mut self, seed: Option<u64>) {
+        let pending = &mut self.pending_reset;
+        self.worlds.par_iter_mut().zip(pending.par_iter_mut()).enumerate().for_each(
+            |(i, (world, pending))| {
+                if let Some(seed) = seed {
+                    world.reseed(derive_seed(seed, i as u64));
+                }
+                world.reset();
+                *pending = false;
+            },
+        );
+    }
+
+    /// Writes every world's current observation into the buffers' observation fields.
+    pub fn observe(&mut self, distances: &mut [f32], images: Option<&mut [u8]>) -> Result<(), Error> {
+        let n = self.len();
+        check("distances", distances.len(), n * DISTANCE_DIM)?;
+        if let Some(images) = images {
+            check("images", images.len(), n * AGENT_SIZE * AGENT_SIZE)?;
+            self.worlds
+                .par_iter_mut()
+                .zip(images.par_chunks_mut(AGENT_SIZE * AGENT_SIZE))
+                .try_for_each(|(w, img)| w.render_agent(img))?;
+        }
+        self.worlds
+            .par_iter()
+            .zip(distances.par_chunks_mut(DISTANCE_DIM))
+            .for_each(|(w, d)| d.copy_from_slice(&w.distances()));
+        Ok(())
+    }
+
+    /// Steps every world with its action and writes the results.
+    pub fn step(&mut self, actions: &[u32], out: BatchBuffers<'_>) -> Result<(), Error> {
+        let n = self.len();
+        check("actions", actions.len(), n)?;
+        check("distances", out.distances.len(), n * DISTANCE_DIM)?;
+        check("rewards", out.rewards.len(), n)?;
+        check("terminated", out.terminated.len(), n)?;
+        check("truncated", out.truncated.len(), n)?;
+        check("executed", out.executed.len(), n)?;
+        let n_actions = self.worlds[0].config().n_actions();
+        if let Some(&bad) = actions.iter().find(|&&a| a as usize >= n_actions) {
+            return Err(Error::InvalidAction { action: i64::from(bad), n_actions });
+        }
+        let image_len = AGENT_SIZE * AGENT_SIZE;
+        let mut images: Vec<Option<&mut [u8]>> = match out.images {
+            Some(images) => {
+                check("images", images.len(), n * image_len)?;
+                images.chunks_mut(image_len).map(Some).collect()
+            }
+            None => (0..n).map(|_| None).collect(),
+        };
+        self.worlds
+            .par_iter_mut()
+            .zip(self.pending_reset.par_iter_mut())
+            .zip(actions.par_iter())
+            .zip(out.distances.par_chunks_mut(DISTANCE_DIM))
+            .zip(images.par_iter_mut())
+            .zip(out.rewards.par_iter_mut())
+            .zip(out.terminated.par_iter_mut())
+            .zip(out.truncated.par_iter_mut())
+            .zip(out.executed.par_iter_mut())
+            .try_for_each(
+                |((((((((world, pending), &action), dist), image), reward), term), trunc), exec)| {
+                    let step = if *pending {
+                        world.reset();
+                        Step {
+                            reward: 0.0,
+                            terminated: false,
+                            truncated: false,
+                            executed_action: action as usize,
+                            first_contact: false,
+                        }
+                    } else {
+                        world.step(action as usize)?
+                    };
+                    *pending = step.terminated || step.truncated;
+                    *reward = step.reward;
+                    *term = step.terminated;
+                    *trunc = step.truncated;
+                    *exec = step.executed_action as u32;
+                    dist.copy_from_slice(&world.distances());
+                    if let Some(image) = image {
+                        world.render_agent(image)?;
+                    }
+                    Ok(())
+                },
+            )
+    }
+}
+
+fn check(name: &'static str, got: usize, expected: usize) -> Result<(), Error> {
+    if got == expected {
+        Ok(())
+    } else {
+        Err(Error::BufferLength { name, got, expected })
+    }
+}

@@ -1,0 +1,329 @@
+//! The episodic environment: actions, rules, rewards and sensors on top of the physics.
+
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+
+use crate::action::{Action, Location, action_count, decode};
+use crate::error::Error;
+use crate::frame::Frame;
+use crate::geometry::{GOAL_RADIUS, Pose, RANGE_RADIUS, tool_points};
+use crate::math::Vec2;
+use crate::physics::{Body, Motion, Physics};
+use crate::render;
+use crate::task::{Scenario, Task};
+
+/// Length of the distance sensor vector s_dist: six distances and the one-hot location.
+pub const DISTANCE_DIM: usize = 11;
+
+/// A picking location counts as inside the range up to this slack, which absorbs the
+/// contact solver's sub-millimetre drift of a location held at the border.
+const RANGE_SLACK: f32 = 1e-3;
+
+/// How a world behaves; every field has the thesis' default.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct WorldConfig {
+    /// Which start states are drawn and whether the target may be picked.
+    pub scenario: Scenario,
+    /// The action set: the frame the move actions refer to.
+    pub frame: Frame,
+    /// Reward for placing the target in the goal area.
+    pub goal_reward: f32,
+    /// Whether the first tool–target contact of an episode earns 0.1 · `goal_reward`.
+    pub contact_reward: bool,
+    /// Probability that a uniformly random action is executed instead of the chosen one.
+    pub action_noise: f64,
+    /// Episode length limit (the episode is truncated after this many steps).
+    pub max_steps: u32,
+}
+
+impl Default for WorldConfig {
+    fn default() -> Self {
+        Self {
+            // The thesis' main task (§9).
+            scenario: Scenario::ExtensionOfReach,
+            // The best-ranked action set of Tab. 9.1.
+            frame: Frame::TargetToolGoal,
+            // r_goal of the linear and DQN learners (§8.4); RAA3C uses 1.
+            goal_reward: 10.0,
+            // Off by default, as in §9 and §10.
+            contact_reward: false,
+            // "a random action with a probability of 0.1" (§8.4).
+            action_noise: 0.1,
+            // "the maximal number of steps per episode is set to 100" (§8.4).
+            max_steps: 100,
+        }
+    }
+}
+
+impl WorldConfig {
+    /// Checks the numeric fields.
+    pub fn validate(&self) -> Result<(), Error> {
+        if !self.goal_reward.is_finite() {
+            return Err(Error::InvalidConfig("goal_reward must be finite".into()));
+        }
+        if !(0.0..=1.0).contains(&self.action_noise) {
+            return Err(Error::InvalidConfig(format!(
+                "action_noise must lie in [0, 1], got {}",
+                self.action_noise
+            )));
+        }
+        if self.max_steps == 0 {
+            return Err(Error::InvalidConfig("max_steps must be at least 1".into()));
+        }
+        Ok(())
+    }
+
+    /// Number of actions in this configuration's action space (11, or 10 in Tool-Centered).
+    #[must_use]
+    pub const fn n_actions(&self) -> usize {
+        action_count(self.scenario.target_pickable())
+    }
+}
+
+/// What one step did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Step {
+    /// Reward of this step.
+    pub reward: f32,
+    /// The target reached the goal area.
+    pub terminated: bool,
+    /// The step limit was reached without success.
+    pub truncated: bool,
+    /// The action actually executed (differs from the chosen one after action noise).
+    pub executed_action: usize,
+    /// Tool and target touched for the first time in this episode during this step.
+    pub first_contact: bool,
+}
+
+/// One tool-use world: an episode at a time.
+pub struct World {
+    config: WorldConfig,
+    rng: Pcg64Mcg,
+    physics: Physics,
+    task: Task,
+    selected: Location,
+    steps: u32,
+    contacted: bool,
+    canvas: Vec<u8>,
+}
+
+impl World {
+    /// A world with its first episode drawn from `seed`.
+    pub fn new(config: WorldConfig, seed: u64) -> Result<Self, Error> {
+        config.validate()?;
+        let mut rng = Pcg64Mcg::seed_from_u64(seed);
+        let task = config.scenario.sample(&mut rng);
+        Ok(Self {
+            config,
+            rng,
+            physics: Physics::new(task.target, task.tool),
+            task,
+            selected: Location::Home,
+            steps: 0,
+            contacted: false,
+            canvas: Vec::new(),
+        })
+    }
+
+    /// The configuration.
+    #[must_use]
+    pub fn config(&self) -> &WorldConfig {
+        &self.config
+    }
+
+    /// Re-seeds the world's random stream (start states and action noise).
+    pub fn reseed(&mut self, seed: u64) {
+        self.rng = Pcg64Mcg::seed_from_u64(seed);
+    }
+
+    /// Starts a new episode from a start task drawn from the scenario.
+    pub fn reset(&mut self) {
+        let task = self.config.scenario.sample(&mut self.rng);
+        self.start(task);
+    }
+
+    /// Starts a new episode from the given task (used by curricula); invalid tasks are rejected.
+    pub fn reset_to(&mut self, task: Task) -> Result<(), Error> {
+        task.validate()?;
+        self.start(task);
+        Ok(())
+    }
+
+    fn start(&mut self, task: Task) {
+        self.physics = Physics::new(task.target, task.tool);
+        self.task = task;
+        self.selected = Location::Home;
+        self.steps = 0;
+        self.contacted = false;
+    }
+
+    /// The task the current episode started from.
+    #[must_use]
+    pub fn start_task(&self) -> Task {
+        self.task
+    }
+
+    /// The current poses as a task (the state of the objects).
+    #[must_use]
+    pub fn current_task(&self) -> Task {
+        Task {
+            target: self.physics.pose(Body::Target),
+            tool: self.physics.pose(Body::Tool),
+        }
+    }
+
+    /// The selected picking location.
+    #[must_use]
+    pub fn selected(&self) -> Location {
+        self.selected
+    }
+
+    /// Steps taken in this episode.
+    #[must_use]
+    pub fn steps(&self) -> u32 {
+        self.steps
+    }
+
+    /// Whether tool and target have touched in this episode.
+    #[must_use]
+    pub fn contacted(&self) -> bool {
+        self.contacted
+    }
+
+    /// The world position of a picking location.
+    #[must_use]
+    pub fn location(&self, location: Location) -> Vec2 {
+        match location {
+            Location::Home => Vec2::ZERO,
+            Location::Target => self.physics.pose(Body::Target).position,
+            Location::Tool(i) => tool_points(&self.physics.pose(Body::Tool))[usize::from(i)],
+        }
+    }
+
+    /// Whether a location may be selected now: home always; the target (if the scenario
+    /// allows it) and tool locations only inside the interaction range.
+    #[must_use]
+    pub fn selectable(&self, location: Location) -> bool {
+        match location {
+            Location::Home => true,
+            Location::Target if !self.config.scenario.target_pickable() => false,
+            _ => self.location(location).length() <= RANGE_RADIUS + RANGE_SLACK,
+        }
+    }
+
+    /// Executes one action (an index into the action space, see [`crate::decode`]).
+    pub fn step(&mut self, action: usize) -> Result<Step, Error> {
+        let n_actions = self.config.n_actions();
+        if action >= n_actions {
+            return Err(Error::InvalidAction {
+                action: action as i64,
+                n_actions,
+            });
+        }
+        let executed = if self.rng.random_bool(self.config.action_noise) {
+            self.rng.random_range(0..n_actions)
+        } else {
+            action
+        };
+        let pickable = self.config.scenario.target_pickable();
+        let touched = match decode(executed, pickable).expect("index checked above") {
+            Action::Select(location) => {
+                if self.selectable(location) {
+                    self.selected = location;
+                }
+                false
+            }
+            manipulation => self.manipulate(manipulation)?,
+        };
+        self.steps += 1;
+        let first_contact = touched && !self.contacted;
+        self.contacted |= touched;
+        let terminated = self.physics.pose(Body::Target).position.length() <= GOAL_RADIUS;
+        let mut reward = if terminated { self.config.goal_reward } else { 0.0 };
+        if first_contact && self.config.contact_reward {
+            reward += 0.1 * self.config.goal_reward;
+        }
+        Ok(Step {
+            reward,
+            terminated,
+            truncated: !terminated && self.steps >= self.config.max_steps,
+            executed_action: executed,
+            first_contact,
+        })
+    }
+
+    /// Moves or rotates the selected object; nothing happens while home is selected.
+    fn manipulate(&mut self, action: Action) -> Result<bool, Error> {
+        let body = match self.selected {
+            Location::Home => return Ok(false),
+            Location::Target => Body::Target,
+            Location::Tool(_) => Body::Tool,
+        };
+        let pivot = self.location(self.selected);
+        let motion = match action {
+            Action::Rotate { positive } => Motion::Rotate {
+                pivot,
+                angle: if positive { 1.0 } else { -1.0 } * std::f32::consts::FRAC_PI_4,
+            },
+            Action::Move { axis, positive } => {
+                let axes = self.config.frame.axes(
+                    self.physics.pose(Body::Target).position,
+                    &self.physics.pose(Body::Tool),
+                );
+                let step = axes[usize::from(axis)] * if positive { 1.0 } else { -1.0 };
+                // The rope to O: the selected location never leaves the interaction range.
+                let end = (pivot + step).clamp_length_max(RANGE_RADIUS);
+                Motion::Translate(end - pivot)
+            }
+            Action::Select(_) => unreachable!("selections are handled by the caller"),
+        };
+        self.physics.execute(body, motion)
+    }
+
+    /// The distance sensor s_dist = (|M1T|, |M2T|, |M3T|, |M1O|, |M2O|, |M3O|, L) (eq. 8.1),
+    /// L one-hot over (home, target, M1, M2, M3).
+    #[must_use]
+    pub fn distances(&self) -> [f32; DISTANCE_DIM] {
+        let target = self.physics.pose(Body::Target).position;
+        let points = tool_points(&self.physics.pose(Body::Tool));
+        let mut s = [0.0; DISTANCE_DIM];
+        for (i, p) in points.iter().enumerate() {
+            s[i] = (*p - target).length();
+            s[3 + i] = p.length();
+        }
+        s[6 + self.selected.one_hot_index()] = 1.0;
+        s
+    }
+
+    /// Renders the 84 × 84 agent image (inverted grayscale, 0 = empty) into `out`.
+    pub fn render_agent(&mut self, out: &mut [u8]) -> Result<(), Error> {
+        let scene = self.scene();
+        render::agent_image(&scene, &mut self.canvas, out)
+    }
+
+    /// Renders the 300 × 300 RGB view for people into `out` (row-major, 3 bytes a pixel).
+    pub fn render_rgb(&self, out: &mut [u8]) -> Result<(), Error> {
+        render::rgb_image(&self.scene(), out)
+    }
+
+    fn scene(&self) -> render::Scene {
+        render::Scene {
+            target: self.physics.pose(Body::Target),
+            tool: self.physics.pose(Body::Tool),
+            selected: self.location(self.selected),
+        }
+    }
+
+    /// The tool pose.
+    #[must_use]
+    pub fn tool(&self) -> Pose {
+        self.physics.pose(Body::Tool)
+    }
+
+    /// The target pose.
+    #[must_use]
+    pub fn target(&self) -> Pose {
+        self.physics.pose(Body::Target)
+    }
+}

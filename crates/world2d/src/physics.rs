@@ -1,0 +1,226 @@
+//! The rapier2d simulation behind a world: the one place that talks to the physics engine.
+//!
+//! Motions are executed physically. The selected object is *driven*: before every physics
+//! substep its velocity is set so that it reaches the next pose of its path (a straight line
+//! for moves, an arc about the picking location for rotations) at the end of the substep; the
+//! other object only moves through contacts. Substeps are short enough that no point of the
+//! driven body travels more than [`MAX_SUBSTEP_TRAVEL`] per substep (half the target's radius),
+//! and continuous collision detection is on, so nothing tunnels. After the motion the world
+//! settles: the driven body is held still and the passive one slides to rest under floor
+//! friction (modelled as strong linear and angular damping); any residual velocity is then
+//! cleared so every observation shows a world at rest.
+
+use rapier2d::prelude::{
+    ColliderBuilder, ColliderHandle, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle,
+};
+
+use crate::error::Error;
+use crate::geometry::{DOMAIN_HALF, Pose, TARGET_RADIUS, TOOL_RECTS, tool_corners};
+use crate::math::{Vec2, rotate, wrap_angle};
+
+/// Longest distance any point of the driven body may travel in one substep.
+const MAX_SUBSTEP_TRAVEL: f32 = 0.25;
+/// Physics time step (seconds).
+const DT: f32 = 1.0 / 60.0;
+/// Floor friction: damping of the passive object's linear and angular velocity (1/s).
+const FLOOR_DAMPING: f32 = 20.0;
+/// Contact friction coefficient (high, §8.2).
+const CONTACT_FRICTION: f32 = 1.0;
+/// The passive object counts as at rest below this speed (units/s).
+const REST_SPEED: f32 = 0.05;
+/// Most substeps spent settling after a motion.
+const MAX_SETTLE_SUBSTEPS: usize = 8;
+/// The tool is much heavier than the target, so it pushes the target along its path.
+const TOOL_DENSITY: f32 = 10.0;
+const TARGET_DENSITY: f32 = 1.0;
+/// Thickness of the walls outside the domain.
+const WALL_THICKNESS: f32 = 1.0;
+
+/// Which body a motion drives.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Body {
+    Target,
+    Tool,
+}
+
+/// A motion of the driven body.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Motion {
+    /// Translate by a vector.
+    Translate(Vec2),
+    /// Rotate by an angle about a world point.
+    Rotate { pivot: Vec2, angle: f32 },
+}
+
+impl Motion {
+    /// The driven body's pose at fraction `s ∈ [0, 1]` of the motion from `start`.
+    fn pose_at(self, start: Pose, s: f32) -> Pose {
+        match self {
+            Motion::Translate(delta) => Pose {
+                position: start.position + delta * s,
+                angle: start.angle,
+            },
+            Motion::Rotate { pivot, angle } => Pose {
+                position: pivot + rotate(start.position - pivot, angle * s),
+                angle: start.angle + angle * s,
+            },
+        }
+    }
+}
+
+/// The two bodies in a rapier world with walls.
+pub(crate) struct Physics {
+    world: PhysicsWorld,
+    target: RigidBodyHandle,
+    tool: RigidBodyHandle,
+    target_collider: ColliderHandle,
+    tool_colliders: [ColliderHandle; 2],
+}
+
+impl Physics {
+    /// A world at rest with the objects at the given poses.
+    pub(crate) fn new(target: Pose, tool: Pose) -> Self {
+        let mut world = PhysicsWorld::default();
+        world.gravity = Vec2::ZERO;
+        world.integration_parameters.dt = DT;
+
+        let walls = world.bodies.insert(RigidBodyBuilder::fixed());
+        let reach = DOMAIN_HALF + WALL_THICKNESS / 2.0;
+        let span = DOMAIN_HALF + WALL_THICKNESS;
+        for (center, half) in [
+            (Vec2::new(reach, 0.0), Vec2::new(WALL_THICKNESS / 2.0, span)),
+            (Vec2::new(-reach, 0.0), Vec2::new(WALL_THICKNESS / 2.0, span)),
+            (Vec2::new(0.0, reach), Vec2::new(span, WALL_THICKNESS / 2.0)),
+            (Vec2::new(0.0, -reach), Vec2::new(span, WALL_THICKNESS / 2.0)),
+        ] {
+            let wall = ColliderBuilder::cuboid(half.x, half.y)
+                .translation(center)
+                .friction(CONTACT_FRICTION);
+            world.colliders.insert_with_parent(wall, walls, &mut world.bodies);
+        }
+
+        let body = |pose: Pose| {
+            RigidBodyBuilder::dynamic()
+                .translation(pose.position)
+                .rotation(pose.angle)
+                .linear_damping(FLOOR_DAMPING)
+                .angular_damping(FLOOR_DAMPING)
+                .ccd_enabled(true)
+        };
+        let target_handle = world.bodies.insert(body(target));
+        let target_collider = world.colliders.insert_with_parent(
+            ColliderBuilder::ball(TARGET_RADIUS)
+                .density(TARGET_DENSITY)
+                .friction(CONTACT_FRICTION)
+                .restitution(0.0),
+            target_handle,
+            &mut world.bodies,
+        );
+        let tool_handle = world.bodies.insert(body(tool));
+        let tool_colliders = TOOL_RECTS.map(|r| {
+            world.colliders.insert_with_parent(
+                ColliderBuilder::cuboid(r.half.x, r.half.y)
+                    .translation(r.center)
+                    .density(TOOL_DENSITY)
+                    .friction(CONTACT_FRICTION)
+                    .restitution(0.0),
+                tool_handle,
+                &mut world.bodies,
+            )
+        });
+        Self {
+            world,
+            target: target_handle,
+            tool: tool_handle,
+            target_collider,
+            tool_colliders,
+        }
+    }
+
+    fn handle(&self, body: Body) -> RigidBodyHandle {
+        match body {
+            Body::Target => self.target,
+            Body::Tool => self.tool,
+        }
+    }
+
+    /// The current pose of a body.
+    pub(crate) fn pose(&self, body: Body) -> Pose {
+        let rb = &self.world.bodies[self.handle(body)];
+        Pose {
+            position: rb.translation(),
+            angle: rb.rotation().angle(),
+        }
+    }
+
+    /// Executes a motion of `driven` and lets the world settle. Returns whether tool and
+    /// target touched at any substep.
+    pub(crate) fn execute(&mut self, driven: Body, motion: Motion) -> Result<bool, Error> {
+        let start = self.pose(driven);
+        let substeps = self.substeps(driven, start, motion);
+        let driven_handle = self.handle(driven);
+        let passive_handle = self.handle(match driven {
+            Body::Target => Body::Tool,
+            Body::Tool => Body::Target,
+        });
+        let mut touched = false;
+        for k in 1..=substeps {
+            let goal = motion.pose_at(start, k as f32 / substeps as f32);
+            let now = self.pose(driven);
+            let rb = &mut self.world.bodies[driven_handle];
+            rb.set_linvel((goal.position - now.position) / DT, true);
+            rb.set_angvel(wrap_angle(goal.angle - now.angle) / DT, true);
+            self.world.step();
+            touched |= self.touching();
+        }
+        for _ in 0..MAX_SETTLE_SUBSTEPS {
+            let rb = &mut self.world.bodies[driven_handle];
+            rb.set_linvel(Vec2::ZERO, false);
+            rb.set_angvel(0.0, false);
+            let passive = &self.world.bodies[passive_handle];
+            if passive.linvel().length() < REST_SPEED && passive.angvel().abs() < REST_SPEED {
+                break;
+            }
+            self.world.step();
+            touched |= self.touching();
+        }
+        for handle in [driven_handle, passive_handle] {
+            let rb = &mut self.world.bodies[handle];
+            rb.set_linvel(Vec2::ZERO, false);
+            rb.set_angvel(0.0, false);
+        }
+        let finite = self.pose(Body::Target).is_finite() && self.pose(Body::Tool).is_finite();
+        if !finite || !self.world.quarantine().is_empty() {
+            return Err(Error::NonFinite);
+        }
+        Ok(touched)
+    }
+
+    /// Substeps needed so that no point of the driven body travels more than
+    /// [`MAX_SUBSTEP_TRAVEL`] per substep.
+    fn substeps(&self, driven: Body, start: Pose, motion: Motion) -> usize {
+        let travel = match motion {
+            Motion::Translate(delta) => delta.length(),
+            Motion::Rotate { pivot, angle } => {
+                let reach = match driven {
+                    Body::Target => (start.position - pivot).length() + TARGET_RADIUS,
+                    Body::Tool => tool_corners(&start)
+                        .iter()
+                        .map(|c| (*c - pivot).length())
+                        .fold(0.0, f32::max),
+                };
+                reach * angle.abs()
+            }
+        };
+        ((travel / MAX_SUBSTEP_TRAVEL).ceil() as usize).max(1)
+    }
+
+    fn touching(&self) -> bool {
+        self.tool_colliders.iter().any(|&c| {
+            self.world
+                .narrow_phase
+                .contact_pair(self.target_collider, c)
+                .is_some_and(|pair| pair.has_any_active_contact())
+        })
+    }
+}

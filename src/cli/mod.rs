@@ -1,0 +1,74 @@
+//! Command-line interface: a thin clap layer over the library.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+mod world;
+
+/// Scaffolds for reinforcement learning: rank action sets, run the tool-use world.
+#[derive(Parser)]
+#[command(name = "scaffolding", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// The mediated-interaction tool-use world.
+    #[command(subcommand)]
+    World(world::WorldCommand),
+}
+
+/// A failure of a command: usage errors exit with 2, everything else with 1.
+pub(crate) enum Failure {
+    /// Bad arguments or input files.
+    Usage(String),
+    /// A failure while running.
+    Runtime(String),
+}
+
+impl Failure {
+    pub(crate) fn runtime(e: impl std::fmt::Display) -> Self {
+        Failure::Runtime(e.to_string())
+    }
+}
+
+pub(crate) fn run() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::World(cmd) => world::run(cmd),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Usage(msg)) => {
+            eprintln!("error: {msg}");
+            ExitCode::from(2)
+        }
+        Err(Failure::Runtime(msg)) => {
+            eprintln!("error: {msg}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Runs `f` on a rayon pool of `threads` threads (all cores when `None`).
+pub(crate) fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> Result<T, Failure> {
+    match threads {
+        None => Ok(f()),
+        Some(0) => Err(Failure::Usage("--threads must be at least 1".into())),
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .map(|pool| pool.install(f))
+            .map_err(Failure::runtime),
+    }
+}
+
+/// Prints a value as pretty JSON on stdout.
+pub(crate) fn print_json(value: &impl serde::Serialize) -> Result<(), Failure> {
+    let text = serde_json::to_string_pretty(value).map_err(Failure::runtime)?;
+    println!("{text}");
+    Ok(())
+}

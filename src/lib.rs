@@ -1,0 +1,16 @@
+//! Scaffolds for reinforcement learning, from the dissertation *Scaffolding for learning from
+//! reinforcement: Improving interaction learning*.
+//!
+//! This package is the one place that knows every crate of the workspace: it re-exports them
+//! and wires them into pipelines (random rollouts, action-set ranking) used by the
+//! `scaffolding` command-line tool and the Python bindings.
+//!
+//! - [`world2d`]: the mediated-interaction tool-use world.
+//! - [`infotheory`]: K-Means, Voronoi cells, entropies and mutual information.
+#![warn(missing_docs)]
+
+pub use infotheory;
+pub use world2d;
+
+pub mod image;
+pub mod rollout;
