@@ -100,6 +100,83 @@ pub(crate) fn argmin(values: &[f32]) -> (usize, f32) {
     (best, best_value)
 }
 
+/// Width of the tiles of [`nearest_two`].
+const LANES: usize = 8;
+
+/// Like [`transpose`], with the row count padded to a multiple of [`LANES`] by rows at
+/// infinity (which are never nearest).
+pub(crate) fn transpose_padded(values: &[f32], dim: usize) -> Vec<f32> {
+    let rows = values.len() / dim;
+    let padded = rows.div_ceil(LANES) * LANES;
+    let mut out = vec![f32::INFINITY; padded * dim];
+    for (r, row) in values.chunks_exact(dim).enumerate() {
+        for (d, &v) in row.iter().enumerate() {
+            out[d * padded + r] = v;
+        }
+    }
+    out
+}
+
+/// Brute-force nearest row of a [`transpose_padded`] block: `(index, d², second smallest d²)`,
+/// the lowest index winning ties; the squared distances are bitwise those of [`dist2`].
+#[inline]
+pub(crate) fn nearest_two(x: &[f32], padded: &[f32]) -> (usize, f32, f32) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, as checked on the line above.
+            return unsafe { nearest_two_avx2(x, padded) };
+        }
+    }
+    nearest_two_generic(x, padded)
+}
+
+/// [`nearest_two_generic`] compiled with AVX2 enabled (no FMA, so the bits do not change).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn nearest_two_avx2(x: &[f32], padded: &[f32]) -> (usize, f32, f32) {
+    nearest_two_generic(x, padded)
+}
+
+#[inline(always)]
+fn nearest_two_generic(x: &[f32], padded: &[f32]) -> (usize, f32, f32) {
+    let rows = padded.len() / x.len();
+    // Lane l tracks rows l, l + LANES, l + 2·LANES, …: indices increase within a lane, so a
+    // strict comparison keeps the lowest index there.
+    let mut best = [f32::INFINITY; LANES];
+    let mut second = [f32::INFINITY; LANES];
+    let mut index = [0usize; LANES];
+    for tile in 0..rows / LANES {
+        let mut acc = [0.0f32; LANES];
+        for (d, &xd) in x.iter().enumerate() {
+            let c = &padded[d * rows + tile * LANES..][..LANES];
+            for (a, &c) in acc.iter_mut().zip(c) {
+                let t = xd - c;
+                *a += t * t;
+            }
+        }
+        for (l, &v) in acc.iter().enumerate() {
+            let better = v < best[l];
+            second[l] = if better { best[l] } else { second[l].min(v) };
+            index[l] = if better { tile * LANES + l } else { index[l] };
+            best[l] = if better { v } else { best[l] };
+        }
+    }
+    let mut win = 0;
+    for l in 1..LANES {
+        if best[l] < best[win] || (best[l] == best[win] && index[l] < index[win]) {
+            win = l;
+        }
+    }
+    let mut runner_up = second[win];
+    for (l, &b) in best.iter().enumerate() {
+        if l != win {
+            runner_up = runner_up.min(b);
+        }
+    }
+    (index[win], best[win], runner_up)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -113,6 +190,24 @@ mod tests {
         dist2_to_rows(&x, &transpose(&rows, dim), &mut out);
         for (r, row) in rows.chunks_exact(dim).enumerate() {
             assert_eq!(out[r].to_bits(), dist2(&x, row).to_bits());
+        }
+    }
+
+    #[test]
+    fn nearest_two_matches_brute_force_with_ties() {
+        let dim = 3;
+        // 21 rows (not a multiple of the tile width), with exact duplicates of the nearest.
+        let mut rows: Vec<f32> = (0..21 * dim).map(|i| ((i * 37) % 23) as f32).collect();
+        rows.copy_within(5 * dim..6 * dim, 17 * dim);
+        rows.copy_within(5 * dim..6 * dim, 2 * dim);
+        let padded = transpose_padded(&rows, dim);
+        for x in [[3.0f32, 12.0, 0.0], rows[5 * dim..6 * dim].try_into().unwrap(), [40.0, -3.0, 7.5]] {
+            let d2: Vec<f32> = rows.chunks_exact(dim).map(|r| dist2(&x, r)).collect();
+            let (best, best_d2) = argmin(&d2);
+            let mut sorted = d2.clone();
+            sorted.sort_by(f32::total_cmp);
+            let (i, v, second) = nearest_two(&x, &padded);
+            assert_eq!((i, v.to_bits(), second.to_bits()), (best, best_d2.to_bits(), sorted[1].to_bits()));
         }
     }
 

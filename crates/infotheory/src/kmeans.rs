@@ -5,7 +5,9 @@ use rand_pcg::Pcg64Mcg;
 use rayon::prelude::*;
 
 use crate::Error;
-use crate::distance::{argmin, dist2, dist2_f64, dist2_to_rows, margin, transpose};
+use crate::distance::{
+    dist2, dist2_f64, dist2_to_rows, margin, nearest_two, transpose, transpose_padded,
+};
 use crate::error::check_rows;
 use crate::voronoi::Voronoi;
 
@@ -290,8 +292,8 @@ struct Bounds {
 
 /// Centroid-dependent quantities one assignment pass needs.
 struct CentroidGeometry {
-    /// Dimension-major copy of the centroids.
-    transposed: Vec<f32>,
+    /// Dimension-major copy of the centroids, padded for [`nearest_two`].
+    padded: Vec<f32>,
     /// Full `k × k` matrix of centroid–centroid distances.
     between: Vec<f32>,
     /// Half the distance from each centroid to its nearest other centroid, deflated.
@@ -301,15 +303,16 @@ struct CentroidGeometry {
 impl CentroidGeometry {
     fn new(centroids: &[f32], dim: usize) -> Self {
         let k = centroids.len() / dim;
-        let transposed = transpose(centroids, dim);
+        let padded = transpose_padded(centroids, dim);
         let m = margin(dim);
         let mut between = vec![0.0f32; k * k];
         between
             .par_chunks_mut(k)
             .zip(centroids.par_chunks(dim))
             .for_each(|(row, c)| {
-                dist2_to_rows(c, &transposed, row);
-                row.iter_mut().for_each(|v| *v = v.sqrt());
+                let mut d2 = vec![0.0f32; padded.len() / dim];
+                dist2_to_rows(c, &padded, &mut d2);
+                row.iter_mut().zip(d2).for_each(|(v, d2)| *v = d2.sqrt());
             });
         let half_gap = between
             .par_chunks(k)
@@ -324,11 +327,65 @@ impl CentroidGeometry {
             })
             .collect();
         Self {
-            transposed,
+            padded,
             between,
             half_gap,
         }
     }
+
+    /// For each centroid `a`, the other centroids within `reach[a]` sorted by distance
+    /// (the only ones a point of `a` whose distance is at most `reach[a] / 2` can move to).
+    fn candidates(&self, reach: &[f32]) -> Candidates {
+        let k = reach.len();
+        let lists: Vec<(Vec<(f32, u32)>, f32)> = self
+            .between
+            .par_chunks(k)
+            .zip(reach.par_iter())
+            .enumerate()
+            .map(|(a, (row, &r))| {
+                let mut beyond = f32::INFINITY;
+                let mut list = Vec::new();
+                for (j, &d) in row.iter().enumerate() {
+                    if j == a {
+                        continue;
+                    }
+                    if d <= r {
+                        list.push((d, j as u32));
+                    } else {
+                        beyond = beyond.min(d);
+                    }
+                }
+                list.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+                (list, beyond)
+            })
+            .collect();
+        let mut offsets = Vec::with_capacity(k + 1);
+        offsets.push(0);
+        let mut entries = Vec::new();
+        let mut beyond = Vec::with_capacity(k);
+        for (list, b) in lists {
+            entries.extend(list);
+            offsets.push(entries.len());
+            beyond.push(b);
+        }
+        Candidates {
+            reach: reach.to_vec(),
+            offsets,
+            entries,
+            beyond,
+        }
+    }
+}
+
+/// Per-centroid sorted neighbour lists, cut at a radius.
+struct Candidates {
+    /// The radius each list was cut at.
+    reach: Vec<f32>,
+    offsets: Vec<usize>,
+    /// `(distance, centroid)` pairs, per centroid by increasing distance.
+    entries: Vec<(f32, u32)>,
+    /// Smallest distance from each centroid to a centroid not in its list.
+    beyond: Vec<f32>,
 }
 
 /// Lloyd's algorithm from `centroids`; inputs already validated.
@@ -422,7 +479,6 @@ fn assign_all(
     labels: &mut [u32],
     bounds: &mut Bounds,
 ) {
-    let k = geometry.half_gap.len();
     let m = margin(dim);
     points
         .par_chunks(CHUNK * dim)
@@ -430,18 +486,11 @@ fn assign_all(
         .zip(bounds.upper.par_chunks_mut(CHUNK))
         .zip(bounds.lower.par_chunks_mut(CHUNK))
         .for_each(|(((xs, labels), upper), lower)| {
-            let mut d2 = vec![0.0f32; k];
             for (i, x) in xs.chunks_exact(dim).enumerate() {
-                dist2_to_rows(x, &geometry.transposed, &mut d2);
-                let (best, best_d2) = argmin(&d2);
-                let second = d2
-                    .iter()
-                    .enumerate()
-                    .filter(|&(j, _)| j != best)
-                    .fold(f32::INFINITY, |acc, (_, &v)| acc.min(v));
+                let (best, best_d2, second_d2) = nearest_two(x, &geometry.padded);
                 labels[i] = best as u32;
                 upper[i] = best_d2.sqrt() * m;
-                lower[i] = second.sqrt() / m;
+                lower[i] = second_d2.sqrt() / m;
             }
         });
 }
@@ -449,7 +498,8 @@ fn assign_all(
 /// Hamerly's assignment pass after the centroids moved by `drift` (inflated distances).
 /// Returns how many labels changed. The result equals a brute-force nearest-centroid
 /// assignment bit for bit: a point is skipped only when its bounds prove its centroid is the
-/// strict nearest, with the [`margin`] covering rounding.
+/// strict nearest, and a search only leaves out centroids that the triangle inequality proves
+/// farther, with the [`margin`] covering rounding.
 fn assign_bounded(
     points: &[f32],
     dim: usize,
@@ -472,6 +522,30 @@ fn assign_bounded(
         .enumerate()
         .filter(|&(j, _)| j != far)
         .fold(0.0f32, |acc, (_, &v)| acc.max(v));
+    // Move the bounds and find, per cluster, the largest upper bound: a search from centroid a
+    // never needs centroids farther than twice that from c_a.
+    let widest: Vec<Vec<f32>> = labels
+        .par_chunks(CHUNK)
+        .zip(bounds.upper.par_chunks_mut(CHUNK))
+        .zip(bounds.lower.par_chunks_mut(CHUNK))
+        .map(|((labels, upper), lower)| {
+            let mut widest = vec![0.0f32; k];
+            for ((&a, u), l) in labels.iter().zip(upper).zip(lower) {
+                let a = a as usize;
+                let others = if a == far { second_drift } else { far_drift };
+                *u = (*u + drift[a]) * m;
+                *l = ((*l - others) / m).max(0.0);
+                if *u >= l.max(geometry.half_gap[a]) {
+                    widest[a] = widest[a].max(*u);
+                }
+            }
+            widest
+        })
+        .collect();
+    let reach: Vec<f32> = (0..k)
+        .map(|a| 2.0 * m * widest.iter().fold(0.0f32, |acc, w| acc.max(w[a])))
+        .collect();
+    let candidates = geometry.candidates(&reach);
     let row = |j: usize| &centroids[j * dim..(j + 1) * dim];
     points
         .par_chunks(CHUNK * dim)
@@ -482,9 +556,6 @@ fn assign_bounded(
             let mut changed = 0;
             for (i, x) in xs.chunks_exact(dim).enumerate() {
                 let a = labels[i] as usize;
-                let others = if a == far { second_drift } else { far_drift };
-                upper[i] = (upper[i] + drift[a]) * m;
-                lower[i] = ((lower[i] - others) / m).max(0.0);
                 let z = lower[i].max(geometry.half_gap[a]);
                 if upper[i] < z {
                     continue;
@@ -500,15 +571,7 @@ fn assign_bounded(
                 let reach = 2.0 * d_a * m;
                 let (mut best, mut best_d2) = (a, d_a2);
                 let mut second_d2 = f32::INFINITY;
-                let mut skipped = f32::INFINITY;
-                for (j, &between) in geometry.between[a * k..(a + 1) * k].iter().enumerate() {
-                    if j == a {
-                        continue;
-                    }
-                    if between > reach {
-                        skipped = skipped.min(between);
-                        continue;
-                    }
+                let mut consider = |j: usize| {
                     let d2 = dist2(x, row(j));
                     if d2 < best_d2 || (d2 == best_d2 && j < best) {
                         second_d2 = best_d2;
@@ -516,6 +579,30 @@ fn assign_bounded(
                         best_d2 = d2;
                     } else if d2 < second_d2 {
                         second_d2 = d2;
+                    }
+                };
+                let mut skipped = f32::INFINITY;
+                if reach <= candidates.reach[a] {
+                    skipped = candidates.beyond[a];
+                    let list = &candidates.entries[candidates.offsets[a]..candidates.offsets[a + 1]];
+                    for &(between, j) in list {
+                        if between > reach {
+                            skipped = between;
+                            break;
+                        }
+                        consider(j as usize);
+                    }
+                } else {
+                    // Rounding made this point's reach exceed its cluster's list: scan the row.
+                    for (j, &between) in geometry.between[a * k..(a + 1) * k].iter().enumerate() {
+                        if j == a {
+                            continue;
+                        }
+                        if between > reach {
+                            skipped = skipped.min(between);
+                        } else {
+                            consider(j);
+                        }
                     }
                 }
                 upper[i] = best_d2.sqrt() * m;

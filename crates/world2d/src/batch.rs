@@ -20,6 +20,8 @@ pub struct BatchBuffers<'a> {
     pub truncated: &'a mut [bool],
     /// `n` executed actions (after action noise).
     pub executed: &'a mut [u32],
+    /// `n` flags: tool and target touched for the first time in the episode during this step.
+    pub first_contact: &'a mut [bool],
 }
 
 /// A vector of independent worlds with next-step autoreset: the step after an episode ended
@@ -74,18 +76,22 @@ impl Batch {
         &self.worlds
     }
 
-    /// Re-seeds every world from `seed` and starts new episodes.
-    pub fn reset(&mut self, seed: Option<u64>) {
-        let pending = &mut self.pending_reset;
-        self.worlds.par_iter_mut().zip(pending.par_iter_mut()).enumerate().for_each(
-            |(i, (world, pending))| {
-                if let Some(seed) = seed {
-                    world.reseed(derive_seed(seed, i as u64));
+    /// Starts new episodes in every world; world `i` is first re-seeded with `seeds[i]` when
+    /// that is given, and otherwise continues its random stream.
+    pub fn reset(&mut self, seeds: &[Option<u64>]) -> Result<(), Error> {
+        check("seeds", seeds.len(), self.len())?;
+        self.worlds
+            .par_iter_mut()
+            .zip(self.pending_reset.par_iter_mut())
+            .zip(seeds.par_iter())
+            .for_each(|((world, pending), seed)| {
+                if let Some(seed) = *seed {
+                    world.reseed(seed);
                 }
                 world.reset();
                 *pending = false;
-            },
-        );
+            });
+        Ok(())
     }
 
     /// Writes every world's current observation into the buffers' observation fields.
@@ -115,6 +121,7 @@ impl Batch {
         check("terminated", out.terminated.len(), n)?;
         check("truncated", out.truncated.len(), n)?;
         check("executed", out.executed.len(), n)?;
+        check("first_contact", out.first_contact.len(), n)?;
         let n_actions = self.worlds[0].config().n_actions();
         if let Some(&bad) = actions.iter().find(|&&a| a as usize >= n_actions) {
             return Err(Error::InvalidAction { action: i64::from(bad), n_actions });
@@ -127,42 +134,42 @@ impl Batch {
             }
             None => (0..n).map(|_| None).collect(),
         };
-        self.worlds
+        let steps = self
+            .worlds
             .par_iter_mut()
             .zip(self.pending_reset.par_iter_mut())
             .zip(actions.par_iter())
             .zip(out.distances.par_chunks_mut(DISTANCE_DIM))
             .zip(images.par_iter_mut())
-            .zip(out.rewards.par_iter_mut())
-            .zip(out.terminated.par_iter_mut())
-            .zip(out.truncated.par_iter_mut())
-            .zip(out.executed.par_iter_mut())
-            .try_for_each(
-                |((((((((world, pending), &action), dist), image), reward), term), trunc), exec)| {
-                    let step = if *pending {
-                        world.reset();
-                        Step {
-                            reward: 0.0,
-                            terminated: false,
-                            truncated: false,
-                            executed_action: action as usize,
-                            first_contact: false,
-                        }
-                    } else {
-                        world.step(action as usize)?
-                    };
-                    *pending = step.terminated || step.truncated;
-                    *reward = step.reward;
-                    *term = step.terminated;
-                    *trunc = step.truncated;
-                    *exec = step.executed_action as u32;
-                    dist.copy_from_slice(&world.distances());
-                    if let Some(image) = image {
-                        world.render_agent(image)?;
+            .map(|((((world, pending), &action), distances), image)| {
+                let step = if *pending {
+                    world.reset();
+                    Step {
+                        reward: 0.0,
+                        terminated: false,
+                        truncated: false,
+                        executed_action: action as usize,
+                        first_contact: false,
                     }
-                    Ok(())
-                },
-            )
+                } else {
+                    world.step(action as usize)?
+                };
+                *pending = step.terminated || step.truncated;
+                distances.copy_from_slice(&world.distances());
+                if let Some(image) = image {
+                    world.render_agent(image)?;
+                }
+                Ok(step)
+            })
+            .collect::<Result<Vec<Step>, Error>>()?;
+        for (i, step) in steps.iter().enumerate() {
+            out.rewards[i] = step.reward;
+            out.terminated[i] = step.terminated;
+            out.truncated[i] = step.truncated;
+            out.executed[i] = step.executed_action as u32;
+            out.first_contact[i] = step.first_contact;
+        }
+        Ok(())
     }
 }
 

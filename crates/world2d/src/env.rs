@@ -8,7 +8,7 @@ use crate::error::Error;
 use crate::frame::Frame;
 use crate::geometry::{GOAL_RADIUS, Pose, RANGE_RADIUS, tool_points};
 use crate::math::Vec2;
-use crate::physics::{Body, Motion, Physics};
+use crate::physics::{Body, Motion, execute};
 use crate::render;
 use crate::task::{Scenario, Task};
 
@@ -97,14 +97,22 @@ pub struct Step {
 }
 
 /// One tool-use world: an episode at a time.
+///
+/// A world is a plain value (the physics runs in a fresh engine per motion, see the physics
+/// module), so cloning it — or serialising it with the `serde` feature — gives a copy with
+/// exactly the same future.
+#[derive(Clone)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct World {
     config: WorldConfig,
     rng: Pcg64Mcg,
-    physics: Physics,
     task: Task,
+    target: Pose,
+    tool: Pose,
     selected: Location,
     steps: u32,
     contacted: bool,
+    #[cfg_attr(feature = "serde", serde(skip))]
     canvas: Vec<u8>,
 }
 
@@ -117,8 +125,9 @@ impl World {
         Ok(Self {
             config,
             rng,
-            physics: Physics::new(task.target, task.tool),
             task,
+            target: task.target,
+            tool: task.tool,
             selected: Location::Home,
             steps: 0,
             contacted: false,
@@ -151,8 +160,9 @@ impl World {
     }
 
     fn start(&mut self, task: Task) {
-        self.physics = Physics::new(task.target, task.tool);
         self.task = task;
+        self.target = task.target;
+        self.tool = task.tool;
         self.selected = Location::Home;
         self.steps = 0;
         self.contacted = false;
@@ -168,8 +178,8 @@ impl World {
     #[must_use]
     pub fn current_task(&self) -> Task {
         Task {
-            target: self.physics.pose(Body::Target),
-            tool: self.physics.pose(Body::Tool),
+            target: self.target,
+            tool: self.tool,
         }
     }
 
@@ -196,8 +206,8 @@ impl World {
     pub fn location(&self, location: Location) -> Vec2 {
         match location {
             Location::Home => Vec2::ZERO,
-            Location::Target => self.physics.pose(Body::Target).position,
-            Location::Tool(i) => tool_points(&self.physics.pose(Body::Tool))[usize::from(i)],
+            Location::Target => self.target.position,
+            Location::Tool(i) => tool_points(&self.tool)[usize::from(i)],
         }
     }
 
@@ -239,7 +249,7 @@ impl World {
         self.steps += 1;
         let first_contact = touched && !self.contacted;
         self.contacted |= touched;
-        let terminated = self.physics.pose(Body::Target).position.length() <= GOAL_RADIUS;
+        let terminated = self.target.position.length() <= GOAL_RADIUS;
         let mut reward = if terminated { self.config.goal_reward } else { 0.0 };
         if first_contact && self.config.contact_reward {
             reward += 0.1 * self.config.goal_reward;
@@ -267,10 +277,7 @@ impl World {
                 angle: if positive { 1.0 } else { -1.0 } * std::f32::consts::FRAC_PI_4,
             },
             Action::Move { axis, positive } => {
-                let axes = self.config.frame.axes(
-                    self.physics.pose(Body::Target).position,
-                    &self.physics.pose(Body::Tool),
-                );
+                let axes = self.config.frame.axes(self.target.position, &self.tool);
                 let step = axes[usize::from(axis)] * if positive { 1.0 } else { -1.0 };
                 // The rope to O: the selected location never leaves the interaction range.
                 let end = (pivot + step).clamp_length_max(RANGE_RADIUS);
@@ -278,15 +285,15 @@ impl World {
             }
             Action::Select(_) => unreachable!("selections are handled by the caller"),
         };
-        self.physics.execute(body, motion)
+        execute(&mut self.target, &mut self.tool, body, motion)
     }
 
     /// The distance sensor s_dist = (|M1T|, |M2T|, |M3T|, |M1O|, |M2O|, |M3O|, L) (eq. 8.1),
     /// L one-hot over (home, target, M1, M2, M3).
     #[must_use]
     pub fn distances(&self) -> [f32; DISTANCE_DIM] {
-        let target = self.physics.pose(Body::Target).position;
-        let points = tool_points(&self.physics.pose(Body::Tool));
+        let target = self.target.position;
+        let points = tool_points(&self.tool);
         let mut s = [0.0; DISTANCE_DIM];
         for (i, p) in points.iter().enumerate() {
             s[i] = (*p - target).length();
@@ -309,8 +316,8 @@ impl World {
 
     fn scene(&self) -> render::Scene {
         render::Scene {
-            target: self.physics.pose(Body::Target),
-            tool: self.physics.pose(Body::Tool),
+            target: self.target,
+            tool: self.tool,
             selected: self.location(self.selected),
         }
     }
@@ -318,12 +325,12 @@ impl World {
     /// The tool pose.
     #[must_use]
     pub fn tool(&self) -> Pose {
-        self.physics.pose(Body::Tool)
+        self.tool
     }
 
     /// The target pose.
     #[must_use]
     pub fn target(&self) -> Pose {
-        self.physics.pose(Body::Target)
+        self.target
     }
 }

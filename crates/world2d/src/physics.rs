@@ -9,6 +9,11 @@
 //! settles: the driven body is held still and the passive one slides to rest under floor
 //! friction (modelled as strong linear and angular damping); any residual velocity is then
 //! cleared so every observation shows a world at rest.
+//!
+//! Because the world is at rest between actions, its whole state is the two poses: each
+//! motion runs in a fresh rapier world built from them. Nothing hidden (contact caches,
+//! warm starts) carries over, so a world is a plain value that can be cloned, serialised and
+//! restored with an identical future.
 
 use rapier2d::prelude::{
     ColliderBuilder, ColliderHandle, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle,
@@ -68,8 +73,23 @@ impl Motion {
     }
 }
 
+/// Executes `motion` of the `driven` body starting from the given poses, lets the world
+/// settle, and writes the resting poses back. Returns whether tool and target touched.
+pub(crate) fn execute(
+    target: &mut Pose,
+    tool: &mut Pose,
+    driven: Body,
+    motion: Motion,
+) -> Result<bool, Error> {
+    let mut physics = Physics::new(*target, *tool);
+    let touched = physics.run(driven, motion)?;
+    *target = physics.pose(Body::Target);
+    *tool = physics.pose(Body::Tool);
+    Ok(touched)
+}
+
 /// The two bodies in a rapier world with walls.
-pub(crate) struct Physics {
+struct Physics {
     world: PhysicsWorld,
     target: RigidBodyHandle,
     tool: RigidBodyHandle,
@@ -79,7 +99,7 @@ pub(crate) struct Physics {
 
 impl Physics {
     /// A world at rest with the objects at the given poses.
-    pub(crate) fn new(target: Pose, tool: Pose) -> Self {
+    fn new(target: Pose, tool: Pose) -> Self {
         let mut world = PhysicsWorld::default();
         world.gravity = Vec2::ZERO;
         world.integration_parameters.dt = DT;
@@ -145,7 +165,7 @@ impl Physics {
     }
 
     /// The current pose of a body.
-    pub(crate) fn pose(&self, body: Body) -> Pose {
+    fn pose(&self, body: Body) -> Pose {
         let rb = &self.world.bodies[self.handle(body)];
         Pose {
             position: rb.translation(),
@@ -155,7 +175,7 @@ impl Physics {
 
     /// Executes a motion of `driven` and lets the world settle. Returns whether tool and
     /// target touched at any substep.
-    pub(crate) fn execute(&mut self, driven: Body, motion: Motion) -> Result<bool, Error> {
+    fn run(&mut self, driven: Body, motion: Motion) -> Result<bool, Error> {
         let start = self.pose(driven);
         let substeps = self.substeps(driven, start, motion);
         let driven_handle = self.handle(driven);
