@@ -36,9 +36,18 @@ pub enum Pixels {
 
 /// Writes `data` (row-major, `width × height` pixels) as a PNG at `path`. The image goes to a
 /// temporary file first and is renamed into place, so `path` is either absent or complete.
-pub fn write_png(path: &Path, data: &[u8], width: u32, height: u32, pixels: Pixels) -> Result<(), ImageError> {
+pub fn write_png(
+    path: &Path,
+    data: &[u8],
+    width: u32,
+    height: u32,
+    pixels: Pixels,
+) -> Result<(), ImageError> {
     let shown = path.display().to_string();
-    let io = |source| ImageError::Io { path: shown.clone(), source };
+    let io = |source| ImageError::Io {
+        path: shown.clone(),
+        source,
+    };
     let tmp = path.with_extension("png.partial");
     let file = fs::File::create(&tmp).map_err(io)?;
     let mut encoder = png::Encoder::new(BufWriter::new(file), width, height);
@@ -47,7 +56,10 @@ pub fn write_png(path: &Path, data: &[u8], width: u32, height: u32, pixels: Pixe
         Pixels::Rgb => png::ColorType::Rgb,
     });
     encoder.set_depth(png::BitDepth::Eight);
-    let encode = |source| ImageError::Encode { path: shown.clone(), source };
+    let encode = |source| ImageError::Encode {
+        path: shown.clone(),
+        source,
+    };
     let mut writer = encoder.write_header().map_err(encode)?;
     writer.write_image_data(data).map_err(encode)?;
     writer.finish().map_err(encode)?;

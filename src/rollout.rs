@@ -43,12 +43,22 @@ struct Episode {
 
 /// Runs `episodes` episodes of the uniform random policy. Episode `e` uses a world and a
 /// policy seeded from `(seed, e)`, so the result is the same on any number of threads.
-pub fn random_rollout(config: WorldConfig, episodes: usize, seed: u64) -> Result<RolloutSummary, Error> {
+pub fn random_rollout(
+    config: WorldConfig,
+    episodes: usize,
+    seed: u64,
+) -> Result<RolloutSummary, Error> {
     config.validate()?;
     let start = Instant::now();
     let runs = (0..episodes as u64)
         .into_par_iter()
-        .map(|e| run_episode(config, derive_seed(seed, 2 * e), derive_seed(seed, 2 * e + 1)))
+        .map(|e| {
+            run_episode(
+                config,
+                derive_seed(seed, 2 * e),
+                derive_seed(seed, 2 * e + 1),
+            )
+        })
         .collect::<Result<Vec<_>, _>>()?;
     let wall = start.elapsed().as_secs_f64();
     let steps: u64 = runs.iter().map(|r| r.steps).sum();
@@ -85,7 +95,11 @@ fn run_episode(config: WorldConfig, world_seed: u64, policy_seed: u64) -> Result
         let step = world.step(policy.random_range(0..config.n_actions()))?;
         hash_obs(&mut hash, &world);
         hash.update(&step.reward.to_bits().to_le_bytes());
-        hash.update(&[u8::from(step.terminated), u8::from(step.truncated), step.executed_action as u8]);
+        hash.update(&[
+            u8::from(step.terminated),
+            u8::from(step.truncated),
+            step.executed_action as u8,
+        ]);
         ret += f64::from(step.reward);
         if step.terminated || step.truncated {
             return Ok(Episode {

@@ -54,7 +54,10 @@ pub(crate) fn run() -> ExitCode {
 }
 
 /// Runs `f` on a rayon pool of `threads` threads (all cores when `None`).
-pub(crate) fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> Result<T, Failure> {
+pub(crate) fn with_threads<T: Send>(
+    threads: Option<usize>,
+    f: impl FnOnce() -> T + Send,
+) -> Result<T, Failure> {
     match threads {
         None => Ok(f()),
         Some(0) => Err(Failure::Usage("--threads must be at least 1".into())),

@@ -126,7 +126,10 @@ fn sample(args: SampleArgs) -> Result<(), Failure> {
     if args.json {
         return print_json(&tasks);
     }
-    println!("{:>8} {:>8} {:>8} {:>8} {:>8} {:>8}", "x_t", "y_t", "phi_t", "x_tool", "y_tool", "phi_tool");
+    println!(
+        "{:>8} {:>8} {:>8} {:>8} {:>8} {:>8}",
+        "x_t", "y_t", "phi_t", "x_tool", "y_tool", "phi_tool"
+    );
     for t in &tasks {
         println!(
             "{:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>8.3}",
@@ -137,16 +140,32 @@ fn sample(args: SampleArgs) -> Result<(), Failure> {
 }
 
 fn render(args: RenderArgs) -> Result<(), Failure> {
-    let config = WorldConfig { scenario: args.scenario, frame: args.frame, ..Default::default() };
+    let config = WorldConfig {
+        scenario: args.scenario,
+        frame: args.frame,
+        ..Default::default()
+    };
     let mut world = World::new(config, args.seed).map_err(Failure::runtime)?;
     if args.agent_view {
         let mut img = vec![0u8; AGENT_SIZE * AGENT_SIZE];
         world.render_agent(&mut img).map_err(Failure::runtime)?;
-        write_png(&args.out, &img, AGENT_SIZE as u32, AGENT_SIZE as u32, Pixels::Gray)
+        write_png(
+            &args.out,
+            &img,
+            AGENT_SIZE as u32,
+            AGENT_SIZE as u32,
+            Pixels::Gray,
+        )
     } else {
         let mut img = vec![0u8; RENDER_SIZE * RENDER_SIZE * 3];
         world.render_rgb(&mut img).map_err(Failure::runtime)?;
-        write_png(&args.out, &img, RENDER_SIZE as u32, RENDER_SIZE as u32, Pixels::Rgb)
+        write_png(
+            &args.out,
+            &img,
+            RENDER_SIZE as u32,
+            RENDER_SIZE as u32,
+            Pixels::Rgb,
+        )
     }
     .map_err(Failure::runtime)
 }
@@ -159,10 +178,14 @@ fn rollout(args: RolloutArgs) -> Result<(), Failure> {
         max_steps: args.max_steps,
         ..Default::default()
     };
-    config.validate().map_err(|e| Failure::Usage(e.to_string()))?;
+    config
+        .validate()
+        .map_err(|e| Failure::Usage(e.to_string()))?;
     let Policy::Random = args.policy;
-    let summary = with_threads(args.threads, || random_rollout(config, args.episodes, args.seed))?
-        .map_err(Failure::runtime)?;
+    let summary = with_threads(args.threads, || {
+        random_rollout(config, args.episodes, args.seed)
+    })?
+    .map_err(Failure::runtime)?;
     if args.json {
         return print_json(&summary);
     }

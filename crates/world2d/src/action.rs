@@ -47,10 +47,22 @@ pub enum Action {
 const MANIPULATIONS: [Action; 6] = [
     Action::Rotate { positive: false },
     Action::Rotate { positive: true },
-    Action::Move { axis: 0, positive: true },
-    Action::Move { axis: 0, positive: false },
-    Action::Move { axis: 1, positive: true },
-    Action::Move { axis: 1, positive: false },
+    Action::Move {
+        axis: 0,
+        positive: true,
+    },
+    Action::Move {
+        axis: 0,
+        positive: false,
+    },
+    Action::Move {
+        axis: 1,
+        positive: true,
+    },
+    Action::Move {
+        axis: 1,
+        positive: false,
+    },
 ];
 
 /// Decodes an action index: selections first (home, [target,] M1, M2, M3), then
@@ -66,7 +78,12 @@ pub fn decode(index: usize, target_pickable: bool) -> Option<Action> {
             Location::Tool(2),
         ]
     } else {
-        &[Location::Home, Location::Tool(0), Location::Tool(1), Location::Tool(2)]
+        &[
+            Location::Home,
+            Location::Tool(0),
+            Location::Tool(1),
+            Location::Tool(2),
+        ]
     };
     match index.checked_sub(selections.len()) {
         None => Some(Action::Select(selections[index])),
@@ -93,6 +110,12 @@ mod tests {
         }
         assert_eq!(decode(1, true), Some(Action::Select(Location::Target)));
         assert_eq!(decode(1, false), Some(Action::Select(Location::Tool(0))));
-        assert_eq!(decode(10, true), Some(Action::Move { axis: 1, positive: false }));
+        assert_eq!(
+            decode(10, true),
+            Some(Action::Move {
+                axis: 1,
+                positive: false
+            })
+        );
     }
 }

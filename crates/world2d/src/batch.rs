@@ -47,7 +47,9 @@ impl Batch {
     /// `n` worlds with the same configuration.
     pub fn new(config: WorldConfig, n: usize, seed: u64) -> Result<Self, Error> {
         if n == 0 {
-            return Err(Error::InvalidConfig("a batch needs at least one world".into()));
+            return Err(Error::InvalidConfig(
+                "a batch needs at least one world".into(),
+            ));
         }
         let worlds = (0..n as u64)
             .map(|i| World::new(config, derive_seed(seed, i)))
@@ -95,7 +97,11 @@ impl Batch {
     }
 
     /// Writes every world's current observation into the buffers' observation fields.
-    pub fn observe(&mut self, distances: &mut [f32], images: Option<&mut [u8]>) -> Result<(), Error> {
+    pub fn observe(
+        &mut self,
+        distances: &mut [f32],
+        images: Option<&mut [u8]>,
+    ) -> Result<(), Error> {
         let n = self.len();
         check("distances", distances.len(), n * DISTANCE_DIM)?;
         if let Some(images) = images {
@@ -124,7 +130,10 @@ impl Batch {
         check("first_contact", out.first_contact.len(), n)?;
         let n_actions = self.worlds[0].config().n_actions();
         if let Some(&bad) = actions.iter().find(|&&a| a as usize >= n_actions) {
-            return Err(Error::InvalidAction { action: i64::from(bad), n_actions });
+            return Err(Error::InvalidAction {
+                action: i64::from(bad),
+                n_actions,
+            });
         }
         let image_len = AGENT_SIZE * AGENT_SIZE;
         let mut images: Vec<Option<&mut [u8]>> = match out.images {
@@ -177,6 +186,10 @@ fn check(name: &'static str, got: usize, expected: usize) -> Result<(), Error> {
     if got == expected {
         Ok(())
     } else {
-        Err(Error::BufferLength { name, got, expected })
+        Err(Error::BufferLength {
+            name,
+            got,
+            expected,
+        })
     }
 }

@@ -250,7 +250,11 @@ impl World {
         let first_contact = touched && !self.contacted;
         self.contacted |= touched;
         let terminated = self.target.position.length() <= GOAL_RADIUS;
-        let mut reward = if terminated { self.config.goal_reward } else { 0.0 };
+        let mut reward = if terminated {
+            self.config.goal_reward
+        } else {
+            0.0
+        };
         if first_contact && self.config.contact_reward {
             reward += 0.1 * self.config.goal_reward;
         }

@@ -114,7 +114,10 @@ mod tests {
     #[test]
     fn world_frame_is_fixed() {
         let tool = Pose::new(3.0, 4.0, 1.0);
-        assert_eq!(Frame::World.axes(Vec2::new(8.0, 0.0), &tool), [Vec2::X, Vec2::Y]);
+        assert_eq!(
+            Frame::World.axes(Vec2::new(8.0, 0.0), &tool),
+            [Vec2::X, Vec2::Y]
+        );
     }
 
     #[test]
@@ -160,7 +163,10 @@ mod tests {
         let tool_x = rotate(Vec2::X, 0.5);
         for frame in Frame::ALL {
             let axes = frame.axes(Vec2::ZERO, &tool);
-            assert!(axes.iter().all(|a| a.is_finite() && (a.length() - 1.0).abs() < 1e-5));
+            assert!(
+                axes.iter()
+                    .all(|a| a.is_finite() && (a.length() - 1.0).abs() < 1e-5)
+            );
         }
         let [a, b] = Frame::TargetToolGoal.axes(Vec2::ZERO, &tool);
         assert!(close(a, tool_x) && close(b, perp(tool_x)));

@@ -115,7 +115,10 @@ impl Pose {
     /// A pose from `x`, `y` and `angle`.
     #[must_use]
     pub const fn new(x: f32, y: f32, angle: f32) -> Self {
-        Self { position: Vec2::new(x, y), angle }
+        Self {
+            position: Vec2::new(x, y),
+            angle,
+        }
     }
 
     /// Maps a point of the body frame into the world.

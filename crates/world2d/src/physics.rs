@@ -109,14 +109,22 @@ impl Physics {
         let span = DOMAIN_HALF + WALL_THICKNESS;
         for (center, half) in [
             (Vec2::new(reach, 0.0), Vec2::new(WALL_THICKNESS / 2.0, span)),
-            (Vec2::new(-reach, 0.0), Vec2::new(WALL_THICKNESS / 2.0, span)),
+            (
+                Vec2::new(-reach, 0.0),
+                Vec2::new(WALL_THICKNESS / 2.0, span),
+            ),
             (Vec2::new(0.0, reach), Vec2::new(span, WALL_THICKNESS / 2.0)),
-            (Vec2::new(0.0, -reach), Vec2::new(span, WALL_THICKNESS / 2.0)),
+            (
+                Vec2::new(0.0, -reach),
+                Vec2::new(span, WALL_THICKNESS / 2.0),
+            ),
         ] {
             let wall = ColliderBuilder::cuboid(half.x, half.y)
                 .translation(center)
                 .friction(CONTACT_FRICTION);
-            world.colliders.insert_with_parent(wall, walls, &mut world.bodies);
+            world
+                .colliders
+                .insert_with_parent(wall, walls, &mut world.bodies);
         }
 
         let body = |pose: Pose| {

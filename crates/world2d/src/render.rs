@@ -48,8 +48,15 @@ pub(crate) struct Scene {
 
 /// A shape in world coordinates with its bounding box.
 enum Shape {
-    Disc { center: Vec2, radius: f32 },
-    Ring { center: Vec2, inner: f32, outer: f32 },
+    Disc {
+        center: Vec2,
+        radius: f32,
+    },
+    Ring {
+        center: Vec2,
+        inner: f32,
+        outer: f32,
+    },
     Tool(Pose),
 }
 
@@ -57,7 +64,11 @@ impl Shape {
     fn contains(&self, p: Vec2) -> bool {
         match self {
             Shape::Disc { center, radius } => (p - *center).length_squared() <= radius * radius,
-            Shape::Ring { center, inner, outer } => {
+            Shape::Ring {
+                center,
+                inner,
+                outer,
+            } => {
                 let d2 = (p - *center).length_squared();
                 d2 >= inner * inner && d2 <= outer * outer
             }
@@ -67,14 +78,14 @@ impl Shape {
 
     fn bounds(&self) -> (Vec2, Vec2) {
         match self {
-            Shape::Disc { center, radius: r } | Shape::Ring { center, outer: r, .. } => {
-                (*center - Vec2::splat(*r), *center + Vec2::splat(*r))
-            }
-            Shape::Tool(pose) => tool_corners(pose)
-                .iter()
-                .fold((Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY)), |(lo, hi), c| {
-                    (lo.min(*c), hi.max(*c))
-                }),
+            Shape::Disc { center, radius: r }
+            | Shape::Ring {
+                center, outer: r, ..
+            } => (*center - Vec2::splat(*r), *center + Vec2::splat(*r)),
+            Shape::Tool(pose) => tool_corners(pose).iter().fold(
+                (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY)),
+                |(lo, hi), c| (lo.min(*c), hi.max(*c)),
+            ),
         }
     }
 
@@ -106,14 +117,35 @@ fn ring(center: Vec2, radius: f32) -> Shape {
 
 /// The scene's shapes in painting order, each with its agent-image ink and RGB colour.
 fn layers(scene: &Scene) -> Vec<(Shape, u8, [u8; 3])> {
-    let dot = |center| Shape::Disc { center, radius: DOT_RADIUS };
+    let dot = |center| Shape::Disc {
+        center,
+        radius: DOT_RADIUS,
+    };
     let mut layers = vec![
-        (ring(Vec2::ZERO, RANGE_RADIUS), ink::RANGE_BORDER, [150, 150, 150]),
-        (Shape::Disc { center: Vec2::ZERO, radius: GOAL_RADIUS }, 0, [225, 225, 225]),
-        (ring(Vec2::ZERO, GOAL_RADIUS), ink::GOAL_BORDER, [120, 120, 120]),
+        (
+            ring(Vec2::ZERO, RANGE_RADIUS),
+            ink::RANGE_BORDER,
+            [150, 150, 150],
+        ),
+        (
+            Shape::Disc {
+                center: Vec2::ZERO,
+                radius: GOAL_RADIUS,
+            },
+            0,
+            [225, 225, 225],
+        ),
+        (
+            ring(Vec2::ZERO, GOAL_RADIUS),
+            ink::GOAL_BORDER,
+            [120, 120, 120],
+        ),
         (Shape::Tool(scene.tool), ink::TOOL, [240, 140, 20]),
         (
-            Shape::Disc { center: scene.target.position, radius: TARGET_RADIUS },
+            Shape::Disc {
+                center: scene.target.position,
+                radius: TARGET_RADIUS,
+            },
             ink::TARGET,
             [40, 170, 60],
         ),
@@ -124,7 +156,11 @@ fn layers(scene: &Scene) -> Vec<(Shape, u8, [u8; 3])> {
     }
     layers.push((dot(Vec2::ZERO), ink::PICKING, [0, 0, 0]));
     layers.push((
-        Shape::Ring { center: scene.selected, inner: RING.0, outer: RING.1 },
+        Shape::Ring {
+            center: scene.selected,
+            inner: RING.0,
+            outer: RING.1,
+        },
         ink::SELECTED,
         [220, 20, 20],
     ));
@@ -154,12 +190,20 @@ fn check_len(name: &'static str, buf: &[u8], expected: usize) -> Result<(), Erro
     if buf.len() == expected {
         Ok(())
     } else {
-        Err(Error::BufferLength { name, got: buf.len(), expected })
+        Err(Error::BufferLength {
+            name,
+            got: buf.len(),
+            expected,
+        })
     }
 }
 
 /// Draws the agent image into `out` (84 × 84 bytes), using `canvas` as scratch space.
-pub(crate) fn agent_image(scene: &Scene, canvas: &mut Vec<u8>, out: &mut [u8]) -> Result<(), Error> {
+pub(crate) fn agent_image(
+    scene: &Scene,
+    canvas: &mut Vec<u8>,
+    out: &mut [u8],
+) -> Result<(), Error> {
     check_len("agent image", out, AGENT_SIZE * AGENT_SIZE)?;
     canvas.clear();
     canvas.resize(RENDER_SIZE * RENDER_SIZE, 0);
@@ -227,8 +271,14 @@ mod tests {
         agent_image(&scene(), &mut canvas, &mut img).unwrap();
         assert_eq!(img[pixel(Vec2::new(13.0, -13.0))], 0);
         assert!(img[pixel(Vec2::new(6.0, 0.25))] > 100, "target visible");
-        assert!(img[pixel(Vec2::new(0.0, RANGE_RADIUS))] > 0, "range border visible");
-        assert!(img[pixel(Vec2::new(GOAL_RADIUS, 0.0))] > 0, "goal border visible");
+        assert!(
+            img[pixel(Vec2::new(0.0, RANGE_RADIUS))] > 0,
+            "range border visible"
+        );
+        assert!(
+            img[pixel(Vec2::new(GOAL_RADIUS, 0.0))] > 0,
+            "goal border visible"
+        );
     }
 
     #[test]

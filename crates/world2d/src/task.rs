@@ -185,7 +185,10 @@ pub fn sample_placement<R: Rng + ?Sized>(rng: &mut R) -> Task {
     loop {
         let task = Task {
             target: Pose {
-                position: Vec2::new(rng.random_range(-inner..inner), rng.random_range(-inner..inner)),
+                position: Vec2::new(
+                    rng.random_range(-inner..inner),
+                    rng.random_range(-inner..inner),
+                ),
                 angle: uniform_angle(rng),
             },
             tool: sample_tool(rng),
