@@ -10,6 +10,12 @@
 //! friction (modelled as strong linear and angular damping); any residual velocity is then
 //! cleared so every observation shows a world at rest.
 //!
+//! Most motions happen in free space. When no substep pose of the driven body comes near the
+//! other body or a wall — closer than one substep's travel plus a margin, so no contact can
+//! begin between two checked poses — the motion's outcome is known without the engine: the
+//! driven body ends exactly at the end of its path and the passive one stays at rest. Only
+//! motions that may touch something are simulated.
+//!
 //! Because the world is at rest between actions, its whole state is the two poses: each
 //! motion runs in a fresh rapier world built from them. Nothing hidden (contact caches,
 //! warm starts) carries over, so a world is a plain value that can be cloned, serialised and
@@ -20,7 +26,9 @@ use rapier2d::prelude::{
 };
 
 use crate::error::Error;
-use crate::geometry::{DOMAIN_HALF, Pose, TARGET_RADIUS, TOOL_RECTS, tool_corners};
+use crate::geometry::{
+    DOMAIN_HALF, Pose, TARGET_RADIUS, TOOL_RECTS, distance_to_tool, tool_corners,
+};
 use crate::math::{Vec2, rotate, wrap_angle};
 
 /// Longest distance any point of the driven body may travel in one substep.
@@ -38,6 +46,8 @@ const MAX_SETTLE_SUBSTEPS: usize = 8;
 /// The tool is much heavier than the target, so it pushes the target along its path.
 const TOOL_DENSITY: f32 = 10.0;
 const TARGET_DENSITY: f32 = 1.0;
+/// Extra clearance, beyond one substep's travel, for a motion to count as contact-free.
+const CLEAR_MARGIN: f32 = 0.05;
 /// Thickness of the walls outside the domain.
 const WALL_THICKNESS: f32 = 1.0;
 
@@ -81,8 +91,25 @@ pub(crate) fn execute(
     driven: Body,
     motion: Motion,
 ) -> Result<bool, Error> {
+    let start = match driven {
+        Body::Target => *target,
+        Body::Tool => *tool,
+    };
+    let substeps = substeps(driven, start, motion);
+    if path_is_clear(*target, *tool, driven, motion, substeps) {
+        let end = motion.pose_at(start, 1.0);
+        let end = Pose {
+            angle: wrap_angle(end.angle),
+            ..end
+        };
+        match driven {
+            Body::Target => *target = end,
+            Body::Tool => *tool = end,
+        }
+        return Ok(false);
+    }
     let mut physics = Physics::new(*target, *tool);
-    let touched = physics.run(driven, motion)?;
+    let touched = physics.run(driven, motion, substeps)?;
     *target = physics.pose(Body::Target);
     *tool = physics.pose(Body::Tool);
     Ok(touched)
@@ -183,9 +210,8 @@ impl Physics {
 
     /// Executes a motion of `driven` and lets the world settle. Returns whether tool and
     /// target touched at any substep.
-    fn run(&mut self, driven: Body, motion: Motion) -> Result<bool, Error> {
+    fn run(&mut self, driven: Body, motion: Motion, substeps: usize) -> Result<bool, Error> {
         let start = self.pose(driven);
-        let substeps = self.substeps(driven, start, motion);
         let driven_handle = self.handle(driven);
         let passive_handle = self.handle(match driven {
             Body::Target => Body::Tool,
@@ -224,25 +250,6 @@ impl Physics {
         Ok(touched)
     }
 
-    /// Substeps needed so that no point of the driven body travels more than
-    /// [`MAX_SUBSTEP_TRAVEL`] per substep.
-    fn substeps(&self, driven: Body, start: Pose, motion: Motion) -> usize {
-        let travel = match motion {
-            Motion::Translate(delta) => delta.length(),
-            Motion::Rotate { pivot, angle } => {
-                let reach = match driven {
-                    Body::Target => (start.position - pivot).length() + TARGET_RADIUS,
-                    Body::Tool => tool_corners(&start)
-                        .iter()
-                        .map(|c| (*c - pivot).length())
-                        .fold(0.0, f32::max),
-                };
-                reach * angle.abs()
-            }
-        };
-        ((travel / MAX_SUBSTEP_TRAVEL).ceil() as usize).max(1)
-    }
-
     fn touching(&self) -> bool {
         self.tool_colliders.iter().any(|&c| {
             self.world
@@ -251,4 +258,50 @@ impl Physics {
                 .is_some_and(|pair| pair.has_any_active_contact())
         })
     }
+}
+
+/// Substeps needed so that no point of the driven body travels more than
+/// [`MAX_SUBSTEP_TRAVEL`] per substep.
+fn substeps(driven: Body, start: Pose, motion: Motion) -> usize {
+    let travel = match motion {
+        Motion::Translate(delta) => delta.length(),
+        Motion::Rotate { pivot, angle } => {
+            let reach = match driven {
+                Body::Target => (start.position - pivot).length() + TARGET_RADIUS,
+                Body::Tool => tool_corners(&start)
+                    .iter()
+                    .map(|c| (*c - pivot).length())
+                    .fold(0.0, f32::max),
+            };
+            reach * angle.abs()
+        }
+    };
+    ((travel / MAX_SUBSTEP_TRAVEL).ceil() as usize).max(1)
+}
+
+/// Whether every substep pose of the driven body keeps more than one substep's travel (plus a
+/// margin) away from the passive body and the walls, so that the motion cannot touch anything.
+fn path_is_clear(target: Pose, tool: Pose, driven: Body, motion: Motion, substeps: usize) -> bool {
+    let safe = MAX_SUBSTEP_TRAVEL + CLEAR_MARGIN;
+    let start = match driven {
+        Body::Target => target,
+        Body::Tool => tool,
+    };
+    (0..=substeps).all(|k| {
+        let pose = motion.pose_at(start, k as f32 / substeps as f32);
+        let (target, tool) = match driven {
+            Body::Target => (pose, tool),
+            Body::Tool => (target, pose),
+        };
+        let gap = distance_to_tool(&tool, target.position) - TARGET_RADIUS;
+        let in_walls = match driven {
+            Body::Target => {
+                target.position.abs().max_element() < DOMAIN_HALF - TARGET_RADIUS - safe
+            }
+            Body::Tool => tool_corners(&tool)
+                .iter()
+                .all(|c| c.abs().max_element() < DOMAIN_HALF - safe),
+        };
+        gap > safe && in_walls
+    })
 }

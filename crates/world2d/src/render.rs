@@ -115,13 +115,12 @@ fn ring(center: Vec2, radius: f32) -> Shape {
     }
 }
 
-/// The scene's shapes in painting order, each with its agent-image ink and RGB colour.
-fn layers(scene: &Scene) -> Vec<(Shape, u8, [u8; 3])> {
-    let dot = |center| Shape::Disc {
-        center,
-        radius: DOT_RADIUS,
-    };
-    let mut layers = vec![
+/// A shape with its agent-image ink and its RGB colour.
+type Layer = (Shape, u8, [u8; 3]);
+
+/// The fixed part of every picture: the range and goal borders, the goal area, home.
+fn static_layers() -> Vec<Layer> {
+    vec![
         (
             ring(Vec2::ZERO, RANGE_RADIUS),
             ink::RANGE_BORDER,
@@ -140,6 +139,24 @@ fn layers(scene: &Scene) -> Vec<(Shape, u8, [u8; 3])> {
             ink::GOAL_BORDER,
             [120, 120, 120],
         ),
+        (
+            Shape::Disc {
+                center: Vec2::ZERO,
+                radius: DOT_RADIUS,
+            },
+            ink::PICKING,
+            [0, 0, 0],
+        ),
+    ]
+}
+
+/// The objects, their picking locations and the selection ring, in painting order.
+fn object_layers(scene: &Scene) -> Vec<Layer> {
+    let dot = |center| Shape::Disc {
+        center,
+        radius: DOT_RADIUS,
+    };
+    let mut layers = vec![
         (Shape::Tool(scene.tool), ink::TOOL, [240, 140, 20]),
         (
             Shape::Disc {
@@ -149,12 +166,11 @@ fn layers(scene: &Scene) -> Vec<(Shape, u8, [u8; 3])> {
             ink::TARGET,
             [40, 170, 60],
         ),
+        (dot(scene.target.position), ink::PICKING, [0, 0, 0]),
     ];
-    layers.push((dot(scene.target.position), ink::PICKING, [0, 0, 0]));
     for p in tool_points(&scene.tool) {
         layers.push((dot(p), ink::PICKING, [0, 0, 0]));
     }
-    layers.push((dot(Vec2::ZERO), ink::PICKING, [0, 0, 0]));
     layers.push((
         Shape::Ring {
             center: scene.selected,
@@ -165,6 +181,22 @@ fn layers(scene: &Scene) -> Vec<(Shape, u8, [u8; 3])> {
         [220, 20, 20],
     ));
     layers
+}
+
+/// The static layers painted once: (agent canvas, RGB canvas).
+fn background() -> &'static (Vec<u8>, Vec<u8>) {
+    static BACKGROUND: OnceLock<(Vec<u8>, Vec<u8>)> = OnceLock::new();
+    BACKGROUND.get_or_init(|| {
+        let mut gray = vec![0u8; RENDER_SIZE * RENDER_SIZE];
+        let mut rgb = vec![255u8; RENDER_SIZE * RENDER_SIZE * 3];
+        for (shape, value, color) in static_layers() {
+            shape.raster(|i| {
+                gray[i] = value;
+                rgb[3 * i..3 * i + 3].copy_from_slice(&color);
+            });
+        }
+        (gray, rgb)
+    })
 }
 
 /// For each agent pixel, the canvas pixels it covers and their area weights.
@@ -206,8 +238,8 @@ pub(crate) fn agent_image(
 ) -> Result<(), Error> {
     check_len("agent image", out, AGENT_SIZE * AGENT_SIZE)?;
     canvas.clear();
-    canvas.resize(RENDER_SIZE * RENDER_SIZE, 0);
-    for (shape, value, _) in layers(scene) {
+    canvas.extend_from_slice(&background().0);
+    for (shape, value, _) in object_layers(scene) {
         shape.raster(|i| canvas[i] = value);
     }
     let weights = resample_weights();
@@ -230,8 +262,8 @@ pub(crate) fn agent_image(
 /// Draws the 300 × 300 RGB view into `out` (row-major, 3 bytes a pixel).
 pub(crate) fn rgb_image(scene: &Scene, out: &mut [u8]) -> Result<(), Error> {
     check_len("rgb image", out, RENDER_SIZE * RENDER_SIZE * 3)?;
-    out.fill(255);
-    for (shape, _, color) in layers(scene) {
+    out.copy_from_slice(&background().1);
+    for (shape, _, color) in object_layers(scene) {
         shape.raster(|i| out[3 * i..3 * i + 3].copy_from_slice(&color));
     }
     Ok(())
