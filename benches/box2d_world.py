@@ -220,13 +220,41 @@ class Motion:
         return max(1, math.ceil(travel / MAX_SUBSTEP_TRAVEL))
 
 
+def path_is_clear(target: Pose, tool: Pose, driven_is_tool: bool, motion: Motion, n: int) -> bool:
+    """Whether every substep pose keeps more than a substep's travel (+0.05) from everything.
+
+    The same free-space test as ``world2d``'s physics module: such a motion cannot touch the
+    other body or a wall, so its outcome is the end of its path.
+    """
+    safe = MAX_SUBSTEP_TRAVEL + 0.05
+    start = tool if driven_is_tool else target
+    for k in range(n + 1):
+        pose = motion.pose_at(start, k / n)
+        t, m = (target, pose) if driven_is_tool else (pose, tool)
+        if distance_to_tool(m, (t.x, t.y)) - TARGET_RADIUS <= safe:
+            return False
+        if driven_is_tool:
+            if any(max(abs(x), abs(y)) >= DOMAIN_HALF - safe for x, y in tool_corners(m)):
+                return False
+        elif max(abs(t.x), abs(t.y)) >= DOMAIN_HALF - TARGET_RADIUS - safe:
+            return False
+    return True
+
+
 def execute(
-    target: Pose, tool: Pose, driven_is_tool: bool, motion: Motion
+    target: Pose, tool: Pose, driven_is_tool: bool, motion: Motion, shortcut: bool = False
 ) -> tuple[Pose, Pose, bool]:
     """Runs ``motion`` of one body in a fresh Box2D world built from the two poses.
 
     Returns the resting poses of target and tool and whether they touched at any substep.
+    With ``shortcut``, contact-free motions skip the engine as in ``world2d``.
     """
+    if shortcut:
+        start = tool if driven_is_tool else target
+        if path_is_clear(target, tool, driven_is_tool, motion, motion.substeps(start, driven_is_tool)):
+            end = motion.pose_at(start, 1.0)
+            end = Pose(end.x, end.y, wrap_angle(end.angle))
+            return (target, end, False) if driven_is_tool else (end, tool, False)
     world = b2World(gravity=(0.0, 0.0))
     reach = DOMAIN_HALF + WALL_THICKNESS / 2
     span = DOMAIN_HALF + WALL_THICKNESS
@@ -361,6 +389,7 @@ class Box2DWorld:
         goal_reward: float = 10.0,
         action_noise: float = 0.1,
         max_steps: int = 100,
+        shortcut: bool = False,
     ) -> None:
         if scenario not in SCENARIOS:
             raise ValueError(
@@ -373,6 +402,7 @@ class Box2DWorld:
         self.goal_reward = goal_reward
         self.action_noise = action_noise
         self.max_steps = max_steps
+        self.shortcut = shortcut
         self.target_pickable = scenario != "tool-centered"
         self.selections = [HOME, TARGET, M1, M2, M3] if self.target_pickable else [HOME, M1, M2, M3]
         self.n_actions = len(self.selections) + 6
@@ -435,7 +465,7 @@ class Box2DWorld:
                 ex, ey = ex * RANGE_RADIUS / length, ey * RANGE_RADIUS / length
             motion = Motion(delta=(ex - pivot[0], ey - pivot[1]))
         self.target, self.tool, touched = execute(
-            self.target, self.tool, self.selected != TARGET, motion
+            self.target, self.tool, self.selected != TARGET, motion, self.shortcut
         )
         return touched
 
@@ -462,11 +492,13 @@ class RolloutStats:
     wall_seconds: float
 
 
-def random_rollout(scenario: str, frame: str, min_steps: int, seed: int) -> RolloutStats:
+def random_rollout(
+    scenario: str, frame: str, min_steps: int, seed: int, shortcut: bool = False
+) -> RolloutStats:
     """Runs whole episodes of the uniform random policy until they add up to ``min_steps`` steps."""
     policy = random.Random(seed + 1_000_003)
     start = time.perf_counter()
-    world = Box2DWorld(scenario, frame, seed)  # draws the first episode's start state
+    world = Box2DWorld(scenario, frame, seed, shortcut=shortcut)  # draws the first episode's start state
     episodes = steps = successes = contacts = 0
     while steps < min_steps:
         while True:

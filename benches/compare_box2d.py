@@ -14,7 +14,10 @@ on Box2D (pybox2d)". One run of this script
 3. repeats both ``--repeat`` times, alternating, and keeps each side's fastest run (seeded runs
    repeat exactly, so only the timing changes; the best of several damps interference from
    other work on the machine);
-4. prints both steps per second, their ratio, and both worlds' success and contact rates, a
+4. also times the Python port with the free-space shortcut that ``world2d`` uses (contact-free
+   motions skip the engine), so the share of the speed-up that comes from the algorithm
+   rather than the language is visible;
+5. prints all steps per second, the ratios, and both worlds' success and contact rates, a
    sanity check that the two are the same world (they agree up to sampling noise; the random
    streams differ, so the numbers are not identical).
 
@@ -72,8 +75,10 @@ def rust_rollout(
     return summary
 
 
-def report(py: RolloutStats, rust: dict[str, Any], scenario: str, frame: str) -> str:
-    """A small table of both runs and the speed ratio."""
+def report(
+    py: RolloutStats, py_fast: RolloutStats, rust: dict[str, Any], scenario: str, frame: str
+) -> str:
+    """A small table of the runs and the speed ratios."""
     ratio = rust["env_steps_per_s"] / py.env_steps_per_s
     rows = [
         ("", "Python/Box2D", "ours (1 thread)"),
@@ -91,6 +96,12 @@ def report(py: RolloutStats, rust: dict[str, Any], scenario: str, frame: str) ->
     ]
     lines += [f"{a:<16}{b:>16}{c:>18}" for a, b, c in rows]
     lines.append(f"speed-up: {ratio:.1f}x (criterion: >= 10x)")
+    fast_ratio = rust["env_steps_per_s"] / py_fast.env_steps_per_s
+    lines.append(
+        f"Python/Box2D with the free-space shortcut: {py_fast.env_steps_per_s:,.0f} steps/s "
+        f"(success {py_fast.success_rate:.3f}, contact {py_fast.contact_rate:.3f}); "
+        f"speed-up against it: {fast_ratio:.1f}x"
+    )
     return "\n".join(lines)
 
 
@@ -116,13 +127,17 @@ def main() -> None:
     args = parser.parse_args()
 
     # Seeded runs repeat exactly, so repeats change only the timing; keep each side's fastest.
-    py_runs, rust_runs = [], []
+    py_runs, py_fast_runs, rust_runs = [], [], []
     for _ in range(args.repeat):
         py_runs.append(random_rollout(args.scenario, args.frame, args.steps, args.seed))
+        py_fast_runs.append(
+            random_rollout(args.scenario, args.frame, args.steps, args.seed, shortcut=True)
+        )
         rust_runs.append(
             rust_rollout(args.binary, args.scenario, args.frame, args.episodes, args.seed)
         )
     py = max(py_runs, key=lambda r: r.env_steps_per_s)
+    py_fast = max(py_fast_runs, key=lambda r: r.env_steps_per_s)
     rust = max(rust_runs, key=lambda r: float(r["env_steps_per_s"]))
     if args.json:
         result = {
@@ -130,12 +145,14 @@ def main() -> None:
             "frame": args.frame,
             "box2d_version": Box2D.__version__,
             "python": asdict(py),
+            "python_with_shortcut": asdict(py_fast),
             "ours": rust,
             "speedup": rust["env_steps_per_s"] / py.env_steps_per_s,
+            "speedup_vs_shortcut": rust["env_steps_per_s"] / py_fast.env_steps_per_s,
         }
         print(json.dumps(result, indent=2))
     else:
-        print(report(py, rust, args.scenario, args.frame))
+        print(report(py, py_fast, rust, args.scenario, args.frame))
 
 
 if __name__ == "__main__":

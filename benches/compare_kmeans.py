@@ -89,6 +89,15 @@ def main() -> None:
         np.save(points_path, x)
         np.save(init_path, init)
 
+        # Ours first: OpenMP workers keep spinning for a while after scikit-learn returns and
+        # would steal the cores from a process started right after it.
+        run = subprocess.run(
+            [str(binary), points_path, init_path, str(args.iterations), out_path],
+            check=True,
+            capture_output=True,
+            text=True,
+        )
+        ours = json.loads(run.stdout)
         # scikit-learn: one short warm-up fit (thread pools, imports), then the timed fit.
         KMeans(args.k, init=init, n_init=1, max_iter=1, tol=0.0, algorithm="lloyd").fit(x)
         sk = KMeans(args.k, init=init, n_init=1, max_iter=args.iterations, tol=0.0, algorithm="lloyd")
@@ -97,13 +106,6 @@ def main() -> None:
         sk_seconds = time.perf_counter() - start
         sk_per_iteration = sk_seconds / sk.n_iter_
 
-        run = subprocess.run(
-            [str(binary), points_path, init_path, str(args.iterations), out_path],
-            check=True,
-            capture_output=True,
-            text=True,
-        )
-        ours = json.loads(run.stdout)
         our_centroids = np.load(out_path).reshape(args.k, x.shape[1])
 
     try:

@@ -127,8 +127,10 @@ struct Physics {
 impl Physics {
     /// A world at rest with the objects at the given poses.
     fn new(target: Pose, tool: Pose) -> Self {
-        let mut world = PhysicsWorld::default();
-        world.gravity = Vec2::ZERO;
+        let mut world = PhysicsWorld {
+            gravity: Vec2::ZERO,
+            ..Default::default()
+        };
         world.integration_parameters.dt = DT;
 
         let walls = world.bodies.insert(RigidBodyBuilder::fixed());
@@ -304,4 +306,85 @@ fn path_is_clear(target: Pose, tool: Pose, driven: Body, motion: Motion, substep
         };
         gap > safe && in_walls
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::TOOL_POINTS;
+
+    /// A tool 0.2 from the target (so the engine runs) moving and turning away from it.
+    fn near_miss() -> (Pose, Pose) {
+        let tool = Pose::new(0.0, 0.0, 0.0);
+        let handle = tool.apply(TOOL_POINTS[0]);
+        (
+            Pose::new(handle.x - 0.25 - TARGET_RADIUS - 0.2, handle.y, 0.0),
+            tool,
+        )
+    }
+
+    #[test]
+    fn the_driven_body_follows_its_path_when_the_engine_runs() {
+        let (mut target, mut tool) = near_miss();
+        let motion = Motion::Translate(Vec2::new(1.0, 0.0));
+        assert!(!path_is_clear(
+            target,
+            tool,
+            Body::Tool,
+            motion,
+            substeps(Body::Tool, tool, motion)
+        ));
+        let start = tool;
+        assert!(!execute(&mut target, &mut tool, Body::Tool, motion).unwrap());
+        assert!(
+            (tool.position - start.position - Vec2::new(1.0, 0.0)).length() < 1e-3,
+            "{tool:?}"
+        );
+        assert!(tool.angle.abs() < 1e-3);
+
+        let (mut target, mut tool) = near_miss();
+        let pivot = tool.apply(TOOL_POINTS[2]);
+        let motion = Motion::Rotate {
+            pivot,
+            angle: -std::f32::consts::FRAC_PI_4,
+        };
+        let expected = motion.pose_at(tool, 1.0);
+        execute(&mut target, &mut tool, Body::Tool, motion).unwrap();
+        assert!(
+            (tool.position - expected.position).length() < 1e-3,
+            "{tool:?} vs {expected:?}"
+        );
+        assert!((tool.angle - expected.angle).abs() < 1e-3);
+    }
+
+    #[test]
+    fn free_motions_end_exactly_on_their_path() {
+        let mut target = Pose::new(8.0, 8.0, 0.0);
+        let mut tool = Pose::new(-3.0, 0.0, 3.0);
+        let motion = Motion::Rotate {
+            pivot: Vec2::ZERO,
+            angle: std::f32::consts::FRAC_PI_4,
+        };
+        execute(&mut target, &mut tool, Body::Tool, motion).unwrap();
+        let expected = motion.pose_at(Pose::new(-3.0, 0.0, 3.0), 1.0);
+        assert_eq!(tool.position, expected.position);
+        assert_eq!(tool.angle, wrap_angle(expected.angle));
+        assert_eq!(target, Pose::new(8.0, 8.0, 0.0));
+    }
+
+    #[test]
+    fn pushing_moves_the_passive_body() {
+        let (mut target, mut tool) = near_miss();
+        let before = target.position;
+        assert!(
+            execute(
+                &mut target,
+                &mut tool,
+                Body::Tool,
+                Motion::Translate(Vec2::new(-1.0, 0.0))
+            )
+            .unwrap()
+        );
+        assert!(target.position.x < before.x - 0.5, "{target:?}");
+    }
 }

@@ -215,7 +215,7 @@ mod tests {
                 let r = t.target.position.length();
                 match scenario {
                     Scenario::ExtensionOfReach => assert!((OUTSIDE_MIN..=OUTSIDE_MAX).contains(&r)),
-                    _ => assert!(r >= GOAL_RADIUS && r <= RANGE_RADIUS - TARGET_RADIUS),
+                    _ => assert!((GOAL_RADIUS..=RANGE_RADIUS - TARGET_RADIUS).contains(&r)),
                 }
                 assert!(t.tool.position.length() <= RANGE_RADIUS);
             }
