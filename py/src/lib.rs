@@ -1,1 +1,46 @@
-//! Python bindings (placeholder).
+//! Python bindings of the `world2d` tool-use world, imported as `scaffolding._native`.
+//!
+//! This crate is the thin native layer under the `scaffolding` Python package: a single
+//! [`World`](world::PyWorld) whose `step` builds the whole Gymnasium step tuple in Rust, and a
+//! [`Batch`](batch::PyBatch) that steps many worlds in one call with the GIL released, writing
+//! into numpy arrays it owns. The Gymnasium classes, spaces and registration live in Python
+//! (`python/scaffolding`); this crate does no learning and keeps no Python-side policy.
+//!
+//! * `errors` — the one place where Rust errors become Python exceptions.
+//! * `pool` — the rayon pool, rebuilt after `fork`.
+//! * `config` — keyword arguments to [`world2d::WorldConfig`] and the observation modes.
+#![warn(missing_docs)]
+
+mod batch;
+mod config;
+mod errors;
+mod pool;
+mod world;
+
+use pyo3::prelude::*;
+
+/// The native module.
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    errors::register(m)?;
+    m.add_class::<world::PyWorld>()?;
+    m.add_class::<batch::PyBatch>()?;
+    m.add_function(wrap_pyfunction!(batch::bench_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(pool::set_num_threads, m)?)?;
+    m.add_function(wrap_pyfunction!(pool::num_threads, m)?)?;
+    m.add("DISTANCE_DIM", world2d::DISTANCE_DIM)?;
+    m.add("AGENT_SIZE", world2d::AGENT_SIZE)?;
+    m.add("RENDER_SIZE", world2d::RENDER_SIZE)?;
+    m.add("DOMAIN_HALF", world2d::DOMAIN_HALF)?;
+    m.add("GOAL_RADIUS", world2d::GOAL_RADIUS)?;
+    m.add("RANGE_RADIUS", world2d::RANGE_RADIUS)?;
+    m.add(
+        "SCENARIOS",
+        world2d::Scenario::ALL.map(world2d::Scenario::name).to_vec(),
+    )?;
+    m.add(
+        "FRAMES",
+        world2d::Frame::ALL.map(world2d::Frame::name).to_vec(),
+    )?;
+    Ok(())
+}

@@ -25,7 +25,9 @@ fn read_matrix(path: &str) -> Result<(Vec<f32>, usize), Box<dyn std::error::Erro
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     if args.len() < 3 {
-        return Err("usage: kmeans_timing POINTS.npy INIT.npy ITERATIONS [CENTROIDS_OUT.npy]".into());
+        return Err(
+            "usage: kmeans_timing POINTS.npy INIT.npy ITERATIONS [CENTROIDS_OUT.npy]".into(),
+        );
     }
     let (points, dim) = read_matrix(&args[0])?;
     let (init, init_dim) = read_matrix(&args[1])?;

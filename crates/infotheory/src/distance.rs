@@ -184,7 +184,9 @@ mod tests {
     #[test]
     fn vectorised_kernel_matches_scalar_bits() {
         let dim = 11;
-        let rows: Vec<f32> = (0..37 * dim).map(|i| ((i * 7919) % 101) as f32 * 0.37).collect();
+        let rows: Vec<f32> = (0..37 * dim)
+            .map(|i| ((i * 7919) % 101) as f32 * 0.37)
+            .collect();
         let x: Vec<f32> = (0..dim).map(|i| i as f32 * 1.3 - 2.0).collect();
         let mut out = vec![0.0; 37];
         dist2_to_rows(&x, &transpose(&rows, dim), &mut out);
@@ -201,13 +203,20 @@ mod tests {
         rows.copy_within(5 * dim..6 * dim, 17 * dim);
         rows.copy_within(5 * dim..6 * dim, 2 * dim);
         let padded = transpose_padded(&rows, dim);
-        for x in [[3.0f32, 12.0, 0.0], rows[5 * dim..6 * dim].try_into().unwrap(), [40.0, -3.0, 7.5]] {
+        for x in [
+            [3.0f32, 12.0, 0.0],
+            rows[5 * dim..6 * dim].try_into().unwrap(),
+            [40.0, -3.0, 7.5],
+        ] {
             let d2: Vec<f32> = rows.chunks_exact(dim).map(|r| dist2(&x, r)).collect();
             let (best, best_d2) = argmin(&d2);
             let mut sorted = d2.clone();
             sorted.sort_by(f32::total_cmp);
             let (i, v, second) = nearest_two(&x, &padded);
-            assert_eq!((i, v.to_bits(), second.to_bits()), (best, best_d2.to_bits(), sorted[1].to_bits()));
+            assert_eq!(
+                (i, v.to_bits(), second.to_bits()),
+                (best, best_d2.to_bits(), sorted[1].to_bits())
+            );
         }
     }
 

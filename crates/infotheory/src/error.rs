@@ -108,7 +108,7 @@ pub(crate) fn check_rows(values: &[f32], dim: usize, what: &'static str) -> Resu
     if values.is_empty() {
         return Err(Error::Empty { what });
     }
-    if values.len() % dim != 0 {
+    if !values.len().is_multiple_of(dim) {
         return Err(Error::DimMismatch {
             what,
             len: values.len(),

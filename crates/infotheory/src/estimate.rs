@@ -83,7 +83,7 @@ impl Unit {
     }
 
     /// Converts a value in nats into this unit.
-    fn from_nats(self, nats: f64) -> f64 {
+    fn of_nats(self, nats: f64) -> f64 {
         match self {
             Self::Bits => nats / std::f64::consts::LN_2,
             Self::Nats => nats,
@@ -284,9 +284,9 @@ pub(crate) fn estimate_cells(cells: &[BinCounts], config: &MiConfig) -> Result<M
                 }
                 CellEstimate {
                     visits: cell.total,
-                    entropy: config.unit.from_nats(entropy),
-                    conditional_entropy: config.unit.from_nats(conditional),
-                    mutual_information: config.unit.from_nats(mi),
+                    entropy: config.unit.of_nats(entropy),
+                    conditional_entropy: config.unit.of_nats(conditional),
+                    mutual_information: config.unit.of_nats(mi),
                 }
             })
         })
@@ -366,8 +366,14 @@ mod tests {
             n * hc - (n - 1.0) / n * loo_hc,
         );
         let closed = binned(&samples).entropies(Estimator::Jackknife);
-        assert!((closed.0 - naive.0).abs() < 1e-12, "{closed:?} vs {naive:?}");
-        assert!((closed.1 - naive.1).abs() < 1e-12, "{closed:?} vs {naive:?}");
+        assert!(
+            (closed.0 - naive.0).abs() < 1e-12,
+            "{closed:?} vs {naive:?}"
+        );
+        assert!(
+            (closed.1 - naive.1).abs() < 1e-12,
+            "{closed:?} vs {naive:?}"
+        );
         // The correction is real: it moves both entropies up from the plug-in values.
         assert!(closed.0 > h + 0.05 && closed.1 > hc + 0.05);
     }
@@ -385,14 +391,22 @@ mod tests {
     #[test]
     fn single_visit_cells_give_zero_for_every_estimator() {
         let c = cell(&[(3, 7, 1)]);
-        for e in [Estimator::PlugIn, Estimator::MillerMadow, Estimator::Jackknife] {
+        for e in [
+            Estimator::PlugIn,
+            Estimator::MillerMadow,
+            Estimator::Jackknife,
+        ] {
             assert_eq!(c.entropies(e), (0.0, 0.0), "{e}");
         }
     }
 
     #[test]
     fn names_round_trip() {
-        for e in [Estimator::PlugIn, Estimator::MillerMadow, Estimator::Jackknife] {
+        for e in [
+            Estimator::PlugIn,
+            Estimator::MillerMadow,
+            Estimator::Jackknife,
+        ] {
             assert_eq!(e.to_string().parse::<Estimator>(), Ok(e));
         }
         for u in [Unit::Bits, Unit::Nats] {

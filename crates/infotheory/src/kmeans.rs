@@ -459,7 +459,9 @@ fn mean_variance(points: &[f32], dim: usize) -> f64 {
                 s
             })
             .collect();
-        (0..dim).map(|d| partial.iter().map(|p| p[d]).sum()).collect()
+        (0..dim)
+            .map(|d| partial.iter().map(|p| p[d]).sum())
+            .collect()
     };
     let mean: Vec<f64> = sums(&f64::from).iter().map(|s| s / n).collect();
     let squares = sums(&|v| f64::from(v) * f64::from(v));
@@ -513,10 +515,11 @@ fn assign_bounded(
     let m = margin(dim);
     // Every other centroid moved by at most the largest drift, except that the centroid with
     // the largest drift itself only sees the second largest.
-    let (far, far_drift) = drift
-        .iter()
-        .enumerate()
-        .fold((0, 0.0f32), |acc, (j, &v)| if v > acc.1 { (j, v) } else { acc });
+    let (far, far_drift) =
+        drift.iter().enumerate().fold(
+            (0, 0.0f32),
+            |acc, (j, &v)| if v > acc.1 { (j, v) } else { acc },
+        );
     let second_drift = drift
         .iter()
         .enumerate()
@@ -584,7 +587,8 @@ fn assign_bounded(
                 let mut skipped = f32::INFINITY;
                 if reach <= candidates.reach[a] {
                     skipped = candidates.beyond[a];
-                    let list = &candidates.entries[candidates.offsets[a]..candidates.offsets[a + 1]];
+                    let list =
+                        &candidates.entries[candidates.offsets[a]..candidates.offsets[a + 1]];
                     for &(between, j) in list {
                         if between > reach {
                             skipped = between;

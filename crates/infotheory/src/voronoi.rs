@@ -3,7 +3,9 @@
 use rayon::prelude::*;
 
 use crate::Error;
-use crate::distance::{argmin, dist2, dist2_to_rows, margin, transpose};
+use crate::distance::{
+    argmin, dist2, dist2_to_rows, margin, nearest_two, transpose, transpose_padded,
+};
 use crate::error::{check_finite, check_rows};
 
 /// Points per parallel work item of [`Voronoi::assign`] and [`Voronoi::assign_walk`].
@@ -42,8 +44,8 @@ pub struct Voronoi {
     /// The matching centroid–centroid distances.
     neighbour_distance: Vec<f32>,
     list_len: usize,
-    /// Dimension-major copy of all centroids, for the fallback scan.
-    transposed: Vec<f32>,
+    /// Dimension-major copy of all centroids, padded for the fallback scan.
+    padded: Vec<f32>,
     /// A few well-spread centroids; the nearest of them is the default hint.
     pivots: Vec<u32>,
     pivots_transposed: Vec<f32>,
@@ -65,21 +67,22 @@ impl Voronoi {
     /// Builds the assigner from centroids already known to be valid.
     pub(crate) fn from_valid(centroids: Vec<f32>, dim: usize) -> Self {
         let k = centroids.len() / dim;
-        let transposed = transpose(&centroids, dim);
+        let padded = transpose_padded(&centroids, dim);
         let list_len = (k - 1).min(MAX_NEIGHBOURS);
         let lists: Vec<(Vec<u32>, Vec<f32>)> = centroids
             .par_chunks(dim)
             .enumerate()
             .map(|(h, c)| {
-                let mut d2 = vec![0.0f32; k];
-                dist2_to_rows(c, &transposed, &mut d2);
-                let mut order: Vec<(f32, u32)> = d2
+                let mut d2 = vec![0.0f32; padded.len() / dim];
+                dist2_to_rows(c, &padded, &mut d2);
+                let mut order: Vec<(f32, u32)> = d2[..k]
                     .iter()
                     .enumerate()
                     .filter(|&(j, _)| j != h)
                     .map(|(j, &v)| (v.sqrt(), j as u32))
                     .collect();
-                let by_distance = |a: &(f32, u32), b: &(f32, u32)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
+                let by_distance =
+                    |a: &(f32, u32), b: &(f32, u32)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
                 if order.len() > list_len {
                     order.select_nth_unstable_by(list_len, by_distance);
                     order.truncate(list_len);
@@ -97,7 +100,11 @@ impl Voronoi {
         let pivots = spread_pivots(&centroids, dim, (k as f64).sqrt().ceil() as usize);
         let pivot_rows: Vec<f32> = pivots
             .iter()
-            .flat_map(|&p| centroids[p as usize * dim..(p as usize + 1) * dim].iter().copied())
+            .flat_map(|&p| {
+                centroids[p as usize * dim..(p as usize + 1) * dim]
+                    .iter()
+                    .copied()
+            })
             .collect();
         Self {
             pivots_transposed: transpose(&pivot_rows, dim),
@@ -106,7 +113,7 @@ impl Voronoi {
             neighbours,
             neighbour_distance,
             list_len,
-            transposed,
+            padded,
             pivots,
         }
     }
@@ -247,9 +254,7 @@ impl Voronoi {
             return best as u32;
         }
         // The capped list ran out before the bound closed: scan everything.
-        let mut d2 = vec![0.0f32; self.len()];
-        dist2_to_rows(x, &self.transposed, &mut d2);
-        argmin(&d2).0 as u32
+        nearest_two(x, &self.padded).0 as u32
     }
 }
 
@@ -263,10 +268,11 @@ fn spread_pivots(centroids: &[f32], dim: usize, count: usize) -> Vec<u32> {
         .map(|c| dist2(c, &centroids[..dim]))
         .collect();
     while pivots.len() < count {
-        let (far, _) = closest
-            .iter()
-            .enumerate()
-            .fold((0, -1.0f32), |acc, (j, &v)| if v > acc.1 { (j, v) } else { acc });
+        let (far, _) =
+            closest.iter().enumerate().fold(
+                (0, -1.0f32),
+                |acc, (j, &v)| if v > acc.1 { (j, v) } else { acc },
+            );
         pivots.push(far as u32);
         let c = &centroids[far * dim..(far + 1) * dim];
         for (o, row) in closest.iter_mut().zip(centroids.chunks_exact(dim)) {

@@ -65,7 +65,7 @@ const MANIPULATIONS: [Action; 6] = [
     },
 ];
 
-/// Decodes an action index: selections first (home, [target,] M1, M2, M3), then
+/// Decodes an action index: selections first (home, target if pickable, M1, M2, M3), then
 /// −π/4, +π/4, +axis1, −axis1, +axis2, −axis2. Without a pickable target there are 10.
 #[must_use]
 pub fn decode(index: usize, target_pickable: bool) -> Option<Action> {
