@@ -2,7 +2,8 @@
 """Compare one Lloyd iteration of scikit-learn's K-Means with ours (crate `infotheory`).
 
 Both start from the same k-means++ centroids (scikit-learn's ``kmeans_plusplus``), run the same
-number of iterations with tolerance 0, and are timed in the same run on the same data. Each
+number of iterations with tolerance 0, and are timed in the same run on the same data (the
+fastest of ``--repeats`` runs each, since the machine may be shared). Each
 inertia is then recomputed here in float64 from the returned centroids (every point to its
 nearest centroid), so the two are compared on equal terms.
 
@@ -75,6 +76,7 @@ def main() -> None:
     parser.add_argument("--k", type=int, default=1000, help="number of clusters")
     parser.add_argument("--iterations", type=int, default=30, help="Lloyd iterations for both")
     parser.add_argument("--seed", type=int, default=0, help="seed of the data and of k-means++")
+    parser.add_argument("--repeats", type=int, default=3, help="timed runs of each; the fastest counts")
     parser.add_argument("--binary", type=Path, help="prebuilt kmeans_timing example (default: cargo build)")
     args = parser.parse_args()
 
@@ -89,22 +91,28 @@ def main() -> None:
         np.save(points_path, x)
         np.save(init_path, init)
 
-        # Ours first: OpenMP workers keep spinning for a while after scikit-learn returns and
-        # would steal the cores from a process started right after it.
-        run = subprocess.run(
-            [str(binary), points_path, init_path, str(args.iterations), out_path],
-            check=True,
-            capture_output=True,
-            text=True,
-        )
-        ours = json.loads(run.stdout)
-        # scikit-learn: one short warm-up fit (thread pools, imports), then the timed fit.
+        # Ours first, after a pause: OpenMP/OpenBLAS workers of this process (k-means++ above)
+        # keep spinning for a while and would steal the cores from the child process.
+        time.sleep(2.0)
+        ours = None
+        for _ in range(args.repeats):
+            run = subprocess.run(
+                [str(binary), points_path, init_path, str(args.iterations), out_path],
+                check=True,
+                capture_output=True,
+                text=True,
+            )
+            result = json.loads(run.stdout)
+            if ours is None or result["seconds_per_iteration"] < ours["seconds_per_iteration"]:
+                ours = result
+        # scikit-learn: one short warm-up fit (thread pools, imports), then the timed fits.
         KMeans(args.k, init=init, n_init=1, max_iter=1, tol=0.0, algorithm="lloyd").fit(x)
-        sk = KMeans(args.k, init=init, n_init=1, max_iter=args.iterations, tol=0.0, algorithm="lloyd")
-        start = time.perf_counter()
-        sk.fit(x)
-        sk_seconds = time.perf_counter() - start
-        sk_per_iteration = sk_seconds / sk.n_iter_
+        sk_per_iteration = float("inf")
+        for _ in range(args.repeats):
+            sk = KMeans(args.k, init=init, n_init=1, max_iter=args.iterations, tol=0.0, algorithm="lloyd")
+            start = time.perf_counter()
+            sk.fit(x)
+            sk_per_iteration = min(sk_per_iteration, (time.perf_counter() - start) / sk.n_iter_)
 
         our_centroids = np.load(out_path).reshape(args.k, x.shape[1])
 

@@ -13,4 +13,6 @@ pub use infotheory;
 pub use world2d;
 
 pub mod image;
+pub mod logged;
+pub mod ranking;
 pub mod rollout;

@@ -4,6 +4,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod rank;
 mod world;
 
 /// Scaffolds for reinforcement learning: rank action sets, run the tool-use world.
@@ -16,6 +17,9 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Rank action sets (coordinate frames) by the mutual information between action and
+    /// next state (§4, §9; Tab. 9.1).
+    RankActions(rank::RankArgs),
     /// The mediated-interaction tool-use world.
     #[command(subcommand)]
     World(world::WorldCommand),
@@ -38,6 +42,7 @@ impl Failure {
 pub(crate) fn run() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::RankActions(args) => rank::run(args),
         Command::World(cmd) => world::run(cmd),
     };
     match result {
@@ -67,6 +72,18 @@ pub(crate) fn with_threads<T: Send>(
             .map(|pool| pool.install(f))
             .map_err(Failure::runtime),
     }
+}
+
+/// Writes `text` to `path` atomically (a temporary file renamed into place), or to stdout.
+pub(crate) fn write_output(path: Option<&std::path::Path>, text: &str) -> Result<(), Failure> {
+    let Some(path) = path else {
+        print!("{text}");
+        return Ok(());
+    };
+    let tmp = path.with_extension("partial");
+    std::fs::write(&tmp, text)
+        .and_then(|()| std::fs::rename(&tmp, path))
+        .map_err(|e| Failure::Runtime(format!("cannot write {}: {e}", path.display())))
 }
 
 /// Prints a value as pretty JSON on stdout.

@@ -525,20 +525,20 @@ fn assign_bounded(
         .enumerate()
         .filter(|&(j, _)| j != far)
         .fold(0.0f32, |acc, (_, &v)| acc.max(v));
-    // Move the bounds and find, per cluster, the largest upper bound: a search from centroid a
-    // never needs centroids farther than twice that from c_a.
+    // Move the upper bounds and find, per cluster, the largest upper bound of a point that
+    // fails Hamerly's test: a search from centroid a never needs centroids farther than twice
+    // that from c_a.
     let widest: Vec<Vec<f32>> = labels
         .par_chunks(CHUNK)
         .zip(bounds.upper.par_chunks_mut(CHUNK))
-        .zip(bounds.lower.par_chunks_mut(CHUNK))
+        .zip(bounds.lower.par_chunks(CHUNK))
         .map(|((labels, upper), lower)| {
             let mut widest = vec![0.0f32; k];
-            for ((&a, u), l) in labels.iter().zip(upper).zip(lower) {
+            for ((&a, u), &l) in labels.iter().zip(upper).zip(lower) {
                 let a = a as usize;
                 let others = if a == far { second_drift } else { far_drift };
                 *u = (*u + drift[a]) * m;
-                *l = ((*l - others) / m).max(0.0);
-                if *u >= l.max(geometry.half_gap[a]) {
+                if *u >= ((l - others) / m).max(geometry.half_gap[a]) {
                     widest[a] = widest[a].max(*u);
                 }
             }
@@ -549,6 +549,15 @@ fn assign_bounded(
         .map(|a| 2.0 * m * widest.iter().fold(0.0f32, |acc, w| acc.max(w[a])))
         .collect();
     let candidates = geometry.candidates(&reach);
+    // A sharper lower bound than Hamerly's: centroids in a's list moved by at most
+    // `near_drift[a]`, and those beyond it are at least `beyond[a] − u` from the point.
+    let near_drift: Vec<f32> = (0..k)
+        .map(|a| {
+            candidates.entries[candidates.offsets[a]..candidates.offsets[a + 1]]
+                .iter()
+                .fold(0.0f32, |acc, &(_, j)| acc.max(drift[j as usize]))
+        })
+        .collect();
     let row = |j: usize| &centroids[j * dim..(j + 1) * dim];
     points
         .par_chunks(CHUNK * dim)
@@ -559,6 +568,10 @@ fn assign_bounded(
             let mut changed = 0;
             for (i, x) in xs.chunks_exact(dim).enumerate() {
                 let a = labels[i] as usize;
+                let others = if a == far { second_drift } else { far_drift };
+                let hamerly = lower[i] - others;
+                let local = (lower[i] - near_drift[a]).min(candidates.beyond[a] - upper[i]);
+                lower[i] = (hamerly.max(local) / m).max(0.0);
                 let z = lower[i].max(geometry.half_gap[a]);
                 if upper[i] < z {
                     continue;

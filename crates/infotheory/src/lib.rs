@@ -18,8 +18,10 @@
 //! - **Determinism.** Every result is bitwise independent of the rayon thread count: work is
 //!   split into fixed-size chunks and floating-point partial results are combined in chunk
 //!   order. The only randomness is k-means++, seeded by [`KMeansConfig::seed`].
-//! - **Lloyd, accelerated exactly.** The assignment step uses Hamerly's bounds (plus
-//!   centroid–centroid distances to narrow the candidates when a bound fails). Bounds are
+//! - **Lloyd, accelerated exactly.** The assignment step uses Hamerly's bounds, sharpened per
+//!   cluster by the drift of nearby centroids only, and, when a bound fails, searches only the
+//!   centroids within twice the point's distance of its centroid (sorted centroid–centroid
+//!   distances, triangle inequality). Bounds are
 //!   widened by a rounding margin, so every assignment equals the brute-force nearest centroid
 //!   (lowest index on ties) and the iterates are Lloyd's own. Distances are computed in `f32`,
 //!   sums and inertia in `f64`.

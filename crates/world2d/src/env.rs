@@ -12,12 +12,30 @@ use crate::physics::{Body, Motion, execute};
 use crate::render;
 use crate::task::{Scenario, Task};
 
+/// Size of the largest action space (11; Tool-Centered has 10).
+pub const MAX_ACTIONS: usize = 11;
+
 /// Length of the distance sensor vector s_dist: six distances and the one-hot location.
 pub const DISTANCE_DIM: usize = 11;
 
-/// A picking location counts as inside the range up to this slack, which absorbs the
-/// contact solver's sub-millimetre drift of a location held at the border.
-const RANGE_SLACK: f32 = 1e-3;
+/// A picking location counts as inside the range up to this slack, which absorbs the contact
+/// solver's small drift of a location held at the border while it pushes something.
+const RANGE_SLACK: f32 = 0.02;
+
+/// The distance sensor s_dist = (|M1T|, |M2T|, |M3T|, |M1O|, |M2O|, |M3O|, L) (eq. 8.1) of a
+/// configuration, with L one-hot over (home, target, M1, M2, M3).
+#[must_use]
+pub fn distance_sensor(state: &Task, selected: Location) -> [f32; DISTANCE_DIM] {
+    let target = state.target.position;
+    let points = tool_points(&state.tool);
+    let mut s = [0.0; DISTANCE_DIM];
+    for (i, p) in points.iter().enumerate() {
+        s[i] = (*p - target).length();
+        s[3 + i] = p.length();
+    }
+    s[6 + selected.one_hot_index()] = 1.0;
+    s
+}
 
 /// How a world behaves; every field has the thesis' default.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -222,6 +240,26 @@ impl World {
         }
     }
 
+    /// Which actions can change the state now (the thesis' A(s) ⊆ A, §8.3.1): selecting a
+    /// reachable location other than the selected one, and manipulating the selected object —
+    /// not while home is selected, and no rotation of the target, a disc. Entries at and past
+    /// [`WorldConfig::n_actions`] are `false`. The other actions are allowed but do nothing.
+    /// The mask is all `false` in a dead end: home selected and nothing within reach (the
+    /// target can push the tool out of the range).
+    #[must_use]
+    pub fn action_mask(&self) -> [bool; MAX_ACTIONS] {
+        let pickable = self.config.scenario.target_pickable();
+        let mut mask = [false; MAX_ACTIONS];
+        for (i, valid) in mask.iter_mut().enumerate().take(self.config.n_actions()) {
+            *valid = match decode(i, pickable).expect("index within the action space") {
+                Action::Select(location) => location != self.selected && self.selectable(location),
+                Action::Rotate { .. } => matches!(self.selected, Location::Tool(_)),
+                Action::Move { .. } => self.selected != Location::Home,
+            };
+        }
+        mask
+    }
+
     /// Executes one action (an index into the action space, see [`crate::decode`]).
     pub fn step(&mut self, action: usize) -> Result<Step, Error> {
         let n_actions = self.config.n_actions();
@@ -292,19 +330,10 @@ impl World {
         execute(&mut self.target, &mut self.tool, body, motion)
     }
 
-    /// The distance sensor s_dist = (|M1T|, |M2T|, |M3T|, |M1O|, |M2O|, |M3O|, L) (eq. 8.1),
-    /// L one-hot over (home, target, M1, M2, M3).
+    /// The distance sensor s_dist of the current state, see [`distance_sensor`].
     #[must_use]
     pub fn distances(&self) -> [f32; DISTANCE_DIM] {
-        let target = self.target.position;
-        let points = tool_points(&self.tool);
-        let mut s = [0.0; DISTANCE_DIM];
-        for (i, p) in points.iter().enumerate() {
-            s[i] = (*p - target).length();
-            s[3 + i] = p.length();
-        }
-        s[6 + self.selected.one_hot_index()] = 1.0;
-        s
+        distance_sensor(&self.current_task(), self.selected)
     }
 
     /// Renders the 84 × 84 agent image (inverted grayscale, 0 = empty) into `out`.

@@ -67,7 +67,7 @@ fn the_selected_location_never_leaves_the_range() {
     w.step(M1).unwrap();
     for _ in 0..20 {
         w.step(PLUS_AXIS1).unwrap();
-        assert!(w.location(Location::Tool(0)).length() <= RANGE_RADIUS + 1e-3);
+        assert!(w.location(Location::Tool(0)).length() <= RANGE_RADIUS + 0.02);
     }
     // It ends up pressed against the border, and the rest of the tool beyond it.
     assert!(w.location(Location::Tool(0)).length() > RANGE_RADIUS - 0.01);
@@ -165,4 +165,40 @@ fn action_noise_replaces_actions_at_its_rate() {
     // A replacement draws uniformly from 11 actions, so 10/11 of them differ.
     let rate = replaced as f64 / n as f64;
     assert!((rate - 0.1 * 10.0 / 11.0).abs() < 0.02, "{rate}");
+}
+
+#[test]
+fn the_action_mask_lists_the_actions_that_can_change_the_state() {
+    let mut w = world(
+        Scenario::ExtensionOfReach,
+        Frame::World,
+        [11.0, 0.0, 0.0, -3.0, 3.0, 0.0],
+    );
+    // Home selected, target out of reach: only the three tool locations.
+    let mask = w.action_mask();
+    assert_eq!(
+        mask,
+        [
+            false, false, true, true, true, false, false, false, false, false, false
+        ]
+    );
+    w.step(M1).unwrap();
+    let mask = w.action_mask();
+    assert_eq!(&mask[..5], &[true, false, false, true, true]);
+    assert!(mask[5..].iter().all(|&m| m));
+    // A selected target can be moved but not rotated.
+    let mut w = world(
+        Scenario::SingleObject,
+        Frame::World,
+        [5.0, 0.0, 0.0, -3.0, 3.0, 0.0],
+    );
+    w.step(TARGET).unwrap();
+    let mask = w.action_mask();
+    assert!(!mask[5] && !mask[6] && mask[7..].iter().all(|&m| m));
+    // Tool-Centered: ten actions, the eleventh entry is never valid.
+    let config = WorldConfig {
+        scenario: Scenario::ToolCentered,
+        ..Default::default()
+    };
+    assert!(!World::new(config, 0).unwrap().action_mask()[10]);
 }

@@ -1,0 +1,352 @@
+//! Ranking the action sets of *any* environment from logged transitions.
+//!
+//! # File format
+//!
+//! A NumPy `.npz` archive (`numpy.savez`) with four arrays of N rows, one row per transition
+//! `(s, a, s')`:
+//!
+//! | array | shape | dtype | meaning |
+//! | --- | --- | --- | --- |
+//! | `state` | `(N, D)` or `(N,)` | float, or integer for already discrete states | the state (sensor vector) before the action |
+//! | `action` | `(N,)` | integer ≥ 0 | the action executed |
+//! | `next_state` | like `state` | like `state` | the state after it |
+//! | `action_set` | `(N,)` | integer ≥ 0 | which action set the transition was logged with |
+//!
+//! Continuous states (float, `(N, D)`) are tessellated as in the thesis: K-Means over all
+//! `state` and `next_state` rows for every requested K, each repeat with another seed. Integer
+//! states `(N,)` are cells already: K and the repeats are then irrelevant and the report has
+//! one value per action set, with K = the number of distinct state ids (max + 1).
+//!
+//! Each action set is named by its id (`"0"`, `"1"`, …) in the report.
+
+use std::fs::File;
+use std::io::{self, BufReader};
+use std::path::Path;
+
+use npyz::npz::NpzArchive;
+use npyz::{DType, NpyFile, TypeChar};
+
+use crate::infotheory::{self, KMeansConfig, MiConfig, Ranked};
+use crate::ranking::{FrameResult, Ranking};
+use crate::world2d::derive_seed;
+
+/// What can be wrong with a transitions file.
+#[derive(Debug, thiserror::Error)]
+pub enum LoggedError {
+    /// The file cannot be opened or is not a valid `.npz` archive.
+    #[error("cannot read {path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The cause.
+        source: io::Error,
+    },
+    /// A required array is missing.
+    #[error("{path}: missing array `{name}` (need state, action, next_state, action_set)")]
+    Missing {
+        /// The file.
+        path: String,
+        /// The array.
+        name: &'static str,
+    },
+    /// An array has the wrong shape, dtype or values.
+    #[error("{path}: array `{name}`: {problem}")]
+    Invalid {
+        /// The file.
+        path: String,
+        /// The array.
+        name: &'static str,
+        /// What is wrong.
+        problem: String,
+    },
+    /// Clustering or estimation failed (for example more cells than states).
+    #[error(transparent)]
+    Info(#[from] infotheory::Error),
+}
+
+/// Numeric contents of an array, widened.
+enum Values {
+    Float(Vec<f64>),
+    Int(Vec<i64>),
+}
+
+struct Array {
+    shape: Vec<u64>,
+    values: Values,
+}
+
+fn read_array(
+    archive: &mut NpzArchive<BufReader<File>>,
+    path: &str,
+    name: &'static str,
+) -> Result<Array, LoggedError> {
+    let io_err = |source| LoggedError::Io {
+        path: path.to_owned(),
+        source,
+    };
+    let npy = archive
+        .by_name(name)
+        .map_err(io_err)?
+        .ok_or_else(|| LoggedError::Missing {
+            path: path.to_owned(),
+            name,
+        })?;
+    let shape = npy.shape().to_vec();
+    let invalid = |problem: String| LoggedError::Invalid {
+        path: path.to_owned(),
+        name,
+        problem,
+    };
+    let DType::Plain(ty) = npy.dtype() else {
+        return Err(invalid("structured dtypes are not supported".into()));
+    };
+    fn widen<T: npyz::Deserialize, U>(
+        npy: NpyFile<impl io::Read>,
+        f: impl Fn(T) -> U,
+    ) -> io::Result<Vec<U>> {
+        Ok(npy.into_vec::<T>()?.into_iter().map(f).collect())
+    }
+    let values = match (ty.type_char(), ty.size_field()) {
+        (TypeChar::Float, 4) => widen(npy, |v: f32| f64::from(v)).map(Values::Float),
+        (TypeChar::Float, 8) => widen(npy, |v: f64| v).map(Values::Float),
+        (TypeChar::Int, 1) => widen(npy, |v: i8| i64::from(v)).map(Values::Int),
+        (TypeChar::Int, 2) => widen(npy, |v: i16| i64::from(v)).map(Values::Int),
+        (TypeChar::Int, 4) => widen(npy, |v: i32| i64::from(v)).map(Values::Int),
+        (TypeChar::Int, 8) => widen(npy, |v: i64| v).map(Values::Int),
+        (TypeChar::Uint, 1) => widen(npy, |v: u8| i64::from(v)).map(Values::Int),
+        (TypeChar::Uint, 2) => widen(npy, |v: u16| i64::from(v)).map(Values::Int),
+        (TypeChar::Uint, 4) => widen(npy, |v: u32| i64::from(v)).map(Values::Int),
+        (TypeChar::Uint, 8) => widen(npy, |v: u64| i64::try_from(v).unwrap_or(-1)).map(Values::Int),
+        _ => return Err(invalid(format!("unsupported dtype {ty}"))),
+    }
+    .map_err(|e| invalid(format!("unreadable data: {e}")))?;
+    Ok(Array { shape, values })
+}
+
+/// Non-negative integer ids of a 1-D array of `n` rows.
+fn ids(
+    array: Array,
+    n: Option<u64>,
+    path: &str,
+    name: &'static str,
+) -> Result<Vec<u32>, LoggedError> {
+    let invalid = |problem: String| LoggedError::Invalid {
+        path: path.to_owned(),
+        name,
+        problem,
+    };
+    if array.shape.len() != 1 || n.is_some_and(|n| array.shape[0] != n) {
+        return Err(invalid(format!(
+            "expected shape (N,), got {:?}",
+            array.shape
+        )));
+    }
+    let Values::Int(values) = array.values else {
+        return Err(invalid("expected integers".into()));
+    };
+    values
+        .into_iter()
+        .map(|v| {
+            u32::try_from(v).map_err(|_| invalid(format!("ids must lie in [0, 2^32), found {v}")))
+        })
+        .collect()
+}
+
+/// States as f32 rows (continuous) or ids (discrete).
+enum States {
+    Continuous { dim: usize, rows: Vec<f32> },
+    Discrete(Vec<u32>),
+}
+
+fn states(array: Array, n: u64, path: &str, name: &'static str) -> Result<States, LoggedError> {
+    let invalid = |problem: String| LoggedError::Invalid {
+        path: path.to_owned(),
+        name,
+        problem,
+    };
+    match (&array.values, array.shape.as_slice()) {
+        (Values::Float(values), &[rows, dim]) if rows == n && dim > 0 => {
+            if values.iter().any(|v| !v.is_finite()) {
+                return Err(invalid("contains NaN or infinite values".into()));
+            }
+            Ok(States::Continuous {
+                dim: dim as usize,
+                rows: values.iter().map(|&v| v as f32).collect(),
+            })
+        }
+        (Values::Int(_), &[rows]) if rows == n => {
+            Ok(States::Discrete(ids(array, Some(n), path, name)?))
+        }
+        (_, shape) => Err(invalid(format!(
+            "expected float (N, D) or integer (N,) with N = {n} rows, got shape {shape:?}"
+        ))),
+    }
+}
+
+/// Ranks the action sets logged in `path` by ⟨M⟩ at every K in `cells` over `repeats`
+/// K-Means seeds (see the module docs for the format).
+pub fn rank_logged(
+    path: &Path,
+    cells: &[usize],
+    repeats: usize,
+    mi: &MiConfig,
+    seed: u64,
+) -> Result<Ranking, LoggedError> {
+    let shown = path.display().to_string();
+    let mut archive = NpzArchive::open(path).map_err(|source| LoggedError::Io {
+        path: shown.clone(),
+        source,
+    })?;
+    let action = ids(
+        read_array(&mut archive, &shown, "action")?,
+        None,
+        &shown,
+        "action",
+    )?;
+    let n = action.len() as u64;
+    if n == 0 {
+        return Err(LoggedError::Invalid {
+            path: shown,
+            name: "action",
+            problem: "no transitions".into(),
+        });
+    }
+    let action_set = ids(
+        read_array(&mut archive, &shown, "action_set")?,
+        Some(n),
+        &shown,
+        "action_set",
+    )?;
+    let state = states(
+        read_array(&mut archive, &shown, "state")?,
+        n,
+        &shown,
+        "state",
+    )?;
+    let next = states(
+        read_array(&mut archive, &shown, "next_state")?,
+        n,
+        &shown,
+        "next_state",
+    )?;
+    let n_actions = action.iter().max().map_or(1, |&m| m as usize + 1);
+    let n_sets = action_set.iter().max().map_or(1, |&m| m as usize + 1);
+
+    // per K: (K, values[set][repeat])
+    let per_k: Vec<(usize, Vec<Vec<f64>>)> = match (state, next) {
+        (States::Discrete(s), States::Discrete(s2)) => {
+            let k = s.iter().chain(&s2).max().map_or(1, |&m| m as usize + 1);
+            vec![(
+                k,
+                per_set(&s, &action, &s2, &action_set, n_sets, k, n_actions, mi)?
+                    .into_iter()
+                    .map(|v| vec![v])
+                    .collect(),
+            )]
+        }
+        (
+            States::Continuous { dim, rows },
+            States::Continuous {
+                dim: dim2,
+                rows: rows2,
+            },
+        ) if dim == dim2 => {
+            let all: Vec<f32> = rows.iter().chain(&rows2).copied().collect();
+            cells
+                .iter()
+                .enumerate()
+                .map(|(i, &k)| {
+                    let mut values = vec![Vec::with_capacity(repeats); n_sets];
+                    for r in 0..repeats as u64 {
+                        let config = KMeansConfig {
+                            k,
+                            seed: derive_seed(seed, 1000 * i as u64 + r),
+                            ..Default::default()
+                        };
+                        let voronoi = infotheory::kmeans(&all, dim, &config)?.voronoi();
+                        let s = voronoi.assign(&rows)?;
+                        let s2 = voronoi.assign(&rows2)?;
+                        for (set, m) in
+                            per_set(&s, &action, &s2, &action_set, n_sets, k, n_actions, mi)?
+                                .into_iter()
+                                .enumerate()
+                        {
+                            values[set].push(m);
+                        }
+                    }
+                    Ok((k, values))
+                })
+                .collect::<Result<_, LoggedError>>()?
+        }
+        _ => {
+            return Err(LoggedError::Invalid {
+                path: shown,
+                name: "next_state",
+                problem: "must have the same shape and kind as `state`".into(),
+            });
+        }
+    };
+    let mut results = Vec::new();
+    for (k, values) in per_k {
+        let named: Vec<(String, Vec<f64>)> = values
+            .into_iter()
+            .enumerate()
+            .map(|(i, v)| (i.to_string(), v))
+            .collect();
+        for Ranked {
+            name,
+            rank,
+            mean,
+            std_error,
+            ..
+        } in infotheory::rank(&named)?
+        {
+            let values = named
+                .iter()
+                .find(|(n, _)| *n == name)
+                .map(|(_, v)| v.clone())
+                .unwrap_or_default();
+            results.push(FrameResult {
+                frame: name,
+                cells: k,
+                mean,
+                sem: std_error,
+                rank,
+                values,
+            });
+        }
+    }
+    Ok(Ranking {
+        unit: mi.unit.name().to_owned(),
+        estimator: mi.estimator.name().to_owned(),
+        results,
+    })
+}
+
+/// ⟨M⟩ of every action set's transitions.
+#[allow(clippy::too_many_arguments)]
+fn per_set(
+    s: &[u32],
+    a: &[u32],
+    s2: &[u32],
+    sets: &[u32],
+    n_sets: usize,
+    k: usize,
+    n_actions: usize,
+    mi: &MiConfig,
+) -> Result<Vec<f64>, LoggedError> {
+    (0..n_sets as u32)
+        .map(|set| {
+            let pick = |v: &[u32]| -> Vec<u32> {
+                v.iter()
+                    .zip(sets)
+                    .filter(|(_, x)| **x == set)
+                    .map(|(v, _)| *v)
+                    .collect()
+            };
+            let report =
+                infotheory::mutual_information(&pick(s), &pick(a), &pick(s2), k, n_actions, mi)?;
+            Ok(report.mean)
+        })
+        .collect()
+}

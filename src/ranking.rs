@@ -1,0 +1,441 @@
+//! The perceptive-acting scaffold (§4, §9.1): rank the world's action sets (coordinate frames)
+//! by the average mutual information between action and next state.
+//!
+//! One repeat of the pipeline:
+//!
+//! 1. sample `samples` placements of target and tool over the accessible domain, each with a
+//!    uniformly chosen selected location, and take their distance-sensor vectors;
+//! 2. standardise every dimension (zero mean, unit variance over the sample) and cluster the
+//!    vectors with K-Means into K cells for every requested K (Voronoi tessellation);
+//! 3. for every frame, count `transitions` transitions `(s, a, s')` of the random policy that
+//!    picks uniformly among the actions that can change the state, A(s) of §8.3.1 (episodes
+//!    restart at their end; the transition into a new episode's start is not counted), with
+//!    action noise off since the policy is random anyway and the counted action must be the
+//!    one executed;
+//! 4. estimate ⟨M⟩ per frame and K.
+//!
+//! Why standardise: the sensor vector mixes distances in world units (spread over tens of
+//! units) with one-hot flags of the selected location. K-Means is scale-sensitive; on raw
+//! vectors the flags hardly move a centroid, the cells ignore which location is selected, and
+//! ⟨M⟩ at 100 cells comes out near 0.5 bits. Standardised, the selection separates cells as
+//! in the thesis, whose 100-cell values (≈ 1.6–1.7 bits) are what selection actions alone give
+//! when every selection changes the cell.
+//!
+//! Repeats use independent seeds for everything. The random walk of a frame is split into a
+//! fixed number of walkers, each seeded from (seed, repeat, frame, walker), so results do not
+//! depend on the number of threads.
+
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::infotheory::{self, KMeansConfig, MiConfig, Ranked, Voronoi};
+use crate::world2d::{
+    DISTANCE_DIM, Frame, Location, Scenario, World, WorldConfig, derive_seed, distance_sensor,
+    sample_placement,
+};
+
+/// Independent random walkers per frame and repeat (fixed, for thread-count independence).
+const WALKERS: usize = 16;
+
+/// What to rank and how; defaults are the thesis' setup (§9.1).
+#[derive(Clone, Debug)]
+pub struct RankingConfig {
+    /// Scenario of the random walks.
+    pub scenario: Scenario,
+    /// Frames (action sets) to rank.
+    pub frames: Vec<Frame>,
+    /// Numbers of Voronoi cells K.
+    pub cells: Vec<usize>,
+    /// Placements sampled to build the cells.
+    pub samples: usize,
+    /// Transitions counted per frame.
+    pub transitions: usize,
+    /// Independent repeats of the whole pipeline.
+    pub repeats: usize,
+    /// Estimator, unit and minimum visits of the mutual information.
+    pub mi: MiConfig,
+    /// Seed of everything.
+    pub seed: u64,
+}
+
+impl Default for RankingConfig {
+    fn default() -> Self {
+        Self {
+            // The task the ranking is meant to predict (§9).
+            scenario: Scenario::ExtensionOfReach,
+            // All six frames of Fig. 9.1.
+            frames: Frame::ALL.to_vec(),
+            // The two tessellations of Tab. 9.1.
+            cells: vec![100, 1000],
+            // "50·10³ object-placement configurations".
+            samples: 50_000,
+            // "100·10³ tuples (s, a, s')".
+            transitions: 100_000,
+            // "averaged over 10 distinct computations".
+            repeats: 10,
+            // Plug-in estimator in bits, every visited cell counted.
+            mi: MiConfig::default(),
+            seed: 0,
+        }
+    }
+}
+
+/// Errors of the ranking pipeline.
+#[derive(Debug, thiserror::Error)]
+pub enum RankingError {
+    /// A configuration value that cannot work.
+    #[error("invalid ranking configuration: {0}")]
+    InvalidConfig(String),
+    /// The information-theory step failed.
+    #[error(transparent)]
+    Info(#[from] infotheory::Error),
+    /// The world failed.
+    #[error(transparent)]
+    World(#[from] crate::world2d::Error),
+}
+
+/// One frame at one K.
+#[derive(Clone, Debug, Serialize)]
+pub struct FrameResult {
+    /// Frame name.
+    pub frame: String,
+    /// Number of cells K.
+    pub cells: usize,
+    /// Mean ⟨M⟩ over repeats.
+    pub mean: f64,
+    /// Standard error of the mean (`null` for one repeat).
+    pub sem: Option<f64>,
+    /// Rank among the frames at this K (1 = most mutual information).
+    pub rank: usize,
+    /// ⟨M⟩ of every repeat.
+    pub values: Vec<f64>,
+}
+
+/// The ranking of every frame at every K.
+#[derive(Clone, Debug, Serialize)]
+pub struct Ranking {
+    /// Unit of all values.
+    pub unit: String,
+    /// Estimator used.
+    pub estimator: String,
+    /// Results grouped by K (in the configured order), ranked within each K.
+    pub results: Vec<FrameResult>,
+}
+
+impl RankingConfig {
+    /// Checks that the pipeline can run.
+    pub fn validate(&self) -> Result<(), RankingError> {
+        let bad = |msg: &str| Err(RankingError::InvalidConfig(msg.into()));
+        if self.frames.is_empty() {
+            return bad("no frames to rank");
+        }
+        if self.cells.is_empty() || self.cells.contains(&0) {
+            return bad("cell counts must be positive");
+        }
+        if self.cells.iter().any(|&k| k > self.samples) {
+            return bad("every cell count must be at most the number of samples");
+        }
+        if self.transitions < WALKERS {
+            return bad("at least 16 transitions are needed");
+        }
+        if self.repeats == 0 {
+            return bad("at least one repeat is needed");
+        }
+        Ok(())
+    }
+
+    /// Units of work reported to the progress callback: per repeat, one per K (clustering)
+    /// and one per frame (walk and estimate).
+    #[must_use]
+    pub fn work_units(&self) -> u64 {
+        (self.repeats * (self.cells.len() + self.frames.len())) as u64
+    }
+}
+
+/// Runs the pipeline; `progress` is called once per finished unit of work
+/// ([`RankingConfig::work_units`] in all).
+pub fn rank_action_sets(
+    config: &RankingConfig,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Ranking, RankingError> {
+    config.validate()?;
+    // values[k][f][repeat]
+    let mut values =
+        vec![vec![Vec::with_capacity(config.repeats); config.frames.len()]; config.cells.len()];
+    for repeat in 0..config.repeats as u64 {
+        let seed = derive_seed(config.seed, repeat);
+        let cells = tessellations(config, seed, progress)?;
+        let per_frame = config
+            .frames
+            .par_iter()
+            .enumerate()
+            .map(|(f, &frame)| {
+                let walk = random_walk(config, frame, derive_seed(seed, 1000 + f as u64))?;
+                let estimates = cells
+                    .iter()
+                    .map(|c| walk.mean_mutual_information(c, &config.mi))
+                    .collect::<Result<Vec<_>, _>>()?;
+                progress();
+                Ok(estimates)
+            })
+            .collect::<Result<Vec<_>, RankingError>>()?;
+        for (f, estimates) in per_frame.into_iter().enumerate() {
+            for (k, m) in estimates.into_iter().enumerate() {
+                values[k][f].push(m);
+            }
+        }
+    }
+    let mut results = Vec::new();
+    for (k, per_frame) in values.into_iter().enumerate() {
+        let named: Vec<(&str, Vec<f64>)> = config
+            .frames
+            .iter()
+            .map(|f| f.name())
+            .zip(per_frame)
+            .collect();
+        for Ranked {
+            name,
+            rank,
+            mean,
+            std_error,
+            ..
+        } in infotheory::rank(&named)?
+        {
+            let values = named
+                .iter()
+                .find(|(n, _)| *n == name)
+                .map(|(_, v)| v.clone())
+                .unwrap_or_default();
+            results.push(FrameResult {
+                frame: name,
+                cells: config.cells[k],
+                mean,
+                sem: std_error,
+                rank,
+                values,
+            });
+        }
+    }
+    Ok(Ranking {
+        unit: config.mi.unit.name().to_owned(),
+        estimator: config.mi.estimator.name().to_owned(),
+        results,
+    })
+}
+
+/// Samples placements and clusters their sensor vectors into each requested number of cells.
+fn tessellations(
+    config: &RankingConfig,
+    seed: u64,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Vec<Cells>, RankingError> {
+    let chunk = 1024;
+    let points: Vec<f32> = (0..config.samples.div_ceil(chunk))
+        .into_par_iter()
+        .flat_map_iter(|c| {
+            let mut rng = Pcg64Mcg::seed_from_u64(derive_seed(seed, c as u64));
+            let n = chunk.min(config.samples - c * chunk);
+            (0..n)
+                .flat_map(move |_| {
+                    let task = sample_placement(&mut rng);
+                    let selected = [
+                        Location::Home,
+                        Location::Target,
+                        Location::Tool(0),
+                        Location::Tool(1),
+                        Location::Tool(2),
+                    ][rng.random_range(0..5)];
+                    distance_sensor(&task, selected)
+                })
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    let scale = Standardizer::fit_blocks(&points, DISTANCE_DIM, &[0..6, 6..DISTANCE_DIM]);
+    let points = scale.apply(points);
+    config
+        .cells
+        .iter()
+        .enumerate()
+        .map(|(i, &k)| {
+            let kmeans_config = KMeansConfig {
+                k,
+                seed: derive_seed(seed, 500 + i as u64),
+                ..Default::default()
+            };
+            let fitted = infotheory::kmeans(&points, DISTANCE_DIM, &kmeans_config)?;
+            progress();
+            Ok(Cells {
+                voronoi: fitted.voronoi(),
+                scale: scale.clone(),
+            })
+        })
+        .collect()
+}
+
+/// Per-dimension affine map to zero mean and unit variance (dimensions with no spread are
+/// only centred).
+#[derive(Clone, Debug)]
+pub(crate) struct Standardizer {
+    mean: Vec<f32>,
+    inv_std: Vec<f32>,
+}
+
+impl Standardizer {
+    /// Fits one scale per block of dimensions (each block's pooled variance) to row-major
+    /// `points` of dimension `dim`; every dimension is centred on its own mean.
+    pub(crate) fn fit_blocks(
+        points: &[f32],
+        dim: usize,
+        blocks: &[std::ops::Range<usize>],
+    ) -> Self {
+        let mut map = Self::fit(points, dim);
+        for block in blocks {
+            let pooled = block
+                .clone()
+                .map(|j| 1.0 / f64::from(map.inv_std[j]).powi(2))
+                .sum::<f64>()
+                / block.len() as f64;
+            for j in block.clone() {
+                map.inv_std[j] = (1.0 / pooled.sqrt()) as f32;
+            }
+        }
+        map
+    }
+
+    /// Fits the map to row-major `points` of dimension `dim`.
+    pub(crate) fn fit(points: &[f32], dim: usize) -> Self {
+        let n = (points.len() / dim).max(1) as f64;
+        let mut sum = vec![0.0f64; dim];
+        let mut sq = vec![0.0f64; dim];
+        for row in points.chunks_exact(dim) {
+            for (j, &v) in row.iter().enumerate() {
+                sum[j] += f64::from(v);
+                sq[j] += f64::from(v) * f64::from(v);
+            }
+        }
+        let mean: Vec<f64> = sum.iter().map(|s| s / n).collect();
+        let inv_std = sq
+            .iter()
+            .zip(&mean)
+            .map(|(q, m)| {
+                let var = (q / n - m * m).max(0.0);
+                if var > 1e-12 {
+                    (1.0 / var.sqrt()) as f32
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        Self {
+            mean: mean.iter().map(|&m| m as f32).collect(),
+            inv_std,
+        }
+    }
+
+    /// Applies the map in place and returns the points.
+    pub(crate) fn apply(&self, mut points: Vec<f32>) -> Vec<f32> {
+        let dim = self.mean.len();
+        for row in points.chunks_exact_mut(dim) {
+            for (j, v) in row.iter_mut().enumerate() {
+                *v = (*v - self.mean[j]) * self.inv_std[j];
+            }
+        }
+        points
+    }
+}
+
+/// A tessellation of the sensor space: the standardisation and the Voronoi cells after it.
+struct Cells {
+    voronoi: Voronoi,
+    scale: Standardizer,
+}
+
+/// Sensor vectors of a random walk and its transitions as index pairs into them.
+struct Walk {
+    points: Vec<f32>,
+    /// (index of s, action, index of s').
+    transitions: Vec<(u32, u32, u32)>,
+    n_actions: usize,
+}
+
+impl Walk {
+    fn mean_mutual_information(
+        &self,
+        tessellation: &Cells,
+        mi: &MiConfig,
+    ) -> Result<f64, RankingError> {
+        let voronoi = &tessellation.voronoi;
+        let cells = voronoi.assign_walk(&tessellation.scale.apply(self.points.clone()))?;
+        let (mut s, mut a, mut s2) = (Vec::new(), Vec::new(), Vec::new());
+        for &(from, action, to) in &self.transitions {
+            s.push(cells[from as usize]);
+            a.push(action);
+            s2.push(cells[to as usize]);
+        }
+        let report =
+            infotheory::mutual_information(&s, &a, &s2, voronoi.len(), self.n_actions, mi)?;
+        Ok(report.mean)
+    }
+}
+
+/// `config.transitions` transitions of the uniform random policy with `frame`.
+fn random_walk(config: &RankingConfig, frame: Frame, seed: u64) -> Result<Walk, RankingError> {
+    let world_config = WorldConfig {
+        scenario: config.scenario,
+        frame,
+        action_noise: 0.0,
+        ..Default::default()
+    };
+    let n_actions = world_config.n_actions();
+    let parts = (0..WALKERS)
+        .into_par_iter()
+        .map(|w| {
+            let quota =
+                config.transitions / WALKERS + usize::from(w < config.transitions % WALKERS);
+            let mut world = World::new(world_config, derive_seed(seed, 2 * w as u64))?;
+            let mut policy = Pcg64Mcg::seed_from_u64(derive_seed(seed, 2 * w as u64 + 1));
+            let mut points = Vec::with_capacity((quota + quota / 50 + 1) * DISTANCE_DIM);
+            let mut transitions = Vec::with_capacity(quota);
+            points.extend(world.distances());
+            let mut current = 0u32;
+            for _ in 0..quota {
+                let mask = world.action_mask();
+                let valid: Vec<usize> = (0..n_actions).filter(|&a| mask[a]).collect();
+                // In a dead end (nothing reachable while home is selected) every action is a
+                // no-op; the walk then idles until the episode ends.
+                let action = match valid.len() {
+                    0 => policy.random_range(0..n_actions),
+                    n => valid[policy.random_range(0..n)],
+                };
+                let step = world.step(action)?;
+                points.extend(world.distances());
+                let next = current + 1;
+                transitions.push((current, step.executed_action as u32, next));
+                current = next;
+                if step.terminated || step.truncated {
+                    world.reset();
+                    points.extend(world.distances());
+                    current += 1;
+                }
+            }
+            Ok((points, transitions))
+        })
+        .collect::<Result<Vec<_>, RankingError>>()?;
+    let mut walk = Walk {
+        points: Vec::new(),
+        transitions: Vec::new(),
+        n_actions,
+    };
+    for (points, transitions) in parts {
+        let offset = (walk.points.len() / DISTANCE_DIM) as u32;
+        walk.points.extend(points);
+        walk.transitions.extend(
+            transitions
+                .into_iter()
+                .map(|(s, a, s2)| (s + offset, a, s2 + offset)),
+        );
+    }
+    Ok(walk)
+}
