@@ -1,0 +1,244 @@
+//! The action-set ranking pipeline and its input from logged transitions.
+
+use std::path::Path;
+
+use npyz::WriterBuilder;
+use scaffolding::infotheory::{Estimator, MiConfig};
+use scaffolding::logged::{LoggedError, rank_logged};
+use scaffolding::ranking::{RankingConfig, rank_action_sets};
+use scaffolding::world2d::Frame;
+
+fn small() -> RankingConfig {
+    RankingConfig {
+        frames: vec![Frame::World, Frame::TargetToolGoal],
+        cells: vec![20, 60],
+        samples: 3000,
+        transitions: 4000,
+        repeats: 3,
+        ..Default::default()
+    }
+}
+
+#[test]
+fn every_frame_is_ranked_at_every_cell_count() {
+    let ranking = rank_action_sets(&small(), &|| {}).unwrap();
+    assert_eq!(
+        (ranking.unit.as_str(), ranking.estimator.as_str()),
+        ("bits", "plug-in")
+    );
+    assert_eq!(ranking.results.len(), 4);
+    for k in [20, 60] {
+        let rows: Vec<_> = ranking.results.iter().filter(|r| r.cells == k).collect();
+        let mut ranks: Vec<usize> = rows.iter().map(|r| r.rank).collect();
+        ranks.sort_unstable();
+        assert_eq!(ranks, [1, 2]);
+        for r in rows {
+            assert_eq!(r.values.len(), 3);
+            // Plug-in MI lies between 0 and log2 of the 11 actions.
+            assert!(
+                r.values.iter().all(|&m| (0.0..=11f64.log2()).contains(&m)),
+                "{r:?}"
+            );
+            assert!(r.sem.is_some_and(f64::is_finite));
+        }
+    }
+}
+
+#[test]
+fn the_ranking_does_not_depend_on_the_thread_count() {
+    let run = |threads| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let ranking = pool.install(|| rank_action_sets(&small(), &|| {}).unwrap());
+        ranking
+            .results
+            .iter()
+            .flat_map(|r| r.values.iter().map(|v| v.to_bits()))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(run(1), run(2));
+}
+
+#[test]
+fn the_progress_callback_counts_every_unit_of_work() {
+    let config = small();
+    let count = std::sync::atomic::AtomicU64::new(0);
+    rank_action_sets(&config, &|| {
+        count.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    })
+    .unwrap();
+    assert_eq!(count.into_inner(), config.work_units());
+}
+
+#[test]
+fn bad_configurations_are_rejected() {
+    for config in [
+        RankingConfig {
+            frames: vec![],
+            ..small()
+        },
+        RankingConfig {
+            cells: vec![0],
+            ..small()
+        },
+        RankingConfig {
+            cells: vec![5000],
+            ..small()
+        },
+        RankingConfig {
+            repeats: 0,
+            ..small()
+        },
+    ] {
+        assert!(rank_action_sets(&config, &|| {}).is_err());
+    }
+}
+
+/// Writes the four arrays of a logged-transitions file.
+fn write_npz(path: &Path, state: &[f32], dim: usize, action: &[i64], next: &[f32], set: &[i64]) {
+    let mut npz = npyz::npz::NpzWriter::create(path).unwrap();
+    let options = zip::write::FileOptions::default;
+    let n = action.len() as u64;
+    let shape: Vec<u64> = if dim == 0 {
+        vec![n]
+    } else {
+        vec![n, dim as u64]
+    };
+    for (name, data) in [("state", state), ("next_state", next)] {
+        if dim == 0 {
+            let ids: Vec<i64> = data.iter().map(|&v| v as i64).collect();
+            npz.array::<i64>(name, options())
+                .unwrap()
+                .default_dtype()
+                .shape(&shape)
+                .begin_nd()
+                .unwrap()
+                .extend(ids)
+                .unwrap();
+        } else {
+            npz.array::<f32>(name, options())
+                .unwrap()
+                .default_dtype()
+                .shape(&shape)
+                .begin_nd()
+                .unwrap()
+                .extend(data.iter().copied())
+                .unwrap();
+        }
+    }
+    for (name, data) in [("action", action), ("action_set", set)] {
+        npz.array::<i64>(name, options())
+            .unwrap()
+            .default_dtype()
+            .shape(&[n])
+            .begin_nd()
+            .unwrap()
+            .extend(data.iter().copied())
+            .unwrap();
+    }
+}
+
+/// Two action sets over 4 discrete states and 4 actions: in set 0 the action decides the next
+/// state, in set 1 the next state is pseudo-random and ignores it.
+fn controlled_and_uncontrolled(n: usize) -> (Vec<f32>, Vec<i64>, Vec<f32>, Vec<i64>) {
+    let (mut s, mut a, mut s2, mut set) = (vec![], vec![], vec![], vec![]);
+    for i in 0..n {
+        let (state, action) = ((i / 4) % 4, i % 4);
+        for controlled in [true, false] {
+            s.push(state as f32);
+            a.push(action as i64);
+            let noise = scaffolding::world2d::derive_seed(7, i as u64) >> 62;
+            s2.push(if controlled { action as u64 } else { noise } as f32);
+            set.push(i64::from(!controlled));
+        }
+    }
+    (s, a, s2, set)
+}
+
+#[test]
+fn logged_discrete_transitions_rank_the_controlling_action_set_first() {
+    let dir = std::env::temp_dir().join(format!("scaffolding-logged-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("discrete.npz");
+    let (s, a, s2, set) = controlled_and_uncontrolled(4000);
+    write_npz(&path, &s, 0, &a, &s2, &set);
+    let ranking = rank_logged(&path, &[100], 3, &MiConfig::default(), 0).unwrap();
+    assert_eq!(ranking.results[0].frame, "0");
+    assert!(
+        (ranking.results[0].mean - 2.0).abs() < 1e-9,
+        "{:?}",
+        ranking.results
+    );
+    assert!(ranking.results[1].mean < 0.05);
+    let mm = MiConfig {
+        estimator: Estimator::MillerMadow,
+        ..Default::default()
+    };
+    let corrected = rank_logged(&path, &[100], 1, &mm, 0).unwrap();
+    assert!(corrected.results[1].mean.abs() < ranking.results[1].mean);
+}
+
+#[test]
+fn logged_continuous_transitions_are_tessellated() {
+    let dir = std::env::temp_dir().join(format!("scaffolding-logged-c-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("continuous.npz");
+    let (s, a, s2, set) = controlled_and_uncontrolled(2000);
+    // Embed the four states as well-separated 2-D points.
+    let embed = |v: &[f32]| {
+        v.iter()
+            .flat_map(|&x| [10.0 * x, -3.0 * x])
+            .collect::<Vec<f32>>()
+    };
+    write_npz(&path, &embed(&s), 2, &a, &embed(&s2), &set);
+    let ranking = rank_logged(&path, &[4], 2, &MiConfig::default(), 1).unwrap();
+    assert_eq!(ranking.results[0].frame, "0");
+    assert!((ranking.results[0].mean - 2.0).abs() < 1e-9);
+}
+
+#[test]
+fn malformed_files_give_typed_errors() {
+    let dir = std::env::temp_dir().join(format!("scaffolding-logged-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let garbage = dir.join("garbage.npz");
+    std::fs::write(&garbage, b"not a zip archive").unwrap();
+    assert!(matches!(
+        rank_logged(&garbage, &[10], 1, &MiConfig::default(), 0),
+        Err(LoggedError::Io { .. })
+    ));
+
+    let missing = dir.join("missing.npz");
+    let mut npz = npyz::npz::NpzWriter::create(&missing).unwrap();
+    npz.array::<i64>("action", zip::write::FileOptions::default())
+        .unwrap()
+        .default_dtype()
+        .shape(&[2])
+        .begin_nd()
+        .unwrap()
+        .extend([0, 1])
+        .unwrap();
+    drop(npz);
+    assert!(matches!(
+        rank_logged(&missing, &[10], 1, &MiConfig::default(), 0),
+        Err(LoggedError::Missing {
+            name: "action_set",
+            ..
+        })
+    ));
+
+    let negative = dir.join("negative.npz");
+    write_npz(&negative, &[0.0, 1.0], 0, &[0, -1], &[1.0, 0.0], &[0, 0]);
+    assert!(matches!(
+        rank_logged(&negative, &[10], 1, &MiConfig::default(), 0),
+        Err(LoggedError::Invalid { name: "action", .. })
+    ));
+
+    let nan = dir.join("nan.npz");
+    write_npz(&nan, &[0.0, f32::NAN], 1, &[0, 1], &[1.0, 0.0], &[0, 0]);
+    assert!(matches!(
+        rank_logged(&nan, &[1], 1, &MiConfig::default(), 0),
+        Err(LoggedError::Invalid { name: "state", .. })
+    ));
+}
