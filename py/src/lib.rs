@@ -28,6 +28,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(batch::bench_batch, m)?)?;
     m.add_function(wrap_pyfunction!(pool::set_num_threads, m)?)?;
     m.add_function(wrap_pyfunction!(pool::num_threads, m)?)?;
+    m.add("MAX_ENVS", batch::MAX_ENVS)?;
     m.add("DISTANCE_DIM", world2d::DISTANCE_DIM)?;
     m.add("AGENT_SIZE", world2d::AGENT_SIZE)?;
     m.add("RENDER_SIZE", world2d::RENDER_SIZE)?;

@@ -5,6 +5,10 @@ use rayon::prelude::*;
 use crate::env::{DISTANCE_DIM, Step, World, WorldConfig};
 use crate::error::Error;
 use crate::render::AGENT_SIZE;
+use crate::task::Task;
+
+/// Fewest worlds a rayon task steps (see [`Batch::step`]).
+const MIN_WORLDS_PER_TASK: usize = 8;
 
 /// Output buffers of a batch call, one row per world, written in place.
 pub struct BatchBuffers<'a> {
@@ -29,6 +33,10 @@ pub struct BatchBuffers<'a> {
 /// default `AutoresetMode.NEXT_STEP` prescribes.
 ///
 /// World `i` is seeded from `(seed, i)` only, so results do not depend on the thread count.
+/// Like [`World`], a batch is a plain value: cloning or serialising it (feature `serde`) keeps
+/// its whole future.
+#[derive(Clone)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Batch {
     worlds: Vec<World>,
     pending_reset: Vec<bool>,
@@ -96,6 +104,17 @@ impl Batch {
         Ok(())
     }
 
+    /// Starts a new episode of world `index` from the given task (invalid tasks are rejected).
+    pub fn reset_to(&mut self, index: usize, task: Task) -> Result<(), Error> {
+        let n = self.len();
+        let world = self.worlds.get_mut(index).ok_or(Error::InvalidConfig(format!(
+            "world index {index} out of range for a batch of {n}"
+        )))?;
+        world.reset_to(task)?;
+        self.pending_reset[index] = false;
+        Ok(())
+    }
+
     /// Writes every world's current observation into the buffers' observation fields.
     pub fn observe(
         &mut self,
@@ -143,6 +162,8 @@ impl Batch {
             }
             None => (0..n).map(|_| None).collect(),
         };
+        // A step is often well under a microsecond: hand out worlds in groups so the work per
+        // task outweighs rayon's scheduling.
         let steps = self
             .worlds
             .par_iter_mut()
@@ -150,6 +171,7 @@ impl Batch {
             .zip(actions.par_iter())
             .zip(out.distances.par_chunks_mut(DISTANCE_DIM))
             .zip(images.par_iter_mut())
+            .with_min_len(MIN_WORLDS_PER_TASK)
             .map(|((((world, pending), &action), distances), image)| {
                 let step = if *pending {
                     world.reset();

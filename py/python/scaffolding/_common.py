@@ -1,0 +1,82 @@
+"""What the single and the vector environment share: spaces, argument checks, seeding."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+from scaffolding._native import AGENT_SIZE, DISTANCE_DIM, DOMAIN_HALF, InvalidConfigError
+
+#: Metadata of every environment; the vector environments add ``autoreset_mode``.
+METADATA: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 4}
+
+OBS_MODES = ("distance", "image", "both")
+
+
+def distance_space() -> spaces.Box:
+    """The distance sensor: |MiT| (i = 1..3) ≤ the walled domain's diagonal, |MiO| ≤ its
+    half-diagonal, then the one-hot selected location (home, target, M1, M2, M3)."""
+    diagonal = 2.0 * DOMAIN_HALF * math.sqrt(2.0)
+    high = np.array([diagonal] * 3 + [diagonal / 2.0] * 3 + [1.0] * 5, dtype=np.float32)
+    assert high.shape == (DISTANCE_DIM,)
+    return spaces.Box(low=np.zeros(DISTANCE_DIM, dtype=np.float32), high=high, dtype=np.float32)
+
+
+def image_space(normalize_image: bool) -> spaces.Box:
+    """The agent image, ``(84, 84, 1)``: bytes (the Atari/SB3 convention) or, normalised,
+    float32 in [0, 1]."""
+    shape = (AGENT_SIZE, AGENT_SIZE, 1)
+    if normalize_image:
+        return spaces.Box(low=0.0, high=1.0, shape=shape, dtype=np.float32)
+    return spaces.Box(low=0, high=255, shape=shape, dtype=np.uint8)
+
+
+def observation_space(obs: object, normalize_image: object) -> spaces.Space[Any]:
+    """The observation space of one environment."""
+    if not isinstance(obs, str) or obs not in OBS_MODES:
+        raise InvalidConfigError(f"obs must be one of {OBS_MODES}, got {obs!r}")
+    if not isinstance(normalize_image, (bool, np.bool_)):
+        raise InvalidConfigError(f"normalize_image must be a bool, got {normalize_image!r}")
+    if obs == "distance":
+        return distance_space()
+    if obs == "image":
+        return image_space(bool(normalize_image))
+    return spaces.Dict(
+        {"distance": distance_space(), "image": image_space(bool(normalize_image))}
+    )
+
+
+def check_render_mode(render_mode: object) -> str | None:
+    """``None`` or ``"rgb_array"``."""
+    if render_mode is None or (isinstance(render_mode, str) and render_mode == "rgb_array"):
+        return render_mode
+    raise InvalidConfigError(
+        f"render_mode must be None or 'rgb_array', got {render_mode!r}"
+    )
+
+
+def rust_seed(rng: np.random.Generator) -> int:
+    """The seed of a Rust world, drawn from an environment's ``np_random``.
+
+    The single environment draws it right after ``super().reset(seed=seed)``; the vector
+    environment draws it, for world ``i``, from ``gymnasium.utils.seeding.np_random(seed_i)``
+    — the same generator — so both give the same worlds for the same seeds.
+    """
+    return int(rng.integers(0, 2**64, dtype=np.uint64))
+
+
+def check_options(options: object) -> object:
+    """Returns the ``task`` reset option (or ``None``); rejects anything else."""
+    if options is None:
+        return None
+    if not isinstance(options, dict):
+        raise InvalidConfigError(f"reset options must be a dict, got {options!r}")
+    unknown = set(options) - {"task"}
+    if unknown:
+        raise InvalidConfigError(
+            f"unknown reset option(s) {sorted(map(repr, unknown))}; the only option is 'task'"
+        )
+    return options.get("task")

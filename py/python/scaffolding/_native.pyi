@@ -1,0 +1,164 @@
+"""The Rust extension (crate ``scaffolding-py``); use the Gymnasium classes instead."""
+
+from typing import Any, final
+
+import numpy as np
+import numpy.typing as npt
+
+__all__ = [
+    "ScaffoldingError",
+    "UnknownNameError",
+    "InvalidActionError",
+    "InvalidTaskError",
+    "InvalidConfigError",
+    "BufferLengthError",
+    "NonFiniteStateError",
+    "InvalidStateError",
+    "World",
+    "Batch",
+    "bench_batch",
+    "set_num_threads",
+    "num_threads",
+    "MAX_ENVS",
+    "DISTANCE_DIM",
+    "AGENT_SIZE",
+    "RENDER_SIZE",
+    "DOMAIN_HALF",
+    "GOAL_RADIUS",
+    "RANGE_RADIUS",
+    "SCENARIOS",
+    "FRAMES",
+]
+
+MAX_ENVS: int
+DISTANCE_DIM: int
+AGENT_SIZE: int
+RENDER_SIZE: int
+DOMAIN_HALF: float
+GOAL_RADIUS: float
+RANGE_RADIUS: float
+SCENARIOS: list[str]
+FRAMES: list[str]
+
+class ScaffoldingError(Exception):
+    """Base class of every error raised by scaffolding."""
+
+class UnknownNameError(ScaffoldingError, ValueError):
+    """A scenario or frame name that does not exist."""
+
+class InvalidActionError(ScaffoldingError, ValueError):
+    """An action that is not an integer in the action space, or actions of the wrong shape or dtype."""
+
+class InvalidTaskError(ScaffoldingError, ValueError):
+    """A start task that is malformed, non-finite, overlapping or outside the walls."""
+
+class InvalidConfigError(ScaffoldingError, ValueError):
+    """An environment argument or reset option outside its domain."""
+
+class BufferLengthError(ScaffoldingError, ValueError):
+    """A buffer of the wrong length."""
+
+class InvalidStateError(ScaffoldingError, ValueError):
+    """A pickled state that cannot be decoded."""
+
+class NonFiniteStateError(ScaffoldingError, RuntimeError):
+    """The physics produced a non-finite state; the episode cannot continue, reset the world."""
+
+def set_num_threads(n: int | None = None) -> None: ...
+def num_threads() -> int: ...
+def bench_batch(
+    actions: npt.NDArray[np.int64],
+    *,
+    scenario: object,
+    frame: object,
+    goal_reward: object,
+    contact_reward: object,
+    action_noise: object,
+    max_steps: object,
+    images: bool,
+    seed: int,
+) -> float: ...
+@final
+class World:
+    def __new__(
+        cls,
+        *,
+        scenario: object,
+        frame: object,
+        goal_reward: object,
+        contact_reward: object,
+        action_noise: object,
+        max_steps: object,
+        obs: object,
+        normalize_image: object,
+        seed: int,
+    ) -> World: ...
+    def reseed(self, seed: int) -> None: ...
+    def reset(self) -> tuple[Any, dict[str, Any]]: ...
+    def reset_to(self, task: object) -> tuple[Any, dict[str, Any]]: ...
+    def step(self, action: object) -> tuple[Any, float, bool, bool, dict[str, Any]]: ...
+    def observe(self) -> Any: ...
+    def render_rgb(self) -> npt.NDArray[np.uint8]: ...
+    @property
+    def n_actions(self) -> int: ...
+    @property
+    def distances(self) -> npt.NDArray[np.float32]: ...
+    @property
+    def current_task(self) -> npt.NDArray[np.float32]: ...
+    @property
+    def start_task(self) -> npt.NDArray[np.float32]: ...
+    @property
+    def steps(self) -> int: ...
+    @property
+    def contacted(self) -> bool: ...
+    @property
+    def selected(self) -> int: ...
+    @property
+    def scenario(self) -> str: ...
+    @property
+    def frame(self) -> str: ...
+    def bench_steps(self, actions: npt.NDArray[np.int64]) -> float: ...
+    def __reduce__(self) -> tuple[Any, tuple[bytes]]: ...
+    @classmethod
+    def _from_state(cls, state: bytes) -> World: ...
+
+@final
+class Batch:
+    def __new__(
+        cls,
+        *,
+        n: int,
+        scenario: object,
+        frame: object,
+        goal_reward: object,
+        contact_reward: object,
+        action_noise: object,
+        max_steps: object,
+        obs: object,
+        normalize_image: object,
+        seed: int,
+    ) -> Batch: ...
+    def reset(self, seeds: list[int | None]) -> None: ...
+    def step(self, actions: object) -> bool: ...
+    def render_rgb(self, index: int) -> npt.NDArray[np.uint8]: ...
+    def __len__(self) -> int: ...
+    @property
+    def n_actions(self) -> int: ...
+    @property
+    def distances(self) -> npt.NDArray[np.float32]: ...
+    @property
+    def images(self) -> npt.NDArray[Any] | None: ...
+    @property
+    def rewards(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def terminated(self) -> npt.NDArray[np.bool_]: ...
+    @property
+    def truncated(self) -> npt.NDArray[np.bool_]: ...
+    @property
+    def executed_action(self) -> npt.NDArray[np.int64]: ...
+    @property
+    def stepped(self) -> npt.NDArray[np.bool_]: ...
+    @property
+    def first_contact(self) -> npt.NDArray[np.bool_]: ...
+    @property
+    def task(self) -> npt.NDArray[np.float32]: ...

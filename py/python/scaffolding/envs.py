@@ -1,0 +1,326 @@
+"""The single Gymnasium environments (one world each).
+
+Three classes, one per scenario of §8.4, registered as ``scaffolding/SingleObject-v0``,
+``scaffolding/ExtensionOfReach-v0`` and ``scaffolding/ToolCentered-v0``. They share
+:class:`ScaffoldingEnv`; the physics, rules and sensors are the Rust ``world2d`` crate's.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar, SupportsFloat
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from scaffolding._common import (
+    METADATA,
+    check_options,
+    check_render_mode,
+    observation_space,
+    rust_seed,
+)
+from scaffolding._native import World
+
+__all__ = ["ExtensionOfReachEnv", "ScaffoldingEnv", "SingleObjectEnv", "ToolCenteredEnv"]
+
+Observation = Any
+"""An ``np.ndarray`` (``obs="distance"`` or ``"image"``) or a dict of two (``"both"``)."""
+
+
+class ScaffoldingEnv(gym.Env[Observation, np.int64]):
+    """Base class of the three scenario environments; use one of the subclasses.
+
+    ## Arguments
+
+    * ``frame`` (str, default ``"target-tool-goal"``): the action set, i.e. the coordinate
+      frame the four move actions refer to: ``"world"``, ``"tool-fixpoint"``,
+      ``"target-tool-goal"``, ``"tool-centroid"``, ``"target-tool"``, ``"goal-tool"``.
+    * ``obs`` (str, default ``"distance"``): ``"distance"`` (the 11-vector),
+      ``"image"`` (the 84 × 84 × 1 agent image) or ``"both"`` (a Dict space with keys
+      ``"distance"`` and ``"image"``).
+    * ``goal_reward`` (float, default 10): r_goal, paid when the target reaches the goal
+      (the thesis uses 10 for the linear and DQN learners, 1 for RAA3C).
+    * ``contact_reward`` (bool, default False): also pay 0.1 · r_goal for the first
+      tool–target contact of an episode.
+    * ``action_noise`` (float in [0, 1], default 0.1): probability that a uniformly random
+      action is executed instead of the chosen one.
+    * ``max_steps`` (int ≥ 1, default 100): episodes are truncated after this many steps.
+    * ``normalize_image`` (bool, default False): images as float32 in [0, 1] (the thesis'
+      normalised image, byte / 255) instead of uint8.
+    * ``render_mode`` (``None`` or ``"rgb_array"``): ``render()`` returns the 300 × 300 × 3
+      view for people.
+
+    Invalid arguments raise :class:`scaffolding.InvalidConfigError` (unknown frame names
+    :class:`scaffolding.UnknownNameError`), both ``ValueError`` subclasses.
+    """
+
+    metadata: dict[str, Any] = dict(METADATA)  # noqa: RUF012 (Gymnasium's convention)
+    scenario: ClassVar[str] = ""
+
+    def __init__(
+        self,
+        frame: str = "target-tool-goal",
+        obs: str = "distance",
+        goal_reward: float = 10.0,
+        contact_reward: bool = False,
+        action_noise: float = 0.1,
+        max_steps: int = 100,
+        normalize_image: bool = False,
+        render_mode: str | None = None,
+    ) -> None:
+        self.render_mode = check_render_mode(render_mode)
+        self.observation_space = observation_space(obs, normalize_image)
+        self._world = World(
+            scenario=self.scenario,
+            frame=frame,
+            goal_reward=goal_reward,
+            contact_reward=contact_reward,
+            action_noise=action_noise,
+            max_steps=max_steps,
+            obs=obs,
+            normalize_image=normalize_image,
+            # Until the first seeded reset, the world follows an unseeded `np_random`.
+            seed=rust_seed(self.np_random),
+        )
+        self.action_space = spaces.Discrete(self._world.n_actions)
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Observation, dict[str, Any]]:
+        """Starts an episode.
+
+        With ``seed``, ``np_random`` is re-seeded and the world's random stream (start
+        states and action noise) is re-seeded from it; without, both streams continue.
+        ``options={"task": t}`` starts from the task t = (x_target, y_target, φ_target,
+        x_tool, y_tool, φ_tool) instead of drawing one; a malformed, non-finite, overlapping
+        or out-of-walls task raises :class:`scaffolding.InvalidTaskError`.
+
+        ``info`` has ``"task"``: the current poses as a float32 array of six.
+        """
+        super().reset(seed=seed)
+        task = check_options(options)
+        if seed is not None:
+            self._world.reseed(rust_seed(self.np_random))
+        if task is None:
+            return self._world.reset()
+        return self._world.reset_to(task)
+
+    def step(
+        self, action: Any
+    ) -> tuple[Observation, SupportsFloat, bool, bool, dict[str, Any]]:
+        """One action (an integer in the action space; anything else raises
+        :class:`scaffolding.InvalidActionError`).
+
+        ``info`` has ``"executed_action"`` (int, the action executed after action noise),
+        ``"first_contact"`` (bool, tool and target touched for the first time in this
+        episode) and ``"task"`` (float32 array of six, the current poses).
+        """
+        return self._world.step(action)
+
+    def render(self) -> np.ndarray[Any, np.dtype[np.uint8]] | None:
+        """The 300 × 300 × 3 RGB view (with ``render_mode="rgb_array"``)."""
+        if self.render_mode == "rgb_array":
+            return self._world.render_rgb()
+        gym.logger.warn(
+            "You are calling render method without specifying any render mode. "
+            'Pass render_mode="rgb_array" when making the environment.'
+        )
+        return None
+
+    @property
+    def world(self) -> World:
+        """The native world (for inspection: ``distances``, ``current_task``, ``selected``…)."""
+        return self._world
+
+
+class SingleObjectEnv(ScaffoldingEnv):
+    """Single-Object interaction: bring the target into the goal area, with or without the tool.
+
+    ## Description
+
+    The mediated-interaction world of §8: a top-down, walled 30 × 30 plane with a disc-shaped
+    target (radius 0.5), an L-shaped tool with three picking locations M1, M2, M3, a goal
+    area (radius 3) and an interaction range (radius 10), both centred on the origin O. The
+    agent acts by selecting a picking location and moving or rotating the selected object;
+    motions are simulated physically (rapier2d), so objects push and drag each other. In this
+    scenario tool and target both start inside the interaction range and the agent may pick
+    both: the source tasks of the curriculum (§10).
+
+    ## Action Space
+
+    ``Discrete(11)``: 0 select home (at O, absorbing: manipulations do nothing), 1 select the
+    target, 2–4 select M1–M3 (only locations inside the interaction range can be selected),
+    5 rotate the selected object by −π/4 and 6 by +π/4 about the selected location, 7/8 move
+    it one unit along +axis1/−axis1, 9/10 along +axis2/−axis2 of the active frame. The
+    selected location never leaves the interaction range.
+
+    ## Observation Space
+
+    ``obs="distance"``: ``Box(0, high, (11,), float32)``, s_dist = (|M1T|, |M2T|, |M3T|,
+    |M1O|, |M2O|, |M3O|, L) with L the one-hot selected location (home, target, M1, M2, M3).
+    ``obs="image"``: ``Box(0, 255, (84, 84, 1), uint8)``, the inverted grayscale view (empty
+    space 0) with a bright ring round the selected location; float32 in [0, 1] with
+    ``normalize_image=True``. ``obs="both"``: a Dict of the two.
+
+    ## Rewards
+
+    ``goal_reward`` (default 10) on the step the target's centre enters the goal area;
+    optionally 0.1 · ``goal_reward`` for the first tool–target contact of an episode
+    (``contact_reward=True``); 0 otherwise.
+
+    ## Starting State
+
+    Home selected; tool centroid uniform in the interaction range with uniform rotation and at
+    least one picking location inside the range; target uniform between the goal border and
+    the range border; overlapping draws are rejected. ``reset(options={"task": t})`` starts
+    from a given task instead.
+
+    ## Episode End
+
+    Terminated when the target is in the goal area; truncated after ``max_steps`` steps
+    (default 100).
+
+    ## Arguments
+
+    ``frame``, ``obs``, ``goal_reward``, ``contact_reward``, ``action_noise``, ``max_steps``,
+    ``normalize_image``, ``render_mode``: see :class:`ScaffoldingEnv`.
+
+    ## Example
+
+    >>> import gymnasium as gym
+    >>> import numpy as np
+    >>> import scaffolding
+    >>> env = gym.make("scaffolding/SingleObject-v0", frame="world")
+    >>> obs, info = env.reset(seed=42)
+    >>> obs.shape, obs.dtype
+    ((11,), dtype('float32'))
+    >>> obs[6:]  # home is selected
+    array([1., 0., 0., 0., 0.], dtype=float32)
+    >>> again, _ = gym.make("scaffolding/SingleObject-v0", frame="world").reset(seed=42)
+    >>> bool(np.array_equal(obs, again))  # the same seed gives the same start
+    True
+    >>> obs, reward, terminated, truncated, info = env.step(1)  # select the target
+    >>> sorted(info)
+    ['executed_action', 'first_contact', 'task']
+    """
+
+    scenario: ClassVar[str] = "single-object"
+
+
+class ExtensionOfReachEnv(ScaffoldingEnv):
+    """Extension of reach: pull a target from outside the interaction range with the tool.
+
+    ## Description
+
+    The mediated-interaction world of §8 (see :class:`SingleObjectEnv`), in the thesis' main
+    tool-use task: the target starts slightly outside the interaction range, where it cannot
+    be selected, so the agent has to hook it with the L-shaped tool and pull it in before it
+    can bring it to the goal.
+
+    ## Action Space
+
+    ``Discrete(11)``: 0 select home, 1 select the target (only once it is inside the range),
+    2–4 select M1–M3, 5/6 rotate by −π/4/+π/4 about the selected location, 7/8 move one unit
+    along ±axis1, 9/10 along ±axis2 of the active frame.
+
+    ## Observation Space
+
+    As :class:`SingleObjectEnv`: the 11-dimensional distance vector, the 84 × 84 × 1 image, or
+    both as a Dict.
+
+    ## Rewards
+
+    ``goal_reward`` (default 10) when the target reaches the goal area; optionally
+    0.1 · ``goal_reward`` for the first tool–target contact of an episode.
+
+    ## Starting State
+
+    Home selected; tool as in every scenario (centroid uniform in the range, at least one
+    picking location inside it); target at a distance in [10.5, 12] from O, i.e. just outside
+    the range; no overlap. ``reset(options={"task": t})`` starts from a given task.
+
+    ## Episode End
+
+    Terminated when the target is in the goal area; truncated after ``max_steps`` steps.
+
+    ## Arguments
+
+    ``frame``, ``obs``, ``goal_reward``, ``contact_reward``, ``action_noise``, ``max_steps``,
+    ``normalize_image``, ``render_mode``: see :class:`ScaffoldingEnv`.
+
+    ## Example
+
+    >>> import gymnasium as gym
+    >>> import numpy as np
+    >>> import scaffolding
+    >>> env = gym.make("scaffolding/ExtensionOfReach-v0", obs="both")
+    >>> obs, info = env.reset(seed=7)
+    >>> obs["distance"].shape, obs["image"].shape, obs["image"].dtype
+    ((11,), (84, 84, 1), dtype('uint8'))
+    >>> x, y = info["task"][:2]  # the target starts outside the interaction range
+    >>> bool(10.0 < np.hypot(x, y) <= 12.0)
+    True
+    >>> _ = env.step(1)  # so selecting it does nothing: home stays selected
+    >>> env.unwrapped.world.selected
+    0
+    """
+
+    scenario: ClassVar[str] = "extension-of-reach"
+
+
+class ToolCenteredEnv(ScaffoldingEnv):
+    """Tool-centred interaction: bring the target into the goal area by moving only the tool.
+
+    ## Description
+
+    The mediated-interaction world of §8 (see :class:`SingleObjectEnv`) with start states as
+    in Single-Object, but the target cannot be picked: every motion of the target is caused by
+    the tool. This is the RAA3C task of §11 (which uses ``goal_reward=1`` and
+    ``contact_reward=True``, usually with ``obs="image"``).
+
+    ## Action Space
+
+    ``Discrete(10)``: 0 select home, 1–3 select M1–M3, 4/5 rotate by −π/4/+π/4 about the
+    selected location, 6/7 move one unit along ±axis1, 8/9 along ±axis2 of the active frame.
+
+    ## Observation Space
+
+    As :class:`SingleObjectEnv`; the one-hot part of the distance vector keeps its five
+    entries (home, target, M1, M2, M3), the target entry is always 0.
+
+    ## Rewards
+
+    ``goal_reward`` (default 10) when the target reaches the goal area; optionally
+    0.1 · ``goal_reward`` for the first tool–target contact of an episode.
+
+    ## Starting State
+
+    As Single-Object: tool and target inside the range, target outside the goal, no overlap;
+    home selected. ``reset(options={"task": t})`` starts from a given task.
+
+    ## Episode End
+
+    Terminated when the target is in the goal area; truncated after ``max_steps`` steps.
+
+    ## Arguments
+
+    ``frame``, ``obs``, ``goal_reward``, ``contact_reward``, ``action_noise``, ``max_steps``,
+    ``normalize_image``, ``render_mode``: see :class:`ScaffoldingEnv`.
+
+    ## Example
+
+    >>> import gymnasium as gym
+    >>> import scaffolding
+    >>> env = gym.make("scaffolding/ToolCentered-v0", obs="image", normalize_image=True,
+    ...                goal_reward=1.0, contact_reward=True)
+    >>> env.action_space
+    Discrete(10)
+    >>> obs, info = env.reset(seed=3, options={"task": [6.0, -6.0, 0.0, 0.0, 5.0, 0.0]})
+    >>> obs.shape, obs.dtype, bool(obs.max() <= 1.0)
+    ((84, 84, 1), dtype('float32'), True)
+    >>> info["task"].tolist()
+    [6.0, -6.0, 0.0, 0.0, 5.0, 0.0]
+    """
+
+    scenario: ClassVar[str] = "tool-centered"

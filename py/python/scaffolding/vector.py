@@ -1,0 +1,249 @@
+"""The native vector environment: all worlds stepped in one call into Rust.
+
+``gymnasium.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point")`` returns one
+of these. A step validates the actions, releases the GIL and steps every world in parallel
+(rayon) into numpy arrays allocated once, when the environment is made; with ``copy=False``
+the observations returned are those arrays themselves (overwritten by the next step), with
+the default ``copy=True`` they are copies, as in Gymnasium's own vector environments.
+
+It behaves exactly like ``SyncVectorEnv`` of the same single environments — same seeds,
+same observations, rewards, flags and infos, step for step, resets included:
+
+* ``metadata["autoreset_mode"]`` is ``AutoresetMode.NEXT_STEP``: the step after an episode
+  ended resets that world (its action is ignored, reward 0, flags false, and its info holds
+  only ``"task"``, as the single environment's reset info does);
+* ``reset(seed=s)`` seeds world i as ``SyncVectorEnv`` seeds its i-th environment, with
+  ``s + i`` (or ``s[i]`` for a list), deriving the Rust seed from
+  ``gymnasium.utils.seeding.np_random(s + i)`` as the single environment does from its
+  ``np_random``;
+* infos are Gymnasium's vector infos: ``"executed_action"`` (int64), ``"first_contact"``
+  (bool), ``"task"`` (float32, ``(N, 6)``), each with its ``"_key"`` mask.
+
+Not supported (yet): the ``"task"`` reset option (``world2d::Batch`` cannot reset one world
+to a given task), and pickling.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from scaffolding._common import (
+    METADATA,
+    check_options,
+    check_render_mode,
+    observation_space,
+    rust_seed,
+)
+from scaffolding._native import MAX_ENVS, Batch, InvalidActionError, InvalidConfigError
+
+__all__ = [
+    "ExtensionOfReachVectorEnv",
+    "ScaffoldingVectorEnv",
+    "SingleObjectVectorEnv",
+    "ToolCenteredVectorEnv",
+]
+
+
+class ScaffoldingVectorEnv(VectorEnv[Any, np.ndarray[Any, Any], np.ndarray[Any, Any]]):
+    """``num_envs`` worlds of one scenario, stepped together in Rust.
+
+    ## Arguments
+
+    * ``num_envs`` (int, 1 ≤ num_envs ≤ 2**20): the number of worlds.
+    * ``frame``, ``obs``, ``goal_reward``, ``contact_reward``, ``action_noise``,
+      ``max_steps``, ``normalize_image``, ``render_mode``: as for the single environment
+      (:class:`scaffolding.envs.ScaffoldingEnv`).
+    * ``copy`` (bool, default True): return copies of the observation arrays; ``False``
+      returns the preallocated arrays themselves, which the next call overwrites.
+
+    Actions are an integer array of shape ``(num_envs,)``; anything else (another shape, a
+    float or bool dtype, a value outside the action space) raises
+    :class:`scaffolding.InvalidActionError`.
+
+    ## Example
+
+    >>> import gymnasium as gym
+    >>> import numpy as np
+    >>> import scaffolding
+    >>> envs = gym.make_vec("scaffolding/ExtensionOfReach-v0", num_envs=4,
+    ...                     vectorization_mode="vector_entry_point")
+    >>> obs, info = envs.reset(seed=1)
+    >>> obs.shape, info["task"].shape
+    ((4, 11), (4, 6))
+    >>> obs, rewards, terminated, truncated, info = envs.step(np.array([2, 3, 4, 0]))
+    >>> rewards.dtype, terminated.dtype, info["executed_action"].dtype
+    (dtype('float64'), dtype('bool'), dtype('int64'))
+    >>> envs.metadata["autoreset_mode"]
+    <AutoresetMode.NEXT_STEP: 'NextStep'>
+    """
+
+    metadata: dict[str, Any] = {  # noqa: RUF012 (Gymnasium's convention)
+        **METADATA,
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+    }
+    scenario: ClassVar[str] = ""
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        frame: str = "target-tool-goal",
+        obs: str = "distance",
+        goal_reward: float = 10.0,
+        contact_reward: bool = False,
+        action_noise: float = 0.1,
+        max_steps: int = 100,
+        normalize_image: bool = False,
+        render_mode: str | None = None,
+        copy: bool = True,
+    ) -> None:
+        if isinstance(num_envs, (bool, np.bool_)) or not isinstance(num_envs, (int, np.integer)):
+            raise InvalidConfigError(f"num_envs must be an integer, got {num_envs!r}")
+        if not 1 <= num_envs <= MAX_ENVS:
+            raise InvalidConfigError(f"num_envs must be in [1, {MAX_ENVS}], got {num_envs}")
+        if not isinstance(copy, (bool, np.bool_)):
+            raise InvalidConfigError(f"copy must be a bool, got {copy!r}")
+        self.num_envs = int(num_envs)
+        self.render_mode = check_render_mode(render_mode)
+        self.copy = bool(copy)
+        self.single_observation_space = observation_space(obs, normalize_image)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self._batch = Batch(
+            n=self.num_envs,
+            scenario=self.scenario,
+            frame=frame,
+            goal_reward=goal_reward,
+            contact_reward=contact_reward,
+            action_noise=action_noise,
+            max_steps=max_steps,
+            obs=obs,
+            normalize_image=normalize_image,
+            seed=rust_seed(self.np_random),
+        )
+        self.single_action_space = spaces.Discrete(self._batch.n_actions)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._obs_mode = obs
+        self._distances = self._batch.distances
+        self._images = self._batch.images
+        self._rewards = self._batch.rewards
+        self._terminated = self._batch.terminated
+        self._truncated = self._batch.truncated
+        self._executed = self._batch.executed_action
+        self._stepped = self._batch.stepped
+        self._first_contact = self._batch.first_contact
+        self._task = self._batch.task
+        self._all = np.ones(self.num_envs, dtype=np.bool_)
+
+    def _observation(self) -> Any:
+        if self._obs_mode == "distance":
+            obs: Any = self._distances
+        elif self._obs_mode == "image":
+            obs = self._images
+        else:
+            obs = {"distance": self._distances, "image": self._images}
+        if not self.copy:
+            return obs
+        if isinstance(obs, dict):
+            return {key: value.copy() for key, value in obs.items()}
+        return obs.copy()
+
+    def reset(
+        self,
+        *,
+        seed: int | list[int | None] | None = None,
+        options: dict[str, Any] | None = None,
+    ) -> tuple[Any, dict[str, Any]]:
+        """Starts new episodes in every world.
+
+        ``seed``: ``None`` (every world continues its random stream), an int s (world i is
+        seeded with s + i) or a list of ``num_envs`` ints or ``None``. Bad seeds raise
+        Gymnasium's ``gymnasium.error.Error``, a wrong list length ``InvalidConfigError``.
+        ``info`` has ``"task"`` (``(num_envs, 6)``) and its mask.
+        """
+        if check_options(options) is not None:
+            raise InvalidConfigError(
+                "the native vector environment does not support the 'task' reset option yet"
+            )
+        if seed is None:
+            seeds: list[int | None] = [None] * self.num_envs
+        elif isinstance(seed, int) and not isinstance(seed, bool):
+            super().reset(seed=seed)
+            seeds = [seed + i for i in range(self.num_envs)]
+        elif isinstance(seed, (list, tuple)):
+            if len(seed) != self.num_envs:
+                raise InvalidConfigError(
+                    f"a list of seeds must have num_envs={self.num_envs} entries, "
+                    f"got {len(seed)}"
+                )
+            seeds = list(seed)
+        else:
+            raise InvalidConfigError(
+                f"seed must be None, an int or a list of ints, got {seed!r}"
+            )
+        native = [
+            None if s is None else rust_seed(seeding.np_random(s)[0]) for s in seeds
+        ]
+        self._batch.reset(native)
+        return self._observation(), {"task": self._task.copy(), "_task": self._all.copy()}
+
+    def step(
+        self, actions: Any
+    ) -> tuple[Any, np.ndarray[Any, Any], np.ndarray[Any, Any], np.ndarray[Any, Any], dict[str, Any]]:
+        """Steps every world (a world whose episode ended in the previous step is reset
+        instead, see the module docs)."""
+        if type(actions) is not np.ndarray:
+            try:
+                actions = np.asarray(actions)
+            except Exception as error:  # numpy raises many kinds for ragged or odd input
+                raise InvalidActionError(
+                    f"actions must be an integer array of shape ({self.num_envs},)"
+                ) from error
+        any_stepped = self._batch.step(actions)
+        info: dict[str, Any] = {"task": self._task.copy(), "_task": self._all.copy()}
+        if any_stepped:
+            stepped = self._stepped
+            info["executed_action"] = self._executed.copy()
+            info["_executed_action"] = stepped.copy()
+            info["first_contact"] = self._first_contact.copy()
+            info["_first_contact"] = stepped.copy()
+        return (
+            self._observation(),
+            self._rewards.copy(),
+            self._terminated.copy(),
+            self._truncated.copy(),
+            info,
+        )
+
+    def render(self) -> tuple[np.ndarray[Any, np.dtype[np.uint8]], ...] | None:
+        """One 300 × 300 × 3 RGB view per world (with ``render_mode="rgb_array"``)."""
+        if self.render_mode != "rgb_array":
+            return None
+        return tuple(self._batch.render_rgb(i) for i in range(self.num_envs))
+
+    def __reduce__(self) -> Any:
+        raise TypeError(
+            "the native vector environment cannot be pickled yet; pickle single environments"
+        )
+
+
+class SingleObjectVectorEnv(ScaffoldingVectorEnv):
+    """Native vector environment of ``scaffolding/SingleObject-v0``."""
+
+    scenario: ClassVar[str] = "single-object"
+
+
+class ExtensionOfReachVectorEnv(ScaffoldingVectorEnv):
+    """Native vector environment of ``scaffolding/ExtensionOfReach-v0``."""
+
+    scenario: ClassVar[str] = "extension-of-reach"
+
+
+class ToolCenteredVectorEnv(ScaffoldingVectorEnv):
+    """Native vector environment of ``scaffolding/ToolCentered-v0``."""
+
+    scenario: ClassVar[str] = "tool-centered"

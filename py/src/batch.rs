@@ -1,0 +1,532 @@
+//! Many worlds stepped in one call, for the native Gymnasium vector environment.
+//!
+//! [`PyBatch`] wraps [`world2d::Batch`] (whose next-step autoreset is Gymnasium 1.x's
+//! `AutoresetMode.NEXT_STEP`) and owns the numpy arrays it writes: observations, rewards,
+//! flags and the per-world info (executed action and first contact with their "this world
+//! stepped" mask, current task). Python reads those arrays; a step allocates nothing. The
+//! stepping runs with the GIL released on the fork-safe rayon pool of [`crate::pool`].
+
+use std::time::Instant;
+
+use numpy::{
+    Element, PyArray1, PyArray2, PyArray3, PyArray4, PyArrayMethods, PyReadonlyArray2,
+    PyUntypedArray, PyUntypedArrayMethods,
+};
+use pyo3::prelude::*;
+use world2d::{AGENT_SIZE, Batch, BatchBuffers, DISTANCE_DIM, RENDER_SIZE};
+
+use crate::config::{Encoding, Obs, flag, world_config};
+use crate::errors::{Kind, error, from_world};
+use crate::pool;
+
+const PIXELS: usize = AGENT_SIZE * AGENT_SIZE;
+/// Most worlds in one batch: far more than any use needs, few enough that the buffers of
+/// a batch (about 30 KB a world with images) can always be allocated.
+pub(crate) const MAX_ENVS: usize = 1 << 20;
+const TASK_DIM: usize = 6;
+
+/// The arrays a batch writes, owned here and shared with Python.
+struct Buffers {
+    distances: Py<PyArray2<f32>>,
+    images: Option<Py<PyArray4<u8>>>,
+    images_f32: Option<Py<PyArray4<f32>>>,
+    rewards: Py<PyArray1<f64>>,
+    terminated: Py<PyArray1<bool>>,
+    truncated: Py<PyArray1<bool>>,
+    executed: Py<PyArray1<i64>>,
+    stepped: Py<PyArray1<bool>>,
+    first_contact: Py<PyArray1<bool>>,
+    task: Py<PyArray2<f32>>,
+}
+
+/// A vector of worlds with next-step autoreset.
+#[pyclass(name = "Batch", module = "scaffolding._native")]
+pub(crate) struct PyBatch {
+    batch: Batch,
+    n_actions: usize,
+    /// World `i` ended its episode in the previous step, so this step resets it.
+    pending: Vec<bool>,
+    actions: Vec<u32>,
+    rewards: Vec<f32>,
+    executed: Vec<u32>,
+    /// Byte images before normalisation (only with `normalize_image`).
+    pixels: Vec<u8>,
+    out: Buffers,
+}
+
+fn numpy_error(e: impl std::fmt::Display) -> PyErr {
+    error(Kind::Base, e.to_string())
+}
+
+/// Copies integer actions of any integer dtype into `out`, checking the range.
+fn convert<T>(
+    array: &Bound<'_, PyUntypedArray>,
+    n_actions: usize,
+    out: &mut [u32],
+) -> PyResult<bool>
+where
+    T: Element + Copy + TryInto<i64>,
+{
+    let Ok(array) = array.cast::<PyArray1<T>>() else {
+        return Ok(false);
+    };
+    let view = array.try_readonly().map_err(numpy_error)?;
+    for (dst, &a) in out.iter_mut().zip(view.as_array().iter()) {
+        let value: i64 = a.try_into().unwrap_or(i64::MAX);
+        if value < 0 || value as u64 >= n_actions as u64 {
+            return Err(from_world(world2d::Error::InvalidAction {
+                action: value,
+                n_actions,
+            }));
+        }
+        *dst = value as u32;
+    }
+    Ok(true)
+}
+
+/// Validates a numpy array of actions (shape `(n,)`, an integer dtype, every value in range)
+/// into `out`.
+fn parse_actions(actions: &Bound<'_, PyAny>, n_actions: usize, out: &mut [u32]) -> PyResult<()> {
+    let n = out.len();
+    let array = actions.cast::<PyUntypedArray>().map_err(|_| {
+        error(
+            Kind::InvalidAction,
+            format!(
+                "actions must be a numpy array, got {}",
+                crate::config::repr(actions)
+            ),
+        )
+    })?;
+    if array.shape() != [n] {
+        return Err(error(
+            Kind::InvalidAction,
+            format!("actions must have shape ({n},), got {:?}", array.shape()),
+        ));
+    }
+    let done = convert::<i64>(array, n_actions, out)?
+        || convert::<i32>(array, n_actions, out)?
+        || convert::<i16>(array, n_actions, out)?
+        || convert::<i8>(array, n_actions, out)?
+        || convert::<u64>(array, n_actions, out)?
+        || convert::<u32>(array, n_actions, out)?
+        || convert::<u16>(array, n_actions, out)?
+        || convert::<u8>(array, n_actions, out)?;
+    if done {
+        Ok(())
+    } else {
+        let dtype = array
+            .dtype()
+            .str()
+            .map(|s| s.to_string())
+            .unwrap_or_else(|_| "?".into());
+        Err(error(
+            Kind::InvalidAction,
+            format!("actions must have an integer dtype, got {dtype}"),
+        ))
+    }
+}
+
+fn slice_mut<'a, T: Element>(
+    view: &'a mut numpy::PyReadwriteArray<'_, T, impl numpy::ndarray::Dimension>,
+) -> PyResult<&'a mut [T]> {
+    view.as_slice_mut().map_err(numpy_error)
+}
+
+#[pymethods]
+impl PyBatch {
+    #[new]
+    #[pyo3(signature = (*, n, scenario, frame, goal_reward, contact_reward, action_noise, max_steps, obs, normalize_image, seed))]
+    #[allow(clippy::too_many_arguments)] // one per keyword argument of the environment
+    fn new(
+        py: Python<'_>,
+        n: usize,
+        scenario: &Bound<'_, PyAny>,
+        frame: &Bound<'_, PyAny>,
+        goal_reward: &Bound<'_, PyAny>,
+        contact_reward: &Bound<'_, PyAny>,
+        action_noise: &Bound<'_, PyAny>,
+        max_steps: &Bound<'_, PyAny>,
+        obs: &Bound<'_, PyAny>,
+        normalize_image: &Bound<'_, PyAny>,
+        seed: u64,
+    ) -> PyResult<Self> {
+        let config = world_config(
+            scenario,
+            frame,
+            goal_reward,
+            contact_reward,
+            action_noise,
+            max_steps,
+        )?;
+        let encoding = Encoding {
+            obs: Obs::parse(obs)?,
+            normalize_image: flag("normalize_image", normalize_image)?,
+        };
+        if !(1..=MAX_ENVS).contains(&n) {
+            return Err(error(
+                Kind::InvalidConfig,
+                format!("a batch has 1 to {MAX_ENVS} worlds, got {n}"),
+            ));
+        }
+        let batch = Batch::new(config, n, seed).map_err(from_world)?;
+        let image_shape = [n, AGENT_SIZE, AGENT_SIZE, 1];
+        let has_image = encoding.obs.has_image();
+        let out = Buffers {
+            distances: PyArray2::zeros(py, [n, DISTANCE_DIM], false).unbind(),
+            images: (has_image && !encoding.normalize_image)
+                .then(|| PyArray4::zeros(py, image_shape, false).unbind()),
+            images_f32: (has_image && encoding.normalize_image)
+                .then(|| PyArray4::zeros(py, image_shape, false).unbind()),
+            rewards: PyArray1::zeros(py, n, false).unbind(),
+            terminated: PyArray1::zeros(py, n, false).unbind(),
+            truncated: PyArray1::zeros(py, n, false).unbind(),
+            executed: PyArray1::zeros(py, n, false).unbind(),
+            stepped: PyArray1::zeros(py, n, false).unbind(),
+            first_contact: PyArray1::zeros(py, n, false).unbind(),
+            task: PyArray2::zeros(py, [n, TASK_DIM], false).unbind(),
+        };
+        Ok(Self {
+            batch,
+            n_actions: config.n_actions(),
+            pending: vec![false; n],
+            actions: vec![0; n],
+            rewards: vec![0.0; n],
+            executed: vec![0; n],
+            pixels: if has_image && encoding.normalize_image {
+                vec![0; n * PIXELS]
+            } else {
+                Vec::new()
+            },
+            out,
+        })
+    }
+
+    /// Starts new episodes everywhere; world `i` is re-seeded first when `seeds[i]` is given.
+    /// Writes the observation buffers and `task`.
+    fn reset(&mut self, py: Python<'_>, seeds: Vec<Option<u64>>) -> PyResult<()> {
+        let pool = pool::get(py)?;
+        let Self {
+            batch,
+            pending,
+            pixels,
+            out,
+            ..
+        } = self;
+        let mut distances = out
+            .distances
+            .bind(py)
+            .try_readwrite()
+            .map_err(numpy_error)?;
+        let mut images = out
+            .images
+            .as_ref()
+            .map(|a| a.bind(py).try_readwrite())
+            .transpose()
+            .map_err(numpy_error)?;
+        let mut images_f32 = out
+            .images_f32
+            .as_ref()
+            .map(|a| a.bind(py).try_readwrite())
+            .transpose()
+            .map_err(numpy_error)?;
+        let mut task = out.task.bind(py).try_readwrite().map_err(numpy_error)?;
+        let distances = slice_mut(&mut distances)?;
+        let images = images.as_mut().map(slice_mut).transpose()?;
+        let images_f32 = images_f32.as_mut().map(slice_mut).transpose()?;
+        let task = slice_mut(&mut task)?;
+        let result = py.detach(|| {
+            pool.install(|| {
+                batch.reset(&seeds)?;
+                match images_f32 {
+                    Some(floats) => {
+                        batch.observe(distances, Some(pixels))?;
+                        normalize(pixels, floats);
+                    }
+                    None => batch.observe(distances, images)?,
+                }
+                write_tasks(batch, task);
+                pending.fill(false);
+                Ok(())
+            })
+        });
+        result.map_err(from_world)
+    }
+
+    /// Steps every world with its action (a numpy integer array of shape `(n,)`); a world
+    /// whose episode ended in the previous step is reset instead. Writes every buffer and
+    /// returns whether any world stepped (rather than being reset).
+    fn step(&mut self, py: Python<'_>, actions: &Bound<'_, PyAny>) -> PyResult<bool> {
+        parse_actions(actions, self.n_actions, &mut self.actions)?;
+        let pool = pool::get(py)?;
+        let Self {
+            batch,
+            pending,
+            actions,
+            rewards: rewards32,
+            executed: executed32,
+            pixels,
+            out,
+            ..
+        } = self;
+        let mut distances = out
+            .distances
+            .bind(py)
+            .try_readwrite()
+            .map_err(numpy_error)?;
+        let mut images = out
+            .images
+            .as_ref()
+            .map(|a| a.bind(py).try_readwrite())
+            .transpose()
+            .map_err(numpy_error)?;
+        let mut images_f32 = out
+            .images_f32
+            .as_ref()
+            .map(|a| a.bind(py).try_readwrite())
+            .transpose()
+            .map_err(numpy_error)?;
+        let mut rewards = out.rewards.bind(py).try_readwrite().map_err(numpy_error)?;
+        let mut terminated = out
+            .terminated
+            .bind(py)
+            .try_readwrite()
+            .map_err(numpy_error)?;
+        let mut truncated = out
+            .truncated
+            .bind(py)
+            .try_readwrite()
+            .map_err(numpy_error)?;
+        let mut executed = out.executed.bind(py).try_readwrite().map_err(numpy_error)?;
+        let mut stepped = out.stepped.bind(py).try_readwrite().map_err(numpy_error)?;
+        let mut first_contact = out
+            .first_contact
+            .bind(py)
+            .try_readwrite()
+            .map_err(numpy_error)?;
+        let mut task = out.task.bind(py).try_readwrite().map_err(numpy_error)?;
+        let distances = slice_mut(&mut distances)?;
+        let images = images.as_mut().map(slice_mut).transpose()?;
+        let images_f32 = images_f32.as_mut().map(slice_mut).transpose()?;
+        let rewards = slice_mut(&mut rewards)?;
+        let terminated = slice_mut(&mut terminated)?;
+        let truncated = slice_mut(&mut truncated)?;
+        let executed = slice_mut(&mut executed)?;
+        let stepped = slice_mut(&mut stepped)?;
+        let first_contact = slice_mut(&mut first_contact)?;
+        let task = slice_mut(&mut task)?;
+        let result = py.detach(|| {
+            pool.install(|| {
+                let images = match images_f32 {
+                    Some(_) => Some(pixels.as_mut_slice()),
+                    None => images,
+                };
+                batch.step(
+                    actions,
+                    BatchBuffers {
+                        distances,
+                        images,
+                        rewards: rewards32,
+                        terminated,
+                        truncated,
+                        executed: executed32,
+                        first_contact,
+                    },
+                )?;
+                for i in 0..pending.len() {
+                    rewards[i] = f64::from(rewards32[i]);
+                    stepped[i] = !pending[i];
+                    executed[i] = if pending[i] {
+                        0
+                    } else {
+                        i64::from(executed32[i])
+                    };
+                    pending[i] = terminated[i] || truncated[i];
+                }
+                if let Some(floats) = images_f32 {
+                    normalize(pixels, floats);
+                }
+                write_tasks(batch, task);
+                Ok(stepped.contains(&true))
+            })
+        });
+        result.map_err(from_world)
+    }
+
+    /// The 300 × 300 × 3 RGB view of world `index`.
+    fn render_rgb<'py>(&self, py: Python<'py>, index: usize) -> PyResult<Bound<'py, PyArray3<u8>>> {
+        let world = self.batch.worlds().get(index).ok_or_else(|| {
+            error(
+                Kind::InvalidConfig,
+                format!(
+                    "world {index} does not exist: the batch has {}",
+                    self.batch.len()
+                ),
+            )
+        })?;
+        let image = PyArray3::<u8>::zeros(py, [RENDER_SIZE, RENDER_SIZE, 3], false);
+        {
+            let mut view = image.readwrite();
+            world
+                .render_rgb(slice_mut(&mut view)?)
+                .map_err(from_world)?;
+        }
+        Ok(image)
+    }
+
+    /// Number of worlds.
+    fn __len__(&self) -> usize {
+        self.batch.len()
+    }
+
+    /// Size of each world's action space.
+    #[getter]
+    fn n_actions(&self) -> usize {
+        self.n_actions
+    }
+
+    /// `(n, 11)` float32 distance observations.
+    #[getter]
+    fn distances<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
+        self.out.distances.bind(py).clone()
+    }
+
+    /// `(n, 84, 84, 1)` images (uint8, or float32 with `normalize_image`), or `None`.
+    #[getter]
+    fn images<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyAny>> {
+        match (&self.out.images, &self.out.images_f32) {
+            (Some(a), _) => Some(a.bind(py).clone().into_any()),
+            (_, Some(a)) => Some(a.bind(py).clone().into_any()),
+            _ => None,
+        }
+    }
+
+    /// `(n,)` float64 rewards of the last step.
+    #[getter]
+    fn rewards<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.out.rewards.bind(py).clone()
+    }
+
+    /// `(n,)` termination flags of the last step.
+    #[getter]
+    fn terminated<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
+        self.out.terminated.bind(py).clone()
+    }
+
+    /// `(n,)` truncation flags of the last step.
+    #[getter]
+    fn truncated<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
+        self.out.truncated.bind(py).clone()
+    }
+
+    /// `(n,)` int64 executed actions of the last step (0 where the world was reset instead).
+    #[getter]
+    fn executed_action<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
+        self.out.executed.bind(py).clone()
+    }
+
+    /// `(n,)` whether world `i` stepped in the last call (false where it was reset).
+    #[getter]
+    fn stepped<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
+        self.out.stepped.bind(py).clone()
+    }
+
+    /// `(n,)` first tool–target contact of the episode in the last step.
+    #[getter]
+    fn first_contact<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
+        self.out.first_contact.bind(py).clone()
+    }
+
+    /// `(n, 6)` float32 current task (poses) of every world.
+    #[getter]
+    fn task<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
+        self.out.task.bind(py).clone()
+    }
+}
+
+fn normalize(pixels: &[u8], floats: &mut [f32]) {
+    for (d, s) in floats.iter_mut().zip(pixels) {
+        *d = f32::from(*s) / 255.0;
+    }
+}
+
+fn write_tasks(batch: &Batch, task: &mut [f32]) {
+    for (world, row) in batch.worlds().iter().zip(task.chunks_exact_mut(TASK_DIM)) {
+        row.copy_from_slice(&world.current_task().to_array());
+    }
+}
+
+/// Times `world2d::Batch` alone: `n` worlds (n = `actions.shape[1]`) seeded with `seed`, reset,
+/// then stepped once per row of `actions` into preallocated Rust buffers, with the GIL released
+/// on the same pool the native vector environment uses. Returns the seconds of the stepping
+/// loop: the reference rate for the vector environment's overhead.
+#[pyfunction]
+#[pyo3(signature = (actions, *, scenario, frame, goal_reward, contact_reward, action_noise, max_steps, images, seed))]
+#[allow(clippy::too_many_arguments)] // one per keyword argument of the environment
+pub(crate) fn bench_batch(
+    py: Python<'_>,
+    actions: PyReadonlyArray2<'_, i64>,
+    scenario: &Bound<'_, PyAny>,
+    frame: &Bound<'_, PyAny>,
+    goal_reward: &Bound<'_, PyAny>,
+    contact_reward: &Bound<'_, PyAny>,
+    action_noise: &Bound<'_, PyAny>,
+    max_steps: &Bound<'_, PyAny>,
+    images: bool,
+    seed: u64,
+) -> PyResult<f64> {
+    let config = world_config(
+        scenario,
+        frame,
+        goal_reward,
+        contact_reward,
+        action_noise,
+        max_steps,
+    )?;
+    let [steps, n] = [actions.shape()[0], actions.shape()[1]];
+    let n_actions = config.n_actions();
+    let actions = actions
+        .as_array()
+        .iter()
+        .map(|&a| {
+            u32::try_from(a)
+                .ok()
+                .filter(|&a| (a as usize) < n_actions)
+                .ok_or(world2d::Error::InvalidAction {
+                    action: a,
+                    n_actions,
+                })
+        })
+        .collect::<Result<Vec<u32>, _>>()
+        .map_err(from_world)?;
+    let mut batch = Batch::new(config, n, seed).map_err(from_world)?;
+    let pool = pool::get(py)?;
+    let result = py.detach(|| {
+        pool.install(|| {
+            batch.reset(&vec![None; n])?;
+            let mut distances = vec![0.0; n * DISTANCE_DIM];
+            let mut pixels = vec![0; if images { n * PIXELS } else { 0 }];
+            let mut rewards = vec![0.0; n];
+            let mut terminated = vec![false; n];
+            let mut truncated = vec![false; n];
+            let mut executed = vec![0; n];
+            let mut first_contact = vec![false; n];
+            let start = Instant::now();
+            for row in actions.chunks_exact(n.max(1)).take(steps) {
+                batch.step(
+                    row,
+                    BatchBuffers {
+                        distances: &mut distances,
+                        images: images.then_some(pixels.as_mut_slice()),
+                        rewards: &mut rewards,
+                        terminated: &mut terminated,
+                        truncated: &mut truncated,
+                        executed: &mut executed,
+                        first_contact: &mut first_contact,
+                    },
+                )?;
+            }
+            Ok(start.elapsed().as_secs_f64())
+        })
+    });
+    result.map_err(from_world)
+}

@@ -1,0 +1,161 @@
+//! The one place where Rust errors become Python exceptions.
+//!
+//! Every exception derives from `scaffolding.ScaffoldingError`; those that mean "you passed a
+//! bad value" also derive from `ValueError`, a broken physics state from `RuntimeError`. The
+//! classes are created once, when the module is imported (`type(name, bases, namespace)`,
+//! since a PyO3 exception type can have only one base), and are importable from `scaffolding`
+//! so that pickled exceptions (e.g. from an `AsyncVectorEnv` worker) unpickle.
+
+use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyDict, PyTuple, PyType};
+
+/// The exception classes, created at import.
+struct Classes {
+    base: Py<PyType>,
+    unknown_name: Py<PyType>,
+    invalid_action: Py<PyType>,
+    invalid_task: Py<PyType>,
+    invalid_config: Py<PyType>,
+    buffer_length: Py<PyType>,
+    non_finite: Py<PyType>,
+    invalid_state: Py<PyType>,
+}
+
+static CLASSES: PyOnceLock<Classes> = PyOnceLock::new();
+
+/// Which exception a failure raises.
+#[derive(Clone, Copy)]
+pub(crate) enum Kind {
+    /// `ScaffoldingError` itself (failures with no more specific meaning).
+    Base,
+    /// `UnknownNameError(ScaffoldingError, ValueError)`.
+    UnknownName,
+    /// `InvalidActionError(ScaffoldingError, ValueError)`.
+    InvalidAction,
+    /// `InvalidTaskError(ScaffoldingError, ValueError)`.
+    InvalidTask,
+    /// `InvalidConfigError(ScaffoldingError, ValueError)`.
+    InvalidConfig,
+    /// `BufferLengthError(ScaffoldingError, ValueError)`.
+    BufferLength,
+    /// `NonFiniteStateError(ScaffoldingError, RuntimeError)`.
+    NonFinite,
+    /// `InvalidStateError(ScaffoldingError, ValueError)`.
+    InvalidState,
+}
+
+/// A Python exception of the given kind with a message.
+pub(crate) fn error(kind: Kind, message: impl Into<String>) -> PyErr {
+    let message = message.into();
+    Python::attach(|py| match CLASSES.get(py) {
+        Some(c) => {
+            let class = match kind {
+                Kind::Base => &c.base,
+                Kind::UnknownName => &c.unknown_name,
+                Kind::InvalidAction => &c.invalid_action,
+                Kind::InvalidTask => &c.invalid_task,
+                Kind::InvalidConfig => &c.invalid_config,
+                Kind::BufferLength => &c.buffer_length,
+                Kind::NonFinite => &c.non_finite,
+                Kind::InvalidState => &c.invalid_state,
+            };
+            PyErr::from_type(class.bind(py).clone(), message)
+        }
+        // Unreachable: the classes are created before any function of the module can run.
+        None => pyo3::exceptions::PyRuntimeError::new_err(message),
+    })
+}
+
+/// The Python exception for a `world2d` error; each variant has exactly one class.
+pub(crate) fn from_world(err: world2d::Error) -> PyErr {
+    let kind = match &err {
+        world2d::Error::UnknownName { .. } => Kind::UnknownName,
+        world2d::Error::InvalidAction { .. } => Kind::InvalidAction,
+        world2d::Error::InvalidTask(_) => Kind::InvalidTask,
+        world2d::Error::InvalidConfig(_) => Kind::InvalidConfig,
+        world2d::Error::BufferLength { .. } => Kind::BufferLength,
+        world2d::Error::NonFinite => Kind::NonFinite,
+    };
+    error(kind, err.to_string())
+}
+
+fn class<'py>(
+    py: Python<'py>,
+    name: &str,
+    doc: &str,
+    bases: &[Bound<'py, PyType>],
+) -> PyResult<Py<PyType>> {
+    let namespace = PyDict::new(py);
+    namespace.set_item("__doc__", doc)?;
+    namespace.set_item("__module__", "scaffolding")?;
+    let class = py
+        .get_type::<PyType>()
+        .call1((name, PyTuple::new(py, bases)?, namespace))?;
+    Ok(class.cast_into::<PyType>()?.unbind())
+}
+
+fn create(py: Python<'_>) -> PyResult<Classes> {
+    use pyo3::exceptions::{PyException, PyRuntimeError, PyValueError};
+    let base = class(
+        py,
+        "ScaffoldingError",
+        "Base class of every error raised by scaffolding.",
+        &[py.get_type::<PyException>()],
+    )?;
+    let b = base.bind(py).clone();
+    let value = py.get_type::<PyValueError>();
+    let runtime = py.get_type::<PyRuntimeError>();
+    let value_error = |name: &str, doc: &str| class(py, name, doc, &[b.clone(), value.clone()]);
+    Ok(Classes {
+        unknown_name: value_error(
+            "UnknownNameError",
+            "A scenario or frame name that does not exist.",
+        )?,
+        invalid_action: value_error(
+            "InvalidActionError",
+            "An action that is not an integer in the action space, or actions of the wrong \
+             shape or dtype.",
+        )?,
+        invalid_task: value_error(
+            "InvalidTaskError",
+            "A start task that is malformed, non-finite, overlapping or outside the walls.",
+        )?,
+        invalid_config: value_error(
+            "InvalidConfigError",
+            "An environment argument or reset option outside its domain.",
+        )?,
+        buffer_length: value_error("BufferLengthError", "A buffer of the wrong length.")?,
+        invalid_state: value_error(
+            "InvalidStateError",
+            "A pickled state that cannot be decoded.",
+        )?,
+        non_finite: class(
+            py,
+            "NonFiniteStateError",
+            "The physics produced a non-finite state; the episode cannot continue, reset the world.",
+            &[b.clone(), runtime],
+        )?,
+        base,
+    })
+}
+
+/// Creates the classes and adds them to the module.
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    let c = CLASSES.get_or_try_init(py, || create(py))?;
+    for class in [
+        &c.base,
+        &c.unknown_name,
+        &c.invalid_action,
+        &c.invalid_task,
+        &c.invalid_config,
+        &c.buffer_length,
+        &c.non_finite,
+        &c.invalid_state,
+    ] {
+        let class = class.bind(py);
+        m.add(class.name()?, class)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,216 @@
+"""The contract every registered environment keeps: Gymnasium's and Stable-Baselines3's
+environment checkers pass without a warning, same seeds give bitwise-equal rollouts,
+different seeds differ, pickling keeps the future, and the documented spaces and infos."""
+
+from __future__ import annotations
+
+import copy
+import pickle
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gym_check_env
+
+import scaffolding
+from conftest import ENV_IDS, OBS_MODES, same
+
+
+@pytest.mark.parametrize("obs", OBS_MODES)
+def test_gymnasium_check_env(env_id: str, obs: str) -> None:
+    env = gym.make(env_id, obs=obs, render_mode="rgb_array")
+    gym_check_env(env.unwrapped, skip_render_check=False)
+
+
+@pytest.mark.parametrize("obs", OBS_MODES)
+def test_sb3_check_env(env_id: str, obs: str) -> None:
+    from stable_baselines3.common.env_checker import check_env
+
+    check_env(gym.make(env_id, obs=obs).unwrapped, warn=True)
+
+
+def test_normalized_image_passes_gymnasium_check_env(env_id: str) -> None:
+    env = gym.make(env_id, obs="both", normalize_image=True)
+    gym_check_env(env.unwrapped)
+    obs, _ = env.reset(seed=0)
+    assert obs["image"].dtype == np.float32
+    byte_env = gym.make(env_id, obs="image")
+    raw, _ = byte_env.reset(seed=0)
+    assert np.array_equal(obs["image"], raw.astype(np.float32) / 255)
+
+
+def rollout(env: gym.Env[Any, Any], seed: int, steps: int) -> list[Any]:
+    """`steps` random steps (actions from a seeded generator), resetting at episode ends."""
+    actions = np.random.default_rng(seed + 1000).integers(0, env.action_space.n, size=steps)  # type: ignore[attr-defined]
+    out: list[Any] = [env.reset(seed=seed)]
+    for a in actions:
+        result = env.step(int(a))
+        out.append(result)
+        if result[2] or result[3]:
+            out.append(env.reset())
+    return out
+
+
+@pytest.mark.parametrize("obs", ["distance", "both"])
+def test_same_seed_same_rollout(env_id: str, obs: str) -> None:
+    steps = 1000 if obs == "distance" else 200
+    kwargs = {"obs": obs, "max_steps": 60, "contact_reward": True}
+    a = rollout(gym.make(env_id, **kwargs), seed=5, steps=steps)
+    b = rollout(gym.make(env_id, **kwargs), seed=5, steps=steps)
+    assert same(a, b)
+    # A random policy does end episodes, so the rollouts went through resets.
+    assert sum(1 for r in a if len(r) == 2) > 1
+
+
+def test_different_seeds_differ(env_id: str) -> None:
+    a = rollout(gym.make(env_id), seed=1, steps=50)
+    b = rollout(gym.make(env_id), seed=2, steps=50)
+    assert not same(a[0], b[0])
+    assert not same(a, b)
+
+
+def test_reseeding_an_env_restarts_its_stream(env_id: str) -> None:
+    env = gym.make(env_id)
+    first = rollout(env, seed=9, steps=100)
+    assert same(first, rollout(env, seed=9, steps=100))
+
+
+@pytest.mark.parametrize("obs", OBS_MODES)
+def test_pickle_round_trip_keeps_the_future(env_id: str, obs: str) -> None:
+    env = gym.make(env_id, obs=obs)
+    rollout(env, seed=3, steps=37)
+    clone = pickle.loads(pickle.dumps(env))
+    deep = copy.deepcopy(env)
+    actions = np.random.default_rng(0).integers(0, env.action_space.n, size=150)  # type: ignore[attr-defined]
+    for a in actions:
+        results = [e.step(int(a)) for e in (env, clone, deep)]
+        assert same(results[0], results[1]) and same(results[0], results[2])
+        if results[0][2] or results[0][3]:
+            resets = [e.reset() for e in (env, clone, deep)]
+            assert same(resets[0], resets[1]) and same(resets[0], resets[2])
+
+
+def test_corrupt_pickled_state_is_rejected() -> None:
+    world = gym.make("scaffolding/SingleObject-v0").unwrapped.world  # type: ignore[attr-defined]
+    constructor, (state,) = world.__reduce__()
+    with pytest.raises(scaffolding.InvalidStateError):
+        constructor(state[:-3])
+    with pytest.raises(scaffolding.InvalidStateError):
+        constructor(b"")
+
+
+def test_spaces_and_infos(env_id: str) -> None:
+    env = gym.make(env_id, obs="both")
+    n = 10 if env_id == "scaffolding/ToolCentered-v0" else 11
+    assert env.action_space == gym.spaces.Discrete(n)
+    obs, info = env.reset(seed=0)
+    assert set(info) == {"task"}
+    assert info["task"].dtype == np.float32 and info["task"].shape == (6,)
+    assert obs["distance"][6:].tolist() == [1, 0, 0, 0, 0]  # home selected
+    assert obs["image"].shape == (84, 84, 1) and obs["image"].dtype == np.uint8
+    assert obs["image"].max() > 0
+    obs, reward, terminated, truncated, info = env.step(0)
+    assert set(info) == {"executed_action", "first_contact", "task"}
+    assert type(info["executed_action"]) is int and 0 <= info["executed_action"] < n
+    assert type(info["first_contact"]) is bool
+    assert type(reward) is float and type(terminated) is bool and type(truncated) is bool
+
+
+def test_action_noise_shows_in_executed_action() -> None:
+    env = gym.make("scaffolding/SingleObject-v0", action_noise=1.0)
+    env.reset(seed=0)
+    executed = [env.step(0)[4]["executed_action"] for _ in range(60)]
+    assert len(set(executed)) > 3
+    env = gym.make("scaffolding/SingleObject-v0", action_noise=0.0)
+    env.reset(seed=0)
+    assert {env.step(0)[4]["executed_action"] for _ in range(60)} == {0}
+
+
+def test_max_steps_truncates() -> None:
+    env = gym.make("scaffolding/SingleObject-v0", max_steps=3, action_noise=0.0)
+    env.reset(seed=0)
+    flags = [env.step(0)[3] for _ in range(3)]
+    assert flags == [False, False, True]
+
+
+def test_reset_to_task() -> None:
+    env = gym.make("scaffolding/SingleObject-v0", frame="world", action_noise=0.0)
+    task = [6.0, -6.0, 0.0, 0.0, 5.0, 0.0]
+    obs, info = env.reset(seed=0, options={"task": task})
+    assert info["task"].tolist() == task
+    assert np.array_equal(env.unwrapped.world.start_task, np.float32(task))  # type: ignore[attr-defined]
+    # A task given as a numpy array of another dtype is the same task.
+    again, _ = env.reset(options={"task": np.array(task, dtype=np.float64)})
+    assert same(obs, again)
+    # Starting from the goal terminates at the first step.
+    _, reward, terminated, _, _ = env.step(0)
+    assert not terminated and reward == 0.0
+    env.reset(options={"task": [1.0, 0.0, 0.0, 0.0, 6.0, 0.0]})
+    _, reward, terminated, _, _ = env.step(0)
+    assert terminated and reward == 10.0
+
+
+@pytest.mark.parametrize(
+    "task",
+    [
+        [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],  # overlapping
+        [20.0, 0.0, 0.0, 0.0, 5.0, 0.0],  # target outside the walls
+        [6.0, -6.0, 0.0, 0.0, 16.0, 0.0],  # tool outside the walls
+        [float("nan"), 0.0, 0.0, 0.0, 5.0, 0.0],
+        [float("inf"), 0.0, 0.0, 0.0, 5.0, 0.0],
+        [1e300, 0.0, 0.0, 0.0, 5.0, 0.0],  # does not fit in a float32
+        [6.0, -6.0, 0.0, 0.0, 5.0],  # five numbers
+        [[6.0, -6.0, 0.0, 0.0, 5.0, 0.0]],
+        "6 -6 0 0 5 0",
+        {"x": 1.0},
+    ],
+)
+def test_invalid_tasks_are_rejected(task: Any) -> None:
+    env = gym.make("scaffolding/SingleObject-v0")
+    with pytest.raises(scaffolding.InvalidTaskError):
+        env.reset(seed=0, options={"task": task})
+
+
+def test_unknown_reset_option_is_rejected() -> None:
+    env = gym.make("scaffolding/SingleObject-v0")
+    with pytest.raises(scaffolding.InvalidConfigError):
+        env.reset(options={"tsak": [6.0, -6.0, 0.0, 0.0, 5.0, 0.0]})
+
+
+def test_render_rgb_array(env_id: str) -> None:
+    env = gym.make(env_id, render_mode="rgb_array")
+    env.reset(seed=0)
+    frame = env.render()
+    assert isinstance(frame, np.ndarray)
+    assert frame.shape == (300, 300, 3) and frame.dtype == np.uint8
+    assert len(np.unique(frame.reshape(-1, 3), axis=0)) > 2
+
+
+def test_record_video(tmp_path: Any) -> None:
+    pytest.importorskip("moviepy")
+    from gymnasium.wrappers import RecordVideo
+
+    env = gym.make("scaffolding/ToolCentered-v0", render_mode="rgb_array", max_steps=10)
+    folder = tmp_path / "videos"  # a folder that does not exist yet, or RecordVideo warns
+    env = RecordVideo(env, str(folder), episode_trigger=lambda episode: True, disable_logger=True)
+    env.reset(seed=0)
+    for _ in range(10):
+        *_, terminated, truncated, _ = env.step(env.action_space.sample())
+        if terminated or truncated:
+            break
+    env.close()
+    videos = list(folder.glob("*.mp4"))
+    assert videos and videos[0].stat().st_size > 0
+
+
+def test_registered_ids() -> None:
+    assert ENV_IDS == [
+        "scaffolding/ExtensionOfReach-v0",
+        "scaffolding/SingleObject-v0",
+        "scaffolding/ToolCentered-v0",
+    ]
+    for env_id in ENV_IDS:
+        spec = gym.spec(env_id)
+        assert isinstance(spec.entry_point, str) and isinstance(spec.vector_entry_point, str)
+        assert spec.max_episode_steps is None  # the env truncates itself (max_steps)
