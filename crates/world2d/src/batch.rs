@@ -107,9 +107,12 @@ impl Batch {
     /// Starts a new episode of world `index` from the given task (invalid tasks are rejected).
     pub fn reset_to(&mut self, index: usize, task: Task) -> Result<(), Error> {
         let n = self.len();
-        let world = self.worlds.get_mut(index).ok_or(Error::InvalidConfig(format!(
-            "world index {index} out of range for a batch of {n}"
-        )))?;
+        let world = self
+            .worlds
+            .get_mut(index)
+            .ok_or(Error::InvalidConfig(format!(
+                "world index {index} out of range for a batch of {n}"
+            )))?;
         world.reset_to(task)?;
         self.pending_reset[index] = false;
         Ok(())
