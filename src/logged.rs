@@ -26,8 +26,8 @@ use std::path::Path;
 use npyz::npz::NpzArchive;
 use npyz::{DType, NpyFile, TypeChar};
 
-use crate::infotheory::{self, KMeansConfig, MiConfig, Ranked};
-use crate::ranking::{FrameResult, Ranking};
+use crate::infotheory::{self, KMeansConfig, MiConfig};
+use crate::ranking::Ranking;
 use crate::world2d::derive_seed;
 
 /// What can be wrong with a transitions file.
@@ -286,41 +286,16 @@ pub fn rank_logged(
             });
         }
     };
-    let mut results = Vec::new();
+    let mut ranking = Ranking::new(mi);
     for (k, values) in per_k {
-        let named: Vec<(String, Vec<f64>)> = values
+        let named = values
             .into_iter()
             .enumerate()
             .map(|(i, v)| (i.to_string(), v))
             .collect();
-        for Ranked {
-            name,
-            rank,
-            mean,
-            std_error,
-            ..
-        } in infotheory::rank(&named)?
-        {
-            let values = named
-                .iter()
-                .find(|(n, _)| *n == name)
-                .map(|(_, v)| v.clone())
-                .unwrap_or_default();
-            results.push(FrameResult {
-                frame: name,
-                cells: k,
-                mean,
-                sem: std_error,
-                rank,
-                values,
-            });
-        }
+        ranking.add(k, named)?;
     }
-    Ok(Ranking {
-        unit: mi.unit.name().to_owned(),
-        estimator: mi.estimator.name().to_owned(),
-        results,
-    })
+    Ok(ranking)
 }
 
 /// ⟨M⟩ of every action set's transitions.

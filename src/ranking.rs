@@ -187,42 +187,55 @@ pub fn rank_action_sets(
             }
         }
     }
-    let mut results = Vec::new();
+    let mut ranking = Ranking::new(&config.mi);
     for (k, per_frame) in values.into_iter().enumerate() {
-        let named: Vec<(&str, Vec<f64>)> = config
-            .frames
-            .iter()
-            .map(|f| f.name())
-            .zip(per_frame)
-            .collect();
+        let names = config.frames.iter().map(|f| f.name().to_owned());
+        ranking.add(config.cells[k], names.zip(per_frame).collect())?;
+    }
+    Ok(ranking)
+}
+
+impl Ranking {
+    /// An empty ranking reported in the estimator and unit of `mi`.
+    pub(crate) fn new(mi: &MiConfig) -> Self {
+        Self {
+            unit: mi.unit.name().to_owned(),
+            estimator: mi.estimator.name().to_owned(),
+            results: Vec::new(),
+        }
+    }
+
+    /// Ranks the candidates measured at `cells` cells (name, ⟨M⟩ of every repeat) and appends
+    /// them in rank order.
+    pub(crate) fn add(
+        &mut self,
+        cells: usize,
+        candidates: Vec<(String, Vec<f64>)>,
+    ) -> Result<(), infotheory::Error> {
         for Ranked {
             name,
             rank,
             mean,
             std_error,
             ..
-        } in infotheory::rank(&named)?
+        } in infotheory::rank(&candidates)?
         {
-            let values = named
+            let values = candidates
                 .iter()
                 .find(|(n, _)| *n == name)
                 .map(|(_, v)| v.clone())
                 .unwrap_or_default();
-            results.push(FrameResult {
+            self.results.push(FrameResult {
                 frame: name,
-                cells: config.cells[k],
+                cells,
                 mean,
                 sem: std_error,
                 rank,
                 values,
             });
         }
+        Ok(())
     }
-    Ok(Ranking {
-        unit: config.mi.unit.name().to_owned(),
-        estimator: config.mi.estimator.name().to_owned(),
-        results,
-    })
 }
 
 /// Samples placements and clusters their sensor vectors into each requested number of cells.

@@ -1,0 +1,466 @@
+//! `scaffolding train-linear`, `tune-linear` and `experiment table-9`: the linear Q(λ)
+//! learners on the tool-use world (§8.5.1, §9).
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use clap::{Args, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::Serialize;
+
+use super::{Failure, with_threads, write_output};
+use scaffolding::linear::{
+    self, Curve, LinearConfig, LinearError, PRESET_HELP, Table9Config, TrainReport,
+};
+use scaffolding::linear_rl::{
+    BoyanClock, FeatureConfig, Params, Protocol, Repr, SearchConfig, SearchSpace, Trial,
+};
+use scaffolding::ranking::RankingConfig;
+use scaffolding::world2d::{Frame, Scenario, WorldConfig};
+
+/// World, features, parameters and protocol: shared by `train-linear` and `tune-linear`.
+#[derive(Args)]
+pub(crate) struct JobArgs {
+    /// Scenario: single-object, extension-of-reach or tool-centered.
+    #[arg(long, default_value = "extension-of-reach")]
+    scenario: Scenario,
+    /// Coordinate frame (action set).
+    #[arg(long, default_value = "target-tool-goal")]
+    frame: Frame,
+    /// State representation: fsr or rbf.
+    #[arg(long, default_value = "fsr")]
+    repr: Repr,
+    /// Learning steps per run.
+    #[arg(long, default_value_t = 500_000)]
+    steps: u64,
+    /// Evaluation points (evenly spaced).
+    #[arg(long, default_value_t = 25)]
+    eval_points: usize,
+    /// Greedy evaluation episodes per point.
+    #[arg(long, default_value_t = 100)]
+    eval_episodes: usize,
+    /// Independent runs (in parallel).
+    #[arg(long, default_value_t = 20)]
+    runs: usize,
+    /// Master seed.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Worker threads (default: all cores); results do not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Let the learner choose among all actions, not only the valid ones A(s).
+    #[arg(long)]
+    no_mask: bool,
+    /// Reward the first tool–target contact of an episode with 0.1 · r_goal.
+    #[arg(long)]
+    contact_reward: bool,
+}
+
+impl JobArgs {
+    fn config(&self, params: Params) -> Result<LinearConfig, Failure> {
+        let config = LinearConfig {
+            world: WorldConfig {
+                scenario: self.scenario,
+                frame: self.frame,
+                contact_reward: self.contact_reward,
+                ..WorldConfig::default()
+            },
+            features: FeatureConfig::thesis(self.repr),
+            params,
+            protocol: Protocol {
+                steps: self.steps,
+                eval_points: self.eval_points,
+                eval_episodes: self.eval_episodes,
+                runs: self.runs,
+                seed: self.seed,
+                ..Protocol::default()
+            },
+            use_action_mask: !self.no_mask,
+        };
+        config.protocol.validate().map_err(usage)?;
+        Ok(config)
+    }
+
+    fn work_units(&self) -> u64 {
+        (self.runs * self.eval_points) as u64
+    }
+}
+
+/// Overrides of single parameters on top of a preset.
+#[derive(Args)]
+pub(crate) struct ParamArgs {
+    /// Parameters: a preset name or a JSON file (see --help).
+    #[arg(long, default_value = "auto", long_help = PRESET_HELP)]
+    preset: String,
+    /// Override ε (probability of an exploratory action).
+    #[arg(long)]
+    epsilon: Option<f64>,
+    /// Override the initial learning rate α₀.
+    #[arg(long)]
+    alpha0: Option<f64>,
+    /// Override the Boyan decay factor α_B.
+    #[arg(long)]
+    alpha_boyan: Option<f64>,
+    /// Override the discount factor γ.
+    #[arg(long)]
+    gamma: Option<f64>,
+    /// Override the eligibility decay λ.
+    #[arg(long)]
+    lambda: Option<f64>,
+    /// Override what the Boyan decay's t counts: updates (§8.5.1) or episodes (RLPy).
+    #[arg(long)]
+    boyan_clock: Option<BoyanClock>,
+}
+
+impl ParamArgs {
+    fn resolve(&self, frame: Frame, repr: Repr) -> Result<(String, Params), Failure> {
+        let (mut label, mut p) =
+            linear::resolve_preset(&self.preset, frame, repr).map_err(usage)?;
+        let overrides = [
+            (self.epsilon, &mut p.epsilon),
+            (self.alpha0, &mut p.alpha0),
+            (self.alpha_boyan, &mut p.alpha_boyan),
+            (self.gamma, &mut p.gamma),
+            (self.lambda, &mut p.lambda),
+        ];
+        let mut changed = false;
+        if let Some(clock) = self.boyan_clock {
+            p.boyan_clock = clock;
+            changed = true;
+        }
+        for (value, slot) in overrides {
+            if let Some(v) = value {
+                *slot = v;
+                changed = true;
+            }
+        }
+        if changed {
+            label.push_str("+overrides");
+        }
+        p.validate().map_err(usage)?;
+        Ok((label, p))
+    }
+}
+
+#[derive(Args)]
+pub(crate) struct TrainArgs {
+    #[command(flatten)]
+    job: JobArgs,
+    #[command(flatten)]
+    params: ParamArgs,
+    /// Print the full report as JSON (curves, every run, wall time) instead of a summary.
+    #[arg(long)]
+    json: bool,
+    /// Write the output to this file instead of standard output.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Write the ⟨R⟩ learning curve (mean ± SE) as a PNG.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+}
+
+#[derive(Args)]
+pub(crate) struct TuneArgs {
+    #[command(flatten)]
+    job: JobArgs,
+    /// Parameter sets drawn from Tab. B.1.
+    #[arg(long, default_value_t = 40)]
+    trials: usize,
+    /// Seed of the parameter draws.
+    #[arg(long, default_value_t = 0)]
+    search_seed: u64,
+    /// Also evaluate this preset (name or file) as trial 0.
+    #[arg(long)]
+    start: Option<String>,
+    /// What the Boyan decay's t counts in every trial: updates (§8.5.1) or episodes (RLPy).
+    #[arg(long, default_value = "updates")]
+    boyan_clock: BoyanClock,
+    /// Write the search (best preset first) as JSON to this file; `--preset FILE` reads it.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+#[derive(Subcommand)]
+pub(crate) enum ExperimentCommand {
+    /// Tab. 9.1/9.2 and Fig. 9.2/9.3: every frame with FSR and RBF on Extension-of-Reach,
+    /// ranked by R_global, beside the mutual-information ranking.
+    #[command(name = "table-9")]
+    Table9(Table9Args),
+}
+
+#[derive(Args)]
+pub(crate) struct Table9Args {
+    /// Independent runs per frame and representation.
+    #[arg(long, default_value_t = 20)]
+    runs: usize,
+    /// Learning steps per run.
+    #[arg(long, default_value_t = 500_000)]
+    steps: u64,
+    /// Evaluation points.
+    #[arg(long, default_value_t = 25)]
+    eval_points: usize,
+    /// Greedy evaluation episodes per point.
+    #[arg(long, default_value_t = 100)]
+    eval_episodes: usize,
+    /// Frames, comma-separated (default: all six).
+    #[arg(long, value_delimiter = ',')]
+    frames: Option<Vec<Frame>>,
+    /// Representations, comma-separated.
+    #[arg(long, value_delimiter = ',', default_values_t = [Repr::Fsr, Repr::Rbf])]
+    reprs: Vec<Repr>,
+    /// Parameters for every job (see `train-linear --help`).
+    #[arg(long, default_value = "auto")]
+    preset: String,
+    /// Repeats of the mutual-information ranking (0 skips it).
+    #[arg(long, default_value_t = 10)]
+    mi_repeats: usize,
+    /// Placements sampled for the ranking's cells.
+    #[arg(long, default_value_t = 50_000)]
+    mi_samples: usize,
+    /// Transitions counted per frame for the ranking.
+    #[arg(long, default_value_t = 100_000)]
+    mi_transitions: usize,
+    /// Master seed.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Directory for table-9.md, table-9.json and the plots (default: Markdown on stdout).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+fn usage(e: impl std::fmt::Display) -> Failure {
+    Failure::Usage(e.to_string())
+}
+
+fn from_linear(e: LinearError) -> Failure {
+    match e {
+        LinearError::Preset { .. } | LinearError::World(_) => usage(e),
+        other => Failure::runtime(other),
+    }
+}
+
+fn bar(prefix: &'static str, len: u64) -> ProgressBar {
+    let bar = ProgressBar::new(len).with_style(
+        ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} {elapsed} (eta {eta})")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_prefix(prefix);
+    bar
+}
+
+fn command_line() -> String {
+    let mut args = std::env::args();
+    let program = args.next().map(|p| {
+        std::path::Path::new(&p)
+            .file_name()
+            .map_or(p.clone(), |f| f.to_string_lossy().into_owned())
+    });
+    program
+        .into_iter()
+        .chain(args)
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+fn summary_text(r: &TrainReport) -> String {
+    let mut out = String::new();
+    let steps = r
+        .steps_to_threshold
+        .map_or("never".to_owned(), |s| s.to_string());
+    writeln!(
+        out,
+        "{} / {} / {} ({}): R_global {:.2} ± {:.2}, final success {:.2}, steps to {:.0} % {steps} \
+         ({}/{} runs reached it)",
+        r.scenario,
+        r.frame,
+        r.repr,
+        r.preset,
+        r.r_global_mean,
+        r.r_global_sem,
+        r.final_success_rate,
+        100.0 * r.protocol.success_threshold,
+        r.runs_reaching_threshold,
+        r.runs.len()
+    )
+    .unwrap();
+    writeln!(out, "{:>10} {:>14} {:>14}", "step", "<R>", "success").unwrap();
+    for k in 0..r.eval_steps.len() {
+        writeln!(
+            out,
+            "{:>10} {:>7.3} ± {:<5.3} {:>6.3} ± {:<5.3}",
+            r.eval_steps[k], r.reward_mean[k], r.reward_sem[k], r.success_mean[k], r.success_sem[k]
+        )
+        .unwrap();
+    }
+    writeln!(
+        out,
+        "wall {:.1} s ({:.1} s per run on one thread)",
+        r.wall_seconds, r.run_wall_seconds_mean
+    )
+    .unwrap();
+    out
+}
+
+pub(crate) fn train(args: TrainArgs) -> Result<(), Failure> {
+    let (preset, params) = args.params.resolve(args.job.frame, args.job.repr)?;
+    let config = args.job.config(params)?;
+    let bar = bar("train-linear", args.job.work_units());
+    let report = with_threads(args.job.threads, || {
+        linear::train(&config, &preset, &|| bar.inc(1))
+    })?
+    .map_err(from_linear)?;
+    bar.finish_and_clear();
+    if let Some(path) = &args.plot {
+        let curve = Curve {
+            steps: &report.eval_steps,
+            mean: &report.reward_mean,
+            sem: &report.reward_sem,
+        };
+        linear::plot_curves(path, &[curve], f64::from(config.world.goal_reward))
+            .map_err(from_linear)?;
+    }
+    let text = if args.json {
+        serde_json::to_string_pretty(&report).map_err(Failure::runtime)? + "\n"
+    } else {
+        summary_text(&report)
+    };
+    write_output(args.out.as_deref(), &text)
+}
+
+#[derive(Serialize)]
+struct TuneReport<'a> {
+    scenario: &'a str,
+    frame: &'a str,
+    repr: &'a str,
+    protocol: Protocol,
+    search: SearchConfig,
+    best: &'a Trial,
+    trials: &'a [Trial],
+    wall_seconds: f64,
+}
+
+pub(crate) fn tune(args: TuneArgs) -> Result<(), Failure> {
+    let start = match &args.start {
+        Some(spec) => Some(
+            linear::resolve_preset(spec, args.job.frame, args.job.repr)
+                .map_err(usage)?
+                .1,
+        ),
+        None => None,
+    };
+    let config = args.job.config(Params::default())?;
+    let search = SearchConfig {
+        space: SearchSpace {
+            boyan_clock: args.boyan_clock,
+            ..SearchSpace::default()
+        },
+        trials: args.trials,
+        start,
+        seed: args.search_seed,
+    };
+    let n_trials = (args.trials + usize::from(start.is_some())) as u64;
+    let bar = bar("tune-linear", n_trials * args.job.work_units());
+    let clock = std::time::Instant::now();
+    let result = with_threads(args.job.threads, || {
+        linear::tune(&config, &search, &|| bar.inc(1))
+    })?
+    .map_err(from_linear)?;
+    bar.finish_and_clear();
+    let best = &result.trials[result.best];
+    let report = TuneReport {
+        scenario: args.job.scenario.name(),
+        frame: args.job.frame.name(),
+        repr: args.job.repr.name(),
+        protocol: config.protocol,
+        search,
+        best,
+        trials: &result.trials,
+        wall_seconds: clock.elapsed().as_secs_f64(),
+    };
+    let json = serde_json::to_string_pretty(&report).map_err(Failure::runtime)? + "\n";
+    write_output(Some(&args.out), &json)?;
+    println!(
+        "{:>5} {:>7} {:>7} {:>10} {:>6} {:>6} {:>16} {:>8}",
+        "trial", "ε", "α₀", "α_B", "γ", "λ", "R_global", "success"
+    );
+    for (i, t) in result.trials.iter().enumerate() {
+        let p = &t.params;
+        println!(
+            "{:>5} {:>7.3} {:>7.3} {:>10.1} {:>6.3} {:>6.3} {:>8.2} ± {:<5.2} {:>8.2}{}",
+            i,
+            p.epsilon,
+            p.alpha0,
+            p.alpha_boyan,
+            p.gamma,
+            p.lambda,
+            t.r_global_mean,
+            t.r_global_sem,
+            t.final_success_rate,
+            if i == result.best { "  <- best" } else { "" }
+        );
+    }
+    eprintln!("wrote {}", args.out.display());
+    Ok(())
+}
+
+pub(crate) fn experiment(cmd: ExperimentCommand) -> Result<(), Failure> {
+    match cmd {
+        ExperimentCommand::Table9(args) => table9(args),
+    }
+}
+
+fn table9(args: Table9Args) -> Result<(), Failure> {
+    let protocol = Protocol {
+        steps: args.steps,
+        eval_points: args.eval_points,
+        eval_episodes: args.eval_episodes,
+        runs: args.runs,
+        seed: args.seed,
+        ..Protocol::default()
+    };
+    protocol.validate().map_err(usage)?;
+    let ranking = (args.mi_repeats > 0).then(|| RankingConfig {
+        repeats: args.mi_repeats,
+        samples: args.mi_samples,
+        transitions: args.mi_transitions,
+        seed: args.seed,
+        ..RankingConfig::default()
+    });
+    if let Some(r) = &ranking {
+        r.validate().map_err(usage)?;
+    }
+    let config = Table9Config {
+        frames: args.frames.clone().unwrap_or_else(|| Frame::ALL.to_vec()),
+        reprs: args.reprs.clone(),
+        protocol,
+        preset: args.preset.clone(),
+        ranking,
+        ..Table9Config::default()
+    };
+    let bar = bar("table-9", config.work_units());
+    let table = with_threads(args.threads, || linear::table9(&config, &|| bar.inc(1)))?
+        .map_err(from_linear)?;
+    bar.finish_and_clear();
+    let mut markdown = linear::table9_markdown(&table, &command_line());
+    match &args.out {
+        None => write_output(None, &markdown),
+        Some(dir) => {
+            std::fs::create_dir_all(dir)
+                .map_err(|e| Failure::Runtime(format!("cannot create {}: {e}", dir.display())))?;
+            let plots = linear::table9_plots(&table, dir).map_err(from_linear)?;
+            markdown.push_str("\nLearning curves (⟨R⟩, mean ± SE):\n\n");
+            for (file, legend) in plots {
+                writeln!(markdown, "- `{file}`: {legend}").unwrap();
+            }
+            let json = serde_json::to_string_pretty(&table).map_err(Failure::runtime)? + "\n";
+            write_output(Some(&dir.join("table-9.json")), &json)?;
+            write_output(Some(&dir.join("table-9.md")), &markdown)?;
+            eprintln!("wrote {}", dir.join("table-9.md").display());
+            Ok(())
+        }
+    }
+}
