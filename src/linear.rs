@@ -101,15 +101,27 @@ impl Environment for WorldEnv {
     }
 }
 
-/// Our presets for this world's geometry, re-tuned with `tune-linear` where the thesis'
-/// parameters did not transfer (see `docs/results/table-9.md` for the searches behind them).
-const TUNED: [(Frame, Repr, Params); 0] = [];
+/// Our parameters for this world's geometry, one set for every frame and both
+/// representations. The thesis' presets do not transfer: their Boyan factors α_B ≈ 10–100
+/// (FSR) shrink α to under 1 % of α₀ within a few thousand updates, and on our geometry no
+/// Target-Tool-Goal FSR run with Tab. B.4 passes 3 % success in 500k steps. This set was found
+/// by hand and kept by `tune-linear` against 8 draws from Tab. B.1 (Target-Tool-Goal, FSR,
+/// 200k steps, 4 runs: R_global 50.2 ± 16.8 over 10 points vs at most 5.8 for the draws); see
+/// `docs/results/table-9.md`. It was not tuned per frame.
+const TUNED: Params = Params {
+    epsilon: 0.1,
+    alpha0: 0.1,
+    alpha_boyan: 1e5,
+    gamma: 0.99,
+    lambda: 0.9,
+    boyan_clock: linear_rl::BoyanClock::Updates,
+};
 
 /// The preset names `--preset` accepts besides a file path.
-pub const PRESET_HELP: &str = "auto (ours if tuned, else the thesis'), thesis, tuned, \
-    FRAME/REPR (the thesis' table for that frame), or a JSON file of parameters";
+pub const PRESET_HELP: &str = "auto or tuned (our parameters for this geometry), thesis (Tab. \
+    B.2–B.7 for the frame), FRAME/REPR (the thesis' table of another frame), or a JSON file";
 
-/// Resolves a preset for a frame and representation: `auto`, `thesis`, `tuned`,
+/// Resolves a preset for a frame and representation: `auto`/`tuned` (ours), `thesis`,
 /// `FRAME/REPR` (a thesis table entry), or the path of a JSON file holding either the
 /// parameters (`{"epsilon": …, "alpha0": …, "alpha_boyan": …, "gamma": …, "lambda": …}`) or a
 /// `tune-linear` output (its `best.params`). Returns a label for reports and the parameters.
@@ -118,24 +130,13 @@ pub fn resolve_preset(
     frame: Frame,
     repr: Repr,
 ) -> Result<(String, Params), LinearError> {
-    let tuned = TUNED
-        .iter()
-        .find(|(f, r, _)| *f == frame && *r == repr)
-        .map(|(_, _, p)| *p);
-    let thesis = || linear_rl::thesis_preset(frame.name(), repr);
     let label = |kind: &str| format!("{kind}:{}/{repr}", frame.name());
     match spec {
-        "auto" => Ok(match tuned {
-            Some(p) => (label("tuned"), p),
-            None => (label("thesis"), thesis()?),
-        }),
-        "thesis" => Ok((label("thesis"), thesis()?)),
-        "tuned" => tuned
-            .map(|p| (label("tuned"), p))
-            .ok_or_else(|| LinearError::Preset {
-                name: spec.into(),
-                reason: format!("no tuned preset for {}/{repr}", frame.name()),
-            }),
+        "auto" | "tuned" => Ok((label("tuned"), TUNED)),
+        "thesis" => Ok((
+            label("thesis"),
+            linear_rl::thesis_preset(frame.name(), repr)?,
+        )),
         _ if spec.ends_with(".json") || Path::new(spec).is_file() => {
             Ok((format!("file:{spec}"), read_preset(Path::new(spec))?))
         }
@@ -328,8 +329,11 @@ pub fn tune(
     )?)
 }
 
+/// A mean and its standard error.
+type MeanSe = (f64, f64);
+
 /// R_global ± SE of the thesis, Tab. 9.1 (FSR) and Tab. 9.2 (RBF), by frame.
-pub const THESIS_R_GLOBAL: [(&str, (f64, f64), (f64, f64)); 6] = [
+pub const THESIS_R_GLOBAL: [(&str, MeanSe, MeanSe); 6] = [
     ("target-tool-goal", (181.37, 11.29), (160.14, 12.31)),
     ("tool-fixpoint", (67.97, 9.84), (115.14, 15.09)),
     ("goal-tool", (32.34, 6.58), (15.25, 5.11)),
@@ -367,7 +371,7 @@ impl Default for Table9Config {
             world: WorldConfig::default(),
             // 500k steps, 25 × 100 evaluation episodes, 20 runs (§9.1).
             protocol: Protocol::default(),
-            // Our tuned presets where we have them, the thesis' elsewhere.
+            // Our parameters (the thesis' do not transfer, see `TUNED`).
             preset: "auto".into(),
             // The thesis' ranking setup (K = 100 and 1000, 10 repeats).
             ranking: Some(RankingConfig::default()),
@@ -582,9 +586,9 @@ impl Canvas {
     fn put(&mut self, x: usize, y: usize, c: [u8; 3], alpha: f32) {
         if x < PLOT_W && y < PLOT_H {
             let i = 3 * (y * PLOT_W + x);
-            for k in 0..3 {
-                let old = f32::from(self.rgb[i + k]);
-                self.rgb[i + k] = (old + alpha * (f32::from(c[k]) - old)).round() as u8;
+            for (px, &target) in self.rgb[i..i + 3].iter_mut().zip(&c) {
+                let old = f32::from(*px);
+                *px = (old + alpha * (f32::from(target) - old)).round() as u8;
             }
         }
     }

@@ -36,6 +36,10 @@ use crate::world2d::{
     sample_placement,
 };
 
+/// Upper limits that keep the buffers within a few GiB.
+const MAX_SAMPLES: usize = 10_000_000;
+const MAX_TRANSITIONS: usize = 50_000_000;
+
 /// Independent random walkers per frame and repeat (fixed, for thread-count independence).
 const WALKERS: usize = 16;
 
@@ -136,6 +140,11 @@ impl RankingConfig {
         }
         if self.cells.iter().any(|&k| k > self.samples) {
             return bad("every cell count must be at most the number of samples");
+        }
+        if self.samples > MAX_SAMPLES || self.transitions > MAX_TRANSITIONS {
+            return Err(RankingError::InvalidConfig(format!(
+                "at most {MAX_SAMPLES} samples and {MAX_TRANSITIONS} transitions per frame"
+            )));
         }
         if self.transitions < WALKERS {
             return bad("at least 16 transitions are needed");

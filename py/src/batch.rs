@@ -3,8 +3,9 @@
 //! [`PyBatch`] wraps [`world2d::Batch`] (whose next-step autoreset is Gymnasium 1.x's
 //! `AutoresetMode.NEXT_STEP`) and owns the numpy arrays it writes: observations, rewards,
 //! flags and the per-world info (executed action and first contact with their "this world
-//! stepped" mask, current task). Python reads those arrays; a step allocates nothing. The
-//! stepping runs with the GIL released on the fork-safe rayon pool of [`crate::pool`].
+//! stepped" mask, current task, valid actions). Python reads those arrays; a step allocates
+//! nothing. The stepping runs with the GIL released on the fork-safe rayon pool of
+//! [`crate::pool`]. A batch pickles through serde with its whole future, like a world.
 
 use std::time::Instant;
 
@@ -12,12 +13,34 @@ use numpy::{
     Element, PyArray1, PyArray2, PyArray3, PyArray4, PyArrayMethods, PyReadonlyArray2,
     PyUntypedArray, PyUntypedArrayMethods,
 };
+use pyo3::intern;
 use pyo3::prelude::*;
-use world2d::{AGENT_SIZE, Batch, BatchBuffers, DISTANCE_DIM, RENDER_SIZE};
+use pyo3::types::{PyBytes, PyType};
+use world2d::{AGENT_SIZE, Batch, BatchBuffers, DISTANCE_DIM, RENDER_SIZE, Task};
 
 use crate::config::{Encoding, Obs, flag, world_config};
 use crate::errors::{Kind, error, from_world};
 use crate::pool;
+use crate::world::task_from;
+
+/// Version of the pickled batch layout; bump when `State` changes.
+const STATE_VERSION: u32 = 1;
+
+/// What a pickled batch holds: the worlds, the encoding, which worlds reset at the next step,
+/// and the last step's outputs that are not observations (those are observed again).
+#[derive(serde::Serialize, serde::Deserialize)]
+struct State {
+    version: u32,
+    batch: Batch,
+    encoding: Encoding,
+    pending: Vec<bool>,
+    rewards: Vec<f64>,
+    terminated: Vec<bool>,
+    truncated: Vec<bool>,
+    executed: Vec<i64>,
+    stepped: Vec<bool>,
+    first_contact: Vec<bool>,
+}
 
 const PIXELS: usize = AGENT_SIZE * AGENT_SIZE;
 /// Most worlds in one batch: far more than any use needs, few enough that the buffers of
@@ -37,12 +60,14 @@ struct Buffers {
     stepped: Py<PyArray1<bool>>,
     first_contact: Py<PyArray1<bool>>,
     task: Py<PyArray2<f32>>,
+    action_mask: Py<PyArray2<bool>>,
 }
 
 /// A vector of worlds with next-step autoreset.
 #[pyclass(name = "Batch", module = "scaffolding._native")]
 pub(crate) struct PyBatch {
     batch: Batch,
+    encoding: Encoding,
     n_actions: usize,
     /// World `i` ended its episode in the previous step, so this step resets it.
     pending: Vec<bool>,
@@ -132,6 +157,103 @@ fn slice_mut<'a, T: Element>(
     view.as_slice_mut().map_err(numpy_error)
 }
 
+impl PyBatch {
+    /// Wraps a batch, allocating its output arrays.
+    fn with_batch(py: Python<'_>, batch: Batch, encoding: Encoding) -> Self {
+        let n = batch.len();
+        let n_actions = batch.worlds()[0].config().n_actions();
+        let image_shape = [n, AGENT_SIZE, AGENT_SIZE, 1];
+        let has_image = encoding.obs.has_image();
+        let out = Buffers {
+            distances: PyArray2::zeros(py, [n, DISTANCE_DIM], false).unbind(),
+            images: (has_image && !encoding.normalize_image)
+                .then(|| PyArray4::zeros(py, image_shape, false).unbind()),
+            images_f32: (has_image && encoding.normalize_image)
+                .then(|| PyArray4::zeros(py, image_shape, false).unbind()),
+            rewards: PyArray1::zeros(py, n, false).unbind(),
+            terminated: PyArray1::zeros(py, n, false).unbind(),
+            truncated: PyArray1::zeros(py, n, false).unbind(),
+            executed: PyArray1::zeros(py, n, false).unbind(),
+            stepped: PyArray1::zeros(py, n, false).unbind(),
+            first_contact: PyArray1::zeros(py, n, false).unbind(),
+            task: PyArray2::zeros(py, [n, TASK_DIM], false).unbind(),
+            action_mask: PyArray2::zeros(py, [n, n_actions], false).unbind(),
+        };
+        Self {
+            batch,
+            encoding,
+            n_actions,
+            pending: vec![false; n],
+            actions: vec![0; n],
+            rewards: vec![0.0; n],
+            executed: vec![0; n],
+            pixels: if has_image && encoding.normalize_image {
+                vec![0; n * PIXELS]
+            } else {
+                Vec::new()
+            },
+            out,
+        }
+    }
+
+    /// Writes the observation buffers, `task` and `action_mask` from the worlds' current
+    /// state; `before` runs first, on the pool with the GIL released.
+    fn observe_all(
+        &mut self,
+        py: Python<'_>,
+        before: impl FnOnce(&mut Batch) -> Result<(), world2d::Error> + Send,
+    ) -> PyResult<()> {
+        let pool = pool::get(py)?;
+        let Self {
+            batch, pixels, out, ..
+        } = self;
+        let mut distances = out
+            .distances
+            .bind(py)
+            .try_readwrite()
+            .map_err(numpy_error)?;
+        let mut images = out
+            .images
+            .as_ref()
+            .map(|a| a.bind(py).try_readwrite())
+            .transpose()
+            .map_err(numpy_error)?;
+        let mut images_f32 = out
+            .images_f32
+            .as_ref()
+            .map(|a| a.bind(py).try_readwrite())
+            .transpose()
+            .map_err(numpy_error)?;
+        let mut task = out.task.bind(py).try_readwrite().map_err(numpy_error)?;
+        let mut mask = out
+            .action_mask
+            .bind(py)
+            .try_readwrite()
+            .map_err(numpy_error)?;
+        let distances = slice_mut(&mut distances)?;
+        let images = images.as_mut().map(slice_mut).transpose()?;
+        let images_f32 = images_f32.as_mut().map(slice_mut).transpose()?;
+        let task = slice_mut(&mut task)?;
+        let mask = slice_mut(&mut mask)?;
+        let result = py.detach(|| {
+            pool.install(|| {
+                before(batch)?;
+                match images_f32 {
+                    Some(floats) => {
+                        batch.observe(distances, Some(pixels))?;
+                        normalize(pixels, floats);
+                    }
+                    None => batch.observe(distances, images)?,
+                }
+                write_tasks(batch, task);
+                write_masks(batch, mask);
+                Ok(())
+            })
+        });
+        result.map_err(from_world)
+    }
+}
+
 #[pymethods]
 impl PyBatch {
     #[new]
@@ -169,87 +291,53 @@ impl PyBatch {
             ));
         }
         let batch = Batch::new(config, n, seed).map_err(from_world)?;
-        let image_shape = [n, AGENT_SIZE, AGENT_SIZE, 1];
-        let has_image = encoding.obs.has_image();
-        let out = Buffers {
-            distances: PyArray2::zeros(py, [n, DISTANCE_DIM], false).unbind(),
-            images: (has_image && !encoding.normalize_image)
-                .then(|| PyArray4::zeros(py, image_shape, false).unbind()),
-            images_f32: (has_image && encoding.normalize_image)
-                .then(|| PyArray4::zeros(py, image_shape, false).unbind()),
-            rewards: PyArray1::zeros(py, n, false).unbind(),
-            terminated: PyArray1::zeros(py, n, false).unbind(),
-            truncated: PyArray1::zeros(py, n, false).unbind(),
-            executed: PyArray1::zeros(py, n, false).unbind(),
-            stepped: PyArray1::zeros(py, n, false).unbind(),
-            first_contact: PyArray1::zeros(py, n, false).unbind(),
-            task: PyArray2::zeros(py, [n, TASK_DIM], false).unbind(),
-        };
-        Ok(Self {
-            batch,
-            n_actions: config.n_actions(),
-            pending: vec![false; n],
-            actions: vec![0; n],
-            rewards: vec![0.0; n],
-            executed: vec![0; n],
-            pixels: if has_image && encoding.normalize_image {
-                vec![0; n * PIXELS]
-            } else {
-                Vec::new()
-            },
-            out,
-        })
+        Ok(Self::with_batch(py, batch, encoding))
     }
 
-    /// Starts new episodes everywhere; world `i` is re-seeded first when `seeds[i]` is given.
-    /// Writes the observation buffers and `task`.
-    fn reset(&mut self, py: Python<'_>, seeds: Vec<Option<u64>>) -> PyResult<()> {
-        let pool = pool::get(py)?;
-        let Self {
-            batch,
-            pending,
-            pixels,
-            out,
-            ..
-        } = self;
-        let mut distances = out
-            .distances
-            .bind(py)
-            .try_readwrite()
-            .map_err(numpy_error)?;
-        let mut images = out
-            .images
-            .as_ref()
-            .map(|a| a.bind(py).try_readwrite())
-            .transpose()
-            .map_err(numpy_error)?;
-        let mut images_f32 = out
-            .images_f32
-            .as_ref()
-            .map(|a| a.bind(py).try_readwrite())
-            .transpose()
-            .map_err(numpy_error)?;
-        let mut task = out.task.bind(py).try_readwrite().map_err(numpy_error)?;
-        let distances = slice_mut(&mut distances)?;
-        let images = images.as_mut().map(slice_mut).transpose()?;
-        let images_f32 = images_f32.as_mut().map(slice_mut).transpose()?;
-        let task = slice_mut(&mut task)?;
-        let result = py.detach(|| {
-            pool.install(|| {
-                batch.reset(&seeds)?;
-                match images_f32 {
-                    Some(floats) => {
-                        batch.observe(distances, Some(pixels))?;
-                        normalize(pixels, floats);
-                    }
-                    None => batch.observe(distances, images)?,
-                }
-                write_tasks(batch, task);
-                pending.fill(false);
-                Ok(())
+    /// Starts new episodes everywhere; world `i` is re-seeded first when `seeds[i]` is given,
+    /// and starts from `tasks[i]` when that is given (it still draws, and discards, a start
+    /// state first). Every task is checked before any world changes. Writes the observation
+    /// buffers, `task` and `action_mask`.
+    #[pyo3(signature = (seeds, tasks=None))]
+    fn reset(
+        &mut self,
+        py: Python<'_>,
+        seeds: Vec<Option<u64>>,
+        tasks: Option<Vec<Option<Bound<'_, PyAny>>>>,
+    ) -> PyResult<()> {
+        let n = self.batch.len();
+        for (what, len) in [
+            ("seeds", Some(seeds.len())),
+            ("tasks", tasks.as_ref().map(Vec::len)),
+        ] {
+            if let Some(len) = len.filter(|&len| len != n) {
+                return Err(error(
+                    Kind::InvalidConfig,
+                    format!("{what} must have one entry per world ({n}), got {len}"),
+                ));
+            }
+        }
+        let tasks: Vec<(usize, Task)> = tasks
+            .unwrap_or_default()
+            .iter()
+            .enumerate()
+            .filter_map(|(i, t)| t.as_ref().map(|t| (i, t)))
+            .map(|(i, t)| {
+                let task = task_from(t)?;
+                task.validate()
+                    .map_err(|e| error(Kind::InvalidTask, format!("the task of world {i}: {e}")))?;
+                Ok((i, task))
             })
-        });
-        result.map_err(from_world)
+            .collect::<PyResult<_>>()?;
+        self.observe_all(py, |batch| {
+            batch.reset(&seeds)?;
+            for &(i, task) in &tasks {
+                batch.reset_to(i, task)?;
+            }
+            Ok(())
+        })?;
+        self.pending.fill(false);
+        Ok(())
     }
 
     /// Steps every world with its action (a numpy integer array of shape `(n,)`); a world
@@ -304,9 +392,15 @@ impl PyBatch {
             .try_readwrite()
             .map_err(numpy_error)?;
         let mut task = out.task.bind(py).try_readwrite().map_err(numpy_error)?;
+        let mut mask = out
+            .action_mask
+            .bind(py)
+            .try_readwrite()
+            .map_err(numpy_error)?;
         let distances = slice_mut(&mut distances)?;
         let images = images.as_mut().map(slice_mut).transpose()?;
         let images_f32 = images_f32.as_mut().map(slice_mut).transpose()?;
+        let mask = slice_mut(&mut mask)?;
         let rewards = slice_mut(&mut rewards)?;
         let terminated = slice_mut(&mut terminated)?;
         let truncated = slice_mut(&mut truncated)?;
@@ -346,6 +440,7 @@ impl PyBatch {
                     normalize(pixels, floats);
                 }
                 write_tasks(batch, task);
+                write_masks(batch, mask);
                 Ok(stepped.contains(&true))
             })
         });
@@ -441,11 +536,126 @@ impl PyBatch {
     fn task<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
         self.out.task.bind(py).clone()
     }
+
+    /// `(n, n_actions)` bool: the actions that can change each world's state now (A(s)).
+    #[getter]
+    fn action_mask<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<bool>> {
+        self.out.action_mask.bind(py).clone()
+    }
+
+    /// Pickling: the worlds and the pending resets through serde, so the copy has exactly the
+    /// same future; the observation buffers are observed again when it is rebuilt.
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyBytes>,))> {
+        let py = slf.py();
+        let this = slf.borrow();
+        let read = |a: &Py<PyArray1<bool>>| -> PyResult<Vec<bool>> {
+            Ok(a.bind(py)
+                .try_readonly()
+                .map_err(numpy_error)?
+                .as_array()
+                .to_vec())
+        };
+        let out = &this.out;
+        let state = State {
+            version: STATE_VERSION,
+            batch: this.batch.clone(),
+            encoding: this.encoding,
+            pending: this.pending.clone(),
+            rewards: out
+                .rewards
+                .bind(py)
+                .try_readonly()
+                .map_err(numpy_error)?
+                .as_array()
+                .to_vec(),
+            terminated: read(&out.terminated)?,
+            truncated: read(&out.truncated)?,
+            executed: out
+                .executed
+                .bind(py)
+                .try_readonly()
+                .map_err(numpy_error)?
+                .as_array()
+                .to_vec(),
+            stepped: read(&out.stepped)?,
+            first_contact: read(&out.first_contact)?,
+        };
+        let bytes = postcard::to_allocvec(&state)
+            .map_err(|e| error(Kind::InvalidState, format!("cannot encode the batch: {e}")))?;
+        let constructor = slf.get_type().getattr(intern!(py, "_from_state"))?;
+        Ok((constructor, (PyBytes::new(py, &bytes),)))
+    }
+
+    /// Rebuilds a batch from `__reduce__`'s bytes.
+    #[classmethod]
+    fn _from_state(cls: &Bound<'_, PyType>, state: &[u8]) -> PyResult<Self> {
+        let py = cls.py();
+        let invalid = |why: String| error(Kind::InvalidState, why);
+        let state: State = postcard::from_bytes(state)
+            .map_err(|e| invalid(format!("cannot decode a batch: {e}")))?;
+        if state.version != STATE_VERSION {
+            return Err(invalid(format!(
+                "batch state version {} is not supported (expected {STATE_VERSION})",
+                state.version
+            )));
+        }
+        let n = state.batch.len();
+        if !(1..=MAX_ENVS).contains(&n) {
+            return Err(invalid(format!("a pickled batch has {n} worlds")));
+        }
+        let config = *state.batch.worlds()[0].config();
+        config.validate().map_err(from_world)?;
+        if state.batch.worlds().iter().any(|w| *w.config() != config) {
+            return Err(invalid(
+                "the worlds of a pickled batch differ in configuration".into(),
+            ));
+        }
+        let lengths = [
+            state.pending.len(),
+            state.rewards.len(),
+            state.terminated.len(),
+            state.truncated.len(),
+            state.executed.len(),
+            state.stepped.len(),
+            state.first_contact.len(),
+        ];
+        if lengths.iter().any(|&len| len != n) {
+            return Err(invalid(format!(
+                "a pickled batch of {n} worlds has buffers of lengths {lengths:?}"
+            )));
+        }
+        let mut this = Self::with_batch(py, state.batch, state.encoding);
+        this.pending = state.pending;
+        let out = &this.out;
+        let fill_bool = |a: &Py<PyArray1<bool>>, v: &[bool]| -> PyResult<()> {
+            slice_mut(&mut a.bind(py).try_readwrite().map_err(numpy_error)?)?.copy_from_slice(v);
+            Ok(())
+        };
+        slice_mut(&mut out.rewards.bind(py).try_readwrite().map_err(numpy_error)?)?
+            .copy_from_slice(&state.rewards);
+        slice_mut(&mut out.executed.bind(py).try_readwrite().map_err(numpy_error)?)?
+            .copy_from_slice(&state.executed);
+        fill_bool(&out.terminated, &state.terminated)?;
+        fill_bool(&out.truncated, &state.truncated)?;
+        fill_bool(&out.stepped, &state.stepped)?;
+        fill_bool(&out.first_contact, &state.first_contact)?;
+        this.observe_all(py, |_| Ok(()))?;
+        Ok(this)
+    }
 }
 
 fn normalize(pixels: &[u8], floats: &mut [f32]) {
     for (d, s) in floats.iter_mut().zip(pixels) {
         *d = f32::from(*s) / 255.0;
+    }
+}
+
+fn write_masks(batch: &Batch, mask: &mut [bool]) {
+    let n_actions = mask.len() / batch.len();
+    for (world, row) in batch.worlds().iter().zip(mask.chunks_exact_mut(n_actions)) {
+        row.copy_from_slice(&world.action_mask()[..n_actions]);
     }
 }
 

@@ -1,10 +1,11 @@
 //! The one place where Rust errors become Python exceptions.
 //!
 //! Every exception derives from `scaffolding.ScaffoldingError`; those that mean "you passed a
-//! bad value" also derive from `ValueError`, a broken physics state from `RuntimeError`. The
-//! classes are created once, when the module is imported (`type(name, bases, namespace)`,
-//! since a PyO3 exception type can have only one base), and are importable from `scaffolding`
-//! so that pickled exceptions (e.g. from an `AsyncVectorEnv` worker) unpickle.
+//! bad value" also derive from `ValueError`, a broken physics state from `RuntimeError`, an
+//! unreadable transitions file from `OSError`. The classes are created once, when the module is
+//! imported (`type(name, bases, namespace)`, since a PyO3 exception type can have only one
+//! base), and are importable from `scaffolding` so that pickled exceptions (e.g. from an
+//! `AsyncVectorEnv` worker) unpickle.
 
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
@@ -20,6 +21,10 @@ struct Classes {
     buffer_length: Py<PyType>,
     non_finite: Py<PyType>,
     invalid_state: Py<PyType>,
+    invalid_data: Py<PyType>,
+    too_many_clusters: Py<PyType>,
+    no_estimable_cells: Py<PyType>,
+    transitions_file: Py<PyType>,
 }
 
 static CLASSES: PyOnceLock<Classes> = PyOnceLock::new();
@@ -43,6 +48,14 @@ pub(crate) enum Kind {
     NonFinite,
     /// `InvalidStateError(ScaffoldingError, ValueError)`.
     InvalidState,
+    /// `InvalidDataError(ScaffoldingError, ValueError)`.
+    InvalidData,
+    /// `TooManyClustersError(ScaffoldingError, ValueError)`.
+    TooManyClusters,
+    /// `NoEstimableCellsError(ScaffoldingError, ValueError)`.
+    NoEstimableCells,
+    /// `TransitionsFileError(ScaffoldingError, OSError)`.
+    TransitionsFile,
 }
 
 /// A Python exception of the given kind with a message.
@@ -59,6 +72,10 @@ pub(crate) fn error(kind: Kind, message: impl Into<String>) -> PyErr {
                 Kind::BufferLength => &c.buffer_length,
                 Kind::NonFinite => &c.non_finite,
                 Kind::InvalidState => &c.invalid_state,
+                Kind::InvalidData => &c.invalid_data,
+                Kind::TooManyClusters => &c.too_many_clusters,
+                Kind::NoEstimableCells => &c.no_estimable_cells,
+                Kind::TransitionsFile => &c.transitions_file,
             };
             PyErr::from_type(class.bind(py).clone(), message)
         }
@@ -80,6 +97,49 @@ pub(crate) fn from_world(err: world2d::Error) -> PyErr {
     error(kind, err.to_string())
 }
 
+/// The Python exception for an `infotheory` error; each variant has exactly one class.
+pub(crate) fn from_info(err: infotheory::Error) -> PyErr {
+    use infotheory::Error as E;
+    let kind = match &err {
+        E::Empty { .. }
+        | E::DimMismatch { .. }
+        | E::LengthMismatch { .. }
+        | E::IndexOutOfRange { .. }
+        | E::NonFinite { .. } => Kind::InvalidData,
+        E::TooManyClusters { .. } => Kind::TooManyClusters,
+        E::Zero { .. } | E::InvalidConfig { .. } | E::TooLarge { .. } => Kind::InvalidConfig,
+        E::NoEstimableCells { .. } => Kind::NoEstimableCells,
+        E::UnknownName { .. } => Kind::UnknownName,
+        // `infotheory::Error` is non-exhaustive: a variant added later is at least a
+        // `ScaffoldingError` until it gets its own class here.
+        _ => Kind::Base,
+    };
+    error(kind, err.to_string())
+}
+
+/// The Python exception for a failure of the ranking pipeline.
+pub(crate) fn from_ranking(err: scaffolding::ranking::RankingError) -> PyErr {
+    use scaffolding::ranking::RankingError as E;
+    match err {
+        E::InvalidConfig(message) => error(
+            Kind::InvalidConfig,
+            format!("invalid ranking configuration: {message}"),
+        ),
+        E::Info(err) => from_info(err),
+        E::World(err) => from_world(err),
+    }
+}
+
+/// The Python exception for a failure to rank logged transitions.
+pub(crate) fn from_logged(err: scaffolding::logged::LoggedError) -> PyErr {
+    use scaffolding::logged::LoggedError as E;
+    match err {
+        E::Io { .. } => error(Kind::TransitionsFile, err.to_string()),
+        E::Missing { .. } | E::Invalid { .. } => error(Kind::InvalidData, err.to_string()),
+        E::Info(err) => from_info(err),
+    }
+}
+
 fn class<'py>(
     py: Python<'py>,
     name: &str,
@@ -96,7 +156,7 @@ fn class<'py>(
 }
 
 fn create(py: Python<'_>) -> PyResult<Classes> {
-    use pyo3::exceptions::{PyException, PyRuntimeError, PyValueError};
+    use pyo3::exceptions::{PyException, PyOSError, PyRuntimeError, PyValueError};
     let base = class(
         py,
         "ScaffoldingError",
@@ -110,7 +170,7 @@ fn create(py: Python<'_>) -> PyResult<Classes> {
     Ok(Classes {
         unknown_name: value_error(
             "UnknownNameError",
-            "A scenario or frame name that does not exist.",
+            "A scenario, frame, estimator or unit name that does not exist.",
         )?,
         invalid_action: value_error(
             "InvalidActionError",
@@ -129,6 +189,26 @@ fn create(py: Python<'_>) -> PyResult<Classes> {
         invalid_state: value_error(
             "InvalidStateError",
             "A pickled state that cannot be decoded.",
+        )?,
+        invalid_data: value_error(
+            "InvalidDataError",
+            "Input data (points, centroids, transitions) of the wrong shape, dtype or length, \
+             with NaN or infinite values, or with ids out of range.",
+        )?,
+        too_many_clusters: value_error(
+            "TooManyClustersError",
+            "More K-Means clusters requested than there are points.",
+        )?,
+        no_estimable_cells: value_error(
+            "NoEstimableCellsError",
+            "No state has enough visits for a mutual-information estimate, so the mean is \
+             undefined.",
+        )?,
+        transitions_file: class(
+            py,
+            "TransitionsFileError",
+            "A transitions file that cannot be read (missing, or not a valid .npz archive).",
+            &[b.clone(), py.get_type::<PyOSError>()],
         )?,
         non_finite: class(
             py,
@@ -153,6 +233,10 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
         &c.buffer_length,
         &c.non_finite,
         &c.invalid_state,
+        &c.invalid_data,
+        &c.too_many_clusters,
+        &c.no_estimable_cells,
+        &c.transitions_file,
     ] {
         let class = class.bind(py);
         m.add(class.name()?, class)?;

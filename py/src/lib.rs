@@ -5,15 +5,20 @@
 //! [`Batch`](batch::PyBatch) that steps many worlds in one call with the GIL released, writing
 //! into numpy arrays it owns. The Gymnasium classes, spaces and registration live in Python
 //! (`python/scaffolding`); this crate does no learning and keeps no Python-side policy.
+//! Beside the worlds, it exposes the action-set ranking of `infotheory` and the `scaffolding`
+//! package (K-Means, nearest-centroid cells, mutual information, `rank-actions`) for
+//! `scaffolding.infotheory`.
 //!
 //! * `errors` — the one place where Rust errors become Python exceptions.
 //! * `pool` — the rayon pool, rebuilt after `fork`.
 //! * `config` — keyword arguments to [`world2d::WorldConfig`] and the observation modes.
+//! * `info` — the functions behind `scaffolding.infotheory`.
 #![warn(missing_docs)]
 
 mod batch;
 mod config;
 mod errors;
+mod info;
 mod pool;
 mod world;
 
@@ -28,6 +33,16 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(batch::bench_batch, m)?)?;
     m.add_function(wrap_pyfunction!(pool::set_num_threads, m)?)?;
     m.add_function(wrap_pyfunction!(pool::num_threads, m)?)?;
+    m.add_function(wrap_pyfunction!(info::kmeans, m)?)?;
+    m.add_function(wrap_pyfunction!(info::assign, m)?)?;
+    m.add_function(wrap_pyfunction!(info::mutual_information, m)?)?;
+    m.add_function(wrap_pyfunction!(info::rank_actions, m)?)?;
+    m.add_function(wrap_pyfunction!(info::rank_logged_file, m)?)?;
+    m.add(
+        "ESTIMATORS",
+        info::ESTIMATORS.map(infotheory::Estimator::name).to_vec(),
+    )?;
+    m.add("UNITS", info::UNITS.map(infotheory::Unit::name).to_vec())?;
     m.add("MAX_ENVS", batch::MAX_ENVS)?;
     m.add("DISTANCE_DIM", world2d::DISTANCE_DIM)?;
     m.add("AGENT_SIZE", world2d::AGENT_SIZE)?;

@@ -66,7 +66,7 @@ pub(crate) fn action_index(action: &Bound<'_, PyAny>, n_actions: usize) -> PyRes
 }
 
 /// The six numbers of a task from any sequence of six reals.
-fn task_from(task: &Bound<'_, PyAny>) -> PyResult<world2d::Task> {
+pub(crate) fn task_from(task: &Bound<'_, PyAny>) -> PyResult<world2d::Task> {
     let invalid = |why: &str| {
         error(
             Kind::InvalidTask,
@@ -144,6 +144,12 @@ impl PyWorld {
         Ok(floats.into_any())
     }
 
+    /// The valid actions A(s) as a bool array of `n_actions`.
+    fn mask_array<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
+        let n = self.world.config().n_actions();
+        PyArray1::from_slice(py, &self.world.action_mask()[..n])
+    }
+
     fn task_array<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
         PyArray1::from_slice(py, &self.world.current_task().to_array())
     }
@@ -155,6 +161,7 @@ impl PyWorld {
         let obs = self.observation(py)?;
         let info = PyDict::new(py);
         info.set_item(intern!(py, "task"), self.task_array(py))?;
+        info.set_item(intern!(py, "action_mask"), self.mask_array(py))?;
         Ok((obs, info))
     }
 }
@@ -229,6 +236,7 @@ impl PyWorld {
         info.set_item(intern!(py, "executed_action"), step.executed_action)?;
         info.set_item(intern!(py, "first_contact"), step.first_contact)?;
         info.set_item(intern!(py, "task"), self.task_array(py))?;
+        info.set_item(intern!(py, "action_mask"), self.mask_array(py))?;
         Ok((
             obs,
             f64::from(step.reward),
@@ -260,6 +268,13 @@ impl PyWorld {
     #[getter]
     fn n_actions(&self) -> usize {
         self.world.config().n_actions()
+    }
+
+    /// The actions that can change the state now (the thesis' A(s)), a bool array of
+    /// `n_actions`; the others are allowed but do nothing.
+    #[getter]
+    fn action_mask<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
+        self.mask_array(py)
     }
 
     /// The distance sensor vector.

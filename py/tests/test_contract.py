@@ -105,16 +105,61 @@ def test_spaces_and_infos(env_id: str) -> None:
     n = 10 if env_id == "scaffolding/ToolCentered-v0" else 11
     assert env.action_space == gym.spaces.Discrete(n)
     obs, info = env.reset(seed=0)
-    assert set(info) == {"task"}
+    assert set(info) == {"task", "action_mask"}
     assert info["task"].dtype == np.float32 and info["task"].shape == (6,)
+    assert info["action_mask"].dtype == np.bool_ and info["action_mask"].shape == (n,)
+    # Home selected: only selections can change the state.
+    assert not info["action_mask"][0] and not info["action_mask"][5:].any()
     assert obs["distance"][6:].tolist() == [1, 0, 0, 0, 0]  # home selected
     assert obs["image"].shape == (84, 84, 1) and obs["image"].dtype == np.uint8
     assert obs["image"].max() > 0
     obs, reward, terminated, truncated, info = env.step(0)
-    assert set(info) == {"executed_action", "first_contact", "task"}
+    assert set(info) == {"executed_action", "first_contact", "task", "action_mask"}
+    assert np.array_equal(info["action_mask"], env.unwrapped.action_masks())  # type: ignore[attr-defined]
     assert type(info["executed_action"]) is int and 0 <= info["executed_action"] < n
     assert type(info["first_contact"]) is bool
     assert type(reward) is float and type(terminated) is bool and type(truncated) is bool
+
+
+def test_masked_out_actions_do_not_change_the_state(env_id: str) -> None:
+    env = gym.make(env_id, obs="both", action_noise=0.0, max_steps=1000, frame="world")
+    world_env = env.unwrapped
+    env.reset(seed=1)
+    rng = np.random.default_rng(2)
+    masked = 0
+    for _ in range(60):
+        mask = world_env.action_masks()  # type: ignore[attr-defined]
+        assert mask.dtype == np.bool_ and mask.shape == (env.action_space.n,)  # type: ignore[attr-defined]
+        before = (world_env.world.current_task, world_env.world.selected, world_env.world.observe())  # type: ignore[attr-defined]
+        for action in np.flatnonzero(~mask):
+            probe = copy.deepcopy(world_env)
+            obs, reward, terminated, _, info = probe.step(int(action))
+            # Every pose but the target's angle: rotating the selected target (a disc) turns its
+            # angle, which nothing observes (world2d's concern, reported).
+            poses = [0, 1, 3, 4, 5]
+            assert same(probe.world.current_task[poses], before[0][poses])  # type: ignore[attr-defined]
+            assert probe.world.selected == before[1]  # type: ignore[attr-defined]
+            assert same(obs, before[2]) and reward == 0.0 and not terminated
+            assert same(info["action_mask"], mask)
+            masked += 1
+        valid = np.flatnonzero(mask)
+        if len(valid) == 0:  # a dead end: nothing can change any more
+            break
+        *_, terminated, _, info = env.step(int(rng.choice(valid)))
+        if terminated:
+            env.reset()
+    assert masked > 60
+
+
+def test_action_masks_reach_sb3_through_the_wrappers() -> None:
+    # sb3_contrib's MaskablePPO asks every environment of its VecEnv for `action_masks()`.
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    vec = DummyVecEnv([lambda: gym.make("scaffolding/SingleObject-v0")])
+    vec.reset()
+    (mask,) = vec.env_method("action_masks")
+    # Home selected at the start: only selecting the target or a tool location does anything.
+    assert mask.dtype == np.bool_ and mask[1] and not mask[0] and not mask[5:].any()
 
 
 def test_action_noise_shows_in_executed_action() -> None:

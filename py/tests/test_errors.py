@@ -124,6 +124,38 @@ def test_reset_task(task: Any) -> None:
     assert env.observation_space.contains(obs)
 
 
+@SETTINGS
+@given(
+    task=st.one_of(
+        scalars,
+        arrays(),
+        arrays(st.just((2, 6))),
+        st.lists(st.one_of(st.none(), st.lists(st.floats(-12, 12), min_size=6, max_size=6)), min_size=2, max_size=2),
+        st.sampled_from(
+            [[6.0, -6.0, 0.0, 0.0, 5.0, 0.0], [None, [6.0, -6.0, 0.0, 0.0, 5.0, 0.0]], np.zeros((2, 6))]
+        ),
+    )
+)
+def test_vector_reset_task(task: Any) -> None:
+    envs = scaffolding.vector.ToolCenteredVectorEnv(num_envs=2)
+    _, before = envs.reset(seed=0)
+    try:
+        _, info = envs.reset(seed=0, options={"task": task})
+    except scaffolding.InvalidTaskError:
+        # Rejected before any world changed.
+        assert np.array_equal(envs._batch.task, before["task"])
+        return
+    if task is None:  # {"task": None} means no task: every world draws one
+        return
+    per_world = (isinstance(task, list) and any(t is None or isinstance(t, list) for t in task)) or (
+        isinstance(task, np.ndarray) and task.ndim == 2
+    )
+    expected = list(task) if per_world else [task, task]
+    for row, t in zip(info["task"], expected):
+        if t is not None:  # accepted: six finite reals, reproduced as float32
+            assert np.array_equal(row, np.asarray(t, dtype=np.float64).astype(np.float32))
+
+
 config_values = st.one_of(scalars, arrays(st.just(())))
 
 
@@ -192,10 +224,15 @@ def test_hierarchy() -> None:
         scaffolding.InvalidConfigError,
         scaffolding.BufferLengthError,
         scaffolding.InvalidStateError,
+        scaffolding.InvalidDataError,
+        scaffolding.TooManyClustersError,
+        scaffolding.NoEstimableCellsError,
     ]
     for cls in value_errors:
         assert issubclass(cls, scaffolding.ScaffoldingError) and issubclass(cls, ValueError)
         assert cls.__module__ == "scaffolding" and cls.__doc__
+    assert issubclass(scaffolding.TransitionsFileError, scaffolding.ScaffoldingError)
+    assert issubclass(scaffolding.TransitionsFileError, OSError)
     assert issubclass(scaffolding.NonFiniteStateError, scaffolding.ScaffoldingError)
     assert issubclass(scaffolding.NonFiniteStateError, RuntimeError)
     assert issubclass(scaffolding.ScaffoldingError, Exception)

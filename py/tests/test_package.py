@@ -10,6 +10,7 @@ import pytest
 
 import scaffolding
 import scaffolding.envs
+import scaffolding.infotheory
 import scaffolding.vector
 
 
@@ -19,7 +20,9 @@ def test_import_does_not_load_torch() -> None:
     assert out.stdout.strip() == "False"
 
 
-@pytest.mark.parametrize("module", [scaffolding, scaffolding.envs, scaffolding.vector])
+@pytest.mark.parametrize(
+    "module", [scaffolding, scaffolding.envs, scaffolding.vector, scaffolding.infotheory]
+)
 def test_doctests(module: object) -> None:
     result = doctest.testmod(module, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)  # type: ignore[arg-type]
     assert result.failed == 0

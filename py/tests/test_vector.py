@@ -1,8 +1,10 @@
 """The native vector environment equals SyncVectorEnv of the single environments step for
-step (observations, rewards, flags, infos and their masks), through autoresets."""
+step (observations, rewards, flags, infos and their masks), through autoresets; its reset
+tasks, pickling and action masks."""
 
 from __future__ import annotations
 
+import copy
 import pickle
 from typing import Any
 
@@ -121,12 +123,106 @@ def test_render_returns_one_frame_per_world() -> None:
     assert all(f.shape == (300, 300, 3) and f.dtype == np.uint8 for f in frames)
 
 
-def test_task_option_and_pickling_are_refused_clearly() -> None:
-    envs = gym.make_vec("scaffolding/SingleObject-v0", num_envs=2, vectorization_mode="vector_entry_point")
+TASK = [6.0, -6.0, 0.0, 0.0, 5.0, 0.0]
+OTHER_TASK = [-5.0, 7.0, 0.0, 1.0, -4.0, 1.5]
+
+
+def test_one_task_for_every_world_equals_sync() -> None:
+    # Without action noise the episodes from the same task are the same (the native worlds
+    # drew one start state more, which only the noise and later starts would show).
+    native, sync = pair("scaffolding/SingleObject-v0", 3, action_noise=0.0, max_steps=100)
+    assert same(native.reset(seed=1, options={"task": TASK}), sync.reset(seed=1, options={"task": TASK}))
+    assert native.reset(seed=1, options={"task": TASK})[1]["task"].tolist() == [TASK] * 3
+    sync.reset(seed=1, options={"task": TASK})
+    rng = np.random.default_rng(2)
+    for _ in range(30):
+        actions = rng.integers(0, 11, size=3)
+        a, b = native.step(actions), sync.step(actions)
+        assert same(a, b)
+        if (a[2] | a[3]).any():
+            break
+
+
+def test_per_world_tasks() -> None:
+    envs = gym.make_vec("scaffolding/ToolCentered-v0", num_envs=3, vectorization_mode="vector_entry_point")
+    drawn, drawn_info = envs.reset(seed=4)
+    obs, info = envs.reset(seed=4, options={"task": [TASK, None, OTHER_TASK]})
+    assert info["task"][0].tolist() == TASK and info["task"][2].tolist() == OTHER_TASK
+    # A world without a task draws the same start as without the option.
+    assert same(obs[1], drawn[1]) and same(info["task"][1], drawn_info["task"][1])
+    _, again = envs.reset(options={"task": np.array([OTHER_TASK, TASK, TASK], dtype=np.float32)})
+    assert again["task"].tolist() == [OTHER_TASK, TASK, TASK]
+
+
+@pytest.mark.parametrize(
+    "task",
+    [
+        [TASK, [0.0] * 6, None],  # world 1 overlaps
+        [TASK, TASK],  # two tasks for three worlds
+        np.zeros((3, 5)),
+        [TASK, "task", None],
+        "6 -6 0 0 5 0",
+        [float("nan")] * 6,
+    ],
+)
+def test_invalid_tasks_change_no_world(task: Any) -> None:
+    envs = gym.make_vec("scaffolding/SingleObject-v0", num_envs=3, vectorization_mode="vector_entry_point")
+    obs, info = envs.reset(seed=0)
+    with pytest.raises(scaffolding.InvalidTaskError):
+        envs.reset(options={"task": task})
+    batch = envs.unwrapped._batch  # type: ignore[attr-defined]
+    assert same(batch.task, info["task"]) and same(batch.distances, obs)
     with pytest.raises(scaffolding.InvalidConfigError):
-        envs.reset(options={"task": [6.0, -6.0, 0.0, 0.0, 5.0, 0.0]})
-    with pytest.raises(TypeError):
-        pickle.dumps(envs)
+        envs.reset(options={"tasks": TASK})
+
+
+@pytest.mark.parametrize("obs", ["distance", "both"])
+def test_pickle_round_trip_keeps_the_future(obs: str) -> None:
+    envs = gym.make_vec(
+        "scaffolding/ExtensionOfReach-v0", num_envs=5, vectorization_mode="vector_entry_point",
+        obs=obs, max_steps=4, contact_reward=True,
+    )
+    envs.reset(seed=3)
+    rng = np.random.default_rng(5)
+    # Stop right after some episode ended, so that the copies must also reset those worlds next.
+    while True:
+        result = envs.step(rng.integers(0, 11, size=5))
+        if (result[2] | result[3]).any():
+            break
+    clone = pickle.loads(pickle.dumps(envs))
+    deep = copy.deepcopy(envs)
+    for _ in range(40):
+        actions = rng.integers(0, 11, size=5)
+        results = [e.step(actions) for e in (envs, clone, deep)]
+        assert same(results[0], results[1]) and same(results[0], results[2])
+    assert same(envs.reset(), clone.reset())
+    # A copy with copy=False still hands out its own preallocated arrays.
+    raw = gym.make_vec("scaffolding/SingleObject-v0", num_envs=2, vectorization_mode="vector_entry_point", copy=False)
+    raw_copy = pickle.loads(pickle.dumps(raw))
+    a, _ = raw_copy.reset(seed=0)
+    assert same(a, raw.reset(seed=0)[0])
+    b, *_ = raw_copy.step(np.zeros(2, dtype=np.int64))
+    assert a is b
+
+
+def test_corrupt_pickled_batch_is_rejected() -> None:
+    envs = gym.make_vec("scaffolding/SingleObject-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    constructor, (state,) = envs.unwrapped._batch.__reduce__()  # type: ignore[attr-defined]
+    for bad in (state[:-3], b"", b"\x00" * 8):
+        with pytest.raises(scaffolding.InvalidStateError):
+            constructor(bad)
+
+
+def test_vector_action_mask_is_the_single_envs() -> None:
+    envs = gym.make_vec("scaffolding/SingleObject-v0", num_envs=4, vectorization_mode="vector_entry_point")
+    _, info = envs.reset(seed=0)
+    assert info["action_mask"].shape == (4, 11) and info["action_mask"].dtype == np.bool_
+    assert info["_action_mask"].all()
+    _, *_, info = envs.step(np.array([1, 2, 3, 0]))
+    single = gym.make("scaffolding/SingleObject-v0")
+    single.reset(seed=2)
+    _, *_, single_info = single.step(3)
+    assert same(info["action_mask"][2], single_info["action_mask"])
 
 
 @pytest.mark.parametrize("num_envs", [0, -1, 2**20 + 1, 2**70, 2.0, True, "4", None])

@@ -314,6 +314,9 @@ impl World {
         };
         let pivot = self.location(self.selected);
         let motion = match action {
+            // The target is a disc turned about its own centre: nothing observable changes,
+            // so (as in A(s), §8.3.1) its rotation is a no-op.
+            Action::Rotate { .. } if body == Body::Target => return Ok(false),
             Action::Rotate { positive } => Motion::Rotate {
                 pivot,
                 angle: if positive { 1.0 } else { -1.0 } * std::f32::consts::FRAC_PI_4,

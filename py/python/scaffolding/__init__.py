@@ -17,11 +17,18 @@ Registered ids: ``scaffolding/SingleObject-v0``, ``scaffolding/ExtensionOfReach-
 keyword arguments and :class:`scaffolding.vector.ScaffoldingVectorEnv` for the native vector
 environment.
 
+:mod:`scaffolding.infotheory` ranks action sets by mutual information (K-Means,
+nearest-centroid cells, per-state estimates, the whole ``scaffolding rank-actions`` pipeline)
+on numpy arrays.
+
 Errors: everything this package raises on purpose derives from :class:`ScaffoldingError`;
 invalid values raise subclasses that are also :class:`ValueError` (``InvalidActionError``,
 ``InvalidTaskError``, ``InvalidConfigError``, ``UnknownNameError``, ``BufferLengthError``,
-``InvalidStateError``), a broken physics state raises ``NonFiniteStateError`` (also a
-:class:`RuntimeError`). Bad reset seeds raise Gymnasium's own ``gymnasium.error.Error``.
+``InvalidStateError``, and for :mod:`scaffolding.infotheory` ``InvalidDataError``,
+``TooManyClustersError``, ``NoEstimableCellsError``), a broken physics state raises
+``NonFiniteStateError`` (also a :class:`RuntimeError`), an unreadable transitions file
+``TransitionsFileError`` (also an :class:`OSError`). Bad reset seeds raise Gymnasium's own
+``gymnasium.error.Error``.
 
 Importing this package never imports torch. ``gym.make("scaffolding:scaffolding/...")``
 imports it on the fly.
@@ -38,8 +45,9 @@ Choices made here (the thesis leaves them open):
   ``super().reset(seed=seed)``; ``reset()`` without a seed continues the world's own stream
   (as the native vector environment's autoreset does), so single and vector environments
   agree for the same seeds.
-* ``info`` holds ``executed_action``, ``first_contact`` and ``task`` (current poses) after a
-  step, ``task`` after a reset; the vector environment reports them with Gymnasium's masks.
+* ``info`` holds ``executed_action``, ``first_contact``, ``task`` (current poses) and
+  ``action_mask`` (the valid actions A(s), for masked policies) after a step, ``task`` and
+  ``action_mask`` after a reset; the vector environment reports them with Gymnasium's masks.
 * The native vector environment runs on its own rayon pool, whose worker 0 is Python's main
   thread (so a step from the main thread starts without a thread hand-off); a forked child
   builds a fresh pool. ``set_num_threads`` before the first step chooses its size.
@@ -54,14 +62,19 @@ from scaffolding._native import (
     BufferLengthError,
     InvalidActionError,
     InvalidConfigError,
+    InvalidDataError,
     InvalidStateError,
     InvalidTaskError,
+    NoEstimableCellsError,
     NonFiniteStateError,
     ScaffoldingError,
+    TooManyClustersError,
+    TransitionsFileError,
     UnknownNameError,
     num_threads,
     set_num_threads,
 )
+from scaffolding import infotheory
 from scaffolding._registration import ENV_IDS, register_envs
 
 __version__ = "0.1.0"
@@ -76,11 +89,16 @@ __all__ = [
     "BufferLengthError",
     "InvalidActionError",
     "InvalidConfigError",
+    "InvalidDataError",
     "InvalidStateError",
     "InvalidTaskError",
+    "NoEstimableCellsError",
     "NonFiniteStateError",
     "ScaffoldingError",
+    "TooManyClustersError",
+    "TransitionsFileError",
     "UnknownNameError",
+    "infotheory",
     "num_threads",
     "register_envs",
     "set_num_threads",

@@ -1,5 +1,6 @@
 """The Rust extension (crate ``scaffolding-py``); use the Gymnasium classes instead."""
 
+import os
 from typing import Any, final
 
 import numpy as np
@@ -14,11 +15,22 @@ __all__ = [
     "BufferLengthError",
     "NonFiniteStateError",
     "InvalidStateError",
+    "InvalidDataError",
+    "TooManyClustersError",
+    "NoEstimableCellsError",
+    "TransitionsFileError",
     "World",
     "Batch",
     "bench_batch",
     "set_num_threads",
     "num_threads",
+    "kmeans",
+    "assign",
+    "mutual_information",
+    "rank_actions",
+    "rank_logged_file",
+    "ESTIMATORS",
+    "UNITS",
     "MAX_ENVS",
     "DISTANCE_DIM",
     "AGENT_SIZE",
@@ -39,12 +51,14 @@ GOAL_RADIUS: float
 RANGE_RADIUS: float
 SCENARIOS: list[str]
 FRAMES: list[str]
+ESTIMATORS: list[str]
+UNITS: list[str]
 
 class ScaffoldingError(Exception):
     """Base class of every error raised by scaffolding."""
 
 class UnknownNameError(ScaffoldingError, ValueError):
-    """A scenario or frame name that does not exist."""
+    """A scenario, frame, estimator or unit name that does not exist."""
 
 class InvalidActionError(ScaffoldingError, ValueError):
     """An action that is not an integer in the action space, or actions of the wrong shape or dtype."""
@@ -64,6 +78,18 @@ class InvalidStateError(ScaffoldingError, ValueError):
 class NonFiniteStateError(ScaffoldingError, RuntimeError):
     """The physics produced a non-finite state; the episode cannot continue, reset the world."""
 
+class InvalidDataError(ScaffoldingError, ValueError):
+    """Input data (points, centroids, transitions) of the wrong shape, dtype or length, with NaN or infinite values, or with ids out of range."""
+
+class TooManyClustersError(ScaffoldingError, ValueError):
+    """More K-Means clusters requested than there are points."""
+
+class NoEstimableCellsError(ScaffoldingError, ValueError):
+    """No state has enough visits for a mutual-information estimate, so the mean is undefined."""
+
+class TransitionsFileError(ScaffoldingError, OSError):
+    """A transitions file that cannot be read (missing, or not a valid .npz archive)."""
+
 def set_num_threads(n: int | None = None) -> None: ...
 def num_threads() -> int: ...
 def bench_batch(
@@ -78,6 +104,61 @@ def bench_batch(
     images: bool,
     seed: int,
 ) -> float: ...
+def kmeans(
+    points: npt.NDArray[np.float32],
+    *,
+    k: int,
+    seed: int,
+    max_iterations: int,
+    tolerance: float,
+) -> tuple[
+    npt.NDArray[np.float32], npt.NDArray[np.int64], npt.NDArray[np.float64], int, bool
+]: ...
+def assign(
+    points: npt.NDArray[np.float32], centroids: npt.NDArray[np.float32]
+) -> npt.NDArray[np.int64]: ...
+def mutual_information(
+    states: npt.NDArray[np.uint32],
+    actions: npt.NDArray[np.uint32],
+    next_states: npt.NDArray[np.uint32],
+    *,
+    n_states: int,
+    n_actions: int,
+    estimator: str,
+    unit: str,
+    min_visits: int,
+) -> tuple[
+    float,
+    npt.NDArray[np.float64],
+    npt.NDArray[np.float64],
+    npt.NDArray[np.float64],
+    npt.NDArray[np.uint64],
+    int,
+    int,
+    str,
+    str,
+]: ...
+def rank_actions(
+    *,
+    scenario: str,
+    frames: list[str] | None,
+    cells: list[int],
+    samples: int,
+    transitions: int,
+    repeats: int,
+    estimator: str,
+    unit: str,
+    seed: int,
+) -> dict[str, Any]: ...
+def rank_logged_file(
+    path: str | os.PathLike[str],
+    *,
+    cells: list[int],
+    repeats: int,
+    estimator: str,
+    unit: str,
+    seed: int,
+) -> dict[str, Any]: ...
 @final
 class World:
     def __new__(
@@ -101,6 +182,8 @@ class World:
     def render_rgb(self) -> npt.NDArray[np.uint8]: ...
     @property
     def n_actions(self) -> int: ...
+    @property
+    def action_mask(self) -> npt.NDArray[np.bool_]: ...
     @property
     def distances(self) -> npt.NDArray[np.float32]: ...
     @property
@@ -138,7 +221,7 @@ class Batch:
         normalize_image: object,
         seed: int,
     ) -> Batch: ...
-    def reset(self, seeds: list[int | None]) -> None: ...
+    def reset(self, seeds: list[int | None], tasks: list[object | None] | None = None) -> None: ...
     def step(self, actions: object) -> bool: ...
     def render_rgb(self, index: int) -> npt.NDArray[np.uint8]: ...
     def __len__(self) -> int: ...
@@ -162,3 +245,8 @@ class Batch:
     def first_contact(self) -> npt.NDArray[np.bool_]: ...
     @property
     def task(self) -> npt.NDArray[np.float32]: ...
+    @property
+    def action_mask(self) -> npt.NDArray[np.bool_]: ...
+    def __reduce__(self) -> tuple[Any, tuple[bytes]]: ...
+    @classmethod
+    def _from_state(cls, state: bytes) -> Batch: ...

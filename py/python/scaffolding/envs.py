@@ -96,7 +96,8 @@ class ScaffoldingEnv(gym.Env[Observation, np.int64]):
         x_tool, y_tool, φ_tool) instead of drawing one; a malformed, non-finite, overlapping
         or out-of-walls task raises :class:`scaffolding.InvalidTaskError`.
 
-        ``info`` has ``"task"``: the current poses as a float32 array of six.
+        ``info`` has ``"task"`` (the current poses as a float32 array of six) and
+        ``"action_mask"`` (see :meth:`action_masks`).
         """
         super().reset(seed=seed)
         task = check_options(options)
@@ -114,9 +115,21 @@ class ScaffoldingEnv(gym.Env[Observation, np.int64]):
 
         ``info`` has ``"executed_action"`` (int, the action executed after action noise),
         ``"first_contact"`` (bool, tool and target touched for the first time in this
-        episode) and ``"task"`` (float32 array of six, the current poses).
+        episode), ``"task"`` (float32 array of six, the current poses) and ``"action_mask"``
+        (see :meth:`action_masks`).
         """
         return self._world.step(action)
+
+    def action_masks(self) -> np.ndarray[Any, np.dtype[np.bool_]]:
+        """The valid actions now, the thesis' A(s) ⊆ A (§8.3.1): a bool array of
+        ``action_space.n``, true for the actions that can change the state — selecting a
+        reachable location other than the selected one, and moving or rotating the selected
+        object (not while home is selected; the target, a disc, does not rotate). The other
+        actions are allowed but leave the state as it is. All false in a dead end (home
+        selected and nothing within reach). The same array is ``info["action_mask"]``; the
+        name is the one ``sb3_contrib.MaskablePPO`` looks for.
+        """
+        return self._world.action_mask
 
     def render(self) -> np.ndarray[Any, np.dtype[np.uint8]] | None:
         """The 300 × 300 × 3 RGB view (with ``render_mode="rgb_array"``)."""
@@ -202,7 +215,9 @@ class SingleObjectEnv(ScaffoldingEnv):
     True
     >>> obs, reward, terminated, truncated, info = env.step(1)  # select the target
     >>> sorted(info)
-    ['executed_action', 'first_contact', 'task']
+    ['action_mask', 'executed_action', 'first_contact', 'task']
+    >>> info["action_mask"]  # target selected: select home or a tool location, move it
+    array([ True, False,  True,  True,  True, False, False,  True,  True,  True,  True])
     """
 
     scenario: ClassVar[str] = "single-object"

@@ -17,10 +17,15 @@ same observations, rewards, flags and infos, step for step, resets included:
   ``gymnasium.utils.seeding.np_random(s + i)`` as the single environment does from its
   ``np_random``;
 * infos are Gymnasium's vector infos: ``"executed_action"`` (int64), ``"first_contact"``
-  (bool), ``"task"`` (float32, ``(N, 6)``), each with its ``"_key"`` mask.
+  (bool), ``"task"`` (float32, ``(N, 6)``) and ``"action_mask"`` (bool, ``(N, n_actions)``,
+  the valid actions A(s) of every world), each with its ``"_key"`` mask;
+* pickling (and ``copy.deepcopy``) keeps the whole future: the copy steps exactly as the
+  original does.
 
-Not supported (yet): the ``"task"`` reset option (``world2d::Batch`` cannot reset one world
-to a given task), and pickling.
+One difference: ``reset(options={"task": ...})`` starts worlds from the given tasks, but a
+world started so has drawn (and discarded) one random start state first, so its random stream
+— action noise, later start states — is not the one a single environment reset to the same
+task would have. With ``action_noise=0`` the episode itself is the same.
 """
 
 from __future__ import annotations
@@ -40,7 +45,13 @@ from scaffolding._common import (
     observation_space,
     rust_seed,
 )
-from scaffolding._native import MAX_ENVS, Batch, InvalidActionError, InvalidConfigError
+from scaffolding._native import (
+    MAX_ENVS,
+    Batch,
+    InvalidActionError,
+    InvalidConfigError,
+    InvalidTaskError,
+)
 
 __all__ = [
     "ExtensionOfReachVectorEnv",
@@ -128,16 +139,73 @@ class ScaffoldingVectorEnv(VectorEnv[Any, np.ndarray[Any, Any], np.ndarray[Any, 
         self.single_action_space = spaces.Discrete(self._batch.n_actions)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self._obs_mode = obs
-        self._distances = self._batch.distances
-        self._images = self._batch.images
-        self._rewards = self._batch.rewards
-        self._terminated = self._batch.terminated
-        self._truncated = self._batch.truncated
-        self._executed = self._batch.executed_action
-        self._stepped = self._batch.stepped
-        self._first_contact = self._batch.first_contact
-        self._task = self._batch.task
+        self._bind_buffers()
         self._all = np.ones(self.num_envs, dtype=np.bool_)
+
+    _BUFFERS: ClassVar[tuple[str, ...]] = (
+        "_distances",
+        "_images",
+        "_rewards",
+        "_terminated",
+        "_truncated",
+        "_executed",
+        "_stepped",
+        "_first_contact",
+        "_task",
+        "_mask",
+    )
+
+    def _bind_buffers(self) -> None:
+        """Refers to the native batch's arrays (after construction and unpickling)."""
+        batch = self._batch
+        self._distances = batch.distances
+        self._images = batch.images
+        self._rewards = batch.rewards
+        self._terminated = batch.terminated
+        self._truncated = batch.truncated
+        self._executed = batch.executed_action
+        self._stepped = batch.stepped
+        self._first_contact = batch.first_contact
+        self._task = batch.task
+        self._mask = batch.action_mask
+
+    def __getstate__(self) -> dict[str, Any]:
+        # The arrays belong to the batch, which pickles them itself.
+        return {k: v for k, v in self.__dict__.items() if k not in self._BUFFERS}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._bind_buffers()
+
+    def _infos(self) -> dict[str, Any]:
+        """The infos every call reports for every world: ``task`` and ``action_mask``."""
+        return {
+            "task": self._task.copy(),
+            "_task": self._all.copy(),
+            "action_mask": self._mask.copy(),
+            "_action_mask": self._all.copy(),
+        }
+
+    def _tasks(self, task: object) -> list[object] | None:
+        """Per-world tasks from the ``task`` reset option: one task (six numbers) for every
+        world, as ``SyncVectorEnv`` passes the same options to each environment, or one entry
+        per world, a task or ``None`` (draw one)."""
+        if task is None:
+            return None
+        if isinstance(task, np.ndarray) and task.ndim == 2:
+            rows: list[object] = list(task)
+        elif isinstance(task, (list, tuple)) and any(
+            t is None or isinstance(t, (list, tuple, np.ndarray)) for t in task
+        ):
+            rows = list(task)
+        else:
+            return [task] * self.num_envs
+        if len(rows) != self.num_envs:
+            raise InvalidTaskError(
+                f"the task option must be one task or num_envs={self.num_envs} tasks, "
+                f"got {len(rows)}"
+            )
+        return rows
 
     def _observation(self) -> Any:
         if self._obs_mode == "distance":
@@ -163,12 +231,17 @@ class ScaffoldingVectorEnv(VectorEnv[Any, np.ndarray[Any, Any], np.ndarray[Any, 
         ``seed``: ``None`` (every world continues its random stream), an int s (world i is
         seeded with s + i) or a list of ``num_envs`` ints or ``None``. Bad seeds raise
         Gymnasium's ``gymnasium.error.Error``, a wrong list length ``InvalidConfigError``.
-        ``info`` has ``"task"`` (``(num_envs, 6)``) and its mask.
+
+        ``options={"task": t}``: ``t`` is one task (six numbers, see the single environment),
+        used by every world, or a sequence of ``num_envs`` entries (an ``(num_envs, 6)``
+        array, or a list of tasks and ``None``), world ``i`` starting from ``t[i]`` or, where
+        that is ``None``, from a drawn task. A malformed or invalid task raises
+        :class:`scaffolding.InvalidTaskError` before any world changes.
+
+        ``info`` has ``"task"`` (``(num_envs, 6)``), ``"action_mask"``
+        (``(num_envs, n_actions)``) and their masks.
         """
-        if check_options(options) is not None:
-            raise InvalidConfigError(
-                "the native vector environment does not support the 'task' reset option yet"
-            )
+        tasks = self._tasks(check_options(options))
         if seed is None:
             seeds: list[int | None] = [None] * self.num_envs
         elif isinstance(seed, int) and not isinstance(seed, bool):
@@ -188,8 +261,8 @@ class ScaffoldingVectorEnv(VectorEnv[Any, np.ndarray[Any, Any], np.ndarray[Any, 
         native = [
             None if s is None else rust_seed(seeding.np_random(s)[0]) for s in seeds
         ]
-        self._batch.reset(native)
-        return self._observation(), {"task": self._task.copy(), "_task": self._all.copy()}
+        self._batch.reset(native, tasks)
+        return self._observation(), self._infos()
 
     def step(
         self, actions: Any
@@ -204,7 +277,7 @@ class ScaffoldingVectorEnv(VectorEnv[Any, np.ndarray[Any, Any], np.ndarray[Any, 
                     f"actions must be an integer array of shape ({self.num_envs},)"
                 ) from error
         any_stepped = self._batch.step(actions)
-        info: dict[str, Any] = {"task": self._task.copy(), "_task": self._all.copy()}
+        info = self._infos()
         if any_stepped:
             stepped = self._stepped
             info["executed_action"] = self._executed.copy()
@@ -224,11 +297,6 @@ class ScaffoldingVectorEnv(VectorEnv[Any, np.ndarray[Any, Any], np.ndarray[Any, 
         if self.render_mode != "rgb_array":
             return None
         return tuple(self._batch.render_rgb(i) for i in range(self.num_envs))
-
-    def __reduce__(self) -> Any:
-        raise TypeError(
-            "the native vector environment cannot be pickled yet; pickle single environments"
-        )
 
 
 class SingleObjectVectorEnv(ScaffoldingVectorEnv):
