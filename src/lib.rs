@@ -7,12 +7,15 @@
 //!
 //! - [`world2d`]: the mediated-interaction tool-use world.
 //! - [`infotheory`]: K-Means, Voronoi cells, entropies and mutual information.
+//! - [`linear_rl`]: linear Q(λ) learners (FSR/RBF), the evaluation protocol and random search.
 #![warn(missing_docs)]
 
 pub use infotheory;
+pub use linear_rl;
 pub use world2d;
 
 pub mod image;
+pub mod linear;
 pub mod logged;
 pub mod ranking;
 pub mod rollout;

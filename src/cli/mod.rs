@@ -4,6 +4,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod linear;
 mod rank;
 mod world;
 
@@ -20,6 +21,13 @@ enum Command {
     /// Rank action sets (coordinate frames) by the mutual information between action and
     /// next state (§4, §9; Tab. 9.1).
     RankActions(rank::RankArgs),
+    /// Train linear Q(λ) learners (FSR or RBF features) with the thesis' protocol (§9.1).
+    TrainLinear(linear::TrainArgs),
+    /// Random search over the linear learner's parameters (Tab. B.1); writes the best preset.
+    TuneLinear(linear::TuneArgs),
+    /// Reproduce an experiment of the thesis.
+    #[command(subcommand)]
+    Experiment(linear::ExperimentCommand),
     /// The mediated-interaction tool-use world.
     #[command(subcommand)]
     World(world::WorldCommand),
@@ -43,6 +51,9 @@ pub(crate) fn run() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::RankActions(args) => rank::run(args),
+        Command::TrainLinear(args) => linear::train(args),
+        Command::TuneLinear(args) => linear::tune(args),
+        Command::Experiment(cmd) => linear::experiment(cmd),
         Command::World(cmd) => world::run(cmd),
     };
     match result {
