@@ -1,5 +1,5 @@
-//! World throughput: single-world steps with the distance sensor, agent-image renders, and the
-//! batch at 64 worlds on one and two threads.
+//! World throughput: single-world steps with the distance sensor, agent-image renders, and
+//! batches of 64 and 1024 worlds on one and two threads.
 
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
 use rand::{Rng, SeedableRng};
@@ -46,51 +46,53 @@ fn single_world(c: &mut Criterion) {
     group.finish();
 }
 
-/// 64 worlds stepped together, on pools of one and two threads.
+/// Batches of 64 and 1024 worlds stepped together, on pools of one and two threads.
 fn batch(c: &mut Criterion) {
-    const N: usize = 64;
-    const ROUNDS: u64 = 20;
-    let mut group = c.benchmark_group("batch64");
-    group.throughput(Throughput::Elements(N as u64 * ROUNDS));
-    for threads in [1, 2] {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        let mut batch = Batch::new(config(), N, 0).unwrap();
-        let mut policy = Pcg64Mcg::seed_from_u64(2);
-        let mut distances = vec![0.0; N * DISTANCE_DIM];
-        let (mut rewards, mut terminated, mut truncated) =
-            (vec![0.0; N], vec![false; N], vec![false; N]);
-        let (mut executed, mut contact) = (vec![0u32; N], vec![false; N]);
-        group.bench_function(format!("steps_{threads}_threads"), |b| {
-            b.iter_batched(
-                || {
-                    (0..N as u64 * ROUNDS)
-                        .map(|_| policy.random_range(0..11u32))
-                        .collect::<Vec<_>>()
-                },
-                |actions| {
-                    pool.install(|| {
-                        for round in actions.chunks(N) {
-                            let out = BatchBuffers {
-                                distances: &mut distances,
-                                images: None,
-                                rewards: &mut rewards,
-                                terminated: &mut terminated,
-                                truncated: &mut truncated,
-                                executed: &mut executed,
-                                first_contact: &mut contact,
-                            };
-                            batch.step(round, out).unwrap();
-                        }
-                    })
-                },
-                BatchSize::SmallInput,
-            );
-        });
+    const STEPS_PER_SAMPLE: usize = 2048;
+    for n in [64, 1024] {
+        let rounds = STEPS_PER_SAMPLE / n;
+        let mut group = c.benchmark_group(format!("batch{n}"));
+        group.throughput(Throughput::Elements((n * rounds) as u64));
+        for threads in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let mut batch = Batch::new(config(), n, 0).unwrap();
+            let mut policy = Pcg64Mcg::seed_from_u64(2);
+            let mut distances = vec![0.0; n * DISTANCE_DIM];
+            let (mut rewards, mut terminated, mut truncated) =
+                (vec![0.0; n], vec![false; n], vec![false; n]);
+            let (mut executed, mut contact) = (vec![0u32; n], vec![false; n]);
+            group.bench_function(format!("steps_{threads}_threads"), |b| {
+                b.iter_batched(
+                    || {
+                        (0..n * rounds)
+                            .map(|_| policy.random_range(0..11u32))
+                            .collect::<Vec<_>>()
+                    },
+                    |actions| {
+                        pool.install(|| {
+                            for round in actions.chunks(n) {
+                                let out = BatchBuffers {
+                                    distances: &mut distances,
+                                    images: None,
+                                    rewards: &mut rewards,
+                                    terminated: &mut terminated,
+                                    truncated: &mut truncated,
+                                    executed: &mut executed,
+                                    first_contact: &mut contact,
+                                };
+                                batch.step(round, out).unwrap();
+                            }
+                        })
+                    },
+                    BatchSize::SmallInput,
+                );
+            });
+        }
+        group.finish();
     }
-    group.finish();
 }
 
 criterion_group!(benches, single_world, batch);

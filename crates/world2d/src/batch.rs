@@ -7,9 +7,6 @@ use crate::error::Error;
 use crate::render::AGENT_SIZE;
 use crate::task::Task;
 
-/// Fewest worlds a rayon task steps (see [`Batch::step`]).
-const MIN_WORLDS_PER_TASK: usize = 8;
-
 /// Output buffers of a batch call, one row per world, written in place.
 pub struct BatchBuffers<'a> {
     /// `n × 11` distance observations.
@@ -165,8 +162,6 @@ impl Batch {
             }
             None => (0..n).map(|_| None).collect(),
         };
-        // A step is often well under a microsecond: hand out worlds in groups so the work per
-        // task outweighs rayon's scheduling.
         let steps = self
             .worlds
             .par_iter_mut()
@@ -174,7 +169,6 @@ impl Batch {
             .zip(actions.par_iter())
             .zip(out.distances.par_chunks_mut(DISTANCE_DIM))
             .zip(images.par_iter_mut())
-            .with_min_len(MIN_WORLDS_PER_TASK)
             .map(|((((world, pending), &action), distances), image)| {
                 let step = if *pending {
                     world.reset();
