@@ -48,7 +48,7 @@ fn single_world(c: &mut Criterion) {
 
 /// Batches of 64 and 1024 worlds stepped together, on pools of one and two threads.
 fn batch(c: &mut Criterion) {
-    const STEPS_PER_SAMPLE: usize = 2048;
+    const STEPS_PER_SAMPLE: usize = 8192;
     for n in [64, 1024] {
         let rounds = STEPS_PER_SAMPLE / n;
         let mut group = c.benchmark_group(format!("batch{n}"));
