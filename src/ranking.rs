@@ -175,16 +175,18 @@ pub fn rank_action_sets(
         vec![vec![Vec::with_capacity(config.repeats); config.frames.len()]; config.cells.len()];
     for repeat in 0..config.repeats as u64 {
         let seed = derive_seed(config.seed, repeat);
-        let cells = tessellations(config, seed, progress)?;
+        let tessellation = tessellate(config, seed, progress)?;
         let per_frame = config
             .frames
             .par_iter()
             .enumerate()
             .map(|(f, &frame)| {
-                let walk = random_walk(config, frame, derive_seed(seed, 1000 + f as u64))?;
-                let estimates = cells
+                let mut walk = random_walk(config, frame, derive_seed(seed, 1000 + f as u64))?;
+                walk.points = tessellation.scale.apply(walk.points);
+                let estimates = tessellation
+                    .cells
                     .iter()
-                    .map(|c| walk.mean_mutual_information(c, &config.mi))
+                    .map(|voronoi| walk.mean_mutual_information(voronoi, &config.mi))
                     .collect::<Result<Vec<_>, _>>()?;
                 progress();
                 Ok(estimates)
@@ -247,12 +249,13 @@ impl Ranking {
     }
 }
 
-/// Samples placements and clusters their sensor vectors into each requested number of cells.
-fn tessellations(
+/// Samples placements, standardises their sensor vectors and clusters them into each
+/// requested number of cells.
+fn tessellate(
     config: &RankingConfig,
     seed: u64,
     progress: &(dyn Fn() + Sync),
-) -> Result<Vec<Cells>, RankingError> {
+) -> Result<Tessellation, RankingError> {
     let chunk = 1024;
     let points: Vec<f32> = (0..config.samples.div_ceil(chunk))
         .into_par_iter()
@@ -276,7 +279,7 @@ fn tessellations(
         .collect();
     let scale = Standardizer::fit_blocks(&points, DISTANCE_DIM, &[0..6, 6..DISTANCE_DIM]);
     let points = scale.apply(points);
-    config
+    let cells = config
         .cells
         .iter()
         .enumerate()
@@ -288,17 +291,15 @@ fn tessellations(
             };
             let fitted = infotheory::kmeans(&points, DISTANCE_DIM, &kmeans_config)?;
             progress();
-            Ok(Cells {
-                voronoi: fitted.voronoi(),
-                scale: scale.clone(),
-            })
+            Ok(fitted.voronoi())
         })
-        .collect()
+        .collect::<Result<_, RankingError>>()?;
+    Ok(Tessellation { scale, cells })
 }
 
 /// Per-dimension affine map to zero mean and unit variance (dimensions with no spread are
 /// only centred).
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub(crate) struct Standardizer {
     mean: Vec<f32>,
     inv_std: Vec<f32>,
@@ -368,13 +369,15 @@ impl Standardizer {
     }
 }
 
-/// A tessellation of the sensor space: the standardisation and the Voronoi cells after it.
-struct Cells {
-    voronoi: Voronoi,
+/// Tessellations of the sensor space: the standardisation and, after it, the Voronoi cells
+/// for every requested K.
+struct Tessellation {
     scale: Standardizer,
+    cells: Vec<Voronoi>,
 }
 
-/// Sensor vectors of a random walk and its transitions as index pairs into them.
+/// Sensor vectors of a random walk (standardised before use) and its transitions as index
+/// pairs into them.
 struct Walk {
     points: Vec<f32>,
     /// (index of s, action, index of s').
@@ -385,11 +388,10 @@ struct Walk {
 impl Walk {
     fn mean_mutual_information(
         &self,
-        tessellation: &Cells,
+        voronoi: &Voronoi,
         mi: &MiConfig,
     ) -> Result<f64, RankingError> {
-        let voronoi = &tessellation.voronoi;
-        let cells = voronoi.assign_walk(&tessellation.scale.apply(self.points.clone()))?;
+        let cells = voronoi.assign_walk(&self.points)?;
         let (mut s, mut a, mut s2) = (Vec::new(), Vec::new(), Vec::new());
         for &(from, action, to) in &self.transitions {
             s.push(cells[from as usize]);
