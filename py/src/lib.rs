@@ -19,6 +19,7 @@ mod batch;
 mod config;
 mod errors;
 mod info;
+mod linear;
 mod pool;
 mod world;
 
@@ -38,6 +39,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(info::mutual_information, m)?)?;
     m.add_function(wrap_pyfunction!(info::rank_actions, m)?)?;
     m.add_function(wrap_pyfunction!(info::rank_logged_file, m)?)?;
+    m.add_function(wrap_pyfunction!(linear::train_linear, m)?)?;
     m.add(
         "ESTIMATORS",
         info::ESTIMATORS.map(infotheory::Estimator::name).to_vec(),

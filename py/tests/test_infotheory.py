@@ -373,7 +373,10 @@ def test_assign_boundary(points: Any, centroids: Any) -> None:
     labels = infotheory.assign(points, centroids)
     rows, centres = np.asarray(points, dtype=np.float32), np.asarray(centroids, dtype=np.float32)
     assert labels.shape == (len(rows),) and ((labels >= 0) & (labels < len(centres))).all()
-    if np.abs(rows).max(initial=0) < 1e15 and np.abs(centres).max() < 1e15:  # no f32 overflow
+    values = np.abs(np.concatenate([rows.ravel(), centres.ravel()]))
+    # Exactness is defined in f32 arithmetic; compare with the float64 oracle only where the
+    # squared distances neither overflow nor underflow in f32.
+    if values.max(initial=0) < 1e15 and values[values > 0].min(initial=1.0) >= 1e-10:
         assert np.array_equal(labels, brute_force(rows, centres))
 
 

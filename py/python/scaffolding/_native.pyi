@@ -29,6 +29,7 @@ __all__ = [
     "mutual_information",
     "rank_actions",
     "rank_logged_file",
+    "train_linear",
     "ESTIMATORS",
     "UNITS",
     "MAX_ENVS",
@@ -159,6 +160,18 @@ def rank_logged_file(
     unit: str,
     seed: int,
 ) -> dict[str, Any]: ...
+def train_linear(
+    *,
+    scenario: str,
+    frame: str,
+    repr: str,
+    preset: str,
+    steps: int,
+    eval_points: int,
+    eval_episodes: int,
+    runs: int,
+    seed: int,
+) -> str: ...
 @final
 class World:
     def __new__(

@@ -1,0 +1,70 @@
+//! `scaffolding.linear`: the linear Q(λ) learners of the root package (`train-linear`).
+
+use pyo3::prelude::*;
+use scaffolding::linear::{LinearConfig, LinearError, resolve_preset, train};
+use scaffolding::linear_rl::{self, FeatureConfig, Protocol, Repr};
+use world2d::{Frame, Scenario, WorldConfig};
+
+use crate::errors::{Kind, error, from_ranking, from_world};
+use crate::pool;
+
+/// The Python exception for a failure of the linear-learner pipeline.
+fn from_linear(err: LinearError) -> PyErr {
+    match err {
+        LinearError::Learner(linear_rl::Error::UnknownPreset { .. })
+        | LinearError::Preset { .. } => error(Kind::UnknownName, err.to_string()),
+        LinearError::Learner(_) | LinearError::Plot { .. } => {
+            error(Kind::InvalidConfig, err.to_string())
+        }
+        LinearError::World(err) => from_world(err),
+        LinearError::Ranking(err) => from_ranking(err),
+    }
+}
+
+/// Trains linear Q(λ) learners on our world with the thesis' protocol and returns the report
+/// as JSON (the same document as `scaffolding train-linear --json`).
+#[pyfunction]
+#[pyo3(signature = (*, scenario, frame, repr, preset, steps, eval_points, eval_episodes, runs, seed))]
+#[allow(clippy::too_many_arguments)] // one per keyword argument of the Python function
+pub(crate) fn train_linear(
+    py: Python<'_>,
+    scenario: &str,
+    frame: &str,
+    repr: &str,
+    preset: &str,
+    steps: u64,
+    eval_points: usize,
+    eval_episodes: usize,
+    runs: usize,
+    seed: u64,
+) -> PyResult<String> {
+    let frame: Frame = frame.parse().map_err(from_world)?;
+    let scenario: Scenario = scenario.parse().map_err(from_world)?;
+    let repr: Repr = repr
+        .parse()
+        .map_err(|e: linear_rl::Error| error(Kind::UnknownName, e.to_string()))?;
+    let (label, params) = resolve_preset(preset, frame, repr).map_err(from_linear)?;
+    let config = LinearConfig {
+        world: WorldConfig {
+            scenario,
+            frame,
+            ..Default::default()
+        },
+        features: FeatureConfig::thesis(repr),
+        params,
+        protocol: Protocol {
+            steps,
+            eval_points,
+            eval_episodes,
+            runs,
+            seed,
+            ..Default::default()
+        },
+        use_action_mask: true,
+    };
+    let pool = pool::get(py)?;
+    let report = py
+        .detach(|| pool.install(|| train(&config, &label, &|| {})))
+        .map_err(from_linear)?;
+    serde_json::to_string(&report).map_err(|e| error(Kind::Base, e.to_string()))
+}
