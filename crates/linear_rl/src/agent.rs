@@ -268,7 +268,7 @@ pub struct Agent {
     q: Vec<f32>,
     /// The dense-part share of `q`.
     dense_q: Vec<f32>,
-    /// `q` holds Q(s, ·) of `phi` under the current weights.
+    /// `q` holds Q(s, ·) of `phi` under the current weights, for the actions `mask` allows.
     q_ready: bool,
     candidates: Vec<usize>,
     action: Option<usize>,
@@ -429,6 +429,7 @@ impl Agent {
             &self.weights,
             self.block,
             &self.next_phi,
+            Some(mask),
             &mut self.q,
             &mut self.dense_q,
         );
@@ -442,6 +443,7 @@ impl Agent {
             &self.weights,
             self.block,
             &self.next_phi,
+            None,
             &mut self.q,
             &mut self.dense_q,
         );
@@ -469,6 +471,7 @@ impl Agent {
                     &self.weights,
                     self.block,
                     &self.phi,
+                    Some(&self.mask),
                     &mut self.q,
                     &mut self.dense_q,
                 );
@@ -489,6 +492,7 @@ impl Agent {
             &self.weights,
             self.block,
             &self.next_phi,
+            Some(&self.mask),
             &mut self.q,
             &mut self.dense_q,
         );
@@ -536,8 +540,22 @@ fn sparse_q(weights: &[f32], block: usize, phi: &Phi, a: usize, dense: f32) -> f
     q
 }
 
-fn fill_q(weights: &[f32], block: usize, phi: &Phi, q: &mut [f32], dense_q: &mut [f32]) {
+/// Q(s, a) and its dense share for every action `mask` allows (all of them when it allows
+/// none, or without a mask); the entries of the other actions are left as they were, since
+/// no choice reads them and the dense products dominate the cost of an update.
+fn fill_q(
+    weights: &[f32],
+    block: usize,
+    phi: &Phi,
+    mask: Option<&[bool]>,
+    q: &mut [f32],
+    dense_q: &mut [f32],
+) {
+    let only_valid = mask.filter(|m| m.iter().any(|&v| v));
     for (a, (qa, da)) in q.iter_mut().zip(dense_q.iter_mut()).enumerate() {
+        if only_valid.is_some_and(|m| !m[a]) {
+            continue;
+        }
         let w = &weights[a * block..(a + 1) * block];
         *da = dot(&w[..phi.dense.len()], &phi.dense);
         *qa = sparse_q(weights, block, phi, a, *da);
@@ -545,9 +563,9 @@ fn fill_q(weights: &[f32], block: usize, phi: &Phi, q: &mut [f32], dense_q: &mut
 }
 
 // The kernels below run in 32 independent lanes, so that they vectorise and are not bound by
-// the latency of one accumulator. On x86-64 with AVX they are compiled a second time for AVX
-// (four registers of eight lanes instead of eight SSE registers); without FMA contraction the
-// arithmetic, and so every result, is the same bit for bit on either path.
+// the latency of one accumulator. On x86-64 they are compiled again for AVX-512 (two registers
+// of sixteen lanes) and for AVX (four of eight) and the widest the CPU has is taken; without
+// FMA contraction the arithmetic, and so every result, is the same bit for bit on every path.
 const LANES: usize = 32;
 
 #[inline(always)]
@@ -586,6 +604,18 @@ fn axpy_dot_lanes(w: &mut [f32], e: &[f32], c: f32, phi: &[f32]) -> f32 {
 }
 
 #[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn dot_avx512(a: &[f32], b: &[f32]) -> f32 {
+    dot_lanes(a, b)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn axpy_dot_avx512(w: &mut [f32], e: &[f32], c: f32, phi: &[f32]) -> f32 {
+    axpy_dot_lanes(w, e, c, phi)
+}
+
+#[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
 fn dot_avx(a: &[f32], b: &[f32]) -> f32 {
     dot_lanes(a, b)
@@ -599,6 +629,11 @@ fn axpy_dot_avx(w: &mut [f32], e: &[f32], c: f32, phi: &[f32]) -> f32 {
 
 fn dot(a: &[f32], b: &[f32]) -> f32 {
     #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        // SAFETY: the CPU supports AVX-512F (checked just above).
+        return unsafe { dot_avx512(a, b) };
+    }
+    #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx") {
         // SAFETY: the CPU supports AVX (checked just above).
         return unsafe { dot_avx(a, b) };
@@ -607,6 +642,11 @@ fn dot(a: &[f32], b: &[f32]) -> f32 {
 }
 
 fn axpy_dot(w: &mut [f32], e: &[f32], c: f32, phi: &[f32]) -> f32 {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        // SAFETY: the CPU supports AVX-512F (checked just above).
+        return unsafe { axpy_dot_avx512(w, e, c, phi) };
+    }
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx") {
         // SAFETY: the CPU supports AVX (checked just above).
@@ -748,9 +788,9 @@ mod tests {
     fn tiny_trace_scales_are_folded_in() {
         let mut t = Trace::new(1, 2, 0);
         let phi = Phi {
-            dense: vec![],
             active: vec![0],
             l1: 1.0,
+            ..Phi::default()
         };
         t.add(0, &phi);
         for _ in 0..30 {

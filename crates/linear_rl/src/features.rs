@@ -6,8 +6,9 @@ use std::str::FromStr;
 
 use crate::error::Error;
 
-/// Exponents below this give 0 in f32.
-const UNDERFLOW: f32 = -87.0;
+/// ln of the smallest normal f32: a kernel factor below it makes every grid product it enters
+/// smaller than any normal f32, and such products are stored as 0.
+const UNDERFLOW: f64 = -87.336_544_750_553_1;
 
 /// Most RBF centres along one component.
 const MAX_RBF_CENTRES: usize = 64;
@@ -181,6 +182,8 @@ impl FeatureConfig {
 pub(crate) struct Phi {
     /// Dense values for block positions `0..dense.len()`.
     pub(crate) dense: Vec<f32>,
+    /// Scratch of the same length, where the RBF grid is built in f64.
+    pub(crate) grid: Vec<f64>,
     /// Block positions (past the dense part) whose feature is 1.
     pub(crate) active: Vec<u32>,
     /// ‖φ(s)‖₁.
@@ -324,6 +327,7 @@ impl FeatureMap {
     pub(crate) fn empty_phi(&self) -> Phi {
         Phi {
             dense: vec![0.0; self.dense_len],
+            grid: vec![0.0; self.dense_len],
             active: Vec::with_capacity(self.continuous.len() + self.binary),
             l1: 0.0,
         }
@@ -353,7 +357,7 @@ impl FeatureMap {
                 self.len - 2 * self.binary
             }
             Kind::Rbf { centres, scale } => {
-                rbf_grid(cont, centres, *scale, &mut phi.dense);
+                rbf_grid(cont, centres, *scale, &mut phi.grid, &mut phi.dense);
                 phi.l1 = if self.dense_len > 0 { 1.0 } else { 0.0 };
                 self.dense_len
             }
@@ -392,39 +396,65 @@ fn centres(d: &Dimension) -> Vec<f32> {
 /// normalised to sum 1 (a softmax of −(x − c)²/2σ², so far-away inputs never underflow to
 /// 0/0). Since the product of per-component sums is the sum over the grid, this is exactly
 /// exp(−‖s − c_k‖²/2σ²) / Σ_k' exp(−‖s − c_k'‖²/2σ²). The last component varies fastest.
-fn rbf_grid(cont: &[f32], centres: &[Vec<f32>], scale: f32, out: &mut [f32]) {
+///
+/// The products are formed in f64 (in `grid`) and values below the smallest normal f32 are
+/// stored as 0: such features carry no weight, and subnormal numbers would make every later
+/// arithmetic on them many times slower. The grid grows from the last component to the first,
+/// each new component becoming the slowest-varying index, so every step scales whole
+/// contiguous blocks (which vectorises).
+fn rbf_grid(cont: &[f32], centres: &[Vec<f32>], scale: f32, grid: &mut [f64], out: &mut [f32]) {
     if out.is_empty() {
         return;
     }
-    out[0] = 1.0;
+    grid[0] = 1.0;
     let mut filled = 1;
-    let mut scratch = [0.0f32; MAX_RBF_CENTRES];
-    for (&x, cs) in cont.iter().zip(centres) {
-        let n = cs.len();
-        let g = &mut scratch[..n];
-        let mut max = f32::NEG_INFINITY;
-        for (gj, &c) in g.iter_mut().zip(cs) {
-            *gj = (x - c) * (x - c) * scale;
-            max = max.max(*gj);
-        }
-        let mut sum = 0.0;
-        for gj in g.iter_mut() {
-            // Below e^−87 an f32 underflows; skipping exp there also avoids libm's slow
-            // underflow path.
-            let d = *gj - max;
-            *gj = if d < UNDERFLOW { 0.0 } else { d.exp() };
-            sum += *gj;
-        }
-        let inv = 1.0 / sum;
-        // Expand in place from the back: entry k·n + j = old[k] · g[j].
-        for k in (0..filled).rev() {
-            let base = out[k] * inv;
-            for (j, &gj) in g.iter().enumerate().rev() {
-                out[k * n + j] = base * gj;
+    let mut scratch = [0.0f64; MAX_RBF_CENTRES];
+    for (d, (&x, cs)) in cont.iter().zip(centres).enumerate().rev() {
+        let g = normalised_kernels(x, cs, scale, &mut scratch);
+        if d == 0 {
+            for (block, &gj) in out.chunks_exact_mut(filled).zip(g.iter()) {
+                for (o, &v) in block.iter_mut().zip(&grid[..filled]) {
+                    let v = (gj * v) as f32;
+                    *o = if v < f32::MIN_POSITIVE { 0.0 } else { v };
+                }
             }
+        } else {
+            let (head, tail) = grid.split_at_mut(filled);
+            for (block, &gj) in tail.chunks_exact_mut(filled).zip(&g[1..]) {
+                block
+                    .iter_mut()
+                    .zip(head.iter())
+                    .for_each(|(b, &v)| *b = gj * v);
+            }
+            head.iter_mut().for_each(|v| *v *= g[0]);
         }
-        filled *= n;
+        filled *= g.len();
     }
+}
+
+/// The Gaussian kernels of `x` at `centres`, normalised to sum 1, in `scratch`.
+fn normalised_kernels<'a>(
+    x: f32,
+    centres: &[f32],
+    scale: f32,
+    scratch: &'a mut [f64; MAX_RBF_CENTRES],
+) -> &'a [f64] {
+    let g = &mut scratch[..centres.len()];
+    let mut max = f64::NEG_INFINITY;
+    for (gj, &c) in g.iter_mut().zip(centres) {
+        let t = f64::from(x - c);
+        *gj = t * t * f64::from(scale);
+        max = max.max(*gj);
+    }
+    let mut sum = 0.0;
+    for gj in g.iter_mut() {
+        let d = *gj - max;
+        *gj = if d < UNDERFLOW { 0.0 } else { d.exp() };
+        sum += *gj;
+    }
+    let inv = 1.0 / sum;
+    g.iter_mut().for_each(|gj| *gj *= inv);
+    g
 }
 
 #[cfg(test)]
@@ -452,7 +482,7 @@ mod tests {
         let centres = vec![vec![0.0, 1.0, 2.0], vec![-1.0, 1.0]];
         let x = [0.7f32, 0.2];
         let mut out = vec![0.0; 6];
-        rbf_grid(&x, &centres, -0.5, &mut out);
+        rbf_grid(&x, &centres, -0.5, &mut [0.0; 6], &mut out);
         let direct: Vec<f64> = (0..3)
             .flat_map(|i| (0..2).map(move |j| (i, j)))
             .map(|(i, j)| {
@@ -475,10 +505,32 @@ mod tests {
     fn rbf_far_from_every_centre_stays_finite_and_normalised() {
         let centres = vec![vec![0.0, 1.0]; 3];
         let mut out = vec![0.0; 8];
-        rbf_grid(&[1000.0, -500.0, 0.5], &centres, -0.5, &mut out);
+        rbf_grid(
+            &[1000.0, -500.0, 0.5],
+            &centres,
+            -0.5,
+            &mut [0.0; 8],
+            &mut out,
+        );
         assert!(out.iter().all(|v| v.is_finite()));
         assert!((out.iter().sum::<f32>() - 1.0).abs() < 1e-6);
         // Nearest centres: 1 for the first component, 0 for the second; the third is a tie.
         assert!((out[0b100] - 0.5).abs() < 1e-6 && (out[0b101] - 0.5).abs() < 1e-6);
+    }
+
+    #[test]
+    fn rbf_grid_stores_products_below_the_normal_range_as_zero() {
+        // Each far kernel is about e^−50 of the near one; their product, e^−100, would be a
+        // subnormal f32.
+        let centres = vec![vec![0.0, 10.0]; 2];
+        let mut out = vec![0.0; 4];
+        rbf_grid(&[0.0, 0.0], &centres, -0.5, &mut [0.0; 4], &mut out);
+        assert_eq!(out[0b11], 0.0);
+        assert!(
+            out[0b01] > 1e-22 && out[0b01] < 2e-22,
+            "e^−50 ≈ 1.9e−22: {}",
+            out[0b01]
+        );
+        assert!(out.iter().all(|&v| v == 0.0 || v >= f32::MIN_POSITIVE));
     }
 }
