@@ -1,0 +1,56 @@
+//! A tactile simulator for active haptic perception (dissertation §12.1, App. C).
+//!
+//! A rigid square taxel array (by default the 16 × 16 Myrmex) on a probe explores stimulus
+//! objects in exploration zones. A [`Simulator`] executes *haptic glances*: its controller
+//! approaches a pose (x, φ) above the zone at a safe height, descends slowly, stops on the
+//! first event and retracts, returning the pressure image, the pose, the [`Event`] and the
+//! contact depth. [`Simulator::dataset`] records glances over pose grids in parallel, the
+//! thesis' 41 × 41 grid per object and the 161 604-glance floating-sensor grid ([`Grid`]);
+//! [`Dataset::nearest`] looks poses up and [`Dataset::pose_aware_accuracy`] scores how
+//! distinguishable the objects are from one glance. Geometry comes from parry3d.
+//!
+//! The crate does not store datasets in files and knows nothing of learning.
+//!
+//! # Choices and their reasons
+//!
+//! - **Contact models.** [`Model::Patch`] casts one ray per taxel along the descent direction
+//!   at the approach height; a taxel's compression at descent `d` is `d − gap`, and its
+//!   pressure is `stiffness × compression` spread over its neighbours by a small Gaussian
+//!   kernel (the foam). Every taxel touching an edge is pressed, so an edge images as a line.
+//!   [`Model::Point`] is the thesis' model: parry's contact manifold between the pad and the
+//!   object (taken where a shape cast finds the first touch) gives a few points, each
+//!   spreading a Gaussian weighted by its normal force; on an edge the manifold is a clipped
+//!   segment, two points, two blobs (Fig. 12.2b).
+//! - **Geometry once per glance.** Gaps (patch) or contact points with their approach rates
+//!   (point), and the descent at which the housing touches, are computed once; the descent
+//!   is then 1-D: each step evaluates compression from the descent alone. For the rigid,
+//!   vertical motion of the glance this is what re-querying the geometry every step would
+//!   give, and free space is skipped up to the first step at which anything can touch.
+//! - **Events** (§12.1.2), checked every step in this order: the housing touching the object
+//!   (`Deviation`: a non-sensitive part is pushed off its path, the arm's deviation
+//!   monitor), total force over its limit (`OverForce`), a taxel at the threshold
+//!   (`Tactile`, the one success), the stroke's end (`NoContact`). The safety events come
+//!   first, so a step that trips both counts as failed. Events are detected on the
+//!   noise-free pressure; the returned reading then gets the sensor's noise and
+//!   quantisation.
+//! - **Stimuli** ([`STIMULI`]): flat, a 90° edge, a round ridge and a groove, of similar
+//!   size, on the same plateau, so they differ only where the feature is under the pad and
+//!   many tilted glances touch only the plateau: distinguishable, not trivially.
+//! - **Floating sensor** (App. C): the thesis gives only the dataset's size and that the
+//!   sensor was shrunk and freed from the arm. We halve the pitch ([`SensorConfig::floating`])
+//!   and use a uniform 201 × 201 grid per object ([`Grid::FLOATING`]).
+//! - **Determinism.** Each glance's noise is its own PCG stream of the seed, so datasets are
+//!   bitwise identical for any number of threads.
+#![warn(missing_docs)]
+
+mod dataset;
+mod error;
+mod glance;
+mod sensor;
+mod stimulus;
+
+pub use dataset::{Dataset, Grid};
+pub use error::{Error, Result};
+pub use glance::{ControllerConfig, Event, Glance, PHI_MAX, SensorPose, Simulator};
+pub use sensor::{LEVELS, Model, SensorConfig};
+pub use stimulus::{Profile, STIMULI, ZONE_HALF_WIDTH, object_index};
