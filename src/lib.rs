@@ -8,10 +8,12 @@
 //! - [`world2d`]: the mediated-interaction tool-use world.
 //! - [`infotheory`]: K-Means, Voronoi cells, entropies and mutual information.
 //! - [`linear_rl`]: linear Q(λ) learners (FSR/RBF), the evaluation protocol and random search.
+//! - [`tactile`]: the tactile simulator: taxel array, stimuli, haptic glances, datasets.
 #![warn(missing_docs)]
 
 pub use infotheory;
 pub use linear_rl;
+pub use tactile;
 pub use world2d;
 
 pub mod image;

@@ -4,6 +4,7 @@ use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::glance::{Event, PHI_MAX, SensorPose, Simulator};
+use crate::sensor::SensorConfig;
 use crate::stimulus::STIMULI;
 
 /// A regular grid of poses: `nx` positions over x ∈ [−1, 1] and `nphi` tilts over
@@ -122,6 +123,23 @@ impl Simulator {
     }
 }
 
+impl Simulator {
+    /// The one-glance accuracy of [`Dataset::pose_aware_accuracy`] for `objects` over `grid`:
+    /// readings from this simulator (noise stream `seed`), templates from the same simulator
+    /// without noise or quantisation.
+    pub fn one_glance_accuracy(&self, grid: Grid, objects: &[usize], seed: u64) -> Result<f64> {
+        let noiseless = SensorConfig {
+            noise: 0.0,
+            quantise: false,
+            ..self.sensor().clone()
+        };
+        let templates =
+            Simulator::new(noiseless, self.controller().clone())?.dataset(grid, objects, seed)?;
+        self.dataset(grid, objects, seed)?
+            .pose_aware_accuracy(&templates)
+    }
+}
+
 impl Dataset {
     /// Number of glances.
     pub fn len(&self) -> usize {
@@ -216,5 +234,87 @@ impl Dataset {
             .iter()
             .sum();
         Ok(score / self.len() as f64)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two objects on a 2 × 2 grid with two-taxel images, from `(object, pose) → image`.
+    fn toy(images: [[f32; 2]; 8]) -> Dataset {
+        let grid = Grid { nx: 2, nphi: 2 };
+        Dataset {
+            grid,
+            objects: vec![0, 1],
+            taxel_count: 2,
+            object: (0..8).map(|i| i / 4).collect(),
+            pose: (0..8).map(|i| grid.pose(i % 4)).collect(),
+            event: vec![Event::Tactile; 8],
+            depth: vec![0.0; 8],
+            pressure: images.concat(),
+        }
+    }
+
+    #[test]
+    fn accuracy_splits_ties_and_counts_nearest_templates() {
+        // Pose 0: both objects image alike (a tie, 1/2 each). Pose 1: distinct. Pose 2: object
+        // 1's reading lies nearer object 0's template (a miss). Pose 3: distinct.
+        let templates = toy([
+            [0.0, 0.0],
+            [1.0, 0.0],
+            [0.0, 0.0],
+            [0.5, 0.5],
+            [0.0, 0.0],
+            [0.0, 1.0],
+            [1.0, 1.0],
+            [0.0, 0.5],
+        ]);
+        let observed = toy([
+            [0.0, 0.0],
+            [0.9, 0.1],
+            [0.1, 0.0],
+            [0.5, 0.4],
+            [0.0, 0.0],
+            [0.0, 0.8],
+            [0.2, 0.2],
+            [0.0, 0.6],
+        ]);
+        let accuracy = observed.pose_aware_accuracy(&templates).unwrap();
+        // Object 0 scores 1/2 + 1 + 1 + 1, object 1 scores 1/2 + 1 + 0 + 1.
+        assert_eq!(accuracy, 6.0 / 8.0);
+        assert_eq!(
+            templates.pose_aware_accuracy(&templates).unwrap(),
+            7.0 / 8.0
+        );
+    }
+
+    #[test]
+    fn accuracy_needs_matching_datasets() {
+        let a = toy([[0.0; 2]; 8]);
+        let mut b = a.clone();
+        b.objects = vec![0, 2];
+        assert!(matches!(
+            a.pose_aware_accuracy(&b),
+            Err(Error::DatasetMismatch(_))
+        ));
+    }
+
+    #[test]
+    fn nearest_rounds_each_axis_and_clamps() {
+        let d = toy([[0.0; 2]; 8]);
+        assert_eq!(
+            d.nearest(1, &[(-0.9, 0.1), (0.2, -3.0), (5.0, 5.0)])
+                .unwrap(),
+            [5, 6, 7]
+        );
+        assert!(matches!(
+            d.nearest(3, &[(0.0, 0.0)]),
+            Err(Error::ObjectIndex { .. })
+        ));
+        assert!(matches!(
+            d.nearest(0, &[(f32::NAN, 0.0)]),
+            Err(Error::PoseOutOfRange { .. })
+        ));
     }
 }
