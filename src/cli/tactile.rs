@@ -1,0 +1,145 @@
+//! `scaffolding tactile …`: the stimulus objects and single haptic glances.
+
+use std::path::PathBuf;
+
+use clap::{Args, Subcommand};
+use serde::Serialize;
+
+use super::{Failure, print_json};
+use scaffolding::image::{Pixels, write_png};
+use scaffolding::tactile::{
+    ControllerConfig, LEVELS, Model, STIMULI, SensorConfig, SensorPose, Simulator, object_index,
+};
+
+/// Side of one taxel in the PNG (pixels), so the 16 × 16 image is visible.
+const PNG_SCALE: usize = 16;
+
+#[derive(Subcommand)]
+pub(crate) enum TactileCommand {
+    /// List the stimulus objects, one name a line, with their profiles.
+    Objects,
+    /// Execute one haptic glance and print the pressure image.
+    Glance(GlanceArgs),
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum ModelArg {
+    /// Every taxel follows its own penetration (edges image as lines).
+    Patch,
+    /// The thesis' Gaussians around a few contact points.
+    Point,
+}
+
+#[derive(Args)]
+pub(crate) struct GlanceArgs {
+    /// Stimulus object (see `scaffolding tactile objects`).
+    #[arg(long)]
+    object: String,
+    /// Position across the exploration zone, in [−1, 1].
+    #[arg(long, allow_negative_numbers = true)]
+    x: f32,
+    /// Tilt about the y axis in radians, in [−0.3π, 0.3π].
+    #[arg(long, allow_negative_numbers = true)]
+    phi: f32,
+    /// Contact model.
+    #[arg(long, value_enum, default_value = "patch")]
+    model: ModelArg,
+    /// Seed of the reading noise.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Also write the image as a PNG (scaled to its peak, 16 pixels a taxel).
+    #[arg(long)]
+    png: Option<PathBuf>,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+pub(crate) fn run(cmd: TactileCommand) -> Result<(), Failure> {
+    match cmd {
+        TactileCommand::Objects => {
+            for p in &STIMULI {
+                println!("{}\t{}", p.name, p.description);
+            }
+            Ok(())
+        }
+        TactileCommand::Glance(args) => glance(args),
+    }
+}
+
+#[derive(Serialize)]
+struct GlanceReport<'a> {
+    object: &'a str,
+    x: f32,
+    phi: f32,
+    model: &'static str,
+    event: &'static str,
+    depth: f32,
+    pressure: Vec<Vec<f32>>,
+}
+
+fn glance(args: GlanceArgs) -> Result<(), Failure> {
+    let usage = |e: scaffolding::tactile::Error| Failure::Usage(e.to_string());
+    let object = object_index(&args.object).map_err(usage)?;
+    let pose = SensorPose::new(args.x, args.phi).map_err(usage)?;
+    let model = match args.model {
+        ModelArg::Patch => Model::Patch,
+        ModelArg::Point => Model::Point,
+    };
+    let sensor = SensorConfig {
+        model,
+        ..SensorConfig::default()
+    };
+    let sim = Simulator::new(sensor, ControllerConfig::default()).map_err(Failure::runtime)?;
+    let g = sim
+        .glance(object, pose, args.seed)
+        .map_err(Failure::runtime)?;
+    let n = sim.sensor().taxels;
+    if let Some(path) = &args.png {
+        let peak = g.pressure.iter().copied().fold(0.0, f32::max);
+        let side = n * PNG_SCALE;
+        let pixels: Vec<u8> = (0..side * side)
+            .map(|k| {
+                let (row, col) = (k / side / PNG_SCALE, k % side / PNG_SCALE);
+                let p = g.pressure[row * n + col];
+                if peak > 0.0 {
+                    (255.0 * p / peak).round() as u8
+                } else {
+                    0
+                }
+            })
+            .collect();
+        write_png(path, &pixels, side as u32, side as u32, Pixels::Gray)
+            .map_err(Failure::runtime)?;
+    }
+    let rows: Vec<Vec<f32>> = g.pressure.chunks(n).map(<[f32]>::to_vec).collect();
+    if args.json {
+        return print_json(&GlanceReport {
+            object: STIMULI[object].name,
+            x: pose.x,
+            phi: pose.phi,
+            model: model.name(),
+            event: g.event.name(),
+            depth: g.depth,
+            pressure: rows,
+        });
+    }
+    println!(
+        "{} at x = {}, phi = {} ({} model): {}, depth {:.3} mm; readings in levels of {LEVELS}:",
+        STIMULI[object].name,
+        pose.x,
+        pose.phi,
+        model.name(),
+        g.event.name(),
+        g.depth
+    );
+    let top = (LEVELS - 1) as f32;
+    for row in rows {
+        let line: Vec<String> = row
+            .iter()
+            .map(|p| format!("{:>4}", (p * top).round()))
+            .collect();
+        println!("{}", line.join(""));
+    }
+    Ok(())
+}

@@ -1,0 +1,100 @@
+//! `scaffolding tactile`: the object list, the glance's JSON and PNG, and exit code 2 on bad
+//! arguments.
+
+use std::process::{Command, Output};
+
+fn scaffolding(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_scaffolding"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+#[test]
+fn objects_lists_every_stimulus_name() {
+    let out = scaffolding(&["tactile", "objects"]);
+    assert!(out.status.success());
+    let names: Vec<String> = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| l.split('\t').next().unwrap().to_owned())
+        .collect();
+    assert_eq!(names, ["flat", "edge", "cylinder", "groove"]);
+}
+
+#[test]
+fn glance_json_has_the_documented_shape() {
+    let out = scaffolding(&[
+        "tactile", "glance", "--object", "edge", "--x", "-0.25", "--phi", "0.1", "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["object"], "edge");
+    assert_eq!(v["x"], -0.25);
+    assert!((v["phi"].as_f64().unwrap() - 0.1).abs() < 1e-6);
+    assert_eq!(v["event"], "tactile");
+    let rows = v["pressure"].as_array().unwrap();
+    assert_eq!(rows.len(), 16);
+    assert!(rows.iter().all(|r| r.as_array().unwrap().len() == 16));
+    let peak = rows
+        .iter()
+        .flat_map(|r| r.as_array().unwrap())
+        .map(|p| p.as_f64().unwrap())
+        .fold(0.0, f64::max);
+    assert!(peak >= 0.05 && peak <= 1.0);
+}
+
+#[test]
+fn glance_writes_an_upscaled_png() {
+    let dir = std::env::temp_dir().join(format!("tactile-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("edge.png");
+    let out = scaffolding(&[
+        "tactile",
+        "glance",
+        "--object",
+        "edge",
+        "--x",
+        "0",
+        "--phi",
+        "0",
+        "--model",
+        "point",
+        "--png",
+        path.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let bytes = std::fs::read(&path).unwrap();
+    assert_eq!(&bytes[1..4], b"PNG");
+    // Width and height in the IHDR chunk: 16 taxels × 16 pixels.
+    assert_eq!(u32::from_be_bytes(bytes[16..20].try_into().unwrap()), 256);
+    assert_eq!(u32::from_be_bytes(bytes[20..24].try_into().unwrap()), 256);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_glance_arguments_exit_with_code_2() {
+    for (args, message) in [
+        (
+            ["--object", "sphere", "--x", "0", "--phi", "0"],
+            "unknown object",
+        ),
+        (["--object", "edge", "--x", "1.5", "--phi", "0"], "x = 1.5"),
+        (["--object", "edge", "--x", "0", "--phi", "-1"], "phi = -1"),
+    ] {
+        let mut all = vec!["tactile", "glance"];
+        all.extend(args);
+        let out = scaffolding(&all);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(stderr.contains(message), "{stderr}");
+    }
+}
