@@ -448,20 +448,19 @@ impl Simulator {
             return Contact::Point { points: Vec::new() };
         }
         let local_down = pad.rotation.inverse() * down;
+        // Moving the pad down by s closes a gap along the normal by s · (n · down).
         let points = manifolds
             .iter()
-            .flat_map(|m| {
-                // Moving the pad down by s closes the gap along the normal by s · (n · down).
-                let rate = m.local_n1.dot(local_down).max(0.0);
-                m.points.iter().filter_map(move |p| {
-                    (rate > 0.0).then(|| {
-                        (
-                            p.local_p1.x / self.sensor.pitch,
-                            p.local_p1.y / self.sensor.pitch,
-                            touch + p.dist / rate,
-                            rate,
-                        )
-                    })
+            .map(|m| (m, m.local_n1.dot(local_down)))
+            .filter(|&(_, rate)| rate > 0.0)
+            .flat_map(|(m, rate)| {
+                m.points.iter().map(move |p| {
+                    (
+                        p.local_p1.x / self.sensor.pitch,
+                        p.local_p1.y / self.sensor.pitch,
+                        touch + p.dist / rate,
+                        rate,
+                    )
                 })
             })
             .collect();

@@ -170,20 +170,20 @@ impl Stimulus {
 
 /// Drops the samples that lie on the line through their neighbours, so a plane is one quad.
 fn merge_collinear(xs: &mut Vec<f32>, zs: &mut Vec<f32>) {
-    let mut keep = vec![true; xs.len()];
-    let mut last = 0;
-    for k in 1..xs.len().saturating_sub(1) {
-        let slope = |a: usize, b: usize| (zs[b] - zs[a]) / (xs[b] - xs[a]);
-        if (slope(last, k) - slope(k, k + 1)).abs() < 1e-6 {
-            keep[k] = false;
-        } else {
-            last = k;
+    if xs.len() < 3 {
+        return;
+    }
+    let slope = |a: usize, b: usize| (zs[b] - zs[a]) / (xs[b] - xs[a]);
+    let mut kept = vec![0];
+    for k in 1..xs.len() - 1 {
+        let last = *kept.last().expect("starts with the first sample");
+        if (slope(last, k) - slope(k, k + 1)).abs() >= 1e-6 {
+            kept.push(k);
         }
     }
-    let mut k = 0;
-    xs.retain(|_| (keep[k], k += 1).0);
-    let mut k = 0;
-    zs.retain(|_| (keep[k], k += 1).0);
+    kept.push(xs.len() - 1);
+    *xs = kept.iter().map(|&k| xs[k]).collect();
+    *zs = kept.iter().map(|&k| zs[k]).collect();
 }
 
 #[cfg(test)]
