@@ -45,7 +45,7 @@ fn glance_json_has_the_documented_shape() {
         .flat_map(|r| r.as_array().unwrap())
         .map(|p| p.as_f64().unwrap())
         .fold(0.0, f64::max);
-    assert!(peak >= 0.05 && peak <= 1.0);
+    assert!((0.05..=1.0).contains(&peak));
 }
 
 #[test]
