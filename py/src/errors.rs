@@ -25,6 +25,7 @@ struct Classes {
     too_many_clusters: Py<PyType>,
     no_estimable_cells: Py<PyType>,
     transitions_file: Py<PyType>,
+    invalid_pose: Py<PyType>,
 }
 
 static CLASSES: PyOnceLock<Classes> = PyOnceLock::new();
@@ -56,6 +57,8 @@ pub(crate) enum Kind {
     NoEstimableCells,
     /// `TransitionsFileError(ScaffoldingError, OSError)`.
     TransitionsFile,
+    /// `InvalidPoseError(ScaffoldingError, ValueError)`.
+    InvalidPose,
 }
 
 /// A Python exception of the given kind with a message.
@@ -76,6 +79,7 @@ pub(crate) fn error(kind: Kind, message: impl Into<String>) -> PyErr {
                 Kind::TooManyClusters => &c.too_many_clusters,
                 Kind::NoEstimableCells => &c.no_estimable_cells,
                 Kind::TransitionsFile => &c.transitions_file,
+                Kind::InvalidPose => &c.invalid_pose,
             };
             PyErr::from_type(class.bind(py).clone(), message)
         }
@@ -204,6 +208,10 @@ fn create(py: Python<'_>) -> PyResult<Classes> {
             "No state has enough visits for a mutual-information estimate, so the mean is \
              undefined.",
         )?,
+        invalid_pose: value_error(
+            "InvalidPoseError",
+            "A tactile glance pose outside x ∈ [−1, 1], φ ∈ [−0.3π, 0.3π], or not finite.",
+        )?,
         transitions_file: class(
             py,
             "TransitionsFileError",
@@ -237,6 +245,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
         &c.too_many_clusters,
         &c.no_estimable_cells,
         &c.transitions_file,
+        &c.invalid_pose,
     ] {
         let class = class.bind(py);
         m.add(class.name()?, class)?;

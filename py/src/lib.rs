@@ -13,6 +13,7 @@
 //! * `pool` — the rayon pool, rebuilt after `fork`.
 //! * `config` — keyword arguments to [`world2d::WorldConfig`] and the observation modes.
 //! * `info` — the functions behind `scaffolding.infotheory`.
+//! * `tactile` — the tactile simulator behind `scaffolding.tactile`.
 #![warn(missing_docs)]
 
 mod batch;
@@ -21,6 +22,7 @@ mod errors;
 mod info;
 mod linear;
 mod pool;
+mod tactile;
 mod world;
 
 use pyo3::prelude::*;
@@ -31,6 +33,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     m.add_class::<world::PyWorld>()?;
     m.add_class::<batch::PyBatch>()?;
+    m.add_class::<tactile::PyTactileSimulator>()?;
     m.add_function(wrap_pyfunction!(batch::bench_batch, m)?)?;
     m.add_function(wrap_pyfunction!(pool::set_num_threads, m)?)?;
     m.add_function(wrap_pyfunction!(pool::num_threads, m)?)?;

@@ -17,6 +17,9 @@ Registered ids: ``scaffolding/SingleObject-v0``, ``scaffolding/ExtensionOfReach-
 keyword arguments and :class:`scaffolding.vector.ScaffoldingVectorEnv` for the native vector
 environment.
 
+:mod:`scaffolding.tactile` executes haptic glances of a 16 × 16 taxel array onto four
+stimulus objects (``Simulator.glance(object, x, phi)`` → pressure image, event).
+
 :mod:`scaffolding.infotheory` ranks action sets by mutual information (K-Means,
 nearest-centroid cells, per-state estimates, the whole ``scaffolding rank-actions`` pipeline)
 on numpy arrays.
@@ -25,7 +28,8 @@ Errors: everything this package raises on purpose derives from :class:`Scaffoldi
 invalid values raise subclasses that are also :class:`ValueError` (``InvalidActionError``,
 ``InvalidTaskError``, ``InvalidConfigError``, ``UnknownNameError``, ``BufferLengthError``,
 ``InvalidStateError``, and for :mod:`scaffolding.infotheory` ``InvalidDataError``,
-``TooManyClustersError``, ``NoEstimableCellsError``), a broken physics state raises
+``TooManyClustersError``, ``NoEstimableCellsError``; for :mod:`scaffolding.tactile`
+``InvalidPoseError``), a broken physics state raises
 ``NonFiniteStateError`` (also a :class:`RuntimeError`), an unreadable transitions file
 ``TransitionsFileError`` (also an :class:`OSError`). Bad reset seeds raise Gymnasium's own
 ``gymnasium.error.Error``.
@@ -63,6 +67,7 @@ from scaffolding._native import (
     InvalidActionError,
     InvalidConfigError,
     InvalidDataError,
+    InvalidPoseError,
     InvalidStateError,
     InvalidTaskError,
     NoEstimableCellsError,
@@ -90,6 +95,7 @@ __all__ = [
     "InvalidActionError",
     "InvalidConfigError",
     "InvalidDataError",
+    "InvalidPoseError",
     "InvalidStateError",
     "InvalidTaskError",
     "NoEstimableCellsError",

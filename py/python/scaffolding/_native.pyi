@@ -19,8 +19,10 @@ __all__ = [
     "TooManyClustersError",
     "NoEstimableCellsError",
     "TransitionsFileError",
+    "InvalidPoseError",
     "World",
     "Batch",
+    "TactileSimulator",
     "bench_batch",
     "set_num_threads",
     "num_threads",
@@ -90,6 +92,9 @@ class NoEstimableCellsError(ScaffoldingError, ValueError):
 
 class TransitionsFileError(ScaffoldingError, OSError):
     """A transitions file that cannot be read (missing, or not a valid .npz archive)."""
+
+class InvalidPoseError(ScaffoldingError, ValueError):
+    """A tactile glance pose outside x ∈ [−1, 1], φ ∈ [−0.3π, 0.3π], or not finite."""
 
 def set_num_threads(n: int | None = None) -> None: ...
 def num_threads() -> int: ...
@@ -263,3 +268,14 @@ class Batch:
     def __reduce__(self) -> tuple[Any, tuple[bytes]]: ...
     @classmethod
     def _from_state(cls, state: bytes) -> Batch: ...
+
+@final
+class TactileSimulator:
+    def __new__(cls, *, model: str, noise: bool) -> TactileSimulator: ...
+    def glance(
+        self, object: str, x: float, phi: float, *, seed: int
+    ) -> tuple[npt.NDArray[np.float32], str]: ...
+    @property
+    def objects(self) -> list[str]: ...
+    @property
+    def model(self) -> str: ...

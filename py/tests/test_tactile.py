@@ -1,0 +1,114 @@
+"""scaffolding.tactile.Simulator: readings, events, seeding and typed errors for bad input."""
+
+from __future__ import annotations
+
+import doctest
+from typing import Any
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import scaffolding
+import scaffolding.tactile
+from scaffolding.tactile import PHI_MAX, Simulator
+
+
+def test_doctests() -> None:
+    result = doctest.testmod(scaffolding.tactile, optionflags=doctest.NORMALIZE_WHITESPACE)
+    assert result.attempted > 0 and result.failed == 0
+
+
+def test_objects_and_model() -> None:
+    sim = Simulator()
+    assert sim.objects == ["flat", "edge", "cylinder", "groove"]
+    assert sim.model == "patch"
+    assert Simulator(model="point").model == "point"
+
+
+def test_level_glance_onto_the_edge_images_a_line() -> None:
+    pressure, event = Simulator(seed=3).glance("edge", 0.0, 0.0)
+    assert event == "tactile"
+    assert pressure.shape == (16, 16) and pressure.dtype == np.float32
+    active = pressure >= 0.25 * pressure.max()
+    # The edge runs along y between the two centre columns.
+    assert set(np.nonzero(active.any(axis=0))[0]) == {7, 8}
+    assert active[:, 7].sum() >= 8
+    # Readings are 12-bit levels of the full scale.
+    levels = pressure * 4095
+    assert np.allclose(levels, np.round(levels), atol=1e-3)
+
+
+def test_point_model_images_the_edge_as_blobs_not_a_line() -> None:
+    pressure, event = Simulator(model="point").glance("edge", 0.0, 0.0)
+    assert event == "tactile"
+    active = pressure >= 0.25 * pressure.max()
+    assert active.sum(axis=0).max() < 8
+
+
+def test_noise_free_flat_glance_is_symmetric() -> None:
+    pressure, event = Simulator(noise=False).glance("flat", 0.0, 0.0)
+    assert event == "tactile"
+    np.testing.assert_allclose(pressure, pressure[:, ::-1], atol=1e-6)
+    np.testing.assert_allclose(pressure, pressure[::-1, :], atol=1e-6)
+
+
+def test_steep_tilt_onto_the_plane_fails_with_a_deviation() -> None:
+    _, event = Simulator().glance("flat", 0.0, PHI_MAX)
+    assert event == "deviation"
+
+
+def test_same_seed_same_readings_and_glances_differ_within_a_stream() -> None:
+    a, b = Simulator(seed=9), Simulator(seed=9)
+    first, second = a.glance("cylinder", 0.3, -0.2)[0], a.glance("cylinder", 0.3, -0.2)[0]
+    np.testing.assert_array_equal(first, b.glance("cylinder", 0.3, -0.2)[0])
+    assert not np.array_equal(first, second)
+    assert not np.array_equal(first, Simulator(seed=10).glance("cylinder", 0.3, -0.2)[0])
+
+
+@pytest.mark.parametrize(
+    ("args", "error"),
+    [
+        (("sphere", 0.0, 0.0), scaffolding.UnknownNameError),
+        ((3, 0.0, 0.0), scaffolding.UnknownNameError),
+        (("edge", 1.01, 0.0), scaffolding.InvalidPoseError),
+        (("edge", 0.0, -1.0), scaffolding.InvalidPoseError),
+        (("edge", float("nan"), 0.0), scaffolding.InvalidPoseError),
+        (("edge", 0.0, float("inf")), scaffolding.InvalidPoseError),
+        (("edge", "0", 0.0), scaffolding.InvalidPoseError),
+        (("edge", True, 0.0), scaffolding.InvalidPoseError),
+        (("edge", 10**400, 0.0), scaffolding.InvalidPoseError),
+    ],
+)
+def test_bad_glances_raise_typed_errors(args: tuple[Any, Any, Any], error: type) -> None:
+    with pytest.raises(error):
+        Simulator().glance(*args)
+    assert issubclass(error, ValueError) and issubclass(error, scaffolding.ScaffoldingError)
+
+
+def test_bad_options_raise_typed_errors() -> None:
+    with pytest.raises(scaffolding.UnknownNameError):
+        Simulator(model="mesh")
+    with pytest.raises(scaffolding.InvalidConfigError):
+        Simulator(noise="yes")  # type: ignore[arg-type]
+    with pytest.raises(scaffolding.InvalidConfigError):
+        Simulator(seed=-1)
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    x=st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-3, 3)),
+    phi=st.floats(allow_nan=True, allow_infinity=True),
+)
+def test_any_pose_succeeds_or_raises_invalid_pose(x: float, phi: float) -> None:
+    sim = Simulator(noise=False)
+    try:
+        pressure, event = sim.glance("groove", x, phi)
+    except scaffolding.InvalidPoseError:
+        # Poses are checked in float32: allow its rounding at the ends of the ranges.
+        assert not (abs(x) <= 1 - 1e-6 and abs(phi) <= PHI_MAX - 1e-6)
+        return
+    assert abs(x) <= 1 + 1e-6 and abs(phi) <= PHI_MAX + 1e-6
+    assert event in {"tactile", "no-contact", "over-force", "deviation"}
+    assert np.isfinite(pressure).all() and (pressure >= 0).all() and (pressure <= 1).all()
