@@ -11,13 +11,13 @@ use crate::error::{Error, Result};
 pub const ZONE_HALF_WIDTH: f32 = 40.0;
 /// Half-width of every stimulus block across its zone (mm); wider than the zone plus half a
 /// pad, so the pad never hangs over the block's side.
-pub const BLOCK_HALF_WIDTH: f32 = 90.0;
+pub(crate) const BLOCK_HALF_WIDTH: f32 = 90.0;
 /// Half-length of every block along y (mm), longer than the pad.
-pub const BLOCK_HALF_LENGTH: f32 = 60.0;
+pub(crate) const BLOCK_HALF_LENGTH: f32 = 60.0;
 /// Depth of the block's base below the zone's origin (mm), below every profile.
-pub const BLOCK_DEPTH: f32 = 80.0;
+pub(crate) const BLOCK_DEPTH: f32 = 80.0;
 /// Distance between neighbouring zone origins along the world's x axis (mm).
-pub const ZONE_SPACING: f32 = 250.0;
+pub(crate) const ZONE_SPACING: f32 = 250.0;
 
 /// Slope of the edge's two faces: 12°, tan 12° ≈ 0.2126, so the faces fall by 8.5 mm over
 /// the zone's half-width, as the round profiles do.
@@ -27,7 +27,7 @@ const RADIUS: f32 = 100.0;
 
 /// A stimulus: a name and a height profile `h(x)` (mm, zone frame) extruded along y.
 ///
-/// The profile is sampled every [`SAMPLE_STEP`] mm and at its `kinks` (where its slope jumps),
+/// The profile is sampled every millimetre and at its `kinks` (where its slope jumps),
 /// so sharp features stay sharp in the mesh; collinear samples are merged.
 #[derive(Clone, Copy, Debug)]
 pub struct Profile {
@@ -43,7 +43,7 @@ pub struct Profile {
 
 /// Spacing of the profile samples (mm): chords of the 100 mm arcs then deviate from the arc
 /// by 0.00125 mm, far below the 0.05 mm first-contact compression.
-pub const SAMPLE_STEP: f32 = 1.0;
+const SAMPLE_STEP: f32 = 1.0;
 
 fn flat(_: f32) -> f32 {
     0.0
