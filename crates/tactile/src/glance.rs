@@ -296,7 +296,8 @@ impl Simulator {
     fn run_controller(&self, stimulus: &Stimulus, pose: SensorPose) -> (Event, f32, Vec<f32>) {
         enum Phase {
             Approach,
-            Descend { descent: f32 },
+            /// Descending: `steps` control steps below the approach height.
+            Descend { steps: u32 },
             Retract { event: Event, descent: f32 },
         }
         let probe = self.probe_pose(stimulus, pose);
@@ -318,10 +319,12 @@ impl Simulator {
                     let first = c.first_touch().min(housing_touch).min(stroke);
                     contact = Some(c);
                     Phase::Descend {
-                        descent: (first / step).floor().max(0.0) * step,
+                        steps: (first / step).floor().max(0.0) as u32,
                     }
                 }
-                Phase::Descend { descent } => {
+                Phase::Descend { steps } => {
+                    // Counted in whole steps, so the descent carries no accumulated rounding.
+                    let descent = steps as f32 * step;
                     let c = contact.as_ref().expect("set on approach");
                     let load = self.load(c, descent, &mut raw);
                     let mut event = if descent >= housing_touch {
@@ -346,9 +349,7 @@ impl Simulator {
                             event,
                             descent: load.depth,
                         },
-                        None => Phase::Descend {
-                            descent: descent + step,
-                        },
+                        None => Phase::Descend { steps: steps + 1 },
                     }
                 }
                 Phase::Retract { event, descent } => return (event, descent, pressure),
