@@ -83,6 +83,7 @@ fn one_glance_accuracy_of_the_thesis_grid_is_in_range() {
         let accuracy = sim
             .one_glance_accuracy(Grid::THESIS, &[0, 1, 2, 3], 0)
             .unwrap();
+        eprintln!("{}: one-glance accuracy {accuracy:.4}", model.name());
         assert!((0.6..=0.95).contains(&accuracy), "{model:?}: {accuracy}");
     }
 }
