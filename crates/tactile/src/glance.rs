@@ -294,11 +294,11 @@ impl Simulator {
     /// The controller's state machine (§12.1.2): approach above the pose at the safe height,
     /// descend step by step while watching the events, retract on the first one.
     fn run_controller(&self, stimulus: &Stimulus, pose: SensorPose) -> (Event, f32, Vec<f32>) {
+        // `Descend` counts control steps below the approach height.
         enum Phase {
             Approach,
-            /// Descending: `steps` control steps below the approach height.
             Descend { steps: u32 },
-            Retract { event: Event, descent: f32 },
+            Retract { event: Event, depth: f32 },
         }
         let probe = self.probe_pose(stimulus, pose);
         let stroke = self.approach_height - self.controller.stroke_end;
@@ -347,12 +347,12 @@ impl Simulator {
                     match event {
                         Some(event) => Phase::Retract {
                             event,
-                            descent: load.depth,
+                            depth: load.depth,
                         },
                         None => Phase::Descend { steps: steps + 1 },
                     }
                 }
-                Phase::Retract { event, descent } => return (event, descent, pressure),
+                Phase::Retract { event, depth } => return (event, depth, pressure),
             };
         }
     }
