@@ -33,9 +33,17 @@
 //!   first, so a step that trips both counts as failed. Events are detected on the
 //!   noise-free pressure; the returned reading then gets the sensor's noise and
 //!   quantisation.
-//! - **Stimuli** ([`STIMULI`]): flat, a 90° edge, a round ridge and a groove, of similar
-//!   size, on the same plateau, so they differ only where the feature is under the pad and
-//!   many tilted glances touch only the plateau: distinguishable, not trivially.
+//! - **Stimuli** ([`STIMULI`]): a plane, a 12° roof edge, a convex and a concave cylinder
+//!   (radius 100 mm), all through the zone's centre line and within ±8.5 mm over the zone, so
+//!   they differ by surface shape, not height. A tilted 80 mm pad often meets each of them
+//!   with its lowest row only, which makes them distinguishable but not trivially: the best
+//!   pose-aware one-glance classifier ([`Simulator::one_glance_accuracy`]) scores 0.86 with
+//!   the patch model and 0.92 with the point model on the 41 × 41 grid (thesis: about 0.85).
+//! - **Sensing at taxel centres.** The patch model samples the foam at the taxel centres;
+//!   half a pitch of foam around the array is not sampled, so at steep tilts (beyond about
+//!   atan(2 · foam thickness / pitch) on a plane) the housing's edge touches first and the
+//!   glance fails with `Deviation`. The point model's pad reaches to its border and fails
+//!   less often.
 //! - **Floating sensor** (App. C): the thesis gives only the dataset's size and that the
 //!   sensor was shrunk and freed from the arm. We halve the pitch ([`SensorConfig::floating`])
 //!   and use a uniform 201 × 201 grid per object ([`Grid::FLOATING`]).
