@@ -8,6 +8,8 @@
 //! - [`world2d`]: the mediated-interaction tool-use world.
 //! - [`infotheory`]: K-Means, Voronoi cells, entropies and mutual information.
 //! - [`linear_rl`]: linear Q(λ) learners (FSR/RBF), the evaluation protocol and random search.
+//!
+//! [`recording`] owns the MCAP format of tactile datasets and world episodes.
 #![warn(missing_docs)]
 
 pub use infotheory;
@@ -18,4 +20,5 @@ pub mod image;
 pub mod linear;
 pub mod logged;
 pub mod ranking;
+pub mod recording;
 pub mod rollout;

@@ -1,4 +1,4 @@
-//! Random-policy rollouts with a determinism digest.
+//! Random-policy rollouts with a determinism digest, optionally recorded into MCAP.
 
 use std::time::Instant;
 
@@ -8,7 +8,23 @@ use rayon::prelude::*;
 use serde::Serialize;
 use xxhash_rust::xxh3::Xxh3;
 
-use crate::world2d::{Error, World, WorldConfig, derive_seed};
+use crate::recording::{PlanarPose, RecordingError, RecordingWriter, WorldStep};
+use crate::world2d::{AGENT_SIZE, Error, Pose, Step, World, WorldConfig, derive_seed};
+
+/// Episodes simulated in parallel before they are written, in order: bounds the memory of a
+/// recording and lets its chunks reach the file while the run goes on.
+const RECORD_WINDOW: u64 = 32;
+
+/// A failure of a recorded rollout.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordRolloutError {
+    /// The world failed.
+    #[error(transparent)]
+    World(#[from] Error),
+    /// The recording could not be written.
+    #[error(transparent)]
+    Recording(#[from] RecordingError),
+}
 
 /// Summary of a set of episodes.
 #[derive(Clone, Debug, Serialize)]
@@ -52,22 +68,57 @@ pub fn random_rollout(
     let start = Instant::now();
     let runs = (0..episodes as u64)
         .into_par_iter()
-        .map(|e| {
-            run_episode(
-                config,
-                derive_seed(seed, 2 * e),
-                derive_seed(seed, 2 * e + 1),
-            )
-        })
+        .map(|e| run_episode(config, seed, e, |_, _| Ok(())))
         .collect::<Result<Vec<_>, _>>()?;
+    Ok(summarise(&runs, start))
+}
+
+/// [`random_rollout`], writing every step (start state included) with its agent image into
+/// `writer`, in episode order. The summary, digest included, is the same as without recording.
+pub fn record_rollout(
+    config: WorldConfig,
+    episodes: usize,
+    seed: u64,
+    writer: &mut RecordingWriter,
+) -> Result<RolloutSummary, RecordRolloutError> {
+    config.validate()?;
+    let start = Instant::now();
+    let mut runs = Vec::with_capacity(episodes);
+    let episodes = episodes as u64;
+    for first in (0..episodes).step_by(RECORD_WINDOW as usize) {
+        let window = (first..episodes.min(first + RECORD_WINDOW))
+            .into_par_iter()
+            .map(|e| {
+                let mut frames = Vec::new();
+                let run = run_episode(config, seed, e, |world, step| {
+                    let mut image = vec![0u8; AGENT_SIZE * AGENT_SIZE];
+                    world.render_agent(&mut image)?;
+                    frames.push((world_step(e, world, step), image));
+                    Ok(())
+                })?;
+                Ok((run, frames))
+            })
+            .collect::<Result<Vec<_>, Error>>()?;
+        for (run, frames) in window {
+            for (step, image) in &frames {
+                writer.write_world_step(step, image, AGENT_SIZE)?;
+            }
+            runs.push(run);
+        }
+    }
+    Ok(summarise(&runs, start))
+}
+
+fn summarise(runs: &[Episode], start: Instant) -> RolloutSummary {
     let wall = start.elapsed().as_secs_f64();
+    let episodes = runs.len();
     let steps: u64 = runs.iter().map(|r| r.steps).sum();
     let mut digest = Xxh3::new();
-    for r in &runs {
+    for r in runs {
         digest.update(&r.digest.to_le_bytes());
     }
     let n = episodes.max(1) as f64;
-    Ok(RolloutSummary {
+    RolloutSummary {
         episodes,
         steps,
         success_rate: runs.iter().filter(|r| r.success).count() as f64 / n,
@@ -77,12 +128,43 @@ pub fn random_rollout(
         env_steps_per_s: steps as f64 / wall.max(1e-9),
         wall_seconds: wall,
         digest: format!("{:016x}", digest.digest()),
-    })
+    }
 }
 
-fn run_episode(config: WorldConfig, world_seed: u64, policy_seed: u64) -> Result<Episode, Error> {
-    let mut world = World::new(config, world_seed)?;
-    let mut policy = Pcg64Mcg::seed_from_u64(policy_seed);
+fn planar(pose: Pose) -> PlanarPose {
+    PlanarPose {
+        x: pose.position.x,
+        y: pose.position.y,
+        angle: pose.angle,
+    }
+}
+
+/// The record of the world after `step` (the chosen action and what it did), or of the start
+/// state when `step` is `None`.
+fn world_step(episode: u64, world: &World, step: Option<(usize, &Step)>) -> WorldStep {
+    WorldStep {
+        episode,
+        step: world.steps(),
+        target: planar(world.target()),
+        tool: planar(world.tool()),
+        action: step.map(|(action, _)| action as u32),
+        executed_action: step.map(|(_, s)| s.executed_action as u32),
+        reward: step.map_or(0.0, |(_, s)| s.reward),
+        terminated: step.is_some_and(|(_, s)| s.terminated),
+        truncated: step.is_some_and(|(_, s)| s.truncated),
+    }
+}
+
+/// Runs episode `episode` of the run seeded with `seed`, calling `observe` on the start state
+/// and after every step with the chosen action and the step.
+fn run_episode(
+    config: WorldConfig,
+    seed: u64,
+    episode: u64,
+    mut observe: impl FnMut(&mut World, Option<(usize, &Step)>) -> Result<(), Error>,
+) -> Result<Episode, Error> {
+    let mut world = World::new(config, derive_seed(seed, 2 * episode))?;
+    let mut policy = Pcg64Mcg::seed_from_u64(derive_seed(seed, 2 * episode + 1));
     let mut hash = Xxh3::new();
     let mut ret = 0.0;
     let hash_obs = |hash: &mut Xxh3, world: &World| {
@@ -91,9 +173,12 @@ fn run_episode(config: WorldConfig, world_seed: u64, policy_seed: u64) -> Result
         }
     };
     hash_obs(&mut hash, &world);
+    observe(&mut world, None)?;
     loop {
-        let step = world.step(policy.random_range(0..config.n_actions()))?;
+        let action = policy.random_range(0..config.n_actions());
+        let step = world.step(action)?;
         hash_obs(&mut hash, &world);
+        observe(&mut world, Some((action, &step)))?;
         hash.update(&step.reward.to_bits().to_le_bytes());
         hash.update(&[
             u8::from(step.terminated),

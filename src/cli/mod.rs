@@ -6,6 +6,7 @@ use clap::{Parser, Subcommand};
 
 mod linear;
 mod rank;
+mod tactile;
 mod world;
 
 /// Scaffolds for reinforcement learning: rank action sets, run the tool-use world.
@@ -31,6 +32,9 @@ enum Command {
     /// The mediated-interaction tool-use world.
     #[command(subcommand)]
     World(world::WorldCommand),
+    /// The haptic world: tactile glance datasets.
+    #[command(subcommand)]
+    Tactile(tactile::TactileCommand),
 }
 
 /// A failure of a command: usage errors exit with 2, everything else with 1.
@@ -55,6 +59,7 @@ pub(crate) fn run() -> ExitCode {
         Command::TuneLinear(args) => linear::tune(args),
         Command::Experiment(cmd) => linear::experiment(cmd),
         Command::World(cmd) => world::run(cmd),
+        Command::Tactile(cmd) => tactile::run(cmd),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -7,7 +7,8 @@ use serde::Serialize;
 
 use super::{Failure, print_json, with_threads};
 use scaffolding::image::{Pixels, write_png};
-use scaffolding::rollout::random_rollout;
+use scaffolding::recording::{ChunkLimits, Provenance, RecordingWriter};
+use scaffolding::rollout::{random_rollout, record_rollout};
 use scaffolding::world2d::{
     AGENT_SIZE, Frame, RENDER_SIZE, Scenario, World, WorldConfig, tool_points,
 };
@@ -92,6 +93,10 @@ pub(crate) struct RolloutArgs {
     /// Episode step limit.
     #[arg(long, default_value_t = 100)]
     max_steps: u32,
+    /// Record every step (poses, action, reward, agent image) into this MCAP file; it is
+    /// written as FILE.partial and renamed when the run is complete.
+    #[arg(long, value_name = "FILE")]
+    record: Option<PathBuf>,
 }
 
 pub(crate) fn run(cmd: WorldCommand) -> Result<(), Failure> {
@@ -182,10 +187,28 @@ fn rollout(args: RolloutArgs) -> Result<(), Failure> {
         .validate()
         .map_err(|e| Failure::Usage(e.to_string()))?;
     let Policy::Random = args.policy;
-    let summary = with_threads(args.threads, || {
-        random_rollout(config, args.episodes, args.seed)
-    })?
-    .map_err(Failure::runtime)?;
+    let summary = match &args.record {
+        None => with_threads(args.threads, || {
+            random_rollout(config, args.episodes, args.seed)
+        })?
+        .map_err(Failure::runtime)?,
+        Some(path) => {
+            // The command without the binary's path, so the same run gives the same file.
+            let args_text: Vec<String> = std::env::args().skip(1).collect();
+            let provenance = Provenance {
+                command: format!("scaffolding {}", args_text.join(" ")),
+                seed: args.seed,
+            };
+            let mut writer = RecordingWriter::create(path, &provenance, ChunkLimits::default())
+                .map_err(Failure::runtime)?;
+            let summary = with_threads(args.threads, || {
+                record_rollout(config, args.episodes, args.seed, &mut writer)
+            })?
+            .map_err(Failure::runtime)?;
+            writer.finish().map_err(Failure::runtime)?;
+            summary
+        }
+    };
     if args.json {
         return print_json(&summary);
     }
