@@ -7,7 +7,7 @@ use clap::{Args, Subcommand};
 use serde::Serialize;
 
 use super::{Failure, print_json};
-use scaffolding::recording::{Glance, Recording};
+use scaffolding::recording::{Glance, Recording, RecordingError};
 
 #[derive(Subcommand)]
 pub(crate) enum TactileCommand {
@@ -78,7 +78,10 @@ fn counts<'a>(names: impl Iterator<Item = &'a str>) -> BTreeMap<String, usize> {
 }
 
 fn info(args: InfoArgs) -> Result<(), Failure> {
-    let bad_file = |e| Failure::Usage(format!("{}: {e}", args.file.display()));
+    let bad_file = |e: RecordingError| match e {
+        RecordingError::Io { .. } => Failure::Usage(e.to_string()),
+        _ => Failure::Usage(format!("{}: {e}", args.file.display())),
+    };
     let recording = if args.recover {
         let recovered = Recording::recover(&args.file).map_err(bad_file)?;
         if let Some(damage) = recovered.damage {
