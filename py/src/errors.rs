@@ -25,6 +25,11 @@ struct Classes {
     too_many_clusters: Py<PyType>,
     no_estimable_cells: Py<PyType>,
     transitions_file: Py<PyType>,
+    recording: Py<PyType>,
+    recording_file: Py<PyType>,
+    truncated_recording: Py<PyType>,
+    corrupt_recording: Py<PyType>,
+    recording_schema: Py<PyType>,
 }
 
 static CLASSES: PyOnceLock<Classes> = PyOnceLock::new();
@@ -56,6 +61,16 @@ pub(crate) enum Kind {
     NoEstimableCells,
     /// `TransitionsFileError(ScaffoldingError, OSError)`.
     TransitionsFile,
+    /// `RecordingError(ScaffoldingError)`: other failures of the MCAP library.
+    Recording,
+    /// `RecordingFileError(RecordingError, OSError)`.
+    RecordingFile,
+    /// `TruncatedRecordingError(RecordingError, ValueError)`.
+    TruncatedRecording,
+    /// `CorruptRecordingError(RecordingError, ValueError)`.
+    CorruptRecording,
+    /// `RecordingSchemaError(RecordingError, ValueError)`.
+    RecordingSchema,
 }
 
 /// A Python exception of the given kind with a message.
@@ -76,6 +91,11 @@ pub(crate) fn error(kind: Kind, message: impl Into<String>) -> PyErr {
                 Kind::TooManyClusters => &c.too_many_clusters,
                 Kind::NoEstimableCells => &c.no_estimable_cells,
                 Kind::TransitionsFile => &c.transitions_file,
+                Kind::Recording => &c.recording,
+                Kind::RecordingFile => &c.recording_file,
+                Kind::TruncatedRecording => &c.truncated_recording,
+                Kind::CorruptRecording => &c.corrupt_recording,
+                Kind::RecordingSchema => &c.recording_schema,
             };
             PyErr::from_type(class.bind(py).clone(), message)
         }
@@ -140,6 +160,19 @@ pub(crate) fn from_logged(err: scaffolding::logged::LoggedError) -> PyErr {
     }
 }
 
+/// The Python exception for a failure to read or write a recording.
+pub(crate) fn from_recording(err: scaffolding::recording::RecordingError) -> PyErr {
+    use scaffolding::recording::RecordingError as E;
+    let kind = match &err {
+        E::Io { .. } => Kind::RecordingFile,
+        E::Truncated { .. } => Kind::TruncatedRecording,
+        E::Corrupt { .. } => Kind::CorruptRecording,
+        E::Schema { .. } => Kind::RecordingSchema,
+        E::Mcap(_) => Kind::Recording,
+    };
+    error(kind, err.to_string())
+}
+
 fn class<'py>(
     py: Python<'py>,
     name: &str,
@@ -167,6 +200,14 @@ fn create(py: Python<'_>) -> PyResult<Classes> {
     let value = py.get_type::<PyValueError>();
     let runtime = py.get_type::<PyRuntimeError>();
     let value_error = |name: &str, doc: &str| class(py, name, doc, &[b.clone(), value.clone()]);
+    let recording = class(
+        py,
+        "RecordingError",
+        "Base class of the errors reading or writing an MCAP recording.",
+        &[b.clone()],
+    )?;
+    let recording_value_error =
+        |name: &str, doc: &str| class(py, name, doc, &[recording.bind(py).clone(), value.clone()]);
     Ok(Classes {
         unknown_name: value_error(
             "UnknownNameError",
@@ -216,6 +257,26 @@ fn create(py: Python<'_>) -> PyResult<Classes> {
             "The physics produced a non-finite state; the episode cannot continue, reset the world.",
             &[b.clone(), runtime],
         )?,
+        recording_file: class(
+            py,
+            "RecordingFileError",
+            "A recording that cannot be opened, read, written or renamed.",
+            &[recording.bind(py).clone(), py.get_type::<PyOSError>()],
+        )?,
+        truncated_recording: recording_value_error(
+            "TruncatedRecordingError",
+            "A recording that ends before its footer (a killed writer or a cut copy); \
+             open it with recover=True to read its intact chunks.",
+        )?,
+        corrupt_recording: recording_value_error(
+            "CorruptRecordingError",
+            "A recording whose bytes are damaged: a bad magic, a failed CRC, a malformed record.",
+        )?,
+        recording_schema: recording_value_error(
+            "RecordingSchemaError",
+            "A recording whose messages do not follow their schema.",
+        )?,
+        recording,
         base,
     })
 }
@@ -237,6 +298,11 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
         &c.too_many_clusters,
         &c.no_estimable_cells,
         &c.transitions_file,
+        &c.recording,
+        &c.recording_file,
+        &c.truncated_recording,
+        &c.corrupt_recording,
+        &c.recording_schema,
     ] {
         let class = class.bind(py);
         m.add(class.name()?, class)?;

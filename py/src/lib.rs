@@ -13,6 +13,7 @@
 //! * `pool` — the rayon pool, rebuilt after `fork`.
 //! * `config` — keyword arguments to [`world2d::WorldConfig`] and the observation modes.
 //! * `info` — the functions behind `scaffolding.infotheory`.
+//! * `recording` — glance datasets in MCAP, behind `scaffolding.tactile`.
 #![warn(missing_docs)]
 
 mod batch;
@@ -21,6 +22,7 @@ mod errors;
 mod info;
 mod linear;
 mod pool;
+mod recording;
 mod world;
 
 use pyo3::prelude::*;
@@ -40,6 +42,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(info::rank_actions, m)?)?;
     m.add_function(wrap_pyfunction!(info::rank_logged_file, m)?)?;
     m.add_function(wrap_pyfunction!(linear::train_linear, m)?)?;
+    m.add_function(wrap_pyfunction!(recording::read_glances, m)?)?;
+    m.add_function(wrap_pyfunction!(recording::write_glances, m)?)?;
     m.add(
         "ESTIMATORS",
         info::ESTIMATORS.map(infotheory::Estimator::name).to_vec(),

@@ -19,7 +19,7 @@ environment.
 
 :mod:`scaffolding.infotheory` ranks action sets by mutual information (K-Means,
 nearest-centroid cells, per-state estimates, the whole ``scaffolding rank-actions`` pipeline)
-on numpy arrays.
+on numpy arrays. :mod:`scaffolding.tactile` reads and writes tactile glance datasets (MCAP).
 
 Errors: everything this package raises on purpose derives from :class:`ScaffoldingError`;
 invalid values raise subclasses that are also :class:`ValueError` (``InvalidActionError``,
@@ -27,7 +27,8 @@ invalid values raise subclasses that are also :class:`ValueError` (``InvalidActi
 ``InvalidStateError``, and for :mod:`scaffolding.infotheory` ``InvalidDataError``,
 ``TooManyClustersError``, ``NoEstimableCellsError``), a broken physics state raises
 ``NonFiniteStateError`` (also a :class:`RuntimeError`), an unreadable transitions file
-``TransitionsFileError`` (also an :class:`OSError`). Bad reset seeds raise Gymnasium's own
+``TransitionsFileError`` (also an :class:`OSError`); MCAP recordings raise subclasses of
+``RecordingError`` (see :mod:`scaffolding.tactile`). Bad reset seeds raise Gymnasium's own
 ``gymnasium.error.Error``.
 
 Importing this package never imports torch. ``gym.make("scaffolding:scaffolding/...")``
@@ -60,6 +61,7 @@ from scaffolding._native import (
     RENDER_SIZE,
     SCENARIOS,
     BufferLengthError,
+    CorruptRecordingError,
     InvalidActionError,
     InvalidConfigError,
     InvalidDataError,
@@ -67,14 +69,18 @@ from scaffolding._native import (
     InvalidTaskError,
     NoEstimableCellsError,
     NonFiniteStateError,
+    RecordingError,
+    RecordingFileError,
+    RecordingSchemaError,
     ScaffoldingError,
     TooManyClustersError,
     TransitionsFileError,
+    TruncatedRecordingError,
     UnknownNameError,
     num_threads,
     set_num_threads,
 )
-from scaffolding import infotheory
+from scaffolding import infotheory, tactile
 from scaffolding._registration import ENV_IDS, register_envs
 
 __version__ = "0.1.0"
@@ -87,6 +93,7 @@ __all__ = [
     "RENDER_SIZE",
     "SCENARIOS",
     "BufferLengthError",
+    "CorruptRecordingError",
     "InvalidActionError",
     "InvalidConfigError",
     "InvalidDataError",
@@ -94,14 +101,19 @@ __all__ = [
     "InvalidTaskError",
     "NoEstimableCellsError",
     "NonFiniteStateError",
+    "RecordingError",
+    "RecordingFileError",
+    "RecordingSchemaError",
     "ScaffoldingError",
     "TooManyClustersError",
     "TransitionsFileError",
+    "TruncatedRecordingError",
     "UnknownNameError",
     "infotheory",
     "num_threads",
     "register_envs",
     "set_num_threads",
+    "tactile",
 ]
 
 register_envs()

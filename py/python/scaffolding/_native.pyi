@@ -19,6 +19,11 @@ __all__ = [
     "TooManyClustersError",
     "NoEstimableCellsError",
     "TransitionsFileError",
+    "RecordingError",
+    "RecordingFileError",
+    "TruncatedRecordingError",
+    "CorruptRecordingError",
+    "RecordingSchemaError",
     "World",
     "Batch",
     "bench_batch",
@@ -30,6 +35,8 @@ __all__ = [
     "rank_actions",
     "rank_logged_file",
     "train_linear",
+    "read_glances",
+    "write_glances",
     "ESTIMATORS",
     "UNITS",
     "MAX_ENVS",
@@ -90,6 +97,21 @@ class NoEstimableCellsError(ScaffoldingError, ValueError):
 
 class TransitionsFileError(ScaffoldingError, OSError):
     """A transitions file that cannot be read (missing, or not a valid .npz archive)."""
+
+class RecordingError(ScaffoldingError):
+    """Base class of the errors reading or writing an MCAP recording."""
+
+class RecordingFileError(RecordingError, OSError):
+    """A recording that cannot be opened, read, written or renamed."""
+
+class TruncatedRecordingError(RecordingError, ValueError):
+    """A recording that ends before its footer (a killed writer or a cut copy); open it with recover=True to read its intact chunks."""
+
+class CorruptRecordingError(RecordingError, ValueError):
+    """A recording whose bytes are damaged: a bad magic, a failed CRC, a malformed record."""
+
+class RecordingSchemaError(RecordingError, ValueError):
+    """A recording whose messages do not follow their schema."""
 
 def set_num_threads(n: int | None = None) -> None: ...
 def num_threads() -> int: ...
@@ -160,6 +182,29 @@ def rank_logged_file(
     unit: str,
     seed: int,
 ) -> dict[str, Any]: ...
+def read_glances(
+    path: str | os.PathLike[str], *, recover: bool = False
+) -> tuple[
+    npt.NDArray[np.float32],
+    npt.NDArray[np.float32],
+    npt.NDArray[np.float32],
+    list[str],
+    list[str],
+    dict[str, str],
+    list[str],
+    str | None,
+]: ...
+def write_glances(
+    path: str | os.PathLike[str],
+    *,
+    objects: list[str],
+    poses: npt.NDArray[np.float32],
+    events: list[str],
+    depths: npt.NDArray[np.float32],
+    pressure: npt.NDArray[np.float32],
+    command: str,
+    seed: int,
+) -> int: ...
 def train_linear(
     *,
     scenario: str,
