@@ -23,7 +23,12 @@ fn glance(i: usize) -> Glance {
         object: ["flat", "edge", "ridge"][i % 3].to_string(),
         x: i as f32 / GLANCES as f32 * 2.0 - 1.0,
         phi: (i as f32 - 12.0) * 0.05,
-        event: if i.is_multiple_of(5) { "no_contact" } else { "contact" }.to_string(),
+        event: if i.is_multiple_of(5) {
+            "no_contact"
+        } else {
+            "contact"
+        }
+        .to_string(),
         depth: i as f32 * 0.1,
         pressure,
     }

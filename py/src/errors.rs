@@ -204,7 +204,7 @@ fn create(py: Python<'_>) -> PyResult<Classes> {
         py,
         "RecordingError",
         "Base class of the errors reading or writing an MCAP recording.",
-        &[b.clone()],
+        std::slice::from_ref(&b),
     )?;
     let recording_value_error =
         |name: &str, doc: &str| class(py, name, doc, &[recording.bind(py).clone(), value.clone()]);

@@ -11,6 +11,7 @@ import pytest
 import scaffolding
 import scaffolding.envs
 import scaffolding.infotheory
+import scaffolding.tactile
 import scaffolding.vector
 
 
@@ -21,7 +22,8 @@ def test_import_does_not_load_torch() -> None:
 
 
 @pytest.mark.parametrize(
-    "module", [scaffolding, scaffolding.envs, scaffolding.vector, scaffolding.infotheory]
+    "module",
+    [scaffolding, scaffolding.envs, scaffolding.vector, scaffolding.infotheory, scaffolding.tactile],
 )
 def test_doctests(module: object) -> None:
     result = doctest.testmod(module, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)  # type: ignore[arg-type]

@@ -19,14 +19,15 @@ unfinished file (e.g. the ``.partial`` of a killed recording) up to its last int
 
 >>> import numpy as np, tempfile, pathlib
 >>> from scaffolding import tactile
->>> path = pathlib.Path(tempfile.mkdtemp()) / "glances.mcap"
->>> tactile.write_glances(path, objects=["edge", "flat"], poses=[[0.0, 0.1], [0.5, -0.2]],
-...                       events=["contact", "no_contact"], depths=[0.8, 0.0],
-...                       pressure=np.full((2, 16, 16), 0.25, dtype=np.float32))
-4
->>> data = tactile.Dataset(path)
->>> len(data), data.objects, data.labels.tolist(), data.pressure.shape
-(2, ['edge', 'flat'], [0, 1], (2, 16, 16))
+>>> with tempfile.TemporaryDirectory() as tmp:
+...     path = pathlib.Path(tmp) / "glances.mcap"
+...     written = tactile.write_glances(
+...         path, objects=["edge", "flat"], poses=[[0.0, 0.1], [0.5, -0.2]],
+...         events=["contact", "no_contact"], depths=[0.8, 0.0],
+...         pressure=np.full((2, 16, 16), 0.25, dtype=np.float32))
+...     data = tactile.Dataset(path)
+>>> written, len(data), data.objects, data.labels.tolist(), data.pressure.shape
+(4, 2, ['edge', 'flat'], [0, 1], (2, 16, 16))
 """
 
 from __future__ import annotations
@@ -104,7 +105,16 @@ class Dataset:
 
     def save_npz(self, path: str | os.PathLike[str]) -> None:
         """Writes :meth:`to_numpy` into a compressed ``.npz`` file."""
-        np.savez_compressed(path, **self.to_numpy())
+        arrays = self.to_numpy()
+        np.savez_compressed(
+            path,
+            pressure=arrays["pressure"],
+            poses=arrays["poses"],
+            depths=arrays["depths"],
+            labels=arrays["labels"],
+            objects=arrays["objects"],
+            events=arrays["events"],
+        )
 
 
 def write_glances(
