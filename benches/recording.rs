@@ -1,6 +1,7 @@
 //! MCAP throughput: writing and reading glance datasets (two messages per glance, zstd chunks),
 //! in glances per second. The pressure images are sparse Gaussian imprints with 12-bit
-//! quantisation, like a tactile array's. The file size is printed, for MB/s.
+//! quantisation, like a tactile array's, each at its own position. The sizes of the file and of
+//! its uncompressed chunks are printed, for MB/s.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use scaffolding::recording::{
@@ -10,7 +11,7 @@ use scaffolding::recording::{
 const GLANCES: usize = 10_000;
 
 fn glance(i: usize) -> Glance {
-    let (cx, cy) = ((i * 7 % 16) as f32, (i * 3 % 16) as f32);
+    let (cx, cy) = ((i as f32 * 0.37) % 16.0, (i as f32 * 0.113) % 16.0);
     let mut pressure = [0.0f32; TACTILE_TAXELS];
     for (t, p) in pressure.iter_mut().enumerate() {
         let (x, y) = ((t % TACTILE_SIDE) as f32, (t / TACTILE_SIDE) as f32);
@@ -45,10 +46,19 @@ fn recording(c: &mut Criterion) {
     let path = dir.join("glances.mcap");
     let glances: Vec<Glance> = (0..GLANCES).map(glance).collect();
     write(&path, &glances);
-    let bytes = std::fs::metadata(&path).unwrap().len();
+    let file = std::fs::read(&path).unwrap();
+    let summary = mcap::read::Summary::read(&file).unwrap().unwrap();
+    let uncompressed: u64 = summary
+        .chunk_indexes
+        .iter()
+        .map(|c| c.uncompressed_size)
+        .sum();
     eprintln!(
-        "{GLANCES} glances: {bytes} bytes in the file, {:.0} per glance",
-        bytes as f64 / GLANCES as f64
+        "{GLANCES} glances: {} bytes in the file ({:.0} per glance), {uncompressed} bytes of \
+         uncompressed chunks ({:.0} per glance)",
+        file.len(),
+        file.len() as f64 / GLANCES as f64,
+        uncompressed as f64 / GLANCES as f64
     );
 
     let mut group = c.benchmark_group("recording");
