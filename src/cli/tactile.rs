@@ -106,7 +106,12 @@ fn info(args: InfoArgs) -> Result<(), Failure> {
     if args.json {
         return print_json(&info);
     }
-    println!("{}: {} glances", args.file.display(), info.glances);
+    println!(
+        "{}: {} glances ({} messages)",
+        args.file.display(),
+        info.glances,
+        recording.message_count()
+    );
     for (object, n) in &info.objects {
         println!("  {object:<24} {n:>8}");
     }

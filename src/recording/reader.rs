@@ -123,21 +123,6 @@ impl Recording {
         names.into_iter().map(str::to_string).collect()
     }
 
-    /// Messages per topic.
-    #[must_use]
-    pub fn topics(&self) -> BTreeMap<String, usize> {
-        let mut counts = BTreeMap::new();
-        for m in &self.messages {
-            *counts
-                .entry(self.channels[m.channel].topic.clone())
-                .or_insert(0) += 1;
-        }
-        for c in &self.channels {
-            counts.entry(c.topic.clone()).or_insert(0);
-        }
-        counts
-    }
-
     /// The glances, in the order of their `scaffolding.Glance` messages, each with the pressure
     /// image of the same sequence number.
     pub fn glances(&self) -> Result<Vec<Glance>, RecordingError> {
