@@ -9,6 +9,8 @@
 //! - [`infotheory`]: K-Means, Voronoi cells, entropies and mutual information.
 //! - [`linear_rl`]: linear Q(λ) learners (FSR/RBF), the evaluation protocol and random search.
 //! - [`tactile`]: the tactile simulator: taxel array, stimuli, haptic glances, datasets.
+//!
+//! [`recording`] owns the MCAP format of tactile datasets and world episodes.
 #![warn(missing_docs)]
 
 pub use infotheory;
@@ -20,4 +22,5 @@ pub mod image;
 pub mod linear;
 pub mod logged;
 pub mod ranking;
+pub mod recording;
 pub mod rollout;

@@ -14,6 +14,7 @@
 //! * `config` — keyword arguments to [`world2d::WorldConfig`] and the observation modes.
 //! * `info` — the functions behind `scaffolding.infotheory`.
 //! * `tactile` — the tactile simulator behind `scaffolding.tactile`.
+//! * `recording` — glance datasets in MCAP, behind `scaffolding.tactile`.
 #![warn(missing_docs)]
 
 mod batch;
@@ -22,6 +23,7 @@ mod errors;
 mod info;
 mod linear;
 mod pool;
+mod recording;
 mod tactile;
 mod world;
 
@@ -43,6 +45,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(info::rank_actions, m)?)?;
     m.add_function(wrap_pyfunction!(info::rank_logged_file, m)?)?;
     m.add_function(wrap_pyfunction!(linear::train_linear, m)?)?;
+    m.add_function(wrap_pyfunction!(recording::read_glances, m)?)?;
+    m.add_function(wrap_pyfunction!(recording::write_glances, m)?)?;
     m.add(
         "ESTIMATORS",
         info::ESTIMATORS.map(infotheory::Estimator::name).to_vec(),

@@ -32,7 +32,7 @@ enum Command {
     /// The mediated-interaction tool-use world.
     #[command(subcommand)]
     World(world::WorldCommand),
-    /// The tactile simulator: stimulus objects and haptic glances (§12.1).
+    /// The tactile simulator and its datasets: stimuli, haptic glances, recordings (§12.1).
     #[command(subcommand)]
     Tactile(tactile::TactileCommand),
 }

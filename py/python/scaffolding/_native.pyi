@@ -20,6 +20,11 @@ __all__ = [
     "NoEstimableCellsError",
     "TransitionsFileError",
     "InvalidPoseError",
+    "RecordingError",
+    "RecordingFileError",
+    "TruncatedRecordingError",
+    "CorruptRecordingError",
+    "RecordingSchemaError",
     "World",
     "Batch",
     "TactileSimulator",
@@ -32,6 +37,8 @@ __all__ = [
     "rank_actions",
     "rank_logged_file",
     "train_linear",
+    "read_glances",
+    "write_glances",
     "ESTIMATORS",
     "UNITS",
     "MAX_ENVS",
@@ -95,6 +102,20 @@ class TransitionsFileError(ScaffoldingError, OSError):
 
 class InvalidPoseError(ScaffoldingError, ValueError):
     """A tactile glance pose outside x ∈ [−1, 1], φ ∈ [−0.3π, 0.3π], or not finite."""
+class RecordingError(ScaffoldingError):
+    """Base class of the errors reading or writing an MCAP recording."""
+
+class RecordingFileError(RecordingError, OSError):
+    """A recording that cannot be opened, read, written or renamed."""
+
+class TruncatedRecordingError(RecordingError, ValueError):
+    """A recording that ends before its footer (a killed writer or a cut copy); open it with recover=True to read its intact chunks."""
+
+class CorruptRecordingError(RecordingError, ValueError):
+    """A recording whose bytes are damaged: a bad magic, a failed CRC, a malformed record."""
+
+class RecordingSchemaError(RecordingError, ValueError):
+    """A recording whose messages do not follow their schema."""
 
 def set_num_threads(n: int | None = None) -> None: ...
 def num_threads() -> int: ...
@@ -165,6 +186,29 @@ def rank_logged_file(
     unit: str,
     seed: int,
 ) -> dict[str, Any]: ...
+def read_glances(
+    path: str | os.PathLike[str], *, recover: bool = False
+) -> tuple[
+    npt.NDArray[np.float32],
+    npt.NDArray[np.float32],
+    npt.NDArray[np.float32],
+    list[str],
+    list[str],
+    dict[str, str],
+    list[str],
+    str | None,
+]: ...
+def write_glances(
+    path: str | os.PathLike[str],
+    *,
+    objects: list[str],
+    poses: npt.NDArray[np.float32],
+    events: list[str],
+    depths: npt.NDArray[np.float32],
+    pressure: npt.NDArray[np.float32],
+    command: str,
+    seed: int,
+) -> int: ...
 def train_linear(
     *,
     scenario: str,
