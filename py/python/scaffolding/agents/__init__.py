@@ -1,0 +1,9 @@
+"""Deep agents in PyTorch (install the ``torch`` extra: ``pip install 'scaffolding[torch]'``).
+
+* :mod:`scaffolding.agents.glances` — where haptic glances come from: a recorded dataset
+  (nearest recorded pose), a live simulator, or analytic toy shapes. numpy only.
+* :mod:`scaffolding.agents.ham` — the haptic attention model (§6.2, §12.2 of the thesis),
+  ``python -m scaffolding.agents.ham --help``.
+
+Importing this package imports neither torch nor the submodules.
+"""

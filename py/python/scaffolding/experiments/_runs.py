@@ -1,0 +1,120 @@
+"""What the HAM tables share: repeated runs, mean ± SEM, Markdown, the accuracy plot."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from scaffolding.agents import ham
+
+
+def add_common(parser: argparse.ArgumentParser, glances: Sequence[int]) -> None:
+    """The flags every table takes."""
+    parser.add_argument("--repeats", type=int, default=3, help="runs per cell (thesis: 10)")
+    parser.add_argument("--dataset", default="synthetic",
+                        help="MCAP glance file, .npz of its arrays, or synthetic")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="directory for the runs, table.md, results.json and the plot")
+    parser.add_argument("--steps", type=int, default=10_000, help="training steps per run")
+    parser.add_argument("--glances", type=lambda s: [int(g) for g in s.split(",")],
+                        default=list(glances), help="comma-separated glance counts")
+    parser.add_argument("--seed", type=int, default=1, help="seed of the first repeat")
+    parser.add_argument("--threads", type=int, default=0, help="torch threads (0: default)")
+    parser.add_argument("--eval-every", type=int, default=500,
+                        help="steps between the accuracy points of the curve")
+
+
+def run_cell(options: argparse.Namespace, glances: int, tag: str, **overrides: Any) -> list[dict[str, Any]]:
+    """``--repeats`` HAM runs with ``glances`` glances; seeds ``seed``, ``seed + 1``, …"""
+    results = []
+    for r in range(options.repeats):
+        logdir = None if options.out is None else str(options.out / f"{tag}-g{glances}-r{r}")
+        args = ham.Args(
+            dataset=options.dataset, glances=glances, steps=options.steps,
+            seed=options.seed + r, logdir=logdir, threads=options.threads,
+            eval_every=options.eval_every, progress=False, **overrides,
+        )
+        result = ham.train(args)
+        print(f"{tag}: {glances} glances, repeat {r}: accuracy {result['accuracy']:.3f}"
+              + ("" if result["accuracy_live"] is None else
+                 f", live {result['accuracy_live']:.3f}")
+              + f" ({result['wall_seconds']:.0f} s)", file=sys.stderr)
+        results.append(result)
+    return results
+
+
+def mean_sem(values: Sequence[float]) -> tuple[float, float]:
+    """Mean and standard error of the mean (0 for a single value)."""
+    n = len(values)
+    mean = sum(values) / n
+    if n < 2:
+        return mean, 0.0
+    var = sum((v - mean) ** 2 for v in values) / (n - 1)
+    return mean, math.sqrt(var / n)
+
+
+def cell(values: Sequence[float | None]) -> str:
+    """``mean ± sem`` of the values, ``—`` if there are none."""
+    present = [v for v in values if v is not None]
+    if not present:
+        return "—"
+    m, s = mean_sem(present)
+    return f"{m:.3f} ± {s:.3f}"
+
+
+def thesis_cell(table: dict[int, tuple[float, float]], glances: int) -> str:
+    """The thesis' entry, ``—`` where it has none."""
+    if glances not in table:
+        return "—"
+    m, s = table[glances]
+    return f"{m:.3f} ± {s:.3f}"
+
+
+def markdown(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    """A Markdown table."""
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines) + "\n"
+
+
+def write_outputs(out: Path | None, table: str, results: dict[str, Any]) -> None:
+    """Prints the table; with ``out``, also writes ``table.md`` and ``results.json``."""
+    print(table)
+    if out is None:
+        return
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "table.md").write_text(table)
+    (out / "results.json").write_text(json.dumps(results, indent=1) + "\n")
+
+
+def plot_curves(out: Path | None, curves: dict[str, list[dict[str, Any]]], title: str) -> None:
+    """Mean accuracy vs training step, one line per label (Fig. 12.5), into
+    ``out/accuracy.png``; skipped with a message without matplotlib or ``out``."""
+    if out is None:
+        return
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("matplotlib is not installed: no plot", file=sys.stderr)
+        return
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for label, runs in curves.items():
+        steps = [p["step"] for p in runs[0]["curve"]]
+        mean = [mean_sem([r["curve"][i]["accuracy"] for r in runs])[0] for i in range(len(steps))]
+        ax.plot(steps, mean, label=label)
+    ax.set_xlabel("training step")
+    ax.set_ylabel("accuracy")
+    ax.set_title(title)
+    ax.legend()
+    ax.grid(alpha=0.3)
+    out.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out / "accuracy.png", dpi=120, bbox_inches="tight")
+    plt.close(fig)

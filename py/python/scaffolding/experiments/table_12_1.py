@@ -1,0 +1,66 @@
+"""Tab. 12.1 and Fig. 12.5: HAM accuracy for 1, 2, 3, 6, 8, 10 glances, trained on the grid
+dataset, evaluated on it and on the live simulator, next to the thesis' numbers.
+
+    python -m scaffolding.experiments.table_12_1 --dataset grid.mcap --repeats 3 --out DIR
+
+Each cell is the mean ± SEM over ``--repeats`` runs of ``--steps`` steps; the simulation
+column evaluates every run's final model on the live simulator (the thesis evaluated its
+best model in 4 trials). With ``--dataset synthetic`` both columns use the toy profiles.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+from scaffolding.experiments import _runs, thesis
+
+GLANCES = (1, 2, 3, 6, 8, 10)
+
+
+def live_available(dataset: str) -> bool:
+    """Whether the live simulator can run for this dataset."""
+    if dataset == "synthetic":
+        return True
+    if importlib.util.find_spec("scaffolding.tactile") is None:
+        return False
+    from scaffolding import tactile  # type: ignore[attr-defined, unused-ignore]
+
+    return hasattr(tactile, "Simulator")
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """Runs the table."""
+    parser = argparse.ArgumentParser(prog="python -m scaffolding.experiments.table_12_1",
+                                     description=(__doc__ or "").split("\n\n")[0])
+    _runs.add_common(parser, GLANCES)
+    options = parser.parse_args(argv)
+    live = live_available(options.dataset)
+    if not live:
+        print("scaffolding.tactile.Simulator is missing: no simulation column", file=sys.stderr)
+    rows: list[list[str]] = []
+    results: dict[str, Any] = {}
+    curves: dict[str, list[dict[str, Any]]] = {}
+    for g in options.glances:
+        runs = _runs.run_cell(options, g, "table12.1", live_eval=live)
+        results[str(g)] = runs
+        curves[f"{g} glance{'s' if g > 1 else ''}"] = runs
+        rows.append([
+            str(g),
+            _runs.cell([r["accuracy"] for r in runs]),
+            _runs.thesis_cell(thesis.TABLE_12_1_DATASET, g),
+            _runs.cell([r["accuracy_live"] for r in runs]),
+            _runs.thesis_cell(thesis.TABLE_12_1_SIMULATION, g),
+        ])
+    table = _runs.markdown(
+        ["glances", "dataset (ours)", "dataset (thesis)", "simulation (ours)",
+         "simulation (thesis)"], rows)
+    _runs.write_outputs(options.out, table, {"dataset": options.dataset, "runs": results})
+    _runs.plot_curves(options.out, curves, "HAM accuracy during training (Fig. 12.5)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,51 @@
+"""Tab. C.1: HAM on the floating-sensor dataset, learned locations (π_LSTM) vs random ones
+(π_rloc), for 1, 2, 3, 4, 6, 8, 10 glances, next to the thesis' numbers.
+
+    python -m scaffolding.experiments.table_c1 --dataset floating.mcap --repeats 3 --out DIR
+
+Each cell is the mean ± SEM over ``--repeats`` runs of ``--steps`` steps, evaluated on 100
+fresh batches of the dataset.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Sequence
+from typing import Any
+
+from scaffolding.experiments import _runs, thesis
+
+GLANCES = (1, 2, 3, 4, 6, 8, 10)
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """Runs the table."""
+    parser = argparse.ArgumentParser(prog="python -m scaffolding.experiments.table_c1",
+                                     description=(__doc__ or "").split("\n\n")[0])
+    _runs.add_common(parser, GLANCES)
+    options = parser.parse_args(argv)
+    rows: list[list[str]] = []
+    results: dict[str, Any] = {}
+    curves: dict[str, list[dict[str, Any]]] = {}
+    for g in options.glances:
+        learned = _runs.run_cell(options, g, "tableC.1-learned")
+        rand = _runs.run_cell(options, g, "tableC.1-random", random_locations=True)
+        results[str(g)] = {"learned": learned, "random": rand}
+        curves[f"{g} learned"] = learned
+        curves[f"{g} random"] = rand
+        rows.append([
+            str(g),
+            _runs.cell([r["accuracy"] for r in learned]),
+            _runs.thesis_cell(thesis.TABLE_C1_LEARNED, g),
+            _runs.cell([r["accuracy"] for r in rand]),
+            _runs.thesis_cell(thesis.TABLE_C1_RANDOM, g),
+        ])
+    table = _runs.markdown(
+        ["glances", "π_LSTM (ours)", "π_LSTM (thesis)", "π_rloc (ours)", "π_rloc (thesis)"],
+        rows)
+    _runs.write_outputs(options.out, table, {"dataset": options.dataset, "runs": results})
+    _runs.plot_curves(options.out, curves, "HAM accuracy during training, floating dataset")
+
+
+if __name__ == "__main__":
+    main()

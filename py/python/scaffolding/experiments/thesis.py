@@ -1,0 +1,47 @@
+"""The thesis' published HAM numbers: accuracy as (mean, standard error of the mean)."""
+
+from __future__ import annotations
+
+#: Tab. 12.1: glances → accuracy on the recorded grid dataset (10 repeats of 10⁴ steps).
+TABLE_12_1_DATASET: dict[int, tuple[float, float]] = {
+    1: (0.849, 0.001),
+    2: (0.969, 0.001),
+    3: (0.988, 0.001),
+    6: (0.994, 0.001),
+    8: (0.997, 0.000),
+    10: (0.998, 0.000),
+}
+
+#: Tab. 12.1: glances → accuracy of the best dataset-trained model in the simulation
+#: (4 trials of 20 classifications per object).
+TABLE_12_1_SIMULATION: dict[int, tuple[float, float]] = {
+    1: (0.803, 0.0709),
+    2: (0.906, 0.0225),
+    3: (0.941, 0.014),
+    6: (0.978, 0.018),
+    8: (0.997, 0.005),
+    10: (0.978, 0.018),
+}
+
+#: Tab. C.1: glances → accuracy on the floating-sensor dataset after 10⁴ steps, with learned
+#: locations (π_LSTM).
+TABLE_C1_LEARNED: dict[int, tuple[float, float]] = {
+    1: (0.547, 0.002),
+    2: (0.831, 0.002),
+    3: (0.910, 0.001),
+    4: (0.942, 0.001),
+    6: (0.977, 0.001),
+    8: (0.988, 0.001),
+    10: (0.994, 0.001),
+}
+
+#: Tab. C.1: the same with random locations (π_rloc).
+TABLE_C1_RANDOM: dict[int, tuple[float, float]] = {
+    1: (0.547, 0.002),
+    2: (0.753, 0.002),
+    3: (0.858, 0.001),
+    4: (0.917, 0.001),
+    6: (0.971, 0.001),
+    8: (0.990, 0.000),
+    10: (0.995, 0.000),
+}
