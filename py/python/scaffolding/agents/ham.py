@@ -35,6 +35,7 @@ from __future__ import annotations
 import argparse
 import ast
 import dataclasses
+import importlib
 import inspect
 import json
 import math
@@ -305,6 +306,11 @@ def sample_in_range(
     return z.clamp(-1.0, 1.0)
 
 
+def gaussian_log_prob(x: torch.Tensor, mu: torch.Tensor, sigma: torch.Tensor) -> torch.Tensor:
+    """log N(x; μ, σ); its gradients are the eligibilities ζ_μ (eq. 2.17) and ζ_σ (eq. 2.18)."""
+    return -((x - mu) ** 2) / (2 * sigma**2) - torch.log(sigma) - 0.5 * math.log(2 * math.pi)
+
+
 @dataclass
 class Rollout:
     """One batch of glance sequences."""
@@ -346,7 +352,7 @@ def rollout(
             continue
         mu, sigma = model.location(h.detach())
         location = sample_in_range(mu.detach(), sigma.detach(), generator)
-        out.log_probs.append(torch.distributions.Normal(mu, sigma).log_prob(location).sum(1))
+        out.log_probs.append(gaussian_log_prob(location, mu, sigma).sum(1))
     return out
 
 
@@ -517,8 +523,7 @@ class _Progress:
         self.started = time.monotonic()
         if enabled:
             try:
-                from tqdm import tqdm
-
+                tqdm = importlib.import_module("tqdm").tqdm
                 self.bar = tqdm(total=total, initial=initial, desc="ham", file=sys.stderr)
             except ImportError:
                 pass
@@ -591,14 +596,14 @@ def train(
             out = rollout(model, source, labels, args.glances, generator, args.random_locations)
             losses = hybrid_loss(out, torch.from_numpy(labels), args.beta)
             run.optimizer.zero_grad(set_to_none=True)
-            losses.total().backward()
+            losses.total().backward()  # type: ignore[no-untyped-call, unused-ignore]
             run.optimizer.step()
             run.step += 1
             reward = float(losses.reward)
             progress.update(reward)
             if writer is not None:
                 for name in ("classification", "reinforce", "baseline"):
-                    writer.add_scalar(f"loss/{name}", float(getattr(losses, name)), run.step)
+                    writer.add_scalar(f"loss/{name}", float(getattr(losses, name).detach()), run.step)
                 writer.add_scalar("train/reward", reward, run.step)
                 writer.add_scalar("train/learning_rate", lr, run.step)
             if args.eval_every and run.step % args.eval_every == 0 and run.step < args.steps:
