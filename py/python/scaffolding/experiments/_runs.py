@@ -27,6 +27,8 @@ def add_common(parser: argparse.ArgumentParser, glances: Sequence[int]) -> None:
     parser.add_argument("--threads", type=int, default=0, help="torch threads (0: default)")
     parser.add_argument("--eval-every", type=int, default=500,
                         help="steps between the accuracy points of the curve")
+    parser.add_argument("--eval-batches", type=int, default=100,
+                        help="fresh batches per accuracy evaluation (thesis: 100)")
 
 
 def run_cell(options: argparse.Namespace, glances: int, tag: str, **overrides: Any) -> list[dict[str, Any]]:
@@ -37,7 +39,7 @@ def run_cell(options: argparse.Namespace, glances: int, tag: str, **overrides: A
         args = ham.Args(
             dataset=options.dataset, glances=glances, steps=options.steps,
             seed=options.seed + r, logdir=logdir, threads=options.threads,
-            eval_every=options.eval_every, progress=False, **overrides,
+            eval_every=options.eval_every, eval_batches=options.eval_batches, progress=False, **overrides,
         )
         result = ham.train(args)
         print(f"{tag}: {glances} glances, repeat {r}: accuracy {result['accuracy']:.3f}"
