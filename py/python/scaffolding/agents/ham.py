@@ -98,8 +98,11 @@ class Args:
     """memory network: ``lstm``, or ``mlp`` (rectified recurrence without gates)"""
     random_locations: bool = False
     """draw every glance uniformly at random (the π_rloc ablation)"""
-    sigma_min: float = 0.01
-    """floor of the location policy's standard deviation (keeps log-probabilities finite)"""
+    sigma_min: float = 0.05
+    """floor of the location policy's standard deviation: ζ_μ grows as 1/σ², and without a
+    floor a collapsing σ drives the location heads to overflow"""
+    max_grad_norm: float = 10.0
+    """clip the gradient's global norm to this (0: no clipping)"""
     eval_every: int = 500
     """steps between accuracy evaluations during training (0: only at the end)"""
     eval_batches: int = 100
@@ -173,7 +176,8 @@ def check_args(args: Args) -> str | None:
         return "--eval-every and --threads must not be negative"
     if args.core not in ("lstm", "mlp"):
         return f"--core must be lstm or mlp, got {args.core!r}"
-    reals = ("learning_rate", "lr_decay", "lr_min", "momentum", "beta", "sigma_min")
+    reals = ("learning_rate", "lr_decay", "lr_min", "momentum", "beta", "sigma_min",
+             "max_grad_norm")
     if not all(math.isfinite(getattr(args, n)) and getattr(args, n) >= 0 for n in reals):
         return f"{', '.join('--' + n.replace('_', '-') for n in reals)} must be finite and ≥ 0"
     if not 0 < args.sigma_min < 1:
@@ -489,8 +493,9 @@ class Run:
 
 
 def load_checkpoint(path: Path) -> dict[str, Any]:
-    """Reads a checkpoint written by :func:`save_atomic`."""
-    state: dict[str, Any] = torch.load(path, weights_only=False)
+    """Reads a checkpoint written by :func:`save_atomic` (tensors and plain Python values
+    only: ``weights_only`` loading runs no pickled code)."""
+    state: dict[str, Any] = torch.load(path, weights_only=True)
     return state
 
 
@@ -595,8 +600,13 @@ def train(
             labels = rng.integers(len(source.objects), size=args.batch_size)
             out = rollout(model, source, labels, args.glances, generator, args.random_locations)
             losses = hybrid_loss(out, torch.from_numpy(labels), args.beta)
+            total = losses.total()
+            if not bool(torch.isfinite(total)):
+                raise FloatingPointError(f"the loss is not finite at step {run.step}: {losses}")
             run.optimizer.zero_grad(set_to_none=True)
-            losses.total().backward()  # type: ignore[no-untyped-call, unused-ignore]
+            total.backward()  # type: ignore[no-untyped-call, unused-ignore]
+            if args.max_grad_norm:
+                nn.utils.clip_grad_norm_(model.parameters(), args.max_grad_norm)
             run.optimizer.step()
             run.step += 1
             reward = float(losses.reward)
