@@ -15,8 +15,10 @@ per-glance baseline ``b(τ_1:s)`` (the gradient into the location and baseline l
 the memory, as in §5.1), baseline by squared error on every prefix. The gradients of the 64
 objects of a batch are summed (the thesis accumulates them per object). SGD with Nesterov
 momentum 0.9; α = max(α_min, α0·δ^⌊t/T⌋) with Tab. B.12's α0 = 8·10⁻⁴, δ = 0.97, T = 800,
-α_min = 10⁻⁶; β = 0.4; He-normal weights, zero biases. ``--random-locations`` is the
-ablation π_rloc of Tab. C.1 (every glance uniformly random; only the classifier learns).
+α_min = 10⁻⁶; β = 0.4; He-normal weights, zero biases. Two additions keep the summed
+gradients finite (without them 3-glance runs overflow within a few hundred steps): the
+gradient's global norm is clipped to 10 and σ is at least 0.05. ``--random-locations`` is the
+ablation π_rloc of Tab. C.1 (every glance uniformly random; the location network is unused).
 
     python -m scaffolding.agents.ham --dataset grid.mcap --glances 3 --steps 10000 \\
         --seed 1 --logdir runs/ham-3 --live-eval
@@ -51,12 +53,23 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-import torch
-import torch.nn.functional as F
-from torch import nn
 
-from scaffolding.agents.glances import PHI_MAX, TAXELS, DatasetSource, GlanceSource, LiveSource
-from scaffolding.agents.glances import SyntheticSource
+# OpenMP threads that spin while they wait starve each other on a busy machine (300 steps on
+# 2 threads took over 8 minutes instead of 40 s); set before torch loads OpenMP.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+import torch  # noqa: E402
+import torch.nn.functional as F  # noqa: E402
+from torch import nn  # noqa: E402
+
+from scaffolding.agents.glances import (  # noqa: E402
+    PHI_MAX,
+    TAXELS,
+    DatasetSource,
+    GlanceSource,
+    LiveSource,
+    SyntheticSource,
+)
 
 CHECKPOINT = "checkpoint.pt"
 RESULT = "result.json"
@@ -432,6 +445,10 @@ def save_atomic(obj: Any, path: Path) -> None:
     crash at any point leaves either the old or the new file, whole."""
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
+        # mkstemp creates the file for its owner only; give it the usual permissions.
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         with os.fdopen(fd, "wb") as f:
             torch.save(obj, f)
             f.flush()

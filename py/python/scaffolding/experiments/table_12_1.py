@@ -59,7 +59,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         ["glances", "dataset (ours)", "dataset (thesis)", "simulation (ours)",
          "simulation (thesis)"], rows)
     _runs.write_outputs(options.out, table, {"dataset": options.dataset, "runs": results})
-    _runs.plot_curves(options.out, curves, "HAM accuracy during training (Fig. 12.5)")
+    _runs.plot_curves(options.out, curves, f"HAM accuracy during training (Fig. 12.5), {options.dataset}")
 
 
 if __name__ == "__main__":

@@ -44,7 +44,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         ["glances", "π_LSTM (ours)", "π_LSTM (thesis)", "π_rloc (ours)", "π_rloc (thesis)"],
         rows)
     _runs.write_outputs(options.out, table, {"dataset": options.dataset, "runs": results})
-    _runs.plot_curves(options.out, curves, "HAM accuracy during training, floating dataset")
+    _runs.plot_curves(options.out, curves, f"HAM accuracy during training (Tab. C.1 setup), {options.dataset}")
 
 
 if __name__ == "__main__":
