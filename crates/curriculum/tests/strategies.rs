@@ -48,11 +48,11 @@ fn strategy_1_draws_fresh_tasks_until_n_source_are_solved() {
     let mut c = Curriculum::new(Blobs, &config(Strategy::RandomTasks, 3), 1).unwrap();
     assert!(c.task_set().is_none());
     let mut seen = Vec::new();
-    for episode in 0..10 {
+    for episode in 0..10usize {
         seen.push(source(c.next_task()));
         // Solve every other episode: failures do not count.
         c.report(episode % 2 == 1);
-        assert_eq!(c.solved_count(), (episode + 1) / 2);
+        assert_eq!(c.solved_count(), episode.div_ceil(2));
         if c.solved_count() == 3 {
             break;
         }
