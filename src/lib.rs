@@ -8,8 +8,11 @@
 //! - [`world2d`]: the mediated-interaction tool-use world.
 //! - [`infotheory`]: K-Means, Voronoi cells, entropies and mutual information.
 //! - [`linear_rl`]: linear Q(λ) learners (FSR/RBF), the evaluation protocol and random search.
+//! - [`curriculum`]: the four skill-transfer strategies; [`skill_transfer`] runs them on the
+//!   world (Tab. 10.1/10.2).
 #![warn(missing_docs)]
 
+pub use curriculum;
 pub use infotheory;
 pub use linear_rl;
 pub use world2d;
@@ -19,3 +22,4 @@ pub mod linear;
 pub mod logged;
 pub mod ranking;
 pub mod rollout;
+pub mod skill_transfer;

@@ -18,7 +18,9 @@ use crate::linear_rl::{
     SearchResult, Summary,
 };
 use crate::ranking::{Ranking, RankingConfig, RankingError, rank_action_sets};
+use crate::skill_transfer::CurriculumEnv;
 use crate::world2d::{self, DISTANCE_DIM, Frame, World, WorldConfig};
+use curriculum::CurriculumConfig;
 
 /// Errors of the linear-learner pipelines.
 #[derive(Debug, thiserror::Error)]
@@ -29,6 +31,9 @@ pub enum LinearError {
     /// The world rejected its configuration.
     #[error(transparent)]
     World(#[from] world2d::Error),
+    /// A curriculum could not be built.
+    #[error(transparent)]
+    Curriculum(#[from] curriculum::Error),
     /// The mutual-information ranking of the Table 9 experiment failed.
     #[error(transparent)]
     Ranking(#[from] RankingError),
@@ -63,6 +68,17 @@ impl WorldEnv {
             world: World::new(config, seed)?,
             use_mask,
         })
+    }
+
+    /// Starts the next episode from `task` instead of a start state of the scenario.
+    pub fn reset_to(&mut self, task: world2d::Task) -> Result<(), world2d::Error> {
+        self.world.reset_to(task)
+    }
+
+    /// The world.
+    #[must_use]
+    pub fn world(&self) -> &World {
+        &self.world
     }
 }
 
@@ -181,6 +197,8 @@ pub struct LinearConfig {
     pub protocol: Protocol,
     /// Restrict choices to the world's valid actions A(s).
     pub use_action_mask: bool,
+    /// Source tasks to learn first, inside the same run (§10); `None`: regular learning.
+    pub curriculum: Option<CurriculumConfig>,
 }
 
 impl Default for LinearConfig {
@@ -196,6 +214,8 @@ impl Default for LinearConfig {
             protocol: Protocol::default(),
             // The thesis' learner picks a_t ∈ A(s_t) (Alg. 4).
             use_action_mask: true,
+            // Regular learning (§9).
+            curriculum: None,
         }
     }
 }
@@ -221,6 +241,10 @@ pub struct TrainReport {
     pub weights: usize,
     /// Whether choices were restricted to A(s).
     pub use_action_mask: bool,
+    /// The curriculum of source tasks (`null`: regular learning).
+    pub curriculum: Option<CurriculumConfig>,
+    /// Mean learning steps per run spent on source tasks (part of `protocol.steps`).
+    pub source_steps_mean: f64,
     /// Mean R_global (eq. 9.1) over runs.
     pub r_global_mean: f64,
     /// Its standard error.
@@ -265,6 +289,13 @@ impl TrainReport {
             features_per_action,
             weights: features_per_action * config.world.n_actions(),
             use_action_mask: config.use_action_mask,
+            curriculum: config.curriculum,
+            source_steps_mean: summary
+                .runs
+                .iter()
+                .map(|r| r.source_steps as f64)
+                .sum::<f64>()
+                / n_runs,
             r_global_mean: summary.r_global_mean,
             r_global_sem: summary.r_global_sem,
             steps_to_threshold: summary.steps_to_threshold,
@@ -297,13 +328,31 @@ pub fn train(
 ) -> Result<TrainReport, LinearError> {
     config.world.validate()?;
     let start = Instant::now();
-    let summary = linear_rl::train(
-        &env_factory(config),
-        &config.features,
-        &config.params,
-        &config.protocol,
-        progress,
-    )?;
+    let summary = match &config.curriculum {
+        None => linear_rl::train(
+            &env_factory(config),
+            &config.features,
+            &config.params,
+            &config.protocol,
+            progress,
+        )?,
+        Some(curriculum) => {
+            // Built once here so that a bad configuration fails before any run starts.
+            CurriculumEnv::new(config.world, curriculum, 0, config.use_action_mask)?;
+            let (world, mask) = (config.world, config.use_action_mask);
+            let learning = move |seed| {
+                CurriculumEnv::new(world, curriculum, seed, mask).map_err(|e| e.to_string())
+            };
+            linear_rl::train_split(
+                &learning,
+                &env_factory(config),
+                &config.features,
+                &config.params,
+                &config.protocol,
+                progress,
+            )?
+        }
+    };
     Ok(TrainReport::new(
         config,
         preset,
@@ -416,6 +465,7 @@ pub fn table9(config: &Table9Config, progress: &(dyn Fn() + Sync)) -> Result<Tab
                 params,
                 protocol: config.protocol,
                 use_action_mask: true,
+                curriculum: None,
             };
             results.push(train(&job, &preset, progress)?);
         }

@@ -13,7 +13,7 @@ fn from_linear(err: LinearError) -> PyErr {
     match err {
         LinearError::Learner(linear_rl::Error::UnknownPreset { .. })
         | LinearError::Preset { .. } => error(Kind::UnknownName, err.to_string()),
-        LinearError::Learner(_) | LinearError::Plot { .. } => {
+        LinearError::Learner(_) | LinearError::Plot { .. } | LinearError::Curriculum(_) => {
             error(Kind::InvalidConfig, err.to_string())
         }
         LinearError::World(err) => from_world(err),
@@ -61,6 +61,7 @@ pub(crate) fn train_linear(
             ..Default::default()
         },
         use_action_mask: true,
+        curriculum: None,
     };
     let pool = pool::get(py)?;
     let report = py

@@ -9,6 +9,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
 use super::{Failure, with_threads, write_output};
+use scaffolding::curriculum::{CurriculumConfig, Error as CurriculumError, Similarity, Strategy};
 use scaffolding::linear::{
     self, Curve, LinearConfig, LinearError, PRESET_HELP, Table9Config, TrainReport,
 };
@@ -16,6 +17,7 @@ use scaffolding::linear_rl::{
     BoyanClock, FeatureConfig, Params, Protocol, Repr, SearchConfig, SearchSpace, Trial,
 };
 use scaffolding::ranking::RankingConfig;
+use scaffolding::skill_transfer::{self, Table10Config};
 use scaffolding::world2d::{Frame, Scenario, WorldConfig};
 
 /// World, features, parameters and protocol: shared by `train-linear` and `tune-linear`.
@@ -76,6 +78,7 @@ impl JobArgs {
                 ..Protocol::default()
             },
             use_action_mask: !self.no_mask,
+            curriculum: None,
         };
         config.protocol.validate().map_err(usage)?;
         Ok(config)
@@ -157,6 +160,53 @@ pub(crate) struct TrainArgs {
     /// Write the ⟨R⟩ learning curve (mean ± SE) as a PNG.
     #[arg(long)]
     plot: Option<PathBuf>,
+    #[command(flatten)]
+    curriculum: CurriculumArgs,
+}
+
+/// Skill transfer: source tasks before the target task, in the same run (§10).
+#[derive(Args)]
+pub(crate) struct CurriculumArgs {
+    /// Source tasks first (Single-Object starts, then the scenario's): none, strategy-1
+    /// (random tasks), strategy-2 (random set), strategy-3 (clustered set) or strategy-4
+    /// (clustered set, similarity-ordered).
+    #[arg(long, default_value = "none", value_parser = parse_curriculum)]
+    curriculum: CurriculumChoice,
+    /// Similarity metric of strategies 3 and 4: cos (eq. 7.1) or pearson (eq. 7.2).
+    #[arg(long, default_value = "pearson")]
+    metric: Similarity,
+    /// Source tasks to solve before the target task.
+    #[arg(long, default_value_t = 25)]
+    n_source: usize,
+    /// Source tasks sampled for the clustering of strategies 3 and 4.
+    #[arg(long, default_value_t = 10_000)]
+    cluster_samples: usize,
+}
+
+/// `--curriculum`: a strategy, or `none` for regular learning.
+#[derive(Clone, Copy)]
+struct CurriculumChoice(Option<Strategy>);
+
+fn parse_curriculum(s: &str) -> Result<CurriculumChoice, String> {
+    match s {
+        "none" => Ok(CurriculumChoice(None)),
+        _ => s
+            .parse()
+            .map(|st| CurriculumChoice(Some(st)))
+            .map_err(|e: CurriculumError| e.to_string()),
+    }
+}
+
+impl CurriculumArgs {
+    fn config(&self) -> Option<CurriculumConfig> {
+        self.curriculum.0.map(|strategy| CurriculumConfig {
+            strategy,
+            similarity: self.metric,
+            n_source: self.n_source,
+            cluster_samples: self.cluster_samples,
+            ..CurriculumConfig::default()
+        })
+    }
 }
 
 #[derive(Args)]
@@ -186,6 +236,53 @@ pub(crate) enum ExperimentCommand {
     /// ranked by R_global, beside the mutual-information ranking.
     #[command(name = "table-9")]
     Table9(Table9Args),
+    /// Tab. 10.1/10.2 and Fig. 10.3/10.4: regular learning and the four skill-transfer
+    /// strategies × metrics × N_source on Extension-of-Reach, beside the thesis.
+    #[command(name = "table-10")]
+    Table10(Table10Args),
+}
+
+#[derive(Args)]
+pub(crate) struct Table10Args {
+    /// The learner's representation: fsr (Tab. 10.1) or rbf (Tab. 10.2).
+    #[arg(long, default_value = "fsr")]
+    learner: Repr,
+    /// Independent runs per row.
+    #[arg(long, default_value_t = 20)]
+    runs: usize,
+    /// Learning steps per run, source tasks included.
+    #[arg(long, default_value_t = 500_000)]
+    steps: u64,
+    /// Evaluation points.
+    #[arg(long, default_value_t = 25)]
+    eval_points: usize,
+    /// Greedy evaluation episodes per point.
+    #[arg(long, default_value_t = 100)]
+    eval_episodes: usize,
+    /// Numbers of source tasks, comma-separated.
+    #[arg(long, value_delimiter = ',', default_values_t = [1, 15, 25, 50, 100, 5000])]
+    n_source: Vec<usize>,
+    /// Strategies, comma-separated (default: all four).
+    #[arg(long, value_delimiter = ',')]
+    strategies: Option<Vec<Strategy>>,
+    /// Metrics of strategies 3 and 4, comma-separated.
+    #[arg(long, value_delimiter = ',', default_values_t = [Similarity::Cosine, Similarity::Pearson])]
+    metrics: Vec<Similarity>,
+    /// Source tasks sampled for the clustering of strategies 3 and 4.
+    #[arg(long, default_value_t = 10_000)]
+    cluster_samples: usize,
+    /// Parameters for every row (see `train-linear --help`).
+    #[arg(long, default_value = "auto")]
+    preset: String,
+    /// Master seed.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Directory for table-10-<learner>.md, .json and .png (default: Markdown on stdout).
+    #[arg(long)]
+    out: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -237,7 +334,7 @@ fn usage(e: impl std::fmt::Display) -> Failure {
 
 fn from_linear(e: LinearError) -> Failure {
     match e {
-        LinearError::Preset { .. } | LinearError::World(_) => usage(e),
+        LinearError::Preset { .. } | LinearError::World(_) | LinearError::Curriculum(_) => usage(e),
         other => Failure::runtime(other),
     }
 }
@@ -307,7 +404,10 @@ fn summary_text(r: &TrainReport) -> String {
 
 pub(crate) fn train(args: TrainArgs) -> Result<(), Failure> {
     let (preset, params) = args.params.resolve(args.job.frame, args.job.repr)?;
-    let config = args.job.config(params)?;
+    let config = LinearConfig {
+        curriculum: args.curriculum.config(),
+        ..args.job.config(params)?
+    };
     let bar = bar("train-linear", args.job.work_units());
     let report = with_threads(args.job.threads, || {
         linear::train(&config, &preset, &|| bar.inc(1))
@@ -410,6 +510,58 @@ pub(crate) fn tune(args: TuneArgs) -> Result<(), Failure> {
 pub(crate) fn experiment(cmd: ExperimentCommand) -> Result<(), Failure> {
     match cmd {
         ExperimentCommand::Table9(args) => table9(args),
+        ExperimentCommand::Table10(args) => table10(args),
+    }
+}
+
+fn table10(args: Table10Args) -> Result<(), Failure> {
+    let protocol = Protocol {
+        steps: args.steps,
+        eval_points: args.eval_points,
+        eval_episodes: args.eval_episodes,
+        runs: args.runs,
+        seed: args.seed,
+        ..Protocol::default()
+    };
+    protocol.validate().map_err(usage)?;
+    let config = Table10Config {
+        repr: args.learner,
+        n_sources: args.n_source.clone(),
+        strategies: args
+            .strategies
+            .clone()
+            .unwrap_or_else(|| Strategy::ALL.to_vec()),
+        similarities: args.metrics.clone(),
+        protocol,
+        preset: args.preset.clone(),
+        cluster_samples: args.cluster_samples,
+        ..Table10Config::default()
+    };
+    let bar = bar("table-10", config.work_units());
+    let table = with_threads(args.threads, || {
+        skill_transfer::table10(&config, &|| bar.inc(1))
+    })?
+    .map_err(from_linear)?;
+    bar.finish_and_clear();
+    let mut markdown = skill_transfer::table10_markdown(&table, &command_line());
+    match &args.out {
+        None => write_output(None, &markdown),
+        Some(dir) => {
+            std::fs::create_dir_all(dir)
+                .map_err(|e| Failure::Runtime(format!("cannot create {}: {e}", dir.display())))?;
+            let (file, legend) = skill_transfer::table10_plot(&table, dir).map_err(from_linear)?;
+            writeln!(
+                markdown,
+                "\nLearning curve (⟨R⟩, mean ± SE), `{file}`: {legend}."
+            )
+            .unwrap();
+            let stem = format!("table-10-{}", table.repr);
+            let json = serde_json::to_string_pretty(&table).map_err(Failure::runtime)? + "\n";
+            write_output(Some(&dir.join(format!("{stem}.json"))), &json)?;
+            write_output(Some(&dir.join(format!("{stem}.md"))), &markdown)?;
+            eprintln!("wrote {}", dir.join(format!("{stem}.md")).display());
+            Ok(())
+        }
     }
 }
 

@@ -33,6 +33,12 @@ pub trait Environment {
     fn action_mask(&self, mask: &mut [bool]) {
         mask.fill(true);
     }
+    /// Whether the episode just started by [`Environment::reset`] is a source task of a
+    /// curriculum rather than the task being learned; the protocol reports the learning
+    /// steps spent in such episodes ([`crate::RunResult::source_steps`]). The default: never.
+    fn is_source_episode(&self) -> bool {
+        false
+    }
     /// Executes an action. Errors are reported as [`crate::Error::Environment`].
     fn step(&mut self, action: usize) -> Result<Outcome, String>;
 }

@@ -93,6 +93,11 @@ pub struct RunResult {
     pub steps_to_threshold: Option<u64>,
     /// Learning episodes started.
     pub episodes: u64,
+    /// Learning steps spent in source-task episodes of a curriculum
+    /// ([`Environment::is_source_episode`]); they are part of the `steps` of the run.
+    pub source_steps: u64,
+    /// Learning episodes that were source tasks.
+    pub source_episodes: u64,
     /// Weight updates skipped because the TD error was not finite (divergence).
     pub skipped_updates: u64,
     /// Wall-clock seconds of this run (learning and evaluation), on one thread.
@@ -161,13 +166,41 @@ where
     E: Environment,
     F: Fn(u64) -> Result<E, String> + Sync,
 {
+    train_split(make_env, make_env, features, params, protocol, progress)
+}
+
+/// [`train`] with different environments for learning and for evaluation: runs learn in
+/// `make_learning_env` (a curriculum, say) and are evaluated in `make_eval_env` (the target
+/// task), with the seeds of [`train`].
+pub fn train_split<L, E, FL, FE>(
+    make_learning_env: &FL,
+    make_eval_env: &FE,
+    features: &FeatureConfig,
+    params: &Params,
+    protocol: &Protocol,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Summary, Error>
+where
+    L: Environment,
+    E: Environment,
+    FL: Fn(u64) -> Result<L, String> + Sync,
+    FE: Fn(u64) -> Result<E, String> + Sync,
+{
     protocol.validate()?;
     params.validate()?;
     let runs = (0..protocol.runs)
         .into_par_iter()
         .map(|r| {
             let seed = derive_seed(protocol.seed, r as u64);
-            run(make_env, features, params, protocol, seed, progress)
+            run_split(
+                make_learning_env,
+                make_eval_env,
+                features,
+                params,
+                protocol,
+                seed,
+                progress,
+            )
         })
         .collect::<Result<Vec<_>, _>>()?;
     Ok(summarise(protocol, runs))
@@ -186,9 +219,31 @@ where
     E: Environment,
     F: Fn(u64) -> Result<E, String> + Sync,
 {
+    run_split(
+        make_env, make_env, features, params, protocol, seed, progress,
+    )
+}
+
+/// One learning run in `make_learning_env`, evaluated in `make_eval_env` (see
+/// [`train_split`]).
+pub fn run_split<L, E, FL, FE>(
+    make_learning_env: &FL,
+    make_eval_env: &FE,
+    features: &FeatureConfig,
+    params: &Params,
+    protocol: &Protocol,
+    seed: u64,
+    progress: &(dyn Fn() + Sync),
+) -> Result<RunResult, Error>
+where
+    L: Environment,
+    E: Environment,
+    FL: Fn(u64) -> Result<L, String>,
+    FE: Fn(u64) -> Result<E, String>,
+{
     protocol.validate()?;
     let start = Instant::now();
-    let mut env = make_env(derive_seed(seed, LEARN_ENV)).map_err(Error::Environment)?;
+    let mut env = make_learning_env(derive_seed(seed, LEARN_ENV)).map_err(Error::Environment)?;
     let n_actions = env.n_actions();
     let mut agent = Agent::new(n_actions, features, *params, derive_seed(seed, AGENT))?;
     let mut obs = vec![0.0; env.observation_len()];
@@ -198,15 +253,19 @@ where
     let mut success = Vec::with_capacity(eval_steps.len());
     let mut t = 0u64;
     let mut episodes = 0u64;
+    let (mut source_steps, mut source_episodes) = (0u64, 0u64);
     'learning: while t < protocol.steps {
         env.reset();
         episodes += 1;
+        let source = env.is_source_episode();
+        source_episodes += u64::from(source);
         env.observe(&mut obs);
         env.action_mask(&mut mask);
         let mut action = agent.start(&obs, &mask)?;
         loop {
             let outcome = env.step(action).map_err(Error::Environment)?;
             t += 1;
+            source_steps += u64::from(source);
             let next = if outcome.terminated || outcome.truncated {
                 None
             } else {
@@ -216,7 +275,7 @@ where
             };
             let next_action = agent.update(outcome.reward, next)?;
             while eval_steps.get(reward.len()) == Some(&t) {
-                let (r, s) = evaluate(make_env, &mut agent, protocol.eval_episodes, seed)?;
+                let (r, s) = evaluate(make_eval_env, &mut agent, protocol.eval_episodes, seed)?;
                 reward.push(r);
                 success.push(s);
                 progress();
@@ -240,6 +299,8 @@ where
         success,
         steps_to_threshold,
         episodes,
+        source_steps,
+        source_episodes,
         skipped_updates: agent.skipped_updates(),
         wall_seconds: start.elapsed().as_secs_f64(),
     })
