@@ -172,19 +172,21 @@ impl Default for Table10Config {
 }
 
 impl Table10Config {
-    /// The rows, in table order: regular learning, then per strategy (and metric, for 3 and 4)
-    /// every N_source.
+    /// The rows in the order they are run: regular learning, then for each N_source (in the
+    /// order given) every strategy and, for 3 and 4, every metric. The report lists them in
+    /// the thesis' order whatever this order; running the most telling N_source first makes
+    /// an interrupted run useful.
     #[must_use]
     pub fn schemes(&self) -> Vec<Scheme> {
         let mut rows = vec![None];
-        for &strategy in &self.strategies {
-            let metrics: &[Similarity] = if strategy.uses_similarity() {
-                &self.similarities
-            } else {
-                &[Similarity::Cosine]
-            };
-            for &similarity in metrics {
-                for &n_source in &self.n_sources {
+        for &n_source in &self.n_sources {
+            for &strategy in &self.strategies {
+                let metrics: &[Similarity] = if strategy.uses_similarity() {
+                    &self.similarities
+                } else {
+                    &[Similarity::Cosine]
+                };
+                for &similarity in metrics {
                     rows.push(Some(CurriculumConfig {
                         strategy,
                         similarity,
@@ -210,21 +212,31 @@ impl Table10Config {
 pub struct Table10 {
     /// `fsr` or `rbf`.
     pub repr: String,
-    /// One report per row, in [`Table10Config::schemes`] order.
+    /// One report per finished row, in [`Table10Config::schemes`] order.
     pub results: Vec<TrainReport>,
+    /// Rows planned; more than `results.len()` while the experiment runs.
+    pub rows_planned: usize,
     /// Wall-clock seconds of the experiment.
     pub wall_seconds: f64,
 }
 
-/// Runs the Table 10 experiment.
+/// Runs the Table 10 experiment; `on_row` sees the table after every finished row (to save
+/// partial results), `progress` is called once per evaluation point of every run.
 pub fn table10(
     config: &Table10Config,
     progress: &(dyn Fn() + Sync),
+    on_row: &mut dyn FnMut(&Table10),
 ) -> Result<Table10, LinearError> {
     let start = Instant::now();
     let (preset, params) = linear::resolve_preset(&config.preset, config.world.frame, config.repr)?;
-    let mut results = Vec::new();
-    for scheme in config.schemes() {
+    let schemes = config.schemes();
+    let mut table = Table10 {
+        repr: config.repr.name().into(),
+        results: Vec::new(),
+        rows_planned: schemes.len(),
+        wall_seconds: 0.0,
+    };
+    for scheme in schemes {
         let job = LinearConfig {
             world: config.world,
             features: FeatureConfig::thesis(config.repr),
@@ -233,13 +245,11 @@ pub fn table10(
             use_action_mask: true,
             curriculum: scheme,
         };
-        results.push(linear::train(&job, &preset, progress)?);
+        table.results.push(linear::train(&job, &preset, progress)?);
+        table.wall_seconds = start.elapsed().as_secs_f64();
+        on_row(&table);
     }
-    Ok(Table10 {
-        repr: config.repr.name().into(),
-        results,
-        wall_seconds: start.elapsed().as_secs_f64(),
-    })
+    Ok(table)
 }
 
 /// A thesis row: strategy (0 = regular learning), metric, N_source, R_global ± SE, steps to
@@ -339,6 +349,18 @@ fn strategy_number(strategy: Strategy) -> u8 {
     }
 }
 
+/// A scheme's place in the thesis' tables: strategy, metric, N_source.
+fn thesis_order(scheme: &Scheme) -> (u8, u8, usize) {
+    scheme.map_or((0, 0, 0), |c| {
+        let metric = match (c.strategy.uses_similarity(), c.similarity) {
+            (false, _) => 0,
+            (true, Similarity::Cosine) => 1,
+            (true, Similarity::Pearson) => 2,
+        };
+        (strategy_number(c.strategy), metric, c.n_source)
+    })
+}
+
 /// The thesis row of a scheme for `repr`, if the thesis has one.
 fn thesis_row(repr: &str, scheme: &Scheme) -> Option<ThesisRow> {
     let table = if repr == "rbf" {
@@ -390,6 +412,8 @@ pub fn table10_markdown(table: &Table10, command: &str) -> String {
     let mut out = String::new();
     let number = if table.repr == "rbf" { "10.2" } else { "10.1" };
     let best = fastest(table, |_| true);
+    let mut order: Vec<usize> = (0..table.results.len()).collect();
+    order.sort_by_key(|&i| thesis_order(&table.results[i].curriculum));
     writeln!(
         out,
         "### {} (Tab. {number})\n\n| scheme | metric | N_source | R_global (ours) | steps to 80 % \
@@ -398,7 +422,8 @@ pub fn table10_markdown(table: &Table10, command: &str) -> String {
         table.repr.to_uppercase()
     )
     .unwrap();
-    for (i, r) in table.results.iter().enumerate() {
+    for i in order {
+        let r = &table.results[i];
         let (scheme, metric, n) = scheme_label(&r.curriculum);
         let steps = r
             .steps_to_threshold
@@ -431,6 +456,15 @@ pub fn table10_markdown(table: &Table10, command: &str) -> String {
             r.runs.len(),
             r.final_success_rate,
             r.source_steps_mean,
+        )
+        .unwrap();
+    }
+    if table.results.len() < table.rows_planned {
+        write!(
+            out,
+            "\n**Partial: {} of {} rows finished.**\n",
+            table.results.len(),
+            table.rows_planned
         )
         .unwrap();
     }

@@ -117,6 +117,20 @@ pub(crate) fn from_info(err: infotheory::Error) -> PyErr {
     error(kind, err.to_string())
 }
 
+/// The Python exception for a `curriculum` error.
+pub(crate) fn from_curriculum(err: scaffolding::curriculum::Error) -> PyErr {
+    use scaffolding::curriculum::Error as E;
+    let kind = match &err {
+        E::UnknownName { .. } => Kind::UnknownName,
+        E::TooFewSamples { .. } => Kind::TooManyClusters,
+        E::Clustering(err) => return from_info(err.clone()),
+        E::LengthMismatch { .. } | E::NonFinite { .. } | E::EmptyEmbedding => Kind::InvalidData,
+        // Non-exhaustive: a later variant is at least a `ScaffoldingError`.
+        _ => Kind::Base,
+    };
+    error(kind, err.to_string())
+}
+
 /// The Python exception for a failure of the ranking pipeline.
 pub(crate) fn from_ranking(err: scaffolding::ranking::RankingError) -> PyErr {
     use scaffolding::ranking::RankingError as E;

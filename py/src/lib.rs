@@ -13,10 +13,12 @@
 //! * `pool` — the rayon pool, rebuilt after `fork`.
 //! * `config` — keyword arguments to [`world2d::WorldConfig`] and the observation modes.
 //! * `info` — the functions behind `scaffolding.infotheory`.
+//! * `curriculum` — the skill-transfer sampler behind `scaffolding.curriculum`.
 #![warn(missing_docs)]
 
 mod batch;
 mod config;
+mod curriculum;
 mod errors;
 mod info;
 mod linear;
@@ -31,6 +33,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     m.add_class::<world::PyWorld>()?;
     m.add_class::<batch::PyBatch>()?;
+    m.add_class::<curriculum::PyCurriculum>()?;
     m.add_function(wrap_pyfunction!(batch::bench_batch, m)?)?;
     m.add_function(wrap_pyfunction!(pool::set_num_threads, m)?)?;
     m.add_function(wrap_pyfunction!(pool::num_threads, m)?)?;

@@ -537,32 +537,53 @@ fn table10(args: Table10Args) -> Result<(), Failure> {
         cluster_samples: args.cluster_samples,
         ..Table10Config::default()
     };
+    if let Some(dir) = &args.out {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| Failure::Runtime(format!("cannot create {}: {e}", dir.display())))?;
+    }
+    let command = command_line();
     let bar = bar("table-10", config.work_units());
+    let mut failure = None;
+    let mut save = |table: &skill_transfer::Table10| {
+        if let (Some(dir), None) = (&args.out, &failure) {
+            failure = write_table10(table, dir, &command).err();
+        }
+    };
     let table = with_threads(args.threads, || {
-        skill_transfer::table10(&config, &|| bar.inc(1))
+        skill_transfer::table10(&config, &|| bar.inc(1), &mut save)
     })?
     .map_err(from_linear)?;
     bar.finish_and_clear();
-    let mut markdown = skill_transfer::table10_markdown(&table, &command_line());
-    match &args.out {
-        None => write_output(None, &markdown),
-        Some(dir) => {
-            std::fs::create_dir_all(dir)
-                .map_err(|e| Failure::Runtime(format!("cannot create {}: {e}", dir.display())))?;
-            let (file, legend) = skill_transfer::table10_plot(&table, dir).map_err(from_linear)?;
-            writeln!(
-                markdown,
-                "\nLearning curve (⟨R⟩, mean ± SE), `{file}`: {legend}."
-            )
-            .unwrap();
-            let stem = format!("table-10-{}", table.repr);
-            let json = serde_json::to_string_pretty(&table).map_err(Failure::runtime)? + "\n";
-            write_output(Some(&dir.join(format!("{stem}.json"))), &json)?;
-            write_output(Some(&dir.join(format!("{stem}.md"))), &markdown)?;
-            eprintln!("wrote {}", dir.join(format!("{stem}.md")).display());
+    match (&args.out, failure) {
+        (_, Some(failure)) => Err(failure),
+        (None, None) => write_output(None, &skill_transfer::table10_markdown(&table, &command)),
+        (Some(dir), None) => {
+            eprintln!(
+                "wrote {}",
+                dir.join(format!("table-10-{}.md", table.repr)).display()
+            );
             Ok(())
         }
     }
+}
+
+/// Writes `table-10-<repr>.md`, `.json` and `.png` into `dir` (after every row of a run).
+fn write_table10(
+    table: &skill_transfer::Table10,
+    dir: &std::path::Path,
+    command: &str,
+) -> Result<(), Failure> {
+    let mut markdown = skill_transfer::table10_markdown(table, command);
+    let (file, legend) = skill_transfer::table10_plot(table, dir).map_err(from_linear)?;
+    writeln!(
+        markdown,
+        "\nLearning curves (⟨R⟩, mean ± SE), `{file}`: {legend}."
+    )
+    .unwrap();
+    let stem = format!("table-10-{}", table.repr);
+    let json = serde_json::to_string_pretty(table).map_err(Failure::runtime)? + "\n";
+    write_output(Some(&dir.join(format!("{stem}.json"))), &json)?;
+    write_output(Some(&dir.join(format!("{stem}.md"))), &markdown)
 }
 
 fn table9(args: Table9Args) -> Result<(), Failure> {
