@@ -134,3 +134,12 @@ def test_dqn_learns_through_the_curriculum() -> None:
     # The first episodes were source tasks; every source episode was counted or is running.
     assert env.source_episodes > 0
     assert env.sampler.solved + env.sampler.remaining == 5
+
+
+def test_doctests() -> None:
+    import doctest
+
+    import scaffolding.curriculum
+
+    result = doctest.testmod(scaffolding.curriculum)
+    assert result.failed == 0 and result.attempted > 0
