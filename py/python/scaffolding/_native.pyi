@@ -21,6 +21,7 @@ __all__ = [
     "TransitionsFileError",
     "World",
     "Batch",
+    "CurriculumSampler",
     "bench_batch",
     "set_num_threads",
     "num_threads",
