@@ -9,10 +9,13 @@
 //! - [`infotheory`]: K-Means, Voronoi cells, entropies and mutual information.
 //! - [`linear_rl`]: linear Q(λ) learners (FSR/RBF), the evaluation protocol and random search.
 //! - [`tactile`]: the tactile simulator: taxel array, stimuli, haptic glances, datasets.
+//! - [`curriculum`]: the four skill-transfer strategies; [`skill_transfer`] runs them on the
+//!   world (Tab. 10.1/10.2).
 //!
 //! [`recording`] owns the MCAP format of tactile datasets and world episodes.
 #![warn(missing_docs)]
 
+pub use curriculum;
 pub use infotheory;
 pub use linear_rl;
 pub use tactile;
@@ -24,3 +27,4 @@ pub mod logged;
 pub mod ranking;
 pub mod recording;
 pub mod rollout;
+pub mod skill_transfer;

@@ -15,10 +15,12 @@
 //! * `info` — the functions behind `scaffolding.infotheory`.
 //! * `tactile` — the tactile simulator behind `scaffolding.tactile`.
 //! * `recording` — glance datasets in MCAP, behind `scaffolding.tactile`.
+//! * `curriculum` — the skill-transfer sampler behind `scaffolding.curriculum`.
 #![warn(missing_docs)]
 
 mod batch;
 mod config;
+mod curriculum;
 mod errors;
 mod info;
 mod linear;
@@ -36,6 +38,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<world::PyWorld>()?;
     m.add_class::<batch::PyBatch>()?;
     m.add_class::<tactile::PyTactileSimulator>()?;
+    m.add_class::<curriculum::PyCurriculum>()?;
     m.add_function(wrap_pyfunction!(batch::bench_batch, m)?)?;
     m.add_function(wrap_pyfunction!(pool::set_num_threads, m)?)?;
     m.add_function(wrap_pyfunction!(pool::num_threads, m)?)?;

@@ -28,6 +28,7 @@ __all__ = [
     "World",
     "Batch",
     "TactileSimulator",
+    "CurriculumSampler",
     "bench_batch",
     "set_num_threads",
     "num_threads",
@@ -221,6 +222,32 @@ def train_linear(
     runs: int,
     seed: int,
 ) -> str: ...
+@final
+class CurriculumSampler:
+    def __new__(
+        cls,
+        *,
+        strategy: str,
+        metric: str,
+        n_source: int,
+        cluster_samples: int,
+        seed: int,
+    ) -> CurriculumSampler: ...
+    def next_task(self) -> list[float] | None: ...
+    def report(self, solved: bool) -> None: ...
+    @property
+    def remaining(self) -> int: ...
+    @property
+    def solved(self) -> int: ...
+    @property
+    def task_set(self) -> list[list[float]] | None: ...
+    @property
+    def strategy(self) -> str: ...
+    @property
+    def metric(self) -> str: ...
+    @property
+    def n_source(self) -> int: ...
+
 @final
 class World:
     def __new__(
