@@ -1,5 +1,5 @@
-//! `scaffolding tactile`: the object list, the glance's JSON and PNG, and exit code 2 on bad
-//! arguments.
+//! `scaffolding tactile`: the object list, the glance's JSON and PNG, recorded datasets, and exit
+//! code 2 on bad arguments.
 
 use std::process::{Command, Output};
 
@@ -96,5 +96,79 @@ fn bad_glance_arguments_exit_with_code_2() {
         assert_eq!(out.status.code(), Some(2), "{args:?}");
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert!(stderr.contains(message), "{stderr}");
+    }
+}
+
+#[test]
+fn record_writes_the_simulated_dataset_that_info_and_the_reader_see() {
+    use scaffolding::recording::Recording;
+    use scaffolding::tactile::{ControllerConfig, Grid, SensorConfig, Simulator};
+
+    let dir = std::env::temp_dir().join(format!("cli-tactile-record-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("grid.mcap");
+    let file = path.to_str().unwrap();
+    let out = scaffolding(&[
+        "tactile",
+        "record",
+        "--grid",
+        "5x3",
+        "--objects",
+        "edge,groove",
+        "--seed",
+        "4",
+        "--out",
+        file,
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let info = scaffolding(&["tactile", "info", file, "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
+    assert_eq!(v["glances"], 30);
+    assert_eq!(v["objects"]["edge"], 15);
+    assert_eq!(v["objects"]["groove"], 15);
+    assert_eq!(v["pose_ranges"]["x"]["min"], -1.0);
+
+    let recorded = Recording::open(&path).unwrap().glances().unwrap();
+    let sim = Simulator::new(SensorConfig::default(), ControllerConfig::default()).unwrap();
+    let expected = sim.dataset(Grid { nx: 5, nphi: 3 }, &[1, 3], 4).unwrap();
+    assert_eq!(recorded.len(), expected.len());
+    for (i, g) in recorded.iter().enumerate() {
+        assert_eq!(g.pressure.as_slice(), expected.pressure_of(i));
+        assert_eq!((g.x, g.phi), (expected.pose[i].x, expected.pose[i].phi));
+        assert_eq!(g.event, expected.event[i].name());
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn record_rejects_bad_grids_and_objects_with_exit_code_2() {
+    for args in [
+        &["tactile", "record", "--grid", "41", "--out", "unused.mcap"][..],
+        &[
+            "tactile",
+            "record",
+            "--grid",
+            "1x41",
+            "--out",
+            "unused.mcap",
+        ],
+        &["tactile", "record", "--out", "unused.mcap"],
+        &[
+            "tactile",
+            "record",
+            "--grid",
+            "5x5",
+            "--objects",
+            "sphere",
+            "--out",
+            "unused.mcap",
+        ],
+    ] {
+        let out = scaffolding(args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
     }
 }

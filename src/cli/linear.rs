@@ -5,10 +5,10 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use clap::{Args, Subcommand};
-use indicatif::{ProgressBar, ProgressStyle};
+
 use serde::Serialize;
 
-use super::{Failure, with_threads, write_output};
+use super::{Failure, bar, command_line, with_threads, write_output};
 use scaffolding::curriculum::{CurriculumConfig, Error as CurriculumError, Similarity, Strategy};
 use scaffolding::linear::{
     self, Curve, LinearConfig, LinearError, PRESET_HELP, Table9Config, TrainReport,
@@ -337,30 +337,6 @@ fn from_linear(e: LinearError) -> Failure {
         LinearError::Preset { .. } | LinearError::World(_) | LinearError::Curriculum(_) => usage(e),
         other => Failure::runtime(other),
     }
-}
-
-fn bar(prefix: &'static str, len: u64) -> ProgressBar {
-    let bar = ProgressBar::new(len).with_style(
-        ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} {elapsed} (eta {eta})")
-            .expect("valid template")
-            .progress_chars("=> "),
-    );
-    bar.set_prefix(prefix);
-    bar
-}
-
-fn command_line() -> String {
-    let mut args = std::env::args();
-    let program = args.next().map(|p| {
-        std::path::Path::new(&p)
-            .file_name()
-            .map_or(p.clone(), |f| f.to_string_lossy().into_owned())
-    });
-    program
-        .into_iter()
-        .chain(args)
-        .collect::<Vec<_>>()
-        .join(" ")
 }
 
 fn summary_text(r: &TrainReport) -> String {

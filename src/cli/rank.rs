@@ -6,10 +6,10 @@ use std::str::FromStr;
 use std::time::Instant;
 
 use clap::{Args, ValueEnum};
-use indicatif::{ProgressBar, ProgressStyle};
+
 use serde::Serialize;
 
-use super::{Failure, write_output};
+use super::{Failure, bar, write_output};
 use scaffolding::infotheory::{Estimator, MiConfig, Unit};
 use scaffolding::logged::rank_logged;
 use scaffolding::ranking::{FrameResult, Ranking, RankingConfig, rank_action_sets};
@@ -133,14 +133,7 @@ pub(crate) fn run(args: RankArgs) -> Result<(), Failure> {
             config
                 .validate()
                 .map_err(|e| Failure::Usage(e.to_string()))?;
-            let bar = ProgressBar::new(config.work_units()).with_style(
-                ProgressStyle::with_template(
-                    "{prefix} [{bar:30}] {pos}/{len} {elapsed} (eta {eta})",
-                )
-                .expect("valid template")
-                .progress_chars("=> "),
-            );
-            bar.set_prefix("rank-actions");
+            let bar = bar("rank-actions", config.work_units());
             let ranking = rank_action_sets(&config, &|| bar.inc(1)).map_err(Failure::runtime)?;
             bar.finish_and_clear();
             ranking

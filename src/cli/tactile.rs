@@ -6,11 +6,12 @@ use std::path::PathBuf;
 use clap::{Args, Subcommand};
 use serde::Serialize;
 
-use super::{Failure, print_json};
+use super::{Failure, bar, command_line, print_json, with_threads};
 use scaffolding::image::{Pixels, write_png};
-use scaffolding::recording::{Glance, Recording, RecordingError};
+use scaffolding::recording::{Glance, Provenance, Recording, RecordingError, write_dataset};
 use scaffolding::tactile::{
-    ControllerConfig, LEVELS, Model, STIMULI, SensorConfig, SensorPose, Simulator, object_index,
+    ControllerConfig, Grid, LEVELS, Model, STIMULI, SensorConfig, SensorPose, Simulator,
+    object_index,
 };
 
 /// Side of one taxel in the PNG (pixels), so the 16 × 16 image is visible.
@@ -22,6 +23,8 @@ pub(crate) enum TactileCommand {
     Objects,
     /// Execute one haptic glance and print the pressure image.
     Glance(GlanceArgs),
+    /// Simulate a glance dataset (the thesis' grid or the floating sensor's) into an MCAP file.
+    Record(RecordArgs),
     /// Summarise a glance dataset (an MCAP file): glances per object, pose ranges, schemas.
     Info(InfoArgs),
 }
@@ -32,6 +35,15 @@ enum ModelArg {
     Patch,
     /// The thesis' Gaussians around a few contact points.
     Point,
+}
+
+impl From<ModelArg> for Model {
+    fn from(m: ModelArg) -> Self {
+        match m {
+            ModelArg::Patch => Model::Patch,
+            ModelArg::Point => Model::Point,
+        }
+    }
 }
 
 #[derive(Args)]
@@ -60,6 +72,48 @@ pub(crate) struct GlanceArgs {
 }
 
 #[derive(Args)]
+#[command(group(clap::ArgGroup::new("poses").required(true).args(["grid", "floating"])))]
+pub(crate) struct RecordArgs {
+    /// Poses per object, `NXxNPHI` over x ∈ [−1, 1] and φ ∈ [−0.3π, 0.3π] (the thesis: 41x41).
+    #[arg(long, value_parser = parse_grid)]
+    grid: Option<Grid>,
+    /// The floating sensor's dataset (App. C): the half-pitch sensor on a fine grid.
+    #[arg(long)]
+    floating: bool,
+    /// With `--floating`: about this many glances in all (a square grid per object).
+    #[arg(long, requires = "floating", default_value_t = Grid::FLOATING.len() * STIMULI.len())]
+    n: usize,
+    /// Objects, comma-separated (default: all).
+    #[arg(long, value_delimiter = ',')]
+    objects: Vec<String>,
+    /// Contact model.
+    #[arg(long, value_enum, default_value = "patch")]
+    model: ModelArg,
+    /// Seed of the reading noise.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Worker threads (default: all cores); the file is the same for any number.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// The MCAP file to write.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+fn parse_grid(text: &str) -> Result<Grid, String> {
+    let parse = |v: &str| v.trim().parse::<usize>().ok().filter(|&n| n >= 2);
+    match text
+        .split_once(['x', 'X'])
+        .map(|(a, b)| (parse(a), parse(b)))
+    {
+        Some((Some(nx), Some(nphi))) => Ok(Grid { nx, nphi }),
+        _ => Err(format!(
+            "expected NXxNPHI with both at least 2 (e.g. 41x41), got `{text}`"
+        )),
+    }
+}
+
+#[derive(Args)]
 pub(crate) struct InfoArgs {
     /// The MCAP file.
     file: PathBuf,
@@ -81,6 +135,7 @@ pub(crate) fn run(cmd: TactileCommand) -> Result<(), Failure> {
             Ok(())
         }
         TactileCommand::Glance(args) => glance(args),
+        TactileCommand::Record(args) => record(args),
         TactileCommand::Info(args) => info(args),
     }
 }
@@ -96,14 +151,63 @@ struct GlanceReport<'a> {
     pressure: Vec<Vec<f32>>,
 }
 
+fn record(args: RecordArgs) -> Result<(), Failure> {
+    let usage = |e: scaffolding::tactile::Error| Failure::Usage(e.to_string());
+    let objects = if args.objects.is_empty() {
+        (0..STIMULI.len()).collect()
+    } else {
+        args.objects
+            .iter()
+            .map(|name| object_index(name))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(usage)?
+    };
+    let (grid, base) = match args.grid {
+        Some(grid) => (grid, SensorConfig::default()),
+        None => {
+            let side = ((args.n as f64 / objects.len() as f64).sqrt().round() as usize).max(2);
+            let grid = Grid {
+                nx: side,
+                nphi: side,
+            };
+            (grid, SensorConfig::floating())
+        }
+    };
+    let sensor = SensorConfig {
+        model: args.model.into(),
+        ..base
+    };
+    let sim = Simulator::new(sensor, ControllerConfig::default()).map_err(usage)?;
+    let glances = grid.len() * objects.len();
+    let progress = bar("simulate", glances as u64);
+    let dataset = with_threads(args.threads, || {
+        sim.dataset_with_progress(grid, &objects, args.seed, &|| progress.inc(1))
+    })?
+    .map_err(Failure::runtime)?;
+    progress.finish_and_clear();
+    let progress = bar("write", glances as u64);
+    let provenance = Provenance {
+        command: command_line(),
+        seed: args.seed,
+    };
+    let messages = write_dataset(&dataset, &args.out, &provenance, &|| progress.inc(1))
+        .map_err(Failure::runtime)?;
+    progress.finish_and_clear();
+    eprintln!(
+        "wrote {glances} glances ({}×{} poses × {} objects, {messages} messages) to {}",
+        grid.nx,
+        grid.nphi,
+        objects.len(),
+        args.out.display()
+    );
+    Ok(())
+}
+
 fn glance(args: GlanceArgs) -> Result<(), Failure> {
     let usage = |e: scaffolding::tactile::Error| Failure::Usage(e.to_string());
     let object = object_index(&args.object).map_err(usage)?;
     let pose = SensorPose::new(args.x, args.phi).map_err(usage)?;
-    let model = match args.model {
-        ModelArg::Patch => Model::Patch,
-        ModelArg::Point => Model::Point,
-    };
+    let model = Model::from(args.model);
     let sensor = SensorConfig {
         model,
         ..SensorConfig::default()

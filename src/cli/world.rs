@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use clap::{Args, Subcommand};
 use serde::Serialize;
 
-use super::{Failure, print_json, with_threads};
+use super::{Failure, command_line, print_json, with_threads};
 use scaffolding::image::{Pixels, write_png};
 use scaffolding::recording::{ChunkLimits, Provenance, RecordingWriter};
 use scaffolding::rollout::{random_rollout, record_rollout};
@@ -193,10 +193,8 @@ fn rollout(args: RolloutArgs) -> Result<(), Failure> {
         })?
         .map_err(Failure::runtime)?,
         Some(path) => {
-            // The command without the binary's path, so the same run gives the same file.
-            let args_text: Vec<String> = std::env::args().skip(1).collect();
             let provenance = Provenance {
-                command: format!("scaffolding {}", args_text.join(" ")),
+                command: command_line(),
                 seed: args.seed,
             };
             let mut writer = RecordingWriter::create(path, &provenance, ChunkLimits::default())

@@ -8,6 +8,7 @@
 //! - [`Recording`] reads a file strictly ([`Recording::open`]: every CRC checked, any damage a
 //!   [`RecordingError`]) or in recovery mode ([`Recording::recover`]: every message up to the
 //!   last intact chunk, and what stopped the read).
+//! - [`write_dataset`] records a simulated tactile dataset.
 //! - The messages ([`Glance`], [`WorldStep`] and their images) and their topics are described
 //!   in `docs/recording.md`; log times count ticks of [`TICK_NS`], never the wall clock, so the
 //!   same run gives the same bytes.
@@ -32,9 +33,12 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+mod dataset;
 mod reader;
 mod schema;
 mod writer;
+
+pub use dataset::write_dataset;
 
 pub use reader::{Recording, Recovered};
 pub use schema::{

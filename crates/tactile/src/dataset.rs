@@ -93,6 +93,17 @@ impl Simulator {
     /// Glance `i`'s noise is stream `i` of `seed`, so the result is identical for the same
     /// seed whatever the number of threads.
     pub fn dataset(&self, grid: Grid, objects: &[usize], seed: u64) -> Result<Dataset> {
+        self.dataset_with_progress(grid, objects, seed, &|| {})
+    }
+
+    /// [`Simulator::dataset`], calling `progress` once per finished glance (from any thread).
+    pub fn dataset_with_progress(
+        &self,
+        grid: Grid,
+        objects: &[usize],
+        seed: u64,
+        progress: &(dyn Fn() + Sync),
+    ) -> Result<Dataset> {
         grid.validate()?;
         if objects.is_empty() {
             return Err(Error::InvalidConfig("a dataset needs an object".into()));
@@ -102,7 +113,10 @@ impl Simulator {
             .into_par_iter()
             .map(|i| {
                 let object = objects[i / grid.len()];
-                self.glance_in_stream(object, grid.pose(i % grid.len()), seed, i as u64)
+                let glance =
+                    self.glance_in_stream(object, grid.pose(i % grid.len()), seed, i as u64);
+                progress();
+                glance
             })
             .collect::<Result<Vec<_>>>()?;
         let taxel_count = self.sensor().taxel_count();
