@@ -112,3 +112,25 @@ def test_any_pose_succeeds_or_raises_invalid_pose(x: float, phi: float) -> None:
     assert abs(x) <= 1 + 1e-6 and abs(phi) <= PHI_MAX + 1e-6
     assert event in {"tactile", "no-contact", "over-force", "deviation"}
     assert np.isfinite(pressure).all() and (pressure >= 0).all() and (pressure <= 1).all()
+
+
+def test_dataset_nearest_finds_the_closest_recorded_pose_of_the_same_object(tmp_path: Any) -> None:
+    rng = np.random.default_rng(3)
+    n = 200
+    poses = np.stack([rng.uniform(-1, 1, n), rng.uniform(-PHI_MAX, PHI_MAX, n)], 1)
+    objects = [["edge", "flat", "groove"][i] for i in rng.integers(3, size=n)]
+    path = tmp_path / "glances.mcap"
+    scaffolding.tactile.write_glances(
+        path, objects=objects, poses=poses, events=["tactile"] * n, depths=np.zeros(n),
+        pressure=rng.random((n, 16, 16), dtype=np.float32))
+    data = scaffolding.tactile.Dataset(path)
+    q_labels = rng.integers(3, size=40)
+    q_poses = np.stack([rng.uniform(-1, 1, 40), rng.uniform(-PHI_MAX, PHI_MAX, 40)], 1)
+    got = data.nearest(q_labels, q_poses)
+    normalised = scaffolding.tactile.normalised_pose
+    for label, pose, row in zip(q_labels, q_poses, got):
+        mine = np.flatnonzero(data.labels == label)
+        d = ((normalised(data.poses[mine]) - normalised(pose)) ** 2).sum(axis=1)
+        assert row == mine[np.argmin(d)]
+    with pytest.raises(ValueError):
+        data.nearest(np.array([7]), np.zeros((1, 2)))

@@ -49,7 +49,7 @@ from scaffolding import _native
 from scaffolding._native import InvalidConfigError, InvalidPoseError
 from scaffolding.infotheory import _name, _seed
 
-__all__ = ["PHI_MAX", "Dataset", "Simulator", "write_glances"]
+__all__ = ["PHI_MAX", "Dataset", "PoseIndex", "Simulator", "normalised_pose", "write_glances"]
 
 #: The largest tilt about the y axis (rad), 0.3π.
 PHI_MAX = 0.3 * np.pi
@@ -115,6 +115,50 @@ class Simulator:
         return self._native.glance(name, *pose, seed=noise_seed)
 
 
+def normalised_pose(poses: npt.ArrayLike) -> npt.NDArray[np.float64]:
+    """``[x, phi]`` → ``[x, phi / 0.3π]``, both in [-1, 1] (the metric of nearest poses)."""
+    out = np.asarray(poses, dtype=np.float64).reshape(-1, 2).copy()
+    out[:, 1] /= PHI_MAX
+    return out
+
+
+class PoseIndex:
+    """Nearest recorded pose of the same object, for batches of queries.
+
+    ``poses`` ``(N, 2)`` ``[x, phi]`` and ``labels`` ``(N,)`` (object indices below
+    ``n_objects``) describe the recorded glances. :meth:`nearest` measures Euclidean distance
+    in the normalised pose ``(x, phi / 0.3π)`` and gives ties to the first recorded glance;
+    it costs one matrix product per object present in the batch.
+    """
+
+    def __init__(self, poses: npt.ArrayLike, labels: npt.ArrayLike, n_objects: int) -> None:
+        labels_a = np.asarray(labels, dtype=np.int64)
+        normalised = normalised_pose(poses)
+        if labels_a.ndim != 1 or normalised.shape[0] != labels_a.shape[0]:
+            raise ValueError(f"poses must be (N, 2) and labels (N,), got {labels_a.shape}")
+        self._rows = [np.flatnonzero(labels_a == o) for o in range(n_objects)]
+        self._poses = [normalised[rows] for rows in self._rows]
+        self._sq_norms = [(p * p).sum(axis=1) for p in self._poses]
+
+    def nearest(self, labels: npt.ArrayLike, poses: npt.ArrayLike) -> npt.NDArray[np.int64]:
+        """Row of the recorded glance nearest to each query ``(labels[i], poses[i])``."""
+        labels_a = np.asarray(labels, dtype=np.int64)
+        query = normalised_pose(poses)
+        if labels_a.ndim != 1 or query.shape[0] != labels_a.shape[0]:
+            raise ValueError(
+                f"labels must be (B,) and poses (B, 2), got {labels_a.shape} and {query.shape}"
+            )
+        out = np.empty(labels_a.shape[0], dtype=np.int64)
+        for o in np.unique(labels_a):
+            if not 0 <= o < len(self._rows) or self._rows[o].size == 0:
+                raise ValueError(f"no recorded glances of object {o}")
+            rows = np.flatnonzero(labels_a == o)
+            # |q - p|² = |p|² - 2 q·p + |q|²; the last term does not change the argmin.
+            d = self._sq_norms[o][None, :] - 2.0 * (query[rows] @ self._poses[o].T)
+            out[rows] = self._rows[o][d.argmin(axis=1)]
+        return out
+
+
 class Dataset:
     """The glances of an MCAP dataset file, as arrays.
 
@@ -156,9 +200,17 @@ class Dataset:
         self.objects = sorted(set(self.object_names))
         index = {name: i for i, name in enumerate(self.objects)}
         self.labels = np.array([index[n] for n in self.object_names], dtype=np.int64)
+        self._index: PoseIndex | None = None
 
     def __len__(self) -> int:
         return len(self.object_names)
+
+    def nearest(self, labels: npt.ArrayLike, poses: npt.ArrayLike) -> npt.NDArray[np.int64]:
+        """Index of the glance of object ``labels[i]`` recorded nearest to ``poses[i]`` (see
+        :class:`PoseIndex`), for a whole batch at once."""
+        if self._index is None:
+            self._index = PoseIndex(self.poses, self.labels, len(self.objects))
+        return self._index.nearest(labels, poses)
 
     def __repr__(self) -> str:
         return f"Dataset({len(self)} glances, objects={self.objects})"

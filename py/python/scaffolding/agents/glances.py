@@ -27,7 +27,6 @@ returns the pressure images ``(B, 16, 16)`` float32. Three sources:
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Sequence
 from typing import Any, Protocol
@@ -35,8 +34,17 @@ from typing import Any, Protocol
 import numpy as np
 import numpy.typing as npt
 
-#: Half the range of the tilt: ``phi`` lies in [-PHI_MAX, PHI_MAX] (Tab. 12.1 setup).
-PHI_MAX = 0.3 * math.pi
+from scaffolding.tactile import PHI_MAX, Dataset, PoseIndex, normalised_pose
+
+__all__ = [
+    "PHI_MAX",
+    "TAXELS",
+    "DatasetSource",
+    "GlanceSource",
+    "LiveSource",
+    "SyntheticSource",
+    "normalised_pose",
+]
 #: Taxels per side of the Myrmex-like sensor.
 TAXELS = 16
 
@@ -55,13 +63,6 @@ class GlanceSource(Protocol):
         """Pressure images ``(B, 16, 16)`` float32 for ``labels`` ``(B,)`` at ``poses``
         ``(B, 2)`` ``[x, phi]``."""
         ...
-
-
-def normalised_pose(poses: npt.NDArray[Any]) -> npt.NDArray[np.float64]:
-    """``[x, phi]`` → ``[x, phi / 0.3π]``, both in [-1, 1]."""
-    out = np.asarray(poses, dtype=np.float64).reshape(-1, 2).copy()
-    out[:, 1] /= PHI_MAX
-    return out
 
 
 def _check_batch(labels: npt.NDArray[Any], poses: npt.NDArray[Any], n_objects: int) -> None:
@@ -107,15 +108,8 @@ class DatasetSource:
                 f"every object needs recorded glances and labels must index {len(self._objects)} "
                 f"objects (objects without glances: {[self._objects[i] for i in missing]})"
             )
-        self._pressure: list[FloatArray] = []
-        self._poses: list[npt.NDArray[np.float64]] = []
-        self._sq_norms: list[npt.NDArray[np.float64]] = []
-        for o in range(len(self._objects)):
-            rows = np.flatnonzero(labels_a == o)
-            p = normalised_pose(poses_a[rows])
-            self._pressure.append(pressure_a[rows])
-            self._poses.append(p)
-            self._sq_norms.append((p * p).sum(axis=1))
+        self._pressure = pressure_a
+        self._index = PoseIndex(poses_a, labels_a, len(self._objects))
 
     @property
     def objects(self) -> list[str]:
@@ -123,14 +117,12 @@ class DatasetSource:
         return self._objects
 
     def __len__(self) -> int:
-        return sum(len(p) for p in self._poses)
+        return len(self._pressure)
 
     @classmethod
     def from_mcap(cls, path: str | os.PathLike[str]) -> DatasetSource:
         """Opens an MCAP glance file with :class:`scaffolding.tactile.Dataset`."""
-        from scaffolding import tactile  # type: ignore[attr-defined, unused-ignore]
-
-        data = tactile.Dataset(path)
+        data = Dataset(path)
         return cls(data.pressure, data.poses, data.labels, data.objects)
 
     @classmethod
@@ -141,29 +133,15 @@ class DatasetSource:
             return cls(f["pressure"], f["poses"], f["labels"], [str(o) for o in f["objects"]])
 
     def nearest(self, labels: npt.NDArray[np.int64], poses: npt.NDArray[Any]) -> npt.NDArray[np.int64]:
-        """Index of the nearest recorded glance within each label's own recordings."""
+        """Row of the nearest recorded glance of each label's object."""
         labels = np.asarray(labels, dtype=np.int64)
         poses = np.asarray(poses)
         _check_batch(labels, poses, len(self._objects))
-        query = normalised_pose(poses)
-        out = np.empty(labels.shape[0], dtype=np.int64)
-        for o in np.unique(labels):
-            rows = np.flatnonzero(labels == o)
-            q = query[rows]
-            # |q - p|² = |p|² - 2 q·p + |q|²; the last term does not change the argmin.
-            d = self._sq_norms[o][None, :] - 2.0 * (q @ self._poses[o].T)
-            out[rows] = d.argmin(axis=1)
-        return out
+        return self._index.nearest(labels, poses)
 
     def glance(self, labels: npt.NDArray[np.int64], poses: npt.NDArray[Any]) -> FloatArray:
         """The recorded images nearest to ``poses``, ``(B, 16, 16)`` float32."""
-        labels = np.asarray(labels, dtype=np.int64)
-        index = self.nearest(labels, poses)
-        out = np.empty((labels.shape[0], TAXELS, TAXELS), dtype=np.float32)
-        for o in np.unique(labels):
-            rows = np.flatnonzero(labels == o)
-            out[rows] = self._pressure[o][index[rows]]
-        return out
+        return self._pressure[self.nearest(labels, poses)]
 
 
 class LiveSource:
