@@ -242,15 +242,13 @@ pub(crate) enum ExperimentCommand {
     Table10(Table10Args),
 }
 
+/// The learning protocol of an experiment's runs (§9.1): the thesis' by default.
 #[derive(Args)]
-pub(crate) struct Table10Args {
-    /// The learner's representation: fsr (Tab. 10.1) or rbf (Tab. 10.2).
-    #[arg(long, default_value = "fsr")]
-    learner: Repr,
-    /// Independent runs per row.
+pub(crate) struct ExperimentProtocol {
+    /// Independent runs per row of the table.
     #[arg(long, default_value_t = 20)]
     runs: usize,
-    /// Learning steps per run, source tasks included.
+    /// Learning steps per run (source-task steps included).
     #[arg(long, default_value_t = 500_000)]
     steps: u64,
     /// Evaluation points.
@@ -259,6 +257,30 @@ pub(crate) struct Table10Args {
     /// Greedy evaluation episodes per point.
     #[arg(long, default_value_t = 100)]
     eval_episodes: usize,
+}
+
+impl ExperimentProtocol {
+    fn with_seed(&self, seed: u64) -> Result<Protocol, Failure> {
+        let protocol = Protocol {
+            steps: self.steps,
+            eval_points: self.eval_points,
+            eval_episodes: self.eval_episodes,
+            runs: self.runs,
+            seed,
+            ..Protocol::default()
+        };
+        protocol.validate().map_err(usage)?;
+        Ok(protocol)
+    }
+}
+
+#[derive(Args)]
+pub(crate) struct Table10Args {
+    /// The learner's representation: fsr (Tab. 10.1) or rbf (Tab. 10.2).
+    #[arg(long, default_value = "fsr")]
+    learner: Repr,
+    #[command(flatten)]
+    protocol: ExperimentProtocol,
     /// Numbers of source tasks, comma-separated.
     #[arg(long, value_delimiter = ',', default_values_t = [1, 15, 25, 50, 100, 5000])]
     n_source: Vec<usize>,
@@ -287,18 +309,8 @@ pub(crate) struct Table10Args {
 
 #[derive(Args)]
 pub(crate) struct Table9Args {
-    /// Independent runs per frame and representation.
-    #[arg(long, default_value_t = 20)]
-    runs: usize,
-    /// Learning steps per run.
-    #[arg(long, default_value_t = 500_000)]
-    steps: u64,
-    /// Evaluation points.
-    #[arg(long, default_value_t = 25)]
-    eval_points: usize,
-    /// Greedy evaluation episodes per point.
-    #[arg(long, default_value_t = 100)]
-    eval_episodes: usize,
+    #[command(flatten)]
+    protocol: ExperimentProtocol,
     /// Frames, comma-separated (default: all six).
     #[arg(long, value_delimiter = ',')]
     frames: Option<Vec<Frame>>,
@@ -491,15 +503,7 @@ pub(crate) fn experiment(cmd: ExperimentCommand) -> Result<(), Failure> {
 }
 
 fn table10(args: Table10Args) -> Result<(), Failure> {
-    let protocol = Protocol {
-        steps: args.steps,
-        eval_points: args.eval_points,
-        eval_episodes: args.eval_episodes,
-        runs: args.runs,
-        seed: args.seed,
-        ..Protocol::default()
-    };
-    protocol.validate().map_err(usage)?;
+    let protocol = args.protocol.with_seed(args.seed)?;
     let config = Table10Config {
         repr: args.learner,
         n_sources: args.n_source.clone(),
@@ -563,15 +567,7 @@ fn write_table10(
 }
 
 fn table9(args: Table9Args) -> Result<(), Failure> {
-    let protocol = Protocol {
-        steps: args.steps,
-        eval_points: args.eval_points,
-        eval_episodes: args.eval_episodes,
-        runs: args.runs,
-        seed: args.seed,
-        ..Protocol::default()
-    };
-    protocol.validate().map_err(usage)?;
+    let protocol = args.protocol.with_seed(args.seed)?;
     let ranking = (args.mi_repeats > 0).then(|| RankingConfig {
         repeats: args.mi_repeats,
         samples: args.mi_samples,
