@@ -32,6 +32,7 @@ fn write(path: &std::path::Path, glances: &[Glance]) {
     let provenance = Provenance {
         command: "bench".into(),
         seed: 0,
+        ..Provenance::default()
     };
     let mut writer = RecordingWriter::create(path, &provenance, ChunkLimits::default()).unwrap();
     for g in glances {

@@ -102,7 +102,7 @@ fn bad_glance_arguments_exit_with_code_2() {
 #[test]
 fn record_writes_the_simulated_dataset_that_info_and_the_reader_see() {
     use scaffolding::recording::Recording;
-    use scaffolding::tactile::{ControllerConfig, Grid, SensorConfig, Simulator};
+    use scaffolding::tactile::{ControllerConfig, Grid, Model, SensorConfig, Simulator};
 
     let dir = std::env::temp_dir().join(format!("cli-tactile-record-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -117,6 +117,8 @@ fn record_writes_the_simulated_dataset_that_info_and_the_reader_see() {
         "edge,groove",
         "--seed",
         "4",
+        "--model",
+        "point",
         "--out",
         file,
     ]);
@@ -132,8 +134,16 @@ fn record_writes_the_simulated_dataset_that_info_and_the_reader_see() {
     assert_eq!(v["objects"]["groove"], 15);
     assert_eq!(v["pose_ranges"]["x"]["min"], -1.0);
 
-    let recorded = Recording::open(&path).unwrap().glances().unwrap();
-    let sim = Simulator::new(SensorConfig::default(), ControllerConfig::default()).unwrap();
+    let recording = Recording::open(&path).unwrap();
+    // A reader can set up a live simulator like the one that recorded the file.
+    assert_eq!(recording.metadata()["model"], "point");
+    assert_eq!(recording.metadata()["sensor"], "arm");
+    let recorded = recording.glances().unwrap();
+    let sensor = SensorConfig {
+        model: Model::Point,
+        ..SensorConfig::default()
+    };
+    let sim = Simulator::new(sensor, ControllerConfig::default()).unwrap();
     let expected = sim.dataset(Grid { nx: 5, nphi: 3 }, &[1, 3], 4).unwrap();
     assert_eq!(recorded.len(), expected.len());
     for (i, g) in recorded.iter().enumerate() {

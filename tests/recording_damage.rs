@@ -47,6 +47,7 @@ fn file() -> &'static [u8] {
         let provenance = Provenance {
             command: "recording_damage".into(),
             seed: 7,
+            ..Provenance::default()
         };
         let mut writer = RecordingWriter::create(&path, &provenance, LIMITS).unwrap();
         for g in glances() {

@@ -9,6 +9,7 @@ fn record(threads: usize, path: &std::path::Path) -> scaffolding::rollout::Rollo
     let provenance = Provenance {
         command: "recording_world".into(),
         seed: 11,
+        ..Provenance::default()
     };
     let mut writer = RecordingWriter::create(path, &provenance, ChunkLimits::default()).unwrap();
     let pool = rayon::ThreadPoolBuilder::new()

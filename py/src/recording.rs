@@ -131,7 +131,11 @@ pub(crate) fn write_glances(
         })
         .collect();
     py.detach(|| {
-        let provenance = Provenance { command, seed };
+        let provenance = Provenance {
+            command,
+            seed,
+            ..Provenance::default()
+        };
         let mut writer = RecordingWriter::create(&path, &provenance, ChunkLimits::default())?;
         for glance in &glances {
             writer.write_glance(glance)?;

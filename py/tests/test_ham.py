@@ -160,6 +160,16 @@ def test_dataset_lookup_returns_the_nearest_recording_of_the_same_object() -> No
         assert np.array_equal(got[i], pressure[best])
 
 
+def test_npz_dataset_keeps_its_contact_model(tmp_path: Path) -> None:
+    # The live evaluation simulates with the contact model that recorded the dataset.
+    arrays = {"pressure": np.zeros((2, 16, 16), np.float32), "poses": np.zeros((2, 2)),
+              "labels": np.array([0, 1]), "objects": np.array(["a", "b"])}
+    np.savez(tmp_path / "point.npz", model=np.array("point"), **arrays)
+    np.savez(tmp_path / "unnamed.npz", **arrays)
+    assert glances.DatasetSource.from_npz(tmp_path / "point.npz").model == "point"
+    assert glances.DatasetSource.from_npz(tmp_path / "unnamed.npz").model == "patch"
+
+
 def test_grid_dataset_reproduces_the_source_on_its_grid() -> None:
     toy = glances.SyntheticSource()
     data = toy.grid_dataset(per_axis=11)

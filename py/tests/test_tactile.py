@@ -134,3 +134,26 @@ def test_dataset_nearest_finds_the_closest_recorded_pose_of_the_same_object(tmp_
         assert row == mine[np.argmin(d)]
     with pytest.raises(ValueError):
         data.nearest(np.array([7]), np.zeros((1, 2)))
+
+
+def test_grid_lookup_agrees_with_the_exhaustive_search() -> None:
+    rng = np.random.default_rng(5)
+    xs, phis = np.linspace(-1, 1, 7), np.linspace(-PHI_MAX, PHI_MAX, 5)
+    grid = np.array([(x, p) for x in xs for p in phis])
+    # Object 0 on a shuffled full grid, object 1 on scattered poses (no grid).
+    poses = np.concatenate([grid, rng.uniform(-1, 1, (20, 2)) * [1, PHI_MAX]])
+    labels = np.array([0] * len(grid) + [1] * 20)
+    order = rng.permutation(len(poses))
+    index = scaffolding.tactile.PoseIndex(poses[order], labels[order], 2)
+    q_labels = rng.integers(2, size=500)
+    q_poses = rng.uniform(-1.2, 1.2, (500, 2)) * [1, PHI_MAX]
+    normalised = scaffolding.tactile.normalised_pose
+    for label, pose, row in zip(q_labels, q_poses, index.nearest(q_labels, q_poses)):
+        mine = np.flatnonzero(labels[order] == label)
+        d = ((normalised(poses[order][mine]) - normalised(pose)) ** 2).sum(axis=1)
+        assert row == mine[np.argmin(d)]
+    # Halfway between two grid poses the first recorded one wins.
+    a, b = (np.flatnonzero((labels[order] == 0) & np.all(poses[order] == p, axis=1))[0]
+            for p in (grid[0], grid[len(phis)]))
+    midpoint = (grid[0] + grid[len(phis)]) / 2
+    assert index.nearest(np.array([0]), midpoint[None])[0] == min(a, b)

@@ -162,21 +162,19 @@ fn record(args: RecordArgs) -> Result<(), Failure> {
             .collect::<Result<Vec<_>, _>>()
             .map_err(usage)?
     };
-    let (grid, base) = match args.grid {
-        Some(grid) => (grid, SensorConfig::default()),
+    let (grid, base, sensor_name) = match args.grid {
+        Some(grid) => (grid, SensorConfig::default(), "arm"),
         None => {
             let side = ((args.n as f64 / objects.len() as f64).sqrt().round() as usize).max(2);
             let grid = Grid {
                 nx: side,
                 nphi: side,
             };
-            (grid, SensorConfig::floating())
+            (grid, SensorConfig::floating(), "floating")
         }
     };
-    let sensor = SensorConfig {
-        model: args.model.into(),
-        ..base
-    };
+    let model: Model = args.model.into();
+    let sensor = SensorConfig { model, ..base };
     let sim = Simulator::new(sensor, ControllerConfig::default()).map_err(usage)?;
     let glances = grid.len() * objects.len();
     let progress = bar("simulate", glances as u64);
@@ -189,6 +187,10 @@ fn record(args: RecordArgs) -> Result<(), Failure> {
     let provenance = Provenance {
         command: command_line(),
         seed: args.seed,
+        setup: BTreeMap::from([
+            ("model".to_string(), model.name().to_string()),
+            ("sensor".to_string(), sensor_name.to_string()),
+        ]),
     };
     let messages = write_dataset(&dataset, &args.out, &provenance, &|| progress.inc(1))
         .map_err(Failure::runtime)?;

@@ -196,6 +196,7 @@ fn rollout(args: RolloutArgs) -> Result<(), Failure> {
             let provenance = Provenance {
                 command: command_line(),
                 seed: args.seed,
+                ..Provenance::default()
             };
             let mut writer = RecordingWriter::create(path, &provenance, ChunkLimits::default())
                 .map_err(Failure::runtime)?;

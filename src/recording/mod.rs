@@ -19,7 +19,7 @@
 //! let dir = std::env::temp_dir().join(format!("recording-doc-{}", std::process::id()));
 //! std::fs::create_dir_all(&dir)?;
 //! let path = dir.join("glances.mcap");
-//! let provenance = Provenance { command: "example".into(), seed: 0 };
+//! let provenance = Provenance { command: "example".into(), seed: 0, ..Default::default() };
 //! let mut writer = RecordingWriter::create(&path, &provenance, ChunkLimits::default())?;
 //! let glance = Glance {
 //!     object: "edge".into(), x: 0.5, phi: 0.1, event: "contact".into(), depth: 0.8,

@@ -39,12 +39,15 @@ impl Default for ChunkLimits {
 
 /// What produced a recording, written into its `scaffolding` metadata record together with
 /// the package version.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Provenance {
     /// The command line (or API call) that produced the file.
     pub command: String,
     /// The seed of the run.
     pub seed: u64,
+    /// Further facts a reader needs to reproduce the data (for a tactile dataset its contact
+    /// `model` and `sensor`), written beside the others.
+    pub setup: BTreeMap<String, String>,
 }
 
 #[derive(Clone, Copy)]
@@ -125,7 +128,8 @@ impl RecordingWriter {
             .chunk_size(None)
             .disable_seeking(true);
         let mut mcap = options.create(file)?;
-        let metadata = BTreeMap::from([
+        let mut metadata = provenance.setup.clone();
+        metadata.extend([
             ("command".to_string(), provenance.command.clone()),
             ("seed".to_string(), provenance.seed.to_string()),
             ("version".to_string(), env!("CARGO_PKG_VERSION").to_string()),

@@ -127,8 +127,10 @@ class PoseIndex:
 
     ``poses`` ``(N, 2)`` ``[x, phi]`` and ``labels`` ``(N,)`` (object indices below
     ``n_objects``) describe the recorded glances. :meth:`nearest` measures Euclidean distance
-    in the normalised pose ``(x, phi / 0.3π)`` and gives ties to the first recorded glance;
-    it costs one matrix product per object present in the batch.
+    in the normalised pose ``(x, phi / 0.3π)`` and gives ties to the first recorded glance.
+    An object recorded on a full grid (every ``x`` with every ``phi``, as ``scaffolding
+    tactile record`` writes) is looked up per axis, whatever its size; any other costs one
+    matrix product per object present in the batch.
     """
 
     def __init__(self, poses: npt.ArrayLike, labels: npt.ArrayLike, n_objects: int) -> None:
@@ -139,6 +141,7 @@ class PoseIndex:
         self._rows = [np.flatnonzero(labels_a == o) for o in range(n_objects)]
         self._poses = [normalised[rows] for rows in self._rows]
         self._sq_norms = [(p * p).sum(axis=1) for p in self._poses]
+        self._grids = [_Grid.of(p, rows) for p, rows in zip(self._poses, self._rows)]
 
     def nearest(self, labels: npt.ArrayLike, poses: npt.ArrayLike) -> npt.NDArray[np.int64]:
         """Row of the recorded glance nearest to each query ``(labels[i], poses[i])``."""
@@ -153,10 +156,54 @@ class PoseIndex:
             if not 0 <= o < len(self._rows) or self._rows[o].size == 0:
                 raise ValueError(f"no recorded glances of object {o}")
             rows = np.flatnonzero(labels_a == o)
+            grid = self._grids[o]
+            if grid is not None:
+                out[rows] = grid.nearest(query[rows])
+                continue
             # |q - p|² = |p|² - 2 q·p + |q|²; the last term does not change the argmin.
             d = self._sq_norms[o][None, :] - 2.0 * (query[rows] @ self._poses[o].T)
             out[rows] = self._rows[o][d.argmin(axis=1)]
         return out
+
+
+class _Grid:
+    """One object's glances on a full grid: the nearest pose is the nearest value on each
+    axis, found among the two values that bracket the query's coordinate."""
+
+    def __init__(self, xs: npt.NDArray[np.float64], phis: npt.NDArray[np.float64],
+                 table: npt.NDArray[np.int64]) -> None:
+        self.xs, self.phis, self.table = xs, phis, table
+
+    @staticmethod
+    def of(poses: npt.NDArray[np.float64], rows: npt.NDArray[np.int64]) -> _Grid | None:
+        """The grid of ``poses`` (recorded as ``rows``), or ``None`` if they are not one."""
+        xs, ix = np.unique(poses[:, 0], return_inverse=True)
+        phis, iphi = np.unique(poses[:, 1], return_inverse=True)
+        if len(rows) < 2 or len(xs) * len(phis) != len(rows):
+            return None
+        table = np.full((len(xs), len(phis)), -1, dtype=np.int64)
+        table[ix, iphi] = rows
+        return _Grid(xs, phis, table) if (table >= 0).all() else None
+
+    def nearest(self, query: npt.NDArray[np.float64]) -> npt.NDArray[np.int64]:
+        """Recorded row nearest to each normalised query pose; ties to the smaller row."""
+        best_d = np.full(len(query), np.inf)
+        best = np.full(len(query), np.iinfo(np.int64).max)
+        for i in _bracket(self.xs, query[:, 0]):
+            for j in _bracket(self.phis, query[:, 1]):
+                d = (query[:, 0] - self.xs[i]) ** 2 + (query[:, 1] - self.phis[j]) ** 2
+                row = self.table[i, j]
+                better = (d < best_d) | ((d == best_d) & (row < best))
+                best_d = np.where(better, d, best_d)
+                best = np.where(better, row, best)
+        return best
+
+
+def _bracket(values: npt.NDArray[np.float64], q: npt.NDArray[np.float64]) -> tuple[
+        npt.NDArray[np.intp], npt.NDArray[np.intp]]:
+    """Indices of the sorted ``values`` just below and just above each ``q`` (clamped)."""
+    hi = np.clip(np.searchsorted(values, q), 0, len(values) - 1)
+    return np.maximum(hi - 1, 0), hi
 
 
 class Dataset:
@@ -217,8 +264,9 @@ class Dataset:
 
     def to_numpy(self) -> dict[str, npt.NDArray[np.generic]]:
         """The dataset as plain arrays (strings as fixed-width unicode, no pickling needed):
-        ``pressure``, ``poses``, ``depths``, ``labels``, ``objects``, ``events``."""
-        return {
+        ``pressure``, ``poses``, ``depths``, ``labels``, ``objects``, ``events`` and, when the
+        file names it, the contact ``model``."""
+        arrays = {
             "pressure": self.pressure,
             "poses": self.poses,
             "depths": self.depths,
@@ -226,19 +274,13 @@ class Dataset:
             "objects": np.array(self.objects, dtype=np.str_),
             "events": np.array(self.events, dtype=np.str_),
         }
+        if "model" in self.metadata:
+            arrays["model"] = np.array(self.metadata["model"], dtype=np.str_)
+        return arrays
 
     def save_npz(self, path: str | os.PathLike[str]) -> None:
         """Writes :meth:`to_numpy` into a compressed ``.npz`` file."""
-        arrays = self.to_numpy()
-        np.savez_compressed(
-            path,
-            pressure=arrays["pressure"],
-            poses=arrays["poses"],
-            depths=arrays["depths"],
-            labels=arrays["labels"],
-            objects=arrays["objects"],
-            events=arrays["events"],
-        )
+        np.savez_compressed(path, **self.to_numpy())
 
 
 def write_glances(

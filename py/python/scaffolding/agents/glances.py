@@ -89,6 +89,8 @@ class DatasetSource:
         poses: npt.ArrayLike,
         labels: npt.ArrayLike,
         objects: Sequence[str],
+        *,
+        model: str = "patch",
     ) -> None:
         pressure_a = np.ascontiguousarray(pressure, dtype=np.float32)
         poses_a = np.asarray(poses, dtype=np.float64)
@@ -110,6 +112,8 @@ class DatasetSource:
             )
         self._pressure = pressure_a
         self._index = PoseIndex(poses_a, labels_a, len(self._objects))
+        self.model = model
+        """the contact model that recorded the glances (``patch`` or ``point``)"""
 
     @property
     def objects(self) -> list[str]:
@@ -123,14 +127,17 @@ class DatasetSource:
     def from_mcap(cls, path: str | os.PathLike[str]) -> DatasetSource:
         """Opens an MCAP glance file with :class:`scaffolding.tactile.Dataset`."""
         data = Dataset(path)
-        return cls(data.pressure, data.poses, data.labels, data.objects)
+        model = data.metadata.get("model", "patch")
+        return cls(data.pressure, data.poses, data.labels, data.objects, model=model)
 
     @classmethod
     def from_npz(cls, path: str | os.PathLike[str]) -> DatasetSource:
-        """Opens an ``.npz`` with arrays ``pressure``, ``poses``, ``labels`` and ``objects``
-        (as written by ``scaffolding.tactile.Dataset.save_npz``)."""
+        """Opens an ``.npz`` with arrays ``pressure``, ``poses``, ``labels``, ``objects`` and
+        optionally ``model`` (as written by ``scaffolding.tactile.Dataset.save_npz``)."""
         with np.load(path) as f:
-            return cls(f["pressure"], f["poses"], f["labels"], [str(o) for o in f["objects"]])
+            model = str(f["model"]) if "model" in f else "patch"
+            return cls(f["pressure"], f["poses"], f["labels"], [str(o) for o in f["objects"]],
+                       model=model)
 
     def nearest(self, labels: npt.NDArray[np.int64], poses: npt.NDArray[Any]) -> npt.NDArray[np.int64]:
         """Row of the nearest recorded glance of each label's object."""

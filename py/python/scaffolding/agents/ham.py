@@ -531,7 +531,7 @@ def open_sources(args: Args) -> tuple[GlanceSource, Callable[[], GlanceSource]]:
     def live() -> GlanceSource:
         from scaffolding import tactile  # type: ignore[attr-defined, unused-ignore]
 
-        return LiveSource(tactile.Simulator(seed=args.seed), objects=data.objects)
+        return LiveSource(tactile.Simulator(model=data.model, seed=args.seed), objects=data.objects)
 
     return data, live
 

@@ -5,8 +5,11 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import multiprocessing
 import sys
 from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -25,29 +28,58 @@ def add_common(parser: argparse.ArgumentParser, glances: Sequence[int]) -> None:
                         default=list(glances), help="comma-separated glance counts")
     parser.add_argument("--seed", type=int, default=1, help="seed of the first repeat")
     parser.add_argument("--threads", type=int, default=0, help="torch threads (0: default)")
+    parser.add_argument("--jobs", type=int, default=1,
+                        help="runs at once, each in its own process (use with --threads 1)")
     parser.add_argument("--eval-every", type=int, default=500,
                         help="steps between the accuracy points of the curve")
     parser.add_argument("--eval-batches", type=int, default=100,
                         help="fresh batches per accuracy evaluation (thesis: 100)")
 
 
-def run_cell(options: argparse.Namespace, glances: int, tag: str, **overrides: Any) -> list[dict[str, Any]]:
-    """``--repeats`` HAM runs with ``glances`` glances; seeds ``seed``, ``seed + 1``, …"""
-    results = []
-    for r in range(options.repeats):
-        logdir = None if options.out is None else str(options.out / f"{tag}-g{glances}-r{r}")
-        args = ham.Args(
-            dataset=options.dataset, glances=glances, steps=options.steps,
-            seed=options.seed + r, logdir=logdir, threads=options.threads,
-            eval_every=options.eval_every, eval_batches=options.eval_batches, progress=False, **overrides,
+@dataclass(frozen=True)
+class Cell:
+    """One cell of a table: ``--repeats`` runs with ``glances`` glances."""
+
+    glances: int
+    tag: str
+    overrides: dict[str, Any] = field(default_factory=dict)
+
+
+def _train(args: ham.Args) -> dict[str, Any]:
+    return ham.train(args)
+
+
+def run_cells(options: argparse.Namespace, cells: Sequence[Cell]) -> list[list[dict[str, Any]]]:
+    """The runs of every cell (repeat ``r`` with seed ``seed + r``), ``--jobs`` at a time; the
+    results do not depend on ``--jobs``."""
+    plan = [
+        ham.Args(
+            dataset=options.dataset, glances=c.glances, steps=options.steps,
+            seed=options.seed + r,
+            logdir=None if options.out is None else str(options.out / f"{c.tag}-g{c.glances}-r{r}"),
+            threads=options.threads, eval_every=options.eval_every,
+            eval_batches=options.eval_batches, progress=False, **c.overrides,
         )
-        result = ham.train(args)
-        print(f"{tag}: {glances} glances, repeat {r}: accuracy {result['accuracy']:.3f}"
-              + ("" if result["accuracy_live"] is None else
-                 f", live {result['accuracy_live']:.3f}")
-              + f" ({result['wall_seconds']:.0f} s)", file=sys.stderr)
-        results.append(result)
-    return results
+        for c in cells for r in range(options.repeats)
+    ]
+    labels = [f"{c.tag}: {c.glances} glances, repeat {r}" for c in cells for r in range(options.repeats)]
+    if options.jobs > 1:
+        # Fresh interpreters: a forked torch can deadlock on its thread pools.
+        with ProcessPoolExecutor(options.jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+            futures = [pool.submit(_train, args) for args in plan]
+            results = [_report(label, f.result()) for label, f in zip(labels, futures)]
+    else:
+        results = [_report(label, _train(args)) for label, args in zip(labels, plan)]
+    n = options.repeats
+    return [results[i * n:(i + 1) * n] for i in range(len(cells))]
+
+
+def _report(label: str, result: dict[str, Any]) -> dict[str, Any]:
+    live = result["accuracy_live"]
+    print(f"{label}: accuracy {result['accuracy']:.3f}"
+          + ("" if live is None else f", live {live:.3f}")
+          + f" ({result['wall_seconds']:.0f} s)", file=sys.stderr, flush=True)
+    return result
 
 
 def mean_sem(values: Sequence[float]) -> tuple[float, float]:

@@ -44,8 +44,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     rows: list[list[str]] = []
     results: dict[str, Any] = {}
     curves: dict[str, list[dict[str, Any]]] = {}
-    for g in options.glances:
-        runs = _runs.run_cell(options, g, "table12.1", live_eval=live)
+    cells = [_runs.Cell(g, "table12.1", {"live_eval": live}) for g in options.glances]
+    for g, runs in zip(options.glances, _runs.run_cells(options, cells)):
         results[str(g)] = runs
         curves[f"{g} glance{'s' if g > 1 else ''}"] = runs
         rows.append([

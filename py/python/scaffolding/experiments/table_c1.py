@@ -27,9 +27,10 @@ def main(argv: Sequence[str] | None = None) -> None:
     rows: list[list[str]] = []
     results: dict[str, Any] = {}
     curves: dict[str, list[dict[str, Any]]] = {}
-    for g in options.glances:
-        learned = _runs.run_cell(options, g, "tableC.1-learned")
-        rand = _runs.run_cell(options, g, "tableC.1-random", random_locations=True)
+    cells = [cell for g in options.glances for cell in (
+        _runs.Cell(g, "tableC.1-learned"), _runs.Cell(g, "tableC.1-random", {"random_locations": True}))]
+    runs = _runs.run_cells(options, cells)
+    for g, learned, rand in zip(options.glances, runs[::2], runs[1::2]):
         results[str(g)] = {"learned": learned, "random": rand}
         curves[f"{g} learned"] = learned
         curves[f"{g} random"] = rand
