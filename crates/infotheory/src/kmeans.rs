@@ -5,9 +5,7 @@ use rand_pcg::Pcg64Mcg;
 use rayon::prelude::*;
 
 use crate::Error;
-use crate::distance::{
-    dist2, dist2_f64, dist2_to_rows, margin, nearest_two, transpose, transpose_padded,
-};
+use crate::distance::{dist2, dist2_f64, dist2_to_rows, margin, transpose, transpose_padded};
 use crate::error::check_rows;
 use crate::voronoi::Voronoi;
 
@@ -292,8 +290,6 @@ struct Bounds {
 
 /// Centroid-dependent quantities one assignment pass needs.
 struct CentroidGeometry {
-    /// Dimension-major copy of the centroids, padded for [`nearest_two`].
-    padded: Vec<f32>,
     /// Full `k × k` matrix of centroid–centroid distances.
     between: Vec<f32>,
     /// Half the distance from each centroid to its nearest other centroid, deflated.
@@ -326,11 +322,7 @@ impl CentroidGeometry {
                 0.5 * nearest / m
             })
             .collect();
-        Self {
-            padded,
-            between,
-            half_gap,
-        }
+        Self { between, half_gap }
     }
 
     /// For each centroid `a`, the other centroids within `reach[a]` sorted by distance
@@ -398,8 +390,7 @@ fn lloyd(points: &[f32], dim: usize, mut centroids: Vec<f32>, config: &KMeansCon
         upper: vec![0.0; n],
         lower: vec![0.0; n],
     };
-    let mut geometry = CentroidGeometry::new(&centroids, dim);
-    assign_all(points, dim, &geometry, &mut labels, &mut bounds);
+    assign_all(points, dim, &centroids, &mut labels, &mut bounds);
     let mut dist2s = vec![0.0f64; n];
     let mut inertia_history = Vec::new();
     let mut iterations = 0;
@@ -422,7 +413,7 @@ fn lloyd(points: &[f32], dim: usize, mut centroids: Vec<f32>, config: &KMeansCon
             .map(|(a, b)| dist2_f64(a, b))
             .sum();
         centroids = updated;
-        geometry = CentroidGeometry::new(&centroids, dim);
+        let geometry = CentroidGeometry::new(&centroids, dim);
         let changed = assign_bounded(
             points,
             dim,
@@ -473,28 +464,29 @@ fn mean_variance(points: &[f32], dim: usize) -> f64 {
         / dim as f64
 }
 
-/// Full assignment: distances to every centroid; sets exact bounds.
+/// First assignment, by the pruned exact search of [`Voronoi`]: a brute-force scan of all k
+/// centroids costs as much as several bounded iterations. Upper bounds are exact; the lower
+/// bounds are left at zero, since the first bounded pass searches nearly every point anyway.
 fn assign_all(
     points: &[f32],
     dim: usize,
-    geometry: &CentroidGeometry,
+    centroids: &[f32],
     labels: &mut [u32],
     bounds: &mut Bounds,
 ) {
     let m = margin(dim);
+    labels.copy_from_slice(&Voronoi::from_valid(centroids.to_vec(), dim).assign_valid(points));
     points
         .par_chunks(CHUNK * dim)
-        .zip(labels.par_chunks_mut(CHUNK))
+        .zip(labels.par_chunks(CHUNK))
         .zip(bounds.upper.par_chunks_mut(CHUNK))
-        .zip(bounds.lower.par_chunks_mut(CHUNK))
-        .for_each(|(((xs, labels), upper), lower)| {
-            for (i, x) in xs.chunks_exact(dim).enumerate() {
-                let (best, best_d2, second_d2) = nearest_two(x, &geometry.padded);
-                labels[i] = best as u32;
-                upper[i] = best_d2.sqrt() * m;
-                lower[i] = second_d2.sqrt() / m;
+        .for_each(|((xs, labels), upper)| {
+            for ((x, &l), u) in xs.chunks_exact(dim).zip(labels).zip(upper) {
+                let l = l as usize;
+                *u = dist2(x, &centroids[l * dim..(l + 1) * dim]).sqrt() * m;
             }
         });
+    bounds.lower.fill(0.0);
 }
 
 /// Hamerly's assignment pass after the centroids moved by `drift` (inflated distances).

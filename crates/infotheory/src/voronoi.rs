@@ -168,14 +168,19 @@ impl Voronoi {
     /// Cell of each row of `points` (`n × dim`), in parallel, hinted by the nearest pivot.
     pub fn assign(&self, points: &[f32]) -> Result<Vec<u32>, Error> {
         check_rows(points, self.dim, "points")?;
-        Ok(points
+        Ok(self.assign_valid(points))
+    }
+
+    /// [`Voronoi::assign`] of points already known to be valid.
+    pub(crate) fn assign_valid(&self, points: &[f32]) -> Vec<u32> {
+        points
             .par_chunks(CHUNK * self.dim)
             .flat_map_iter(|chunk| {
                 chunk
                     .chunks_exact(self.dim)
                     .map(|x| self.nearest_from(x, self.pivot_hint(x)))
             })
-            .collect())
+            .collect()
     }
 
     /// Cell of each row of `points`, hinting each point with the previous point's cell: much
