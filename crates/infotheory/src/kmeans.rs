@@ -5,7 +5,9 @@ use rand_pcg::Pcg64Mcg;
 use rayon::prelude::*;
 
 use crate::Error;
-use crate::distance::{dist2, dist2_f64, dist2_to_rows, margin, transpose, transpose_padded};
+use crate::distance::{
+    dist2, dist2_f64, dist2_to_rows, margin, nearest_two, transpose, transpose_padded,
+};
 use crate::error::check_rows;
 use crate::voronoi::Voronoi;
 
@@ -288,96 +290,197 @@ struct Bounds {
     lower: Vec<f32>,
 }
 
-/// Centroid-dependent quantities one assignment pass needs.
-struct CentroidGeometry {
-    /// Full `k × k` matrix of centroid–centroid distances.
-    between: Vec<f32>,
-    /// Half the distance from each centroid to its nearest other centroid, deflated.
-    half_gap: Vec<f32>,
+/// Radius of a rebuilt neighbour list relative to the reach needed now: the extra keeps the
+/// list complete while the centroids go on moving a little.
+const SLACK: f32 = 1.25;
+
+/// Per-centroid lists of nearby centroids with their current distances, sorted; kept across
+/// iterations.
+///
+/// With k ≈ n / 50, recomputing all k² centroid distances and lists every iteration cost more
+/// than the point searches. A list (a row) instead holds the centroids that were within some
+/// radius of its centroid in the iteration that built it (its snapshot); any other centroid is
+/// still at least `beyond − moved(a) − max moved` away, `moved` being the distance travelled
+/// since the snapshot. Each iteration recomputes only the distances within rows where a
+/// centroid moved (late in a run few do), and rebuilds from all k centroids only the rows whose
+/// bound no longer covers the reach a search needs.
+struct Neighbours {
+    snapshots: Vec<Snapshot>,
+    rows: Vec<Row>,
 }
 
-impl CentroidGeometry {
+/// Centroids of an earlier iteration and how far each has moved since (inflated).
+struct Snapshot {
+    centroids: Vec<f32>,
+    moved: Vec<f32>,
+    max_moved: f32,
+}
+
+/// The neighbour list of one centroid.
+struct Row {
+    snapshot: usize,
+    /// `(current distance, centroid)` pairs by increasing distance.
+    entries: Vec<(f32, u32)>,
+    /// Smallest distance, on the snapshot, to a centroid not in `entries`.
+    beyond: f32,
+    /// The snapshot distance up to which `entries` holds every centroid.
+    radius: f32,
+}
+
+/// Order of the entries of a [`Row`].
+fn by_distance(x: &(f32, u32), y: &(f32, u32)) -> std::cmp::Ordering {
+    x.0.total_cmp(&y.0).then(x.1.cmp(&y.1))
+}
+
+impl Neighbours {
+    /// Empty rows on `centroids`: the first [`Neighbours::refresh`] builds those it needs.
     fn new(centroids: &[f32], dim: usize) -> Self {
         let k = centroids.len() / dim;
-        let padded = transpose_padded(centroids, dim);
-        let m = margin(dim);
-        let mut between = vec![0.0f32; k * k];
-        between
-            .par_chunks_mut(k)
-            .zip(centroids.par_chunks(dim))
-            .for_each(|(row, c)| {
-                let mut d2 = vec![0.0f32; padded.len() / dim];
-                dist2_to_rows(c, &padded, &mut d2);
-                row.iter_mut().zip(d2).for_each(|(v, d2)| *v = d2.sqrt());
-            });
-        let half_gap = between
-            .par_chunks(k)
-            .enumerate()
-            .map(|(a, row)| {
-                let nearest = row
-                    .iter()
-                    .enumerate()
-                    .filter(|&(j, _)| j != a)
-                    .fold(f32::INFINITY, |acc, (_, &v)| acc.min(v));
-                0.5 * nearest / m
-            })
-            .collect();
-        Self { between, half_gap }
+        Self {
+            snapshots: vec![Snapshot {
+                centroids: centroids.to_vec(),
+                moved: vec![0.0; k],
+                max_moved: 0.0,
+            }],
+            rows: (0..k)
+                .map(|_| Row {
+                    snapshot: 0,
+                    entries: Vec::new(),
+                    beyond: 0.0,
+                    radius: 0.0,
+                })
+                .collect(),
+        }
     }
 
-    /// For each centroid `a`, the other centroids within `reach[a]` sorted by distance
-    /// (the only ones a point of `a` whose distance is at most `reach[a] / 2` can move to).
-    fn candidates(&self, reach: &[f32]) -> Candidates {
-        let k = reach.len();
-        let lists: Vec<(Vec<(f32, u32)>, f32)> = self
-            .between
-            .par_chunks(k)
-            .zip(reach.par_iter())
-            .enumerate()
-            .map(|(a, (row, &r))| {
+    /// Lower bound (deflated) on the current distance from centroid `a` to every centroid not
+    /// in its row.
+    fn outside(&self, a: usize, m: f32) -> f32 {
+        let row = &self.rows[a];
+        let snapshot = &self.snapshots[row.snapshot];
+        (row.beyond / m - snapshot.moved[a] - snapshot.max_moved) / m
+    }
+
+    /// Moves to `centroids`, each of which moved by `drift` since the last call.
+    fn advance(&mut self, centroids: &[f32], dim: usize, drift: &[f32]) {
+        let m = margin(dim);
+        for s in &mut self.snapshots {
+            let then = s.centroids.chunks_exact(dim);
+            for (((moved, then), now), &d) in s
+                .moved
+                .iter_mut()
+                .zip(then)
+                .zip(centroids.chunks_exact(dim))
+                .zip(drift)
+            {
+                if d > 0.0 {
+                    *moved = dist2(then, now).sqrt() * m;
+                }
+            }
+            s.max_moved = s.moved.iter().fold(0.0f32, |acc, &v| acc.max(v));
+        }
+        let row = |j: usize| &centroids[j * dim..(j + 1) * dim];
+        self.rows.par_iter_mut().enumerate().for_each(|(a, r)| {
+            let mut moved = false;
+            for e in &mut r.entries {
+                if drift[a] > 0.0 || drift[e.1 as usize] > 0.0 {
+                    e.0 = dist2(row(a), row(e.1 as usize)).sqrt();
+                    moved = true;
+                }
+            }
+            if moved {
+                r.entries.sort_unstable_by(by_distance);
+            }
+        });
+    }
+
+    /// Half the distance from each centroid to its nearest other, deflated (Hamerly's s).
+    fn half_gaps(&self, m: f32) -> Vec<f32> {
+        (0..self.rows.len())
+            .map(|a| {
+                let nearest = self.rows[a]
+                    .entries
+                    .first()
+                    .map_or(f32::INFINITY, |e| e.0 / m);
+                0.5 * nearest.min(self.outside(a, m))
+            })
+            .collect()
+    }
+
+    /// Rebuilds from all `centroids` (`padded`: their [`transpose_padded`] copy) every row
+    /// that may miss a centroid within `need[a]` of centroid `a`; drops the snapshots no row
+    /// uses any more.
+    fn refresh(&mut self, centroids: &[f32], padded: &[f32], dim: usize, need: &[f32]) {
+        let m = margin(dim);
+        let k = need.len();
+        let current = self.snapshots.len();
+        let rebuilt: Vec<Option<Row>> = (0..k)
+            .into_par_iter()
+            .map(|a| {
+                // Rebuild a row that may miss a centroid within need, or that is much longer
+                // than it needs to be (need shrinks as the clusters tighten).
+                if self.outside(a, m) >= need[a] && self.rows[a].radius <= SLACK * SLACK * need[a] {
+                    return None;
+                }
+                // beyond > SLACK · need makes the new row cover need: SLACK exceeds m².
+                let radius = SLACK * need[a];
+                let mut d2 = vec![0.0f32; padded.len() / dim];
+                dist2_to_rows(&centroids[a * dim..(a + 1) * dim], padded, &mut d2);
                 let mut beyond = f32::INFINITY;
-                let mut list = Vec::new();
-                for (j, &d) in row.iter().enumerate() {
+                let mut entries = Vec::new();
+                for (j, &v) in d2[..k].iter().enumerate() {
+                    let d = v.sqrt();
                     if j == a {
                         continue;
-                    }
-                    if d <= r {
-                        list.push((d, j as u32));
+                    } else if d <= radius {
+                        entries.push((d, j as u32));
                     } else {
                         beyond = beyond.min(d);
                     }
                 }
-                list.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
-                (list, beyond)
+                entries.sort_unstable_by(by_distance);
+                Some(Row {
+                    snapshot: current,
+                    entries,
+                    beyond,
+                    radius,
+                })
             })
             .collect();
-        let mut offsets = Vec::with_capacity(k + 1);
-        offsets.push(0);
-        let mut entries = Vec::new();
-        let mut beyond = Vec::with_capacity(k);
-        for (list, b) in lists {
-            entries.extend(list);
-            offsets.push(entries.len());
-            beyond.push(b);
+        if rebuilt.iter().all(Option::is_none) {
+            return;
         }
-        Candidates {
-            reach: reach.to_vec(),
-            offsets,
-            entries,
-            beyond,
+        self.snapshots.push(Snapshot {
+            centroids: centroids.to_vec(),
+            moved: vec![0.0; k],
+            max_moved: 0.0,
+        });
+        for (row, new) in self.rows.iter_mut().zip(rebuilt) {
+            if let Some(new) = new {
+                *row = new;
+            }
+        }
+        let mut used = vec![false; self.snapshots.len()];
+        for row in &self.rows {
+            used[row.snapshot] = true;
+        }
+        let renumber: Vec<usize> = used
+            .iter()
+            .scan(0, |next, &u| {
+                let s = *next;
+                *next += usize::from(u);
+                Some(s)
+            })
+            .collect();
+        let mut s = 0;
+        self.snapshots.retain(|_| {
+            s += 1;
+            used[s - 1]
+        });
+        for row in &mut self.rows {
+            row.snapshot = renumber[row.snapshot];
         }
     }
-}
-
-/// Per-centroid sorted neighbour lists, cut at a radius.
-struct Candidates {
-    /// The radius each list was cut at.
-    reach: Vec<f32>,
-    offsets: Vec<usize>,
-    /// `(distance, centroid)` pairs, per centroid by increasing distance.
-    entries: Vec<(f32, u32)>,
-    /// Smallest distance from each centroid to a centroid not in its list.
-    beyond: Vec<f32>,
 }
 
 /// Lloyd's algorithm from `centroids`; inputs already validated.
@@ -391,6 +494,7 @@ fn lloyd(points: &[f32], dim: usize, mut centroids: Vec<f32>, config: &KMeansCon
         lower: vec![0.0; n],
     };
     assign_all(points, dim, &centroids, &mut labels, &mut bounds);
+    let mut neighbours = Neighbours::new(&centroids, dim);
     let mut dist2s = vec![0.0f64; n];
     let mut inertia_history = Vec::new();
     let mut iterations = 0;
@@ -413,12 +517,11 @@ fn lloyd(points: &[f32], dim: usize, mut centroids: Vec<f32>, config: &KMeansCon
             .map(|(a, b)| dist2_f64(a, b))
             .sum();
         centroids = updated;
-        let geometry = CentroidGeometry::new(&centroids, dim);
         let changed = assign_bounded(
             points,
             dim,
             &centroids,
-            &geometry,
+            &mut neighbours,
             &drift,
             &mut labels,
             &mut bounds,
@@ -498,7 +601,7 @@ fn assign_bounded(
     points: &[f32],
     dim: usize,
     centroids: &[f32],
-    geometry: &CentroidGeometry,
+    neighbours: &mut Neighbours,
     drift: &[f32],
     labels: &mut [u32],
     bounds: &mut Bounds,
@@ -517,6 +620,8 @@ fn assign_bounded(
         .enumerate()
         .filter(|&(j, _)| j != far)
         .fold(0.0f32, |acc, (_, &v)| acc.max(v));
+    neighbours.advance(centroids, dim, drift);
+    let half_gap = neighbours.half_gaps(m);
     // Move the upper bounds and find, per cluster, the largest upper bound of a point that
     // fails Hamerly's test: a search from centroid a never needs centroids farther than twice
     // that from c_a.
@@ -530,27 +635,42 @@ fn assign_bounded(
                 let a = a as usize;
                 let others = if a == far { second_drift } else { far_drift };
                 *u = (*u + drift[a]) * m;
-                if *u >= ((l - others) / m).max(geometry.half_gap[a]) {
+                if *u >= ((l - others) / m).max(half_gap[a]) {
                     widest[a] = widest[a].max(*u);
                 }
             }
             widest
         })
         .collect();
-    let reach: Vec<f32> = (0..k)
+    let need: Vec<f32> = (0..k)
         .map(|a| 2.0 * m * widest.iter().fold(0.0f32, |acc, w| acc.max(w[a])))
         .collect();
-    let candidates = geometry.candidates(&reach);
-    // A sharper lower bound than Hamerly's: centroids in a's list moved by at most
-    // `near_drift[a]`, and those beyond it are at least `beyond[a] − u` from the point.
-    let near_drift: Vec<f32> = (0..k)
+    let padded = transpose_padded(centroids, dim);
+    neighbours.refresh(centroids, &padded, dim, &need);
+    // Rebuilt rows may give sharper gaps; both are valid.
+    let half_gap: Vec<f32> = half_gap
+        .iter()
+        .zip(neighbours.half_gaps(m))
+        .map(|(&a, b)| a.max(b))
+        .collect();
+    // Per cluster, splitting its row at `need`: a lower bound on the distance from c_a to the
+    // centroids past the split or outside the row, the largest drift before the split, and the
+    // reach the whole row covers.
+    let reachable: Vec<(f32, f32, f32)> = (0..k)
+        .into_par_iter()
         .map(|a| {
-            candidates.entries[candidates.offsets[a]..candidates.offsets[a + 1]]
+            let entries = &neighbours.rows[a].entries;
+            let outside = neighbours.outside(a, m);
+            let cut = entries.partition_point(|e| e.0 <= need[a]);
+            let beyond = entries.get(cut).map_or(outside, |e| e.0.min(outside));
+            let near_drift = entries[..cut]
                 .iter()
-                .fold(0.0f32, |acc, &(_, j)| acc.max(drift[j as usize]))
+                .fold(0.0f32, |acc, &(_, j)| acc.max(drift[j as usize]));
+            (beyond, near_drift, outside)
         })
         .collect();
     let row = |j: usize| &centroids[j * dim..(j + 1) * dim];
+    let neighbours = &*neighbours;
     points
         .par_chunks(CHUNK * dim)
         .zip(labels.par_chunks_mut(CHUNK))
@@ -560,11 +680,14 @@ fn assign_bounded(
             let mut changed = 0;
             for (i, x) in xs.chunks_exact(dim).enumerate() {
                 let a = labels[i] as usize;
+                let (beyond, near_drift, outside) = reachable[a];
                 let others = if a == far { second_drift } else { far_drift };
+                // A sharper lower bound than Hamerly's: the first `cut` centroids of the row
+                // moved by at most `near_drift`, and the others are at least `beyond − u` away.
                 let hamerly = lower[i] - others;
-                let local = (lower[i] - near_drift[a]).min(candidates.beyond[a] - upper[i]);
+                let local = (lower[i] - near_drift).min(beyond - upper[i]);
                 lower[i] = (hamerly.max(local) / m).max(0.0);
-                let z = lower[i].max(geometry.half_gap[a]);
+                let z = lower[i].max(half_gap[a]);
                 if upper[i] < z {
                     continue;
                 }
@@ -577,43 +700,32 @@ fn assign_bounded(
                 // Only centroids within 2·d_a of c_a can be nearer than c_a (triangle
                 // inequality); the others bound the second-nearest distance from below.
                 let reach = 2.0 * d_a * m;
-                let (mut best, mut best_d2) = (a, d_a2);
-                let mut second_d2 = f32::INFINITY;
-                let mut consider = |j: usize| {
-                    let d2 = dist2(x, row(j));
-                    if d2 < best_d2 || (d2 == best_d2 && j < best) {
-                        second_d2 = best_d2;
-                        best = j;
-                        best_d2 = d2;
-                    } else if d2 < second_d2 {
-                        second_d2 = d2;
-                    }
-                };
-                let mut skipped = f32::INFINITY;
-                if reach <= candidates.reach[a] {
-                    skipped = candidates.beyond[a];
-                    let list =
-                        &candidates.entries[candidates.offsets[a]..candidates.offsets[a + 1]];
-                    for &(between, j) in list {
+                let (best, best_d2, second_d2, skipped) = if reach <= outside {
+                    let (mut best, mut best_d2) = (a, d_a2);
+                    let mut second_d2 = f32::INFINITY;
+                    let mut skipped = outside;
+                    for &(between, j) in &neighbours.rows[a].entries {
                         if between > reach {
-                            skipped = between;
+                            // Centroids outside the row may be nearer c_a than this one.
+                            skipped = skipped.min(between);
                             break;
                         }
-                        consider(j as usize);
+                        let j = j as usize;
+                        let d2 = dist2(x, row(j));
+                        if d2 < best_d2 || (d2 == best_d2 && j < best) {
+                            second_d2 = best_d2;
+                            best = j;
+                            best_d2 = d2;
+                        } else if d2 < second_d2 {
+                            second_d2 = d2;
+                        }
                     }
+                    (best, best_d2, second_d2, skipped)
                 } else {
-                    // Rounding made this point's reach exceed its cluster's list: scan the row.
-                    for (j, &between) in geometry.between[a * k..(a + 1) * k].iter().enumerate() {
-                        if j == a {
-                            continue;
-                        }
-                        if between > reach {
-                            skipped = skipped.min(between);
-                        } else {
-                            consider(j);
-                        }
-                    }
-                }
+                    // The row may miss centroids within this reach: scan them all.
+                    let (best, best_d2, second_d2) = nearest_two(x, &padded);
+                    (best, best_d2, second_d2, f32::INFINITY)
+                };
                 upper[i] = best_d2.sqrt() * m;
                 lower[i] = (second_d2.sqrt().min(skipped - d_a) / m).max(0.0);
                 if best != a {
