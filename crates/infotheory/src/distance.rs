@@ -100,6 +100,14 @@ pub(crate) fn argmin(values: &[f32]) -> (usize, f32) {
     (best, best_value)
 }
 
+/// Sort key of a `(distance, index)` pair: by distance, then index. Distances are never
+/// negative, so their bits order like their values, and one integer comparison (cheaper than
+/// [`f32::total_cmp`] and a tie-break) orders the pair.
+#[inline]
+pub(crate) fn distance_key(&(d, j): &(f32, u32)) -> u64 {
+    (u64::from(d.to_bits()) << 32) | u64::from(j)
+}
+
 /// Width of the tiles of [`nearest_two`].
 const LANES: usize = 8;
 

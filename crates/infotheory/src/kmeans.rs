@@ -6,7 +6,7 @@ use rayon::prelude::*;
 
 use crate::Error;
 use crate::distance::{
-    dist2, dist2_f64, dist2_to_rows, margin, nearest_two, transpose, transpose_padded,
+    dist2, dist2_f64, dist2_to_rows, distance_key, margin, nearest_two, transpose, transpose_padded,
 };
 use crate::error::check_rows;
 use crate::voronoi::Voronoi;
@@ -327,11 +327,6 @@ struct Row {
     radius: f32,
 }
 
-/// Order of the entries of a [`Row`].
-fn by_distance(x: &(f32, u32), y: &(f32, u32)) -> std::cmp::Ordering {
-    x.0.total_cmp(&y.0).then(x.1.cmp(&y.1))
-}
-
 impl Neighbours {
     /// Empty rows on `centroids`: the first [`Neighbours::refresh`] builds those it needs.
     fn new(centroids: &[f32], dim: usize) -> Self {
@@ -389,7 +384,8 @@ impl Neighbours {
                 }
             }
             if moved {
-                r.entries.sort_unstable_by(by_distance);
+                // Still nearly sorted: the stable sort's run detection makes this cheap.
+                r.entries.sort_by_key(distance_key);
             }
         });
     }
@@ -438,7 +434,7 @@ impl Neighbours {
                         beyond = beyond.min(d);
                     }
                 }
-                entries.sort_unstable_by(by_distance);
+                entries.sort_unstable_by_key(distance_key);
                 Some(Row {
                     snapshot: current,
                     entries,

@@ -4,7 +4,7 @@ use rayon::prelude::*;
 
 use crate::Error;
 use crate::distance::{
-    argmin, dist2, dist2_to_rows, margin, nearest_two, transpose, transpose_padded,
+    argmin, dist2, dist2_to_rows, distance_key, margin, nearest_two, transpose, transpose_padded,
 };
 use crate::error::{check_finite, check_rows};
 
@@ -81,13 +81,11 @@ impl Voronoi {
                     .filter(|&(j, _)| j != h)
                     .map(|(j, &v)| (v.sqrt(), j as u32))
                     .collect();
-                let by_distance =
-                    |a: &(f32, u32), b: &(f32, u32)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
                 if order.len() > list_len {
-                    order.select_nth_unstable_by(list_len, by_distance);
+                    order.select_nth_unstable_by_key(list_len, distance_key);
                     order.truncate(list_len);
                 }
-                order.sort_unstable_by(by_distance);
+                order.sort_unstable_by_key(distance_key);
                 order.into_iter().map(|(d, j)| (j, d)).unzip()
             })
             .collect();
