@@ -577,21 +577,29 @@ pub fn table9_markdown(table: &Table9, command: &str) -> String {
         .unwrap_or_default();
     write!(
         out,
-        "R_global = Σ of ⟨R⟩ over {} evaluation points ({} greedy episodes each) during {} \
-         learning steps, mean ± standard error over {} runs; r_goal = 10, so at most {}. \
-         Steps to 80 %: first evaluation point where the mean success rate reaches 0.8. \
-         ⟨M⟩ in {} ({} estimator). Wall time {:.0} s.\n\nProduced by:\n\n```\n{command}\n```\n",
-        p.eval_points,
-        p.eval_episodes,
-        p.steps,
-        p.runs,
-        10 * p.eval_points,
+        "{} ⟨M⟩ in {} ({} estimator). Wall time {:.0} s.\n\nProduced by:\n\n```\n{command}\n```\n",
+        r_global_legend(&p),
         table.ranking.as_ref().map_or("–", |r| r.unit.as_str()),
         table.ranking.as_ref().map_or("–", |r| r.estimator.as_str()),
         table.wall_seconds,
     )
     .unwrap();
     out
+}
+
+/// What R_global and steps to 80 % mean under `p`, for the legends of Tables 9 and 10.
+pub(crate) fn r_global_legend(p: &Protocol) -> String {
+    format!(
+        "R_global = Σ of ⟨R⟩ over {} evaluation points ({} greedy Extension-of-Reach episodes \
+         each) during {} learning steps; mean ± standard error over {} runs; r_goal = 10, so at \
+         most {}. Steps to 80 %: first evaluation point where the mean success rate reaches 0.8 \
+         (the thesis reads it off its curves, hence ≈).",
+        p.eval_points,
+        p.eval_episodes,
+        p.steps,
+        p.runs,
+        10 * p.eval_points,
+    )
 }
 
 /// Line colours of [`plot_curves`], in series order (the legend is the caller's).

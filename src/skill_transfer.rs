@@ -20,6 +20,7 @@ use serde::Serialize;
 
 use crate::linear::{
     self, Curve, LinearConfig, LinearError, PLOT_COLOURS, TrainReport, WorldEnv, plot_curves,
+    r_global_legend,
 };
 use crate::linear_rl::{Environment, FeatureConfig, Outcome, Protocol, Repr, derive_seed};
 use crate::world2d::{Location, Scenario, Task, WorldConfig, distance_sensor};
@@ -475,17 +476,9 @@ pub fn table10_markdown(table: &Table10, command: &str) -> String {
         .unwrap_or_default();
     write!(
         out,
-        "\nR_global = Σ of ⟨R⟩ over {} evaluation points ({} greedy Extension-of-Reach episodes \
-         each) during {} learning steps, source-task steps included; mean ± standard error over \
-         {} runs; r_goal = 10, so at most {}. Steps to 80 %: first evaluation point where the \
-         mean success rate reaches 0.8 (the thesis reads it off its curves, hence ≈). Source \
-         steps: mean learning steps spent on source tasks. Bold: the fastest row. Wall time \
-         {:.0} s.\n\nProduced by:\n\n```\n{command}\n```\n",
-        p.eval_points,
-        p.eval_episodes,
-        p.steps,
-        p.runs,
-        10 * p.eval_points,
+        "\n{} Learning steps include those on source tasks; source steps: their mean per run. \
+         Bold: the fastest row. Wall time {:.0} s.\n\nProduced by:\n\n```\n{command}\n```\n",
+        r_global_legend(&p),
         table.wall_seconds,
     )
     .unwrap();
