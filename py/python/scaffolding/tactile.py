@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -266,7 +267,7 @@ class Dataset:
         """The dataset as plain arrays (strings as fixed-width unicode, no pickling needed):
         ``pressure``, ``poses``, ``depths``, ``labels``, ``objects``, ``events`` and, when the
         file names it, the contact ``model``."""
-        arrays = {
+        arrays: dict[str, npt.NDArray[np.generic]] = {
             "pressure": self.pressure,
             "poses": self.poses,
             "depths": self.depths,
@@ -280,7 +281,9 @@ class Dataset:
 
     def save_npz(self, path: str | os.PathLike[str]) -> None:
         """Writes :meth:`to_numpy` into a compressed ``.npz`` file."""
-        np.savez_compressed(path, **self.to_numpy())
+        # Typed loosely: numpy's stub would match a keyword array against `allow_pickle`.
+        arrays: dict[str, Any] = self.to_numpy()
+        np.savez_compressed(path, **arrays)
 
 
 def write_glances(
