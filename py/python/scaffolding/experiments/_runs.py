@@ -45,10 +45,6 @@ class Cell:
     overrides: dict[str, Any] = field(default_factory=dict)
 
 
-def _train(args: ham.Args) -> dict[str, Any]:
-    return ham.train(args)
-
-
 def run_cells(options: argparse.Namespace, cells: Sequence[Cell]) -> list[list[dict[str, Any]]]:
     """The runs of every cell (repeat ``r`` with seed ``seed + r``), ``--jobs`` at a time; the
     results do not depend on ``--jobs``."""
@@ -66,10 +62,10 @@ def run_cells(options: argparse.Namespace, cells: Sequence[Cell]) -> list[list[d
     if options.jobs > 1:
         # Fresh interpreters: a forked torch can deadlock on its thread pools.
         with ProcessPoolExecutor(options.jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
-            futures = [pool.submit(_train, args) for args in plan]
+            futures = [pool.submit(ham.train, args) for args in plan]
             results = [_report(label, f.result()) for label, f in zip(labels, futures)]
     else:
-        results = [_report(label, _train(args)) for label, args in zip(labels, plan)]
+        results = [_report(label, ham.train(args)) for label, args in zip(labels, plan)]
     n = options.repeats
     return [results[i * n:(i + 1) * n] for i in range(len(cells))]
 
