@@ -1,4 +1,5 @@
-"""Shared helpers: the registered ids, the observation modes, exact comparison."""
+"""Shared helpers: the registered ids, the observation modes, exact comparison, a small
+Stable-Baselines3 DQN."""
 
 from __future__ import annotations
 
@@ -34,3 +35,27 @@ def same(a: Any, b: Any) -> bool:
 @pytest.fixture(params=ENV_IDS)
 def env_id(request: pytest.FixtureRequest) -> str:
     return str(request.param)
+
+
+def train_small_dqn(env: Any, steps: int = 3000) -> Any:
+    """Stable-Baselines3's DQN with a small seeded setup, trained ``steps`` steps on ``env`` on
+    one CPU thread (the test is skipped without Stable-Baselines3)."""
+    pytest.importorskip("stable_baselines3")
+    import torch
+    from stable_baselines3 import DQN
+
+    torch.set_num_threads(1)
+    model = DQN(
+        "MlpPolicy",
+        env,
+        learning_starts=500,
+        buffer_size=5000,
+        batch_size=32,
+        train_freq=4,
+        target_update_interval=200,
+        policy_kwargs={"net_arch": [64, 64]},
+        seed=0,
+        device="cpu",
+    )
+    model.learn(total_timesteps=steps)
+    return model

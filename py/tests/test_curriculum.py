@@ -11,6 +11,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import scaffolding
+from conftest import train_small_dqn
 from scaffolding import _native
 from scaffolding.curriculum import METRICS, STRATEGIES, SkillTransfer
 
@@ -109,27 +110,10 @@ def test_bad_settings_raise_value_errors(kwargs: dict[str, Any], error: type[Exc
 
 
 def test_dqn_learns_through_the_curriculum() -> None:
-    pytest.importorskip("stable_baselines3")
-    import torch
-    from stable_baselines3 import DQN
-
-    torch.set_num_threads(1)
     env = SkillTransfer(
         gym.make("scaffolding/ExtensionOfReach-v0"), strategy="strategy-2", n_source=5
     )
-    model = DQN(
-        "MlpPolicy",
-        env,
-        learning_starts=500,
-        buffer_size=5000,
-        batch_size=32,
-        train_freq=4,
-        target_update_interval=200,
-        policy_kwargs={"net_arch": [64, 64]},
-        seed=0,
-        device="cpu",
-    )
-    model.learn(total_timesteps=3000)
+    model = train_small_dqn(env)
     assert model.num_timesteps == 3000
     # The first episodes were source tasks; every source episode was counted or is running.
     assert env.source_episodes > 0
