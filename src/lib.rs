@@ -9,10 +9,20 @@
 //! - [`infotheory`]: K-Means, Voronoi cells, entropies and mutual information.
 //! - [`linear_rl`]: linear Q(λ) learners (FSR/RBF), the evaluation protocol and random search.
 //! - [`tactile`]: the tactile simulator: taxel array, stimuli, haptic glances, datasets.
-//! - [`curriculum`]: the four skill-transfer strategies; [`skill_transfer`] runs them on the
-//!   world (Tab. 10.1/10.2).
+//! - [`curriculum`]: the four skill-transfer strategies.
 //!
-//! [`recording`] owns the MCAP format of tactile datasets and world episodes.
+//! Its own modules, by layer:
+//!
+//! - [`envs`]: the world as learning environments (plain, and switching between source and
+//!   target tasks for skill transfer);
+//! - [`linear`]: training and tuning the linear learners on them (presets, reports);
+//! - [`ranking`] and [`logged`]: the action-set ranking on the world and on logged transitions;
+//! - [`rollout`]: random rollouts;
+//! - [`experiments`]: the thesis' tables, one module each, beside its values;
+//! - [`recording`]: the MCAP format of tactile datasets and world episodes.
+//!
+//! The command-line tool (`src/cli/`, feature `cli`) adds argument parsing, progress bars and
+//! PNG output; the library and the Python extension are built without them.
 #![warn(missing_docs)]
 
 pub use curriculum;
@@ -21,10 +31,10 @@ pub use linear_rl;
 pub use tactile;
 pub use world2d;
 
-pub mod image;
+pub mod envs;
+pub mod experiments;
 pub mod linear;
 pub mod logged;
 pub mod ranking;
 pub mod recording;
 pub mod rollout;
-pub mod skill_transfer;

@@ -1,9 +1,8 @@
 //! The linear-learner pipelines on the tool-use world, at smoke scale: the report's contract,
-//! determinism across thread counts, presets from files, plots and the Table 9 Markdown.
+//! determinism across thread counts, presets from files and the Table 9 Markdown.
 
-use scaffolding::linear::{
-    Curve, LinearConfig, Table9Config, plot_curves, resolve_preset, table9, table9_markdown, train,
-};
+use scaffolding::experiments::table9::{Table9Config, table9, table9_markdown};
+use scaffolding::linear::{LinearConfig, resolve_preset, train};
 use scaffolding::linear_rl::{FeatureConfig, Params, Protocol, Repr};
 use scaffolding::world2d::{Frame, WorldConfig};
 
@@ -104,24 +103,6 @@ fn presets_load_from_parameter_files_and_tune_outputs() {
     .unwrap();
     assert!(resolve_preset(bad.to_str().unwrap(), Frame::World, Repr::Fsr).is_err());
     std::fs::remove_dir_all(&dir).unwrap();
-}
-
-#[test]
-fn plots_are_png_files_of_the_documented_size() {
-    let path = std::env::temp_dir().join(format!("linear-plot-{}.png", std::process::id()));
-    let steps = [100, 200, 300];
-    let mean = [1.0, 5.0, 9.0];
-    let sem = [0.5, 0.5, 0.2];
-    let curve = || Curve {
-        steps: &steps,
-        mean: &mean,
-        sem: &sem,
-    };
-    plot_curves(&path, &[curve(), curve()], 10.0).unwrap();
-    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&path).unwrap()));
-    let reader = decoder.read_info().unwrap();
-    assert_eq!((reader.info().width, reader.info().height), (720, 420));
-    std::fs::remove_file(&path).unwrap();
 }
 
 #[test]

@@ -3,7 +3,7 @@
 
 use pyo3::prelude::*;
 use scaffolding::curriculum::{Curriculum, CurriculumConfig, Episode, Similarity, Strategy};
-use scaffolding::skill_transfer::SourceTasks;
+use scaffolding::envs::SourceTasks;
 
 use crate::errors::{Kind, error, from_curriculum};
 use crate::pool;

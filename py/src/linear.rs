@@ -13,7 +13,7 @@ fn from_linear(err: LinearError) -> PyErr {
     match err {
         LinearError::Learner(linear_rl::Error::UnknownPreset { .. })
         | LinearError::Preset { .. } => error(Kind::UnknownName, err.to_string()),
-        LinearError::Learner(_) | LinearError::Plot { .. } | LinearError::Curriculum(_) => {
+        LinearError::Learner(_) | LinearError::Curriculum(_) => {
             error(Kind::InvalidConfig, err.to_string())
         }
         LinearError::World(err) => from_world(err),

@@ -10,14 +10,13 @@ use serde::Serialize;
 
 use super::{Failure, bar, command_line, with_threads, write_output};
 use scaffolding::curriculum::{CurriculumConfig, Error as CurriculumError, Similarity, Strategy};
-use scaffolding::linear::{
-    self, Curve, LinearConfig, LinearError, PRESET_HELP, Table9Config, TrainReport,
-};
+use scaffolding::experiments::table9::{self, Table9Config};
+use scaffolding::experiments::table10::{self, Table10, Table10Config};
+use scaffolding::linear::{self, LinearConfig, LinearError, PRESET_HELP, TrainReport};
 use scaffolding::linear_rl::{
     BoyanClock, FeatureConfig, Params, Protocol, Repr, SearchConfig, SearchSpace, Trial,
 };
 use scaffolding::ranking::RankingConfig;
-use scaffolding::skill_transfer::{self, Table10Config};
 use scaffolding::world2d::{Frame, Scenario, WorldConfig};
 
 /// World, features, parameters and protocol: shared by `train-linear` and `tune-linear`.
@@ -151,15 +150,13 @@ pub(crate) struct TrainArgs {
     job: JobArgs,
     #[command(flatten)]
     params: ParamArgs,
-    /// Print the full report as JSON (curves, every run, wall time) instead of a summary.
+    /// Print the full report as JSON (curves, every run, wall time) instead of a summary;
+    /// `python -m scaffolding.plots FILE.json --out FILE.png` draws its learning curves.
     #[arg(long)]
     json: bool,
     /// Write the output to this file instead of standard output.
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Write the ⟨R⟩ learning curve (mean ± SE) as a PNG.
-    #[arg(long)]
-    plot: Option<PathBuf>,
     #[command(flatten)]
     curriculum: CurriculumArgs,
 }
@@ -302,7 +299,7 @@ pub(crate) struct Table10Args {
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
-    /// Directory for table-10-<learner>.md, .json and .png (default: Markdown on stdout).
+    /// Directory for table-10-<learner>.md and .json (default: Markdown on stdout).
     #[arg(long)]
     out: Option<PathBuf>,
 }
@@ -335,7 +332,7 @@ pub(crate) struct Table9Args {
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
-    /// Directory for table-9.md, table-9.json and the plots (default: Markdown on stdout).
+    /// Directory for table-9.md and table-9.json (default: Markdown on stdout).
     #[arg(long)]
     out: Option<PathBuf>,
 }
@@ -402,15 +399,6 @@ pub(crate) fn train(args: TrainArgs) -> Result<(), Failure> {
     })?
     .map_err(from_linear)?;
     bar.finish_and_clear();
-    if let Some(path) = &args.plot {
-        let curve = Curve {
-            steps: &report.eval_steps,
-            mean: &report.reward_mean,
-            sem: &report.reward_sem,
-        };
-        linear::plot_curves(path, &[curve], f64::from(config.world.goal_reward))
-            .map_err(from_linear)?;
-    }
     let text = if args.json {
         serde_json::to_string_pretty(&report).map_err(Failure::runtime)? + "\n"
     } else {
@@ -524,19 +512,19 @@ fn table10(args: Table10Args) -> Result<(), Failure> {
     let command = command_line();
     let bar = bar("table-10", config.work_units());
     let mut failure = None;
-    let mut save = |table: &skill_transfer::Table10| {
+    let mut save = |table: &Table10| {
         if let (Some(dir), None) = (&args.out, &failure) {
             failure = write_table10(table, dir, &command).err();
         }
     };
     let table = with_threads(args.threads, || {
-        skill_transfer::table10(&config, &|| bar.inc(1), &mut save)
+        table10::table10(&config, &|| bar.inc(1), &mut save)
     })?
     .map_err(from_linear)?;
     bar.finish_and_clear();
     match (&args.out, failure) {
         (_, Some(failure)) => Err(failure),
-        (None, None) => write_output(None, &skill_transfer::table10_markdown(&table, &command)),
+        (None, None) => write_output(None, &table10::table10_markdown(&table, &command)),
         (Some(dir), None) => {
             eprintln!(
                 "wrote {}",
@@ -547,23 +535,23 @@ fn table10(args: Table10Args) -> Result<(), Failure> {
     }
 }
 
-/// Writes `table-10-<repr>.md`, `.json` and `.png` into `dir` (after every row of a run).
-fn write_table10(
-    table: &skill_transfer::Table10,
-    dir: &std::path::Path,
-    command: &str,
-) -> Result<(), Failure> {
-    let mut markdown = skill_transfer::table10_markdown(table, command);
-    let (file, legend) = skill_transfer::table10_plot(table, dir).map_err(from_linear)?;
-    writeln!(
-        markdown,
-        "\nLearning curves (⟨R⟩, mean ± SE), `{file}`: {legend}."
-    )
-    .unwrap();
+/// Writes `table-10-<repr>.md` and `.json` into `dir` (after every row of a run).
+fn write_table10(table: &Table10, dir: &std::path::Path, command: &str) -> Result<(), Failure> {
     let stem = format!("table-10-{}", table.repr);
+    let mut markdown = table10::table10_markdown(table, command);
+    write!(markdown, "{}", figure_note(&format!("{stem}.json"))).unwrap();
     let json = serde_json::to_string_pretty(table).map_err(Failure::runtime)? + "\n";
     write_output(Some(&dir.join(format!("{stem}.json"))), &json)?;
     write_output(Some(&dir.join(format!("{stem}.md"))), &markdown)
+}
+
+/// How to draw the learning curves a table's JSON file holds.
+fn figure_note(json: &str) -> String {
+    let png = json.replace(".json", ".png");
+    format!(
+        "\nLearning curves (⟨R⟩ and success rate, mean ± SE): \
+         `python -m scaffolding.plots {json} --out {png}`.\n"
+    )
 }
 
 fn table9(args: Table9Args) -> Result<(), Failure> {
@@ -587,20 +575,16 @@ fn table9(args: Table9Args) -> Result<(), Failure> {
         ..Table9Config::default()
     };
     let bar = bar("table-9", config.work_units());
-    let table = with_threads(args.threads, || linear::table9(&config, &|| bar.inc(1)))?
+    let table = with_threads(args.threads, || table9::table9(&config, &|| bar.inc(1)))?
         .map_err(from_linear)?;
     bar.finish_and_clear();
-    let mut markdown = linear::table9_markdown(&table, &command_line());
+    let mut markdown = table9::table9_markdown(&table, &command_line());
     match &args.out {
         None => write_output(None, &markdown),
         Some(dir) => {
             std::fs::create_dir_all(dir)
                 .map_err(|e| Failure::Runtime(format!("cannot create {}: {e}", dir.display())))?;
-            let plots = linear::table9_plots(&table, dir).map_err(from_linear)?;
-            markdown.push_str("\nLearning curves (⟨R⟩, mean ± SE):\n\n");
-            for (file, legend) in plots {
-                writeln!(markdown, "- `{file}`: {legend}").unwrap();
-            }
+            markdown.push_str(&figure_note("table-9.json"));
             let json = serde_json::to_string_pretty(&table).map_err(Failure::runtime)? + "\n";
             write_output(Some(&dir.join("table-9.json")), &json)?;
             write_output(Some(&dir.join("table-9.md")), &markdown)?;

@@ -10,6 +10,7 @@ use clap::{Args, ValueEnum};
 use serde::Serialize;
 
 use super::{Failure, bar, write_output};
+use scaffolding::experiments::thesis;
 use scaffolding::infotheory::{Estimator, MiConfig, Unit};
 use scaffolding::logged::rank_logged;
 use scaffolding::ranking::{FrameResult, Ranking, RankingConfig, rank_action_sets};
@@ -82,28 +83,6 @@ pub(crate) struct RankArgs {
     /// Add the thesis' values (Tab. 9.1) beside ours.
     #[arg(long)]
     compare_thesis: bool,
-}
-
-/// Tab. 9.1 of the thesis: ⟨M⟩ ± SE at 100 and 1000 cells (plug-in; bits, see SPEC §2).
-const THESIS: [(&str, [(f64, f64); 2]); 6] = [
-    ("target-tool-goal", [(1.736, 0.013), (2.562, 0.123)]),
-    ("tool-fixpoint", [(1.641, 0.012), (2.507, 0.129)]),
-    ("goal-tool", [(1.684, 0.011), (2.514, 0.125)]),
-    ("tool-centroid", [(1.648, 0.011), (2.504, 0.128)]),
-    ("world", [(1.623, 0.014), (2.505, 0.130)]),
-    ("target-tool", [(1.691, 0.013), (2.519, 0.123)]),
-];
-
-/// The thesis' (mean, SE, rank) for a frame at K = 100 or 1000.
-fn thesis(frame: &str, cells: usize) -> Option<(f64, f64, usize)> {
-    let column = match cells {
-        100 => 0,
-        1000 => 1,
-        _ => return None,
-    };
-    let (mean, sem) = THESIS.iter().find(|(f, _)| *f == frame)?.1[column];
-    let rank = 1 + THESIS.iter().filter(|(_, v)| v[column].0 > mean).count();
-    Some((mean, sem, rank))
 }
 
 pub(crate) fn run(args: RankArgs) -> Result<(), Failure> {
@@ -192,8 +171,10 @@ fn table(ranking: &Ranking, compare: bool) -> String {
             let r = result(ranking, &first.frame, k).expect("every frame at every K");
             write!(out, " {} | {} |", pm(r.mean, r.sem), r.rank).unwrap();
             if compare {
-                match thesis(&first.frame, k) {
-                    Some((m, se, rank)) => write!(out, " {} | {rank} |", pm(m, Some(se))).unwrap(),
+                match thesis::mutual_information(&first.frame, k) {
+                    Some((m, rank)) => {
+                        write!(out, " {} | {rank} |", pm(m.mean, Some(m.sem))).unwrap();
+                    }
                     None => out.push_str(" – | – |"),
                 }
             }
@@ -219,8 +200,8 @@ fn csv(ranking: &Ranking, compare: bool) -> String {
         let sem = r.sem.map(|s| s.to_string()).unwrap_or_default();
         write!(out, "{},{},{},{},{}", r.frame, r.cells, r.mean, sem, r.rank).unwrap();
         if compare {
-            match thesis(&r.frame, r.cells) {
-                Some((m, se, rank)) => write!(out, ",{m},{se},{rank}").unwrap(),
+            match thesis::mutual_information(&r.frame, r.cells) {
+                Some((m, rank)) => write!(out, ",{},{},{rank}", m.mean, m.sem).unwrap(),
                 None => out.push_str(",,,"),
             }
         }
@@ -254,12 +235,14 @@ fn json(ranking: &Ranking, compare: bool, wall: f64) -> Result<String, Failure> 
         .results
         .iter()
         .map(|r| {
-            let t = compare.then(|| thesis(&r.frame, r.cells)).flatten();
+            let t = compare
+                .then(|| thesis::mutual_information(&r.frame, r.cells))
+                .flatten();
             JsonRow {
                 result: r,
-                thesis_mean: t.map(|t| t.0),
-                thesis_sem: t.map(|t| t.1),
-                thesis_rank: t.map(|t| t.2),
+                thesis_mean: t.map(|(m, _)| m.mean),
+                thesis_sem: t.map(|(m, _)| m.sem),
+                thesis_rank: t.map(|(_, rank)| rank),
             }
         })
         .collect();

@@ -6,8 +6,8 @@ use std::path::PathBuf;
 use clap::{Args, Subcommand};
 use serde::Serialize;
 
+use super::image::{Pixels, write_png};
 use super::{Failure, bar, command_line, print_json, with_threads};
-use scaffolding::image::{Pixels, write_png};
 use scaffolding::recording::{Glance, Provenance, Recording, RecordingError, write_dataset};
 use scaffolding::tactile::{
     ControllerConfig, Grid, LEVELS, Model, STIMULI, SensorConfig, SensorPose, Simulator,

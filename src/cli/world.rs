@@ -5,8 +5,8 @@ use std::path::PathBuf;
 use clap::{Args, Subcommand};
 use serde::Serialize;
 
+use super::image::{Pixels, write_png};
 use super::{Failure, command_line, print_json, with_threads};
-use scaffolding::image::{Pixels, write_png};
 use scaffolding::recording::{ChunkLimits, Provenance, RecordingWriter};
 use scaffolding::rollout::{random_rollout, record_rollout};
 use scaffolding::world2d::{

@@ -1,0 +1,304 @@
+//! Tab. 10.1/10.2 and Fig. 10.3/10.4 (§10): regular learning and the four skill-transfer
+//! strategies × metrics × N_source on Extension-of-Reach, with Single-Object start states as
+//! the source tasks ([`crate::envs::SourceTasks`]).
+//!
+//! As in §10.1.1, the evaluation points always play greedy episodes of the target task, also
+//! while the learner is still in its source stage; the source steps are part of the run's
+//! learning steps.
+
+use std::fmt::Write as _;
+use std::time::Instant;
+
+use serde::Serialize;
+
+use super::r_global_legend;
+use super::thesis::{self, Table10Row};
+use crate::linear::{self, LinearConfig, LinearError, TrainReport};
+use crate::linear_rl::{FeatureConfig, Protocol, Repr};
+use crate::world2d::WorldConfig;
+use curriculum::{CurriculumConfig, Similarity, Strategy};
+
+/// One curriculum setting of a table row: `None` is regular learning.
+pub type Scheme = Option<CurriculumConfig>;
+
+/// The Table 10.1/10.2 experiment for one learner: regular learning and every strategy ×
+/// metric × N_source on Extension-of-Reach (Target-Tool-Goal).
+#[derive(Clone, Debug)]
+pub struct Table10Config {
+    /// FSR (Tab. 10.1) or RBF (Tab. 10.2).
+    pub repr: Repr,
+    /// Numbers of source tasks.
+    pub n_sources: Vec<usize>,
+    /// Strategies.
+    pub strategies: Vec<Strategy>,
+    /// Metrics of Strategies 3 and 4.
+    pub similarities: Vec<Similarity>,
+    /// Target world (Extension-of-Reach).
+    pub world: WorldConfig,
+    /// Protocol of every row.
+    pub protocol: Protocol,
+    /// Preset spec for every row (see [`linear::resolve_preset`]).
+    pub preset: String,
+    /// Sampled tasks for the clustering of Strategies 3 and 4.
+    pub cluster_samples: usize,
+}
+
+impl Default for Table10Config {
+    fn default() -> Self {
+        Self {
+            repr: Repr::Fsr,
+            // The N_source column of Tab. 10.1–10.3.
+            n_sources: vec![1, 15, 25, 50, 100, 5000],
+            strategies: Strategy::ALL.to_vec(),
+            similarities: Similarity::ALL.to_vec(),
+            // Extension-of-Reach, Target-Tool-Goal, r_goal 10 (§10.1.1, the frame of §9).
+            world: WorldConfig::default(),
+            // 500k steps, 25 × 100 evaluation episodes, 20 runs (§10.1.1).
+            protocol: Protocol::default(),
+            // The parameters of `train-linear` (Table 9), as §10.1.1 keeps those of §9.
+            preset: "auto".into(),
+            // §10.1.2.
+            cluster_samples: CurriculumConfig::default().cluster_samples,
+        }
+    }
+}
+
+impl Table10Config {
+    /// The rows in the order they are run: regular learning, then for each N_source (in the
+    /// order given) every strategy and, for 3 and 4, every metric. The report lists them in
+    /// the thesis' order whatever this order; running the most telling N_source first makes
+    /// an interrupted run useful.
+    #[must_use]
+    pub fn schemes(&self) -> Vec<Scheme> {
+        let mut rows = vec![None];
+        for &n_source in &self.n_sources {
+            for &strategy in &self.strategies {
+                let metrics: &[Similarity] = if strategy.uses_similarity() {
+                    &self.similarities
+                } else {
+                    &[Similarity::Cosine]
+                };
+                for &similarity in metrics {
+                    rows.push(Some(CurriculumConfig {
+                        strategy,
+                        similarity,
+                        n_source,
+                        cluster_samples: self.cluster_samples,
+                        ..CurriculumConfig::default()
+                    }));
+                }
+            }
+        }
+        rows
+    }
+
+    /// Progress units: one per evaluation point of every run of every row.
+    #[must_use]
+    pub fn work_units(&self) -> u64 {
+        (self.schemes().len() * self.protocol.runs * self.protocol.eval_points) as u64
+    }
+}
+
+/// Everything a Table 10 run produced.
+#[derive(Clone, Debug, Serialize)]
+pub struct Table10 {
+    /// `fsr` or `rbf`.
+    pub repr: String,
+    /// One report per finished row, in [`Table10Config::schemes`] order.
+    pub results: Vec<TrainReport>,
+    /// Rows planned; more than `results.len()` while the experiment runs.
+    pub rows_planned: usize,
+    /// Wall-clock seconds of the experiment.
+    pub wall_seconds: f64,
+}
+
+/// Runs the Table 10 experiment; `on_row` sees the table after every finished row (to save
+/// partial results), `progress` is called once per evaluation point of every run.
+pub fn table10(
+    config: &Table10Config,
+    progress: &(dyn Fn() + Sync),
+    on_row: &mut dyn FnMut(&Table10),
+) -> Result<Table10, LinearError> {
+    let start = Instant::now();
+    let (preset, params) = linear::resolve_preset(&config.preset, config.world.frame, config.repr)?;
+    let schemes = config.schemes();
+    let mut table = Table10 {
+        repr: config.repr.name().into(),
+        results: Vec::new(),
+        rows_planned: schemes.len(),
+        wall_seconds: 0.0,
+    };
+    for scheme in schemes {
+        let job = LinearConfig {
+            world: config.world,
+            features: FeatureConfig::thesis(config.repr),
+            params,
+            protocol: config.protocol,
+            use_action_mask: true,
+            curriculum: scheme,
+        };
+        table.results.push(linear::train(&job, &preset, progress)?);
+        table.wall_seconds = start.elapsed().as_secs_f64();
+        on_row(&table);
+    }
+    Ok(table)
+}
+
+fn strategy_number(strategy: Strategy) -> u8 {
+    match strategy {
+        Strategy::RandomTasks => 1,
+        Strategy::RandomSet => 2,
+        Strategy::ClusteredSet => 3,
+        Strategy::ScaffoldedSet => 4,
+    }
+}
+
+/// A scheme's place in the thesis' tables: strategy, metric, N_source.
+fn thesis_order(scheme: &Scheme) -> (u8, u8, usize) {
+    scheme.map_or((0, 0, 0), |c| {
+        let metric = match (c.strategy.uses_similarity(), c.similarity) {
+            (false, _) => 0,
+            (true, Similarity::Cosine) => 1,
+            (true, Similarity::Pearson) => 2,
+        };
+        (strategy_number(c.strategy), metric, c.n_source)
+    })
+}
+
+/// The thesis row of a scheme for `repr`, if the thesis has one.
+fn thesis_row(repr: &str, scheme: &Scheme) -> Option<&'static Table10Row> {
+    let (strategy, metric, n_source) = scheme.map_or((0, None, 0), |c| {
+        let metric = c.strategy.uses_similarity().then_some(c.similarity);
+        (strategy_number(c.strategy), metric, c.n_source)
+    });
+    thesis::table_10(repr)
+        .iter()
+        .find(|r| r.strategy == strategy && r.metric == metric && r.n_source == n_source)
+}
+
+fn scheme_label(scheme: &Scheme) -> (String, &'static str, String) {
+    match scheme {
+        None => ("regular learning".into(), "", "0".into()),
+        Some(c) => (
+            format!("Strategy {}", strategy_number(c.strategy)),
+            if c.strategy.uses_similarity() {
+                c.similarity.name()
+            } else {
+                ""
+            },
+            c.n_source.to_string(),
+        ),
+    }
+}
+
+/// The fastest row (fewest steps to the threshold, then the higher R_global), if any reached
+/// it.
+fn fastest(table: &Table10) -> Option<usize> {
+    table
+        .results
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| r.steps_to_threshold.is_some())
+        .min_by(|(_, a), (_, b)| {
+            a.steps_to_threshold
+                .cmp(&b.steps_to_threshold)
+                .then(b.r_global_mean.total_cmp(&a.r_global_mean))
+        })
+        .map(|(i, _)| i)
+}
+
+/// The Markdown report of a Table 10 run: every row beside the thesis' Tab. 10.1/10.2.
+#[must_use]
+pub fn table10_markdown(table: &Table10, command: &str) -> String {
+    let mut out = String::new();
+    let number = if table.repr == "rbf" { "10.2" } else { "10.1" };
+    let best = fastest(table);
+    let mut order: Vec<usize> = (0..table.results.len()).collect();
+    order.sort_by_key(|&i| thesis_order(&table.results[i].curriculum));
+    writeln!(
+        out,
+        "### {} (Tab. {number})\n\n| scheme | metric | N_source | R_global (ours) | steps to 80 % \
+         (ours) | runs ≥ 80 % | final success | source steps | thesis R_global | thesis steps \
+         to 80 % |\n| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+        table.repr.to_uppercase()
+    )
+    .unwrap();
+    for i in order {
+        let r = &table.results[i];
+        let (scheme, metric, n) = scheme_label(&r.curriculum);
+        let steps = r
+            .steps_to_threshold
+            .map_or("–".to_owned(), |s| format!("≈ {}k", s / 1000));
+        let (steps, ours) = if best == Some(i) {
+            (
+                format!("**{steps}**"),
+                format!("**{:.2} ± {:.2}**", r.r_global_mean, r.r_global_sem),
+            )
+        } else {
+            (
+                steps,
+                format!("{:.2} ± {:.2}", r.r_global_mean, r.r_global_sem),
+            )
+        };
+        let (thesis_r, thesis_steps) = thesis_row(&table.repr, &r.curriculum).map_or(
+            ("–".to_owned(), "–".to_owned()),
+            |t| {
+                (
+                    format!("{:.2} ± {:.2}", t.r_global.mean, t.r_global.sem),
+                    t.steps_to_80_k
+                        .map_or("–".to_owned(), |k| format!("≈ {k}k")),
+                )
+            },
+        );
+        writeln!(
+            out,
+            "| {scheme} | {metric} | {n} | {ours} | {steps} | {}/{} | {:.2} | {:.0} | {thesis_r} | \
+             {thesis_steps} |",
+            r.runs_reaching_threshold,
+            r.runs.len(),
+            r.final_success_rate,
+            r.source_steps_mean,
+        )
+        .unwrap();
+    }
+    if table.results.len() < table.rows_planned {
+        write!(
+            out,
+            "\n**Partial: {} of {} rows finished.**\n",
+            table.results.len(),
+            table.rows_planned
+        )
+        .unwrap();
+    }
+    let p = table
+        .results
+        .first()
+        .map(|r| r.protocol)
+        .unwrap_or_default();
+    write!(
+        out,
+        "\n{} Learning steps include those on source tasks; source steps: their mean per run. \
+         Bold: the fastest row. Wall time {:.0} s.\n\nProduced by:\n\n```\n{command}\n```\n",
+        r_global_legend(&p),
+        table.wall_seconds,
+    )
+    .unwrap();
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_default_row_has_a_thesis_value() {
+        let config = Table10Config::default();
+        let schemes = config.schemes();
+        assert_eq!(schemes.len(), 37);
+        for repr in ["fsr", "rbf"] {
+            for s in &schemes {
+                assert!(thesis_row(repr, s).is_some(), "{s:?}");
+            }
+        }
+    }
+}

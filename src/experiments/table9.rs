@@ -1,0 +1,222 @@
+//! Tab. 9.1/9.2 and Fig. 9.2/9.3 (§9): every frame with FSR and RBF on Extension-of-Reach,
+//! ranked by R_global, beside the mutual-information ranking.
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use super::{r_global_legend, thesis};
+use crate::linear::{LinearConfig, LinearError, TrainReport, resolve_preset, train};
+use crate::linear_rl::{FeatureConfig, Protocol, Repr};
+use crate::ranking::{Ranking, RankingConfig, rank_action_sets};
+use crate::world2d::{Frame, WorldConfig};
+
+/// The Table 9 experiment: every frame with both representations on Extension-of-Reach,
+/// ranked by R_global, beside the mutual-information ranking.
+#[derive(Clone, Debug)]
+pub struct Table9Config {
+    /// Frames to train.
+    pub frames: Vec<Frame>,
+    /// Representations to train.
+    pub reprs: Vec<Repr>,
+    /// World settings (the frame is replaced per row).
+    pub world: WorldConfig,
+    /// Protocol of every training job.
+    pub protocol: Protocol,
+    /// Preset spec for every job (see [`resolve_preset`]; a file applies to all).
+    pub preset: String,
+    /// The mutual-information ranking to put beside it (`None` skips it).
+    pub ranking: Option<RankingConfig>,
+}
+
+impl Default for Table9Config {
+    fn default() -> Self {
+        Self {
+            // All six frames of Fig. 9.1.
+            frames: Frame::ALL.to_vec(),
+            // Tab. 9.1 (FSR) and Tab. 9.2 (RBF).
+            reprs: Repr::ALL.to_vec(),
+            // Extension-of-Reach, r_goal 10, noise 0.1, 100 steps (§9.1).
+            world: WorldConfig::default(),
+            // 500k steps, 25 × 100 evaluation episodes, 20 runs (§9.1).
+            protocol: Protocol::default(),
+            // Our parameters (the thesis' do not transfer, see `TUNED`).
+            preset: "auto".into(),
+            // The thesis' ranking setup (K = 100 and 1000, 10 repeats).
+            ranking: Some(RankingConfig::default()),
+        }
+    }
+}
+
+impl Table9Config {
+    /// Progress units: one per evaluation point of every run, plus the ranking's.
+    #[must_use]
+    pub fn work_units(&self) -> u64 {
+        let train = self.frames.len() * self.reprs.len() * self.protocol.runs;
+        (train * self.protocol.eval_points) as u64
+            + self.ranking.as_ref().map_or(0, RankingConfig::work_units)
+    }
+}
+
+/// Everything the Table 9 experiment produced.
+#[derive(Clone, Debug, Serialize)]
+pub struct Table9 {
+    /// One report per representation and frame, in configuration order.
+    pub results: Vec<TrainReport>,
+    /// The mutual-information ranking, if computed.
+    pub ranking: Option<Ranking>,
+    /// Wall-clock seconds of the whole experiment.
+    pub wall_seconds: f64,
+}
+
+/// Runs the Table 9 experiment.
+pub fn table9(config: &Table9Config, progress: &(dyn Fn() + Sync)) -> Result<Table9, LinearError> {
+    let start = Instant::now();
+    let mut results = Vec::new();
+    for &repr in &config.reprs {
+        for &frame in &config.frames {
+            let (preset, params) = resolve_preset(&config.preset, frame, repr)?;
+            let job = LinearConfig {
+                world: WorldConfig {
+                    frame,
+                    ..config.world
+                },
+                features: FeatureConfig::thesis(repr),
+                params,
+                protocol: config.protocol,
+                use_action_mask: true,
+                curriculum: None,
+            };
+            results.push(train(&job, &preset, progress)?);
+        }
+    }
+    let ranking = match &config.ranking {
+        Some(r) => Some(rank_action_sets(r, progress)?),
+        None => None,
+    };
+    Ok(Table9 {
+        results,
+        ranking,
+        wall_seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// 1-based ranks of `values` (largest first; ties share the better rank).
+fn ranks(values: &[f64]) -> Vec<usize> {
+    values
+        .iter()
+        .map(|v| 1 + values.iter().filter(|w| *w > v).count())
+        .collect()
+}
+
+/// The Markdown report of a Table 9 run: per representation, frames ordered by our R_global,
+/// with the thesis' R_global and rank, steps to the threshold, and ⟨M⟩ with its rank per K.
+#[must_use]
+pub fn table9_markdown(table: &Table9, command: &str) -> String {
+    use std::fmt::Write as _;
+    let mut out = String::new();
+    let cells: Vec<usize> = table.ranking.as_ref().map_or_else(Vec::new, |r| {
+        let mut c: Vec<usize> = r.results.iter().map(|x| x.cells).collect();
+        c.dedup();
+        c
+    });
+    let mut reprs: Vec<&str> = table.results.iter().map(|r| r.repr.as_str()).collect();
+    reprs.dedup();
+    for repr in reprs {
+        let rows: Vec<&TrainReport> = table.results.iter().filter(|r| r.repr == repr).collect();
+        let ours = ranks(&rows.iter().map(|r| r.r_global_mean).collect::<Vec<_>>());
+        let thesis_of = |frame: &str| {
+            thesis::frame_row(frame).map(|t| {
+                if repr == "fsr" {
+                    t.r_global_fsr
+                } else {
+                    t.r_global_rbf
+                }
+            })
+        };
+        let thesis_values: Vec<f64> = rows
+            .iter()
+            .map(|r| thesis_of(&r.frame).map_or(f64::NAN, |t| t.mean))
+            .collect();
+        let thesis_ranks = ranks(&thesis_values);
+        let table_no = if repr == "fsr" { "9.1" } else { "9.2" };
+        writeln!(out, "### {} (Tab. {table_no})\n", repr.to_uppercase()).unwrap();
+        let mut head = "| frame | R_global (ours) | rank | thesis R_global | thesis rank | steps to 80 % | runs ≥ 80 % | final success | preset |".to_owned();
+        let mut rule = "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |".to_owned();
+        for k in &cells {
+            write!(head, " ⟨M⟩ {k} cells | M rank |").unwrap();
+            rule.push_str(" ---: | ---: |");
+        }
+        writeln!(out, "{head}\n{rule}").unwrap();
+        let mut order: Vec<usize> = (0..rows.len()).collect();
+        order.sort_by_key(|&i| ours[i]);
+        for i in order {
+            let r = rows[i];
+            let thesis = thesis_of(&r.frame).map_or("–".to_owned(), |t| {
+                format!("{:.2} ± {:.2}", t.mean, t.sem)
+            });
+            let steps = r
+                .steps_to_threshold
+                .map_or("never".to_owned(), |s| s.to_string());
+            write!(
+                out,
+                "| {} | {:.2} ± {:.2} | {} | {thesis} | {} | {steps} | {}/{} | {:.2} | {} |",
+                r.frame,
+                r.r_global_mean,
+                r.r_global_sem,
+                ours[i],
+                thesis_ranks[i],
+                r.runs_reaching_threshold,
+                r.runs.len(),
+                r.final_success_rate,
+                r.preset
+            )
+            .unwrap();
+            for &k in &cells {
+                let m = table.ranking.as_ref().and_then(|rk| {
+                    rk.results
+                        .iter()
+                        .find(|x| x.frame == r.frame && x.cells == k)
+                });
+                match m {
+                    Some(m) => write!(
+                        out,
+                        " {:.3} ± {:.3} | {} |",
+                        m.mean,
+                        m.sem.unwrap_or(0.0),
+                        m.rank
+                    )
+                    .unwrap(),
+                    None => out.push_str(" – | – |"),
+                }
+            }
+            out.push('\n');
+        }
+        out.push('\n');
+    }
+    let p = table
+        .results
+        .first()
+        .map(|r| r.protocol)
+        .unwrap_or_default();
+    write!(
+        out,
+        "{} ⟨M⟩ in {} ({} estimator). Wall time {:.0} s.\n\nProduced by:\n\n```\n{command}\n```\n",
+        r_global_legend(&p),
+        table.ranking.as_ref().map_or("–", |r| r.unit.as_str()),
+        table.ranking.as_ref().map_or("–", |r| r.estimator.as_str()),
+        table.wall_seconds,
+    )
+    .unwrap();
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ranks_share_ties() {
+        assert_eq!(ranks(&[3.0, 5.0, 3.0, 1.0]), vec![2, 1, 2, 4]);
+    }
+}
