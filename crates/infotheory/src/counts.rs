@@ -3,16 +3,7 @@
 use rayon::prelude::*;
 
 use crate::Error;
-use crate::estimate::{BinCounts, MiConfig, MiReport, estimate_cells};
-
-/// One occupied `(a, s')` bin of a state.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub(crate) struct Bin {
-    pub(crate) action: u32,
-    pub(crate) next_state: u32,
-    pub(crate) count: u64,
-}
+use crate::estimate::{Bin, BinCounts, MiConfig, MiReport, estimate_cells};
 
 /// How often each transition `(s, a, s')` occurred, stored sparsely: per state only the occupied
 /// `(a, s')` bins, sorted by action then next state. Memory grows with the number of distinct

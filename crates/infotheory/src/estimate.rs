@@ -6,7 +6,6 @@ use std::str::FromStr;
 use rayon::prelude::*;
 
 use crate::Error;
-use crate::counts::Bin;
 
 /// How entropies are estimated from counts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
@@ -131,7 +130,7 @@ impl Default for MiConfig {
         Self {
             // The thesis' maximum-likelihood estimate (§4.2.2), so its tables can be compared.
             estimator: Estimator::PlugIn,
-            // The thesis' 1000-cell values exceed ln 11, so they must be bits (SPEC §2).
+            // The thesis' 1000-cell values exceed ln 11, so they must be bits (crate docs).
             unit: Unit::Bits,
             // Every visited cell counts, as in eq. 4.8; raise it to drop cells whose estimate
             // rests on a handful of transitions.
@@ -170,6 +169,16 @@ pub struct MiReport {
     pub estimator: Estimator,
     /// Unit of every value in the report.
     pub unit: Unit,
+}
+
+/// One occupied `(a, s')` bin of a state: what [`crate::TransitionCounts`] stores and the
+/// estimators read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub(crate) struct Bin {
+    pub(crate) action: u32,
+    pub(crate) next_state: u32,
+    pub(crate) count: u64,
 }
 
 /// The count statistics of one state that every estimator needs.

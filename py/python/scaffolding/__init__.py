@@ -24,6 +24,9 @@ stimulus objects (``Simulator.glance(object, x, phi)`` → pressure image, event
 nearest-centroid cells, per-state estimates, the whole ``scaffolding rank-actions`` pipeline)
 on numpy arrays. :mod:`scaffolding.tactile` reads and writes tactile glance datasets (MCAP).
 
+:mod:`scaffolding.plots` draws every figure of the project from the JSON files that hold its
+data (``python -m scaffolding.plots FILE.json --out FILE.png``; needs matplotlib).
+
 Errors: everything this package raises on purpose derives from :class:`ScaffoldingError`;
 invalid values raise subclasses that are also :class:`ValueError` (``InvalidActionError``,
 ``InvalidTaskError``, ``InvalidConfigError``, ``UnknownNameError``, ``BufferLengthError``,

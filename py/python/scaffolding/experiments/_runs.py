@@ -122,29 +122,14 @@ def write_outputs(out: Path | None, table: str, results: dict[str, Any]) -> None
     (out / "results.json").write_text(json.dumps(results, indent=1) + "\n")
 
 
-def plot_curves(out: Path | None, curves: dict[str, list[dict[str, Any]]], title: str) -> None:
-    """Mean accuracy vs training step, one line per label (Fig. 12.5), into
-    ``out/accuracy.png``; skipped with a message without matplotlib or ``out``."""
+def plot(out: Path | None, results: dict[str, Any]) -> None:
+    """Draws ``out/accuracy.png`` from the results with :mod:`scaffolding.plots` (Fig. 12.5);
+    skipped with a message without matplotlib or ``out``."""
     if out is None:
         return
-    try:
-        import matplotlib
+    from scaffolding import plots
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        print("matplotlib is not installed: no plot", file=sys.stderr)
-        return
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for label, runs in curves.items():
-        steps = [p["step"] for p in runs[0]["curve"]]
-        mean = [mean_sem([r["curve"][i]["accuracy"] for r in runs])[0] for i in range(len(steps))]
-        ax.plot(steps, mean, label=label)
-    ax.set_xlabel("training step")
-    ax.set_ylabel("accuracy")
-    ax.set_title(title)
-    ax.legend()
-    ax.grid(alpha=0.3)
-    out.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out / "accuracy.png", dpi=120, bbox_inches="tight")
-    plt.close(fig)
+    try:
+        plots.save(plots.ham_figure(results), out / "accuracy.png")
+    except ImportError as e:
+        print(f"{e}: no plot", file=sys.stderr)

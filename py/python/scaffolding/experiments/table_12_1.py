@@ -43,11 +43,9 @@ def main(argv: Sequence[str] | None = None) -> None:
         print("scaffolding.tactile.Simulator is missing: no simulation column", file=sys.stderr)
     rows: list[list[str]] = []
     results: dict[str, Any] = {}
-    curves: dict[str, list[dict[str, Any]]] = {}
     cells = [_runs.Cell(g, "table12.1", {"live_eval": live}) for g in options.glances]
     for g, runs in zip(options.glances, _runs.run_cells(options, cells)):
         results[str(g)] = runs
-        curves[f"{g} glance{'s' if g > 1 else ''}"] = runs
         rows.append([
             str(g),
             _runs.cell([r["accuracy"] for r in runs]),
@@ -58,8 +56,9 @@ def main(argv: Sequence[str] | None = None) -> None:
     table = _runs.markdown(
         ["glances", "dataset (ours)", "dataset (thesis)", "simulation (ours)",
          "simulation (thesis)"], rows)
-    _runs.write_outputs(options.out, table, {"dataset": options.dataset, "runs": results})
-    _runs.plot_curves(options.out, curves, f"HAM accuracy during training (Fig. 12.5), {options.dataset}")
+    summary = {"dataset": options.dataset, "runs": results}
+    _runs.write_outputs(options.out, table, summary)
+    _runs.plot(options.out, summary)
 
 
 if __name__ == "__main__":

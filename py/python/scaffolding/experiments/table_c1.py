@@ -26,14 +26,11 @@ def main(argv: Sequence[str] | None = None) -> None:
     options = parser.parse_args(argv)
     rows: list[list[str]] = []
     results: dict[str, Any] = {}
-    curves: dict[str, list[dict[str, Any]]] = {}
     cells = [cell for g in options.glances for cell in (
         _runs.Cell(g, "tableC.1-learned"), _runs.Cell(g, "tableC.1-random", {"random_locations": True}))]
     runs = _runs.run_cells(options, cells)
     for g, learned, rand in zip(options.glances, runs[::2], runs[1::2]):
         results[str(g)] = {"learned": learned, "random": rand}
-        curves[f"{g} learned"] = learned
-        curves[f"{g} random"] = rand
         rows.append([
             str(g),
             _runs.cell([r["accuracy"] for r in learned]),
@@ -44,8 +41,9 @@ def main(argv: Sequence[str] | None = None) -> None:
     table = _runs.markdown(
         ["glances", "π_LSTM (ours)", "π_LSTM (thesis)", "π_rloc (ours)", "π_rloc (thesis)"],
         rows)
-    _runs.write_outputs(options.out, table, {"dataset": options.dataset, "runs": results})
-    _runs.plot_curves(options.out, curves, f"HAM accuracy during training (Tab. C.1 setup), {options.dataset}")
+    summary = {"dataset": options.dataset, "runs": results}
+    _runs.write_outputs(options.out, table, summary)
+    _runs.plot(options.out, summary)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,283 @@
+"""Every figure of the project, drawn with matplotlib from the JSON files that hold its data.
+
+    python -m scaffolding.plots report.json --out curve.png
+    python -m scaffolding.plots docs/results/table-9.json --repr fsr --out table-9-fsr.png
+    python -m scaffolding.plots docs/results/table-10-fsr.json --out table-10-fsr.png
+    python -m scaffolding.plots DIR/results.json --out DIR/accuracy.png
+
+What a file holds is read from its content:
+
+* a ``scaffolding train-linear --json`` report: its learning curves;
+* ``table-9.json`` (``scaffolding experiment table-9``; Fig. 9.2/9.3): one curve per frame,
+  one row of panels per representation (``--repr`` keeps one);
+* ``table-10-*.json`` (``scaffolding experiment table-10``; Fig. 10.3/10.4): regular learning,
+  the fastest Strategy 1 row and the fastest row overall, as the thesis selects them, or every
+  row (``--rows all``);
+* a HAM ``results.json`` (``python -m scaffolding.experiments.table_12_1`` or ``table_c1``;
+  Fig. 12.5): accuracy per glance count (and policy) beside the thesis' final accuracy.
+
+A linear learner's figure has two panels over learning steps: ⟨R⟩ and the success rate with
+the protocol's threshold (80 %), mean ± standard error over runs. Importing this module does
+not import matplotlib (the ``torch`` and ``test`` extras install it); drawing does.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from scaffolding.experiments import thesis
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure as MplFigure
+
+STEPS = "learning steps"
+RETURN = "⟨R⟩ (mean return of a greedy episode)"
+SUCCESS = "success rate (fraction of greedy episodes)"
+
+
+@dataclass(frozen=True)
+class Curve:
+    """One line with its standard-error band."""
+
+    label: str
+    steps: list[float]
+    mean: list[float]
+    sem: list[float]
+    #: The thesis' value for this curve, drawn as a dashed line in its colour.
+    reference: float | None = None
+
+
+@dataclass(frozen=True)
+class Panel:
+    """One set of axes."""
+
+    title: str
+    xlabel: str
+    ylabel: str
+    curves: list[Curve]
+    ylim: tuple[float, float] | None = None
+    #: A horizontal line shared by every curve (value, legend label), e.g. the 80 % threshold.
+    threshold: tuple[float, str] | None = None
+
+
+@dataclass(frozen=True)
+class Figure:
+    """A title over rows of panels."""
+
+    title: str
+    rows: list[list[Panel]] = field(default_factory=list)
+
+
+def _learning_panels(reports: Sequence[dict[str, Any]], labels: Sequence[str],
+                     name: str) -> list[Panel]:
+    """⟨R⟩ and success-rate panels of linear-learner reports, one curve per report."""
+    threshold = reports[0]["protocol"]["success_threshold"]
+    goal = max((max(r["reward_mean"], default=0.0) for r in reports), default=0.0)
+
+    def curves(mean: str, sem: str) -> list[Curve]:
+        return [Curve(label, r["eval_steps"], r[mean], r[sem]) for r, label in zip(reports, labels)]
+
+    return [
+        Panel(f"{name}: ⟨R⟩", STEPS, RETURN, curves("reward_mean", "reward_sem"),
+              ylim=(0.0, max(10.0, goal * 1.05))),
+        Panel(f"{name}: success rate", STEPS, SUCCESS, curves("success_mean", "success_sem"),
+              ylim=(0.0, 1.0), threshold=(threshold, f"{threshold:.0%} success (threshold)")),
+    ]
+
+
+def _scheme_label(report: dict[str, Any]) -> str:
+    """``regular learning`` or ``Strategy n[, metric], N_source = k``."""
+    c = report["curriculum"]
+    if c is None:
+        return "regular learning"
+    number = int(c["strategy"].rsplit("-", 1)[1])
+    metric = f" ({c['similarity']})" if number in (3, 4) else ""
+    return f"Strategy {number}{metric}, N_source = {c['n_source']}"
+
+
+def linear_figure(report: dict[str, Any]) -> Figure:
+    """The learning curves of one ``train-linear`` report."""
+    name = f"{report['scenario']}, {report['frame']}, {report['repr'].upper()}"
+    label = f"{_scheme_label(report)} ({len(report['runs'])} runs)"
+    return Figure(f"Linear Q(λ) learning curves: {name}",
+                  [_learning_panels([report], [label], report["repr"].upper())])
+
+
+def table9_figure(table: dict[str, Any], repr: str | None = None) -> Figure:
+    """Fig. 9.2/9.3: one curve per frame, one row of panels per representation."""
+    results = table["results"]
+    reprs = list(dict.fromkeys(r["repr"] for r in results))
+    if repr is not None:
+        if repr not in reprs:
+            raise ValueError(f"no {repr!r} rows in this table (it has {', '.join(reprs)})")
+        reprs = [repr]
+    rows = []
+    for rp in reprs:
+        reports = [r for r in results if r["repr"] == rp]
+        number = "9.2" if rp == "rbf" else "9.1"
+        rows.append(_learning_panels(reports, [r["frame"] for r in reports],
+                                     f"{rp.upper()} (Tab. {number})"))
+    return Figure("Learning curves per frame, Extension-of-Reach (Fig. 9.2/9.3)", rows)
+
+
+def _fastest(reports: Sequence[tuple[int, dict[str, Any]]]) -> int | None:
+    """The index of the row that reached the threshold first (then: higher R_global)."""
+    reached = [(r["steps_to_threshold"], -r["r_global_mean"], i)
+               for i, r in reports if r["steps_to_threshold"] is not None]
+    return min(reached)[2] if reached else None
+
+
+def table10_figure(table: dict[str, Any], rows: str = "fastest") -> Figure:
+    """Fig. 10.3/10.4: regular learning, the fastest Strategy 1 row and the fastest row
+    overall (``rows="fastest"``), or every row (``rows="all"``)."""
+    results = table["results"]
+    indexed = list(enumerate(results))
+    if rows == "all":
+        chosen = list(range(len(results)))
+    elif rows == "fastest":
+        regular = next((i for i, r in indexed if r["curriculum"] is None), None)
+        first = _fastest([(i, r) for i, r in indexed
+                          if r["curriculum"] and r["curriculum"]["strategy"] == "strategy-1"])
+        best = _fastest([(i, r) for i, r in indexed if r["curriculum"]])
+        chosen = list(dict.fromkeys(i for i in (regular, first, best) if i is not None))
+    else:
+        raise ValueError(f"rows must be 'fastest' or 'all', got {rows!r}")
+    reports = [results[i] for i in chosen]
+    repr = table["repr"]
+    number = "10.2" if repr == "rbf" else "10.1"
+    return Figure(f"Skill transfer, {repr.upper()} learner (Tab. {number}, Fig. 10.3/10.4)",
+                  [_learning_panels(reports, [_scheme_label(r) for r in reports], repr.upper())])
+
+
+def _accuracy_curve(label: str, runs: Sequence[dict[str, Any]], reference: float | None) -> Curve:
+    """Mean ± SEM accuracy over the runs of one cell (SEM 0 for a single run)."""
+    steps = [p["step"] for p in runs[0]["curve"]]
+    acc = np.array([[p["accuracy"] for p in r["curve"]] for r in runs], dtype=np.float64)
+    sem = acc.std(axis=0, ddof=1) / math.sqrt(len(runs)) if len(runs) > 1 else 0.0 * acc[0]
+    return Curve(label, steps, acc.mean(axis=0).tolist(), sem.tolist(), reference)
+
+
+def ham_figure(results: dict[str, Any]) -> Figure:
+    """Fig. 12.5 (Tab. 12.1) or the Tab. C.1 setup: accuracy during training per glance count,
+    with the thesis' final accuracy as a dashed line."""
+    dataset = Path(str(results["dataset"])).name
+    curves = []
+    c1 = False
+    for g, cell in results["runs"].items():
+        n = int(g)
+        glances = f"{n} glance{'s' if n > 1 else ''}"
+        if isinstance(cell, dict):  # Tab. C.1: learned and random locations
+            c1 = True
+            for policy, table in (("learned", thesis.TABLE_C1_LEARNED),
+                                  ("random", thesis.TABLE_C1_RANDOM)):
+                ref = table.get(n)
+                curves.append(_accuracy_curve(f"{glances}, {policy} locations", cell[policy],
+                                              None if ref is None else ref[0]))
+        else:
+            ref = thesis.TABLE_12_1_DATASET.get(n)
+            curves.append(_accuracy_curve(glances, cell, None if ref is None else ref[0]))
+    title = ("HAM accuracy during training (Tab. C.1 setup)" if c1
+             else "HAM accuracy during training (Fig. 12.5)")
+    panel = Panel(f"dataset: {dataset}; dashed: the thesis' final accuracy",
+                  "training steps (batches)", "accuracy (fraction classified correctly)", curves)
+    return Figure(title, [[panel]])
+
+
+def figure_from(doc: dict[str, Any], *, repr: str | None = None, rows: str = "fastest") -> Figure:
+    """The figure of a JSON document, recognised by its content."""
+    if "eval_steps" in doc:
+        return linear_figure(doc)
+    if "rows_planned" in doc:
+        return table10_figure(doc, rows)
+    if "results" in doc and "ranking" in doc:
+        return table9_figure(doc, repr)
+    if "runs" in doc and "dataset" in doc:
+        return ham_figure(doc)
+    raise ValueError("not a figure's data: expected a train-linear --json report, table-9.json, "
+                     "table-10-*.json or a HAM results.json")
+
+
+def draw(figure: Figure) -> MplFigure:
+    """The matplotlib figure (not shown, not saved)."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        from matplotlib.ticker import EngFormatter
+    except ImportError as e:
+        raise ImportError("drawing needs matplotlib: pip install 'scaffolding[torch]'") from e
+    n_rows, n_cols = len(figure.rows), max(len(r) for r in figure.rows)
+    fig, axes = plt.subplots(n_rows, n_cols, figsize=(6.4 * n_cols, 4.6 * n_rows),
+                             squeeze=False, layout="constrained")
+    fig.suptitle(figure.title)
+    styles = ["-", "--", "-.", ":"]
+    markers = ["o", "s", "^", "D", "v", "P", "X", "*"]
+    for row_axes, row in zip(axes, figure.rows):
+        for ax, panel in zip(row_axes, row):
+            for k, c in enumerate(panel.curves):
+                colour = f"C{k % 10}"
+                lo = [m - s for m, s in zip(c.mean, c.sem)]
+                hi = [m + s for m, s in zip(c.mean, c.sem)]
+                ax.fill_between(c.steps, lo, hi, color=colour, alpha=0.2, linewidth=0)
+                ax.plot(c.steps, c.mean, color=colour, linestyle=styles[k % len(styles)],
+                        marker=markers[k % len(markers)], markersize=4, label=c.label)
+                if c.reference is not None:
+                    ax.axhline(c.reference, color=colour, linestyle=(0, (4, 3)), linewidth=1,
+                               label=f"thesis: {c.label}")
+            if panel.threshold is not None:
+                value, label = panel.threshold
+                ax.axhline(value, color="black", linestyle=":", linewidth=1.2, label=label)
+            ax.set_title(panel.title)
+            ax.set_xlabel(panel.xlabel)
+            ax.set_ylabel(panel.ylabel)
+            if panel.ylim is not None:
+                ax.set_ylim(*panel.ylim)
+            ax.set_xlim(left=0)
+            ax.xaxis.set_major_formatter(EngFormatter(sep=""))
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize="small", ncols=2 if len(panel.curves) > 6 else 1)
+        for ax in row_axes[len(row):]:
+            ax.set_visible(False)
+    return fig
+
+
+def save(figure: Figure, path: Path) -> None:
+    """Draws the figure into ``path`` (PNG, SVG or PDF, by its suffix)."""
+    import matplotlib.pyplot as plt
+
+    fig = draw(figure)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """Draws the figure of a JSON file."""
+    parser = argparse.ArgumentParser(prog="python -m scaffolding.plots",
+                                     description=(__doc__ or "").split("\n\n")[0])
+    parser.add_argument("file", type=Path, help="the figure's data (JSON)")
+    parser.add_argument("--out", type=Path, required=True, help="the image to write (.png, .svg, .pdf)")
+    parser.add_argument("--repr", choices=["fsr", "rbf"], default=None,
+                        help="table-9.json: only this representation")
+    parser.add_argument("--rows", choices=["fastest", "all"], default="fastest",
+                        help="table-10-*.json: the thesis' selection of rows, or every row")
+    options = parser.parse_args(argv)
+    try:
+        doc = json.loads(options.file.read_text())
+        figure = figure_from(doc, repr=options.repr, rows=options.rows)
+    except (OSError, ValueError, KeyError, TypeError, IndexError) as e:
+        parser.error(f"{options.file}: {e}")
+    save(figure, options.out)
+
+
+if __name__ == "__main__":
+    main()
