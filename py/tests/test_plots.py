@@ -13,7 +13,7 @@ import pytest
 
 pytest.importorskip("matplotlib")
 
-from scaffolding import plots  # noqa: E402
+from scaffolding import plots
 
 
 def report(frame: str = "world", curriculum: dict[str, Any] | None = None,
@@ -100,7 +100,7 @@ def test_the_command_writes_a_png_and_rejects_other_json(tmp_path: Path) -> None
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     data.write_text("{}")
     bad = subprocess.run([sys.executable, "-m", "scaffolding.plots", str(data), "--out", str(out)],
-                         capture_output=True, text=True)
+                         check=False, capture_output=True, text=True)
     assert bad.returncode == 2
     assert "not a figure's data" in bad.stderr
 

@@ -172,8 +172,9 @@ fn table(ranking: &Ranking, compare: bool) -> String {
             write!(out, " {} | {} |", pm(r.mean, r.sem), r.rank).unwrap();
             if compare {
                 match thesis::mutual_information(&first.frame, k) {
-                    Some((m, rank)) => {
-                        write!(out, " {} | {rank} |", pm(m.mean, Some(m.sem))).unwrap();
+                    Some(t) => {
+                        let m = t.value;
+                        write!(out, " {} | {} |", pm(m.mean, Some(m.sem)), t.rank).unwrap();
                     }
                     None => out.push_str(" – | – |"),
                 }
@@ -201,7 +202,7 @@ fn csv(ranking: &Ranking, compare: bool) -> String {
         write!(out, "{},{},{},{},{}", r.frame, r.cells, r.mean, sem, r.rank).unwrap();
         if compare {
             match thesis::mutual_information(&r.frame, r.cells) {
-                Some((m, rank)) => write!(out, ",{},{},{rank}", m.mean, m.sem).unwrap(),
+                Some(t) => write!(out, ",{},{},{}", t.value.mean, t.value.sem, t.rank).unwrap(),
                 None => out.push_str(",,,"),
             }
         }
@@ -240,9 +241,9 @@ fn json(ranking: &Ranking, compare: bool, wall: f64) -> Result<String, Failure> 
                 .flatten();
             JsonRow {
                 result: r,
-                thesis_mean: t.map(|(m, _)| m.mean),
-                thesis_sem: t.map(|(m, _)| m.sem),
-                thesis_rank: t.map(|(_, rank)| rank),
+                thesis_mean: t.map(|t| t.value.mean),
+                thesis_sem: t.map(|t| t.value.sem),
+                thesis_rank: t.map(|t| t.rank),
             }
         })
         .collect();

@@ -84,20 +84,29 @@ pub fn frame_row(frame: &str) -> Option<&'static FrameRow> {
     TABLE_9.iter().find(|r| r.frame == frame)
 }
 
+/// The thesis' ⟨M⟩ of a frame at some K, with its rank among the frames.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RankedMean {
+    /// ⟨M⟩ ± SE.
+    pub value: MeanSe,
+    /// 1 for the largest ⟨M⟩.
+    pub rank: usize,
+}
+
 /// The thesis' ⟨M⟩ of a frame at K = 100 or 1000 cells, with its rank among the frames.
 #[must_use]
-pub fn mutual_information(frame: &str, cells: usize) -> Option<(MeanSe, usize)> {
+pub fn mutual_information(frame: &str, cells: usize) -> Option<RankedMean> {
     let at = |r: &FrameRow| match cells {
         100 => Some(r.m_100_cells),
         1000 => Some(r.m_1000_cells),
         _ => None,
     };
-    let m = at(frame_row(frame)?)?;
+    let value = at(frame_row(frame)?)?;
     let rank = 1 + TABLE_9
         .iter()
-        .filter(|r| at(r).is_some_and(|o| o.mean > m.mean))
+        .filter(|r| at(r).is_some_and(|o| o.mean > value.mean))
         .count();
-    Some((m, rank))
+    Some(RankedMean { value, rank })
 }
 
 /// One row of Tab. 10.1/10.2.
@@ -224,5 +233,20 @@ pub fn table_10(repr: &str) -> &'static [Table10Row] {
         &TABLE_10_2
     } else {
         &TABLE_10_1
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mutual_information_ranks_the_frames_as_tab_9_1() {
+        let best = mutual_information("target-tool-goal", 100).unwrap();
+        assert_eq!((best.value, best.rank), (ms(1.736, 0.013), 1));
+        assert_eq!(mutual_information("world", 100).unwrap().rank, 6);
+        assert_eq!(mutual_information("tool-centroid", 1000).unwrap().rank, 6);
+        assert!(mutual_information("world", 50).is_none());
+        assert!(mutual_information("polar", 100).is_none());
     }
 }
