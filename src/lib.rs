@@ -12,12 +12,15 @@
 //! - [`curriculum`]: the four skill-transfer strategies; [`skill_transfer`] runs them on the
 //!   world (Tab. 10.1/10.2).
 //!
+//! - [`seeding`]: the seeds of every random stream, derived from one master seed.
+//!
 //! [`recording`] owns the MCAP format of tactile datasets and world episodes.
 #![warn(missing_docs)]
 
 pub use curriculum;
 pub use infotheory;
 pub use linear_rl;
+pub use seeding;
 pub use tactile;
 pub use world2d;
 

@@ -28,7 +28,7 @@ use npyz::{DType, NpyFile, TypeChar};
 
 use crate::infotheory::{self, KMeansConfig, MiConfig};
 use crate::ranking::Ranking;
-use crate::world2d::derive_seed;
+use crate::seeding::derive_seed;
 
 /// What can be wrong with a transitions file.
 #[derive(Debug, thiserror::Error)]
@@ -260,7 +260,7 @@ pub fn rank_logged(
                     for r in 0..repeats as u64 {
                         let config = KMeansConfig {
                             k,
-                            seed: derive_seed(seed, 1000 * i as u64 + r),
+                            seed: derive_seed(seed, &[i as u64, r]),
                             ..Default::default()
                         };
                         let voronoi = infotheory::kmeans(&all, dim, &config)?.voronoi();

@@ -21,9 +21,11 @@
 //! in the thesis, whose 100-cell values (≈ 1.6–1.7 bits) are what selection actions alone give
 //! when every selection changes the cell.
 //!
-//! Repeats use independent seeds for everything. The random walk of a frame is split into a
-//! fixed number of walkers, each seeded from (seed, repeat, frame, walker), so results do not
-//! depend on the number of threads.
+//! Repeats use independent seeds for everything ([`seeding::derive_seed`]): under the seed of
+//! repeat `r` (stream `[r]`), the placements are drawn in chunks seeded `[PLACEMENTS, chunk]`,
+//! the K-Means of the `i`-th K is seeded `[KMEANS, i]` and the walk of frame `f` `[WALKS, f]`.
+//! The random walk of a frame is split into a fixed number of walkers, each with its own
+//! streams under the walk's seed, so results do not depend on the number of threads.
 
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
@@ -31,9 +33,9 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::infotheory::{self, KMeansConfig, MiConfig, Ranked, Voronoi};
+use crate::seeding::derive_seed;
 use crate::world2d::{
-    DISTANCE_DIM, Frame, Location, Scenario, World, WorldConfig, derive_seed, distance_sensor,
-    sample_placement,
+    DISTANCE_DIM, Frame, Location, Scenario, World, WorldConfig, distance_sensor, sample_placement,
 };
 
 /// Upper limits that keep the buffers within a few GiB.
@@ -42,6 +44,11 @@ const MAX_TRANSITIONS: usize = 50_000_000;
 
 /// Independent random walkers per frame and repeat (fixed, for thread-count independence).
 const WALKERS: usize = 16;
+
+/// Streams under a repeat's seed.
+const PLACEMENTS: u64 = 0;
+const KMEANS: u64 = 1;
+const WALKS: u64 = 2;
 
 /// What to rank and how; defaults are the thesis' setup (§9.1).
 #[derive(Clone, Debug)]
@@ -174,14 +181,14 @@ pub fn rank_action_sets(
     let mut values =
         vec![vec![Vec::with_capacity(config.repeats); config.frames.len()]; config.cells.len()];
     for repeat in 0..config.repeats as u64 {
-        let seed = derive_seed(config.seed, repeat);
+        let seed = derive_seed(config.seed, &[repeat]);
         let tessellation = tessellate(config, seed, progress)?;
         let per_frame = config
             .frames
             .par_iter()
             .enumerate()
             .map(|(f, &frame)| {
-                let mut walk = random_walk(config, frame, derive_seed(seed, 1000 + f as u64))?;
+                let mut walk = random_walk(config, frame, derive_seed(seed, &[WALKS, f as u64]))?;
                 walk.points = tessellation.scale.apply(walk.points);
                 let estimates = tessellation
                     .cells
@@ -260,7 +267,7 @@ fn tessellate(
     let points: Vec<f32> = (0..config.samples.div_ceil(chunk))
         .into_par_iter()
         .flat_map_iter(|c| {
-            let mut rng = Pcg64Mcg::seed_from_u64(derive_seed(seed, c as u64));
+            let mut rng = Pcg64Mcg::seed_from_u64(derive_seed(seed, &[PLACEMENTS, c as u64]));
             let n = chunk.min(config.samples - c * chunk);
             (0..n)
                 .flat_map(move |_| {
@@ -286,7 +293,7 @@ fn tessellate(
         .map(|(i, &k)| {
             let kmeans_config = KMeansConfig {
                 k,
-                seed: derive_seed(seed, 500 + i as u64),
+                seed: derive_seed(seed, &[KMEANS, i as u64]),
                 ..Default::default()
             };
             let fitted = infotheory::kmeans(&points, DISTANCE_DIM, &kmeans_config)?;
@@ -418,8 +425,8 @@ fn random_walk(config: &RankingConfig, frame: Frame, seed: u64) -> Result<Walk, 
         .map(|w| {
             let quota =
                 config.transitions / WALKERS + usize::from(w < config.transitions % WALKERS);
-            let mut world = World::new(world_config, derive_seed(seed, 2 * w as u64))?;
-            let mut policy = Pcg64Mcg::seed_from_u64(derive_seed(seed, 2 * w as u64 + 1));
+            let mut world = World::new(world_config, derive_seed(seed, &[2 * w as u64]))?;
+            let mut policy = Pcg64Mcg::seed_from_u64(derive_seed(seed, &[2 * w as u64 + 1]));
             let mut points = Vec::with_capacity((quota + quota / 50 + 1) * DISTANCE_DIM);
             let mut transitions = Vec::with_capacity(quota);
             points.extend(world.distances());

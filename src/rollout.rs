@@ -9,7 +9,8 @@ use serde::Serialize;
 use xxhash_rust::xxh3::Xxh3;
 
 use crate::recording::{PlanarPose, RecordingError, RecordingWriter, WorldStep};
-use crate::world2d::{AGENT_SIZE, Error, Pose, Step, World, WorldConfig, derive_seed};
+use crate::seeding::derive_seed;
+use crate::world2d::{AGENT_SIZE, Error, Pose, Step, World, WorldConfig};
 
 /// Episodes simulated in parallel before they are written, in order: bounds the memory of a
 /// recording and lets its chunks reach the file while the run goes on.
@@ -163,8 +164,8 @@ fn run_episode(
     episode: u64,
     mut observe: impl FnMut(&mut World, Option<(usize, &Step)>) -> Result<(), Error>,
 ) -> Result<Episode, Error> {
-    let mut world = World::new(config, derive_seed(seed, 2 * episode))?;
-    let mut policy = Pcg64Mcg::seed_from_u64(derive_seed(seed, 2 * episode + 1));
+    let mut world = World::new(config, derive_seed(seed, &[2 * episode]))?;
+    let mut policy = Pcg64Mcg::seed_from_u64(derive_seed(seed, &[2 * episode + 1]));
     let mut hash = Xxh3::new();
     let mut ret = 0.0;
     let hash_obs = |hash: &mut Xxh3, world: &World| {

@@ -22,7 +22,8 @@ use crate::linear::{
     self, Curve, LinearConfig, LinearError, PLOT_COLOURS, TrainReport, WorldEnv, plot_curves,
     r_global_legend,
 };
-use crate::linear_rl::{Environment, FeatureConfig, Outcome, Protocol, Repr, derive_seed};
+use crate::linear_rl::{Environment, FeatureConfig, Outcome, Protocol, Repr};
+use crate::seeding::derive_seed;
 use crate::world2d::{Location, Scenario, Task, WorldConfig, distance_sensor};
 use curriculum::{Curriculum, CurriculumConfig, Episode, Similarity, Strategy, TaskSpace};
 
@@ -72,7 +73,7 @@ impl CurriculumEnv {
         use_mask: bool,
     ) -> Result<Self, LinearError> {
         let curriculum =
-            Curriculum::new(SourceTasks, config, derive_seed(seed, CURRICULUM_STREAM))?;
+            Curriculum::new(SourceTasks, config, derive_seed(seed, &[CURRICULUM_STREAM]))?;
         Ok(Self {
             env: WorldEnv::new(world, seed, use_mask)?,
             curriculum,

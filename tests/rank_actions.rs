@@ -149,7 +149,7 @@ fn controlled_and_uncontrolled(n: usize) -> (Vec<f32>, Vec<i64>, Vec<f32>, Vec<i
         for controlled in [true, false] {
             s.push(state as f32);
             a.push(action as i64);
-            let noise = scaffolding::world2d::derive_seed(7, i as u64) >> 62;
+            let noise = scaffolding::seeding::derive_seed(7, &[i as u64]) >> 62;
             s2.push(if controlled { action as u64 } else { noise } as f32);
             set.push(i64::from(!controlled));
         }

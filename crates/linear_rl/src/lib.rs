@@ -57,7 +57,5 @@ pub use env::{Environment, Outcome};
 pub use error::Error;
 pub use features::{Dimension, FeatureConfig, FeatureMap, FsrConfig, RbfConfig, Repr};
 pub use presets::{thesis_preset, thesis_preset_names};
-pub use protocol::{
-    Protocol, RunResult, Summary, derive_seed, mean_sem, run, run_split, train, train_split,
-};
+pub use protocol::{Protocol, RunResult, Summary, mean_sem, run, run_split, train, train_split};
 pub use search::{SearchConfig, SearchResult, SearchSpace, Trial, random_search};

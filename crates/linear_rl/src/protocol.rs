@@ -6,6 +6,7 @@ use std::time::Instant;
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use rayon::prelude::*;
+use seeding::derive_seed;
 
 use crate::agent::{Agent, Params};
 use crate::env::Environment;
@@ -132,15 +133,6 @@ pub struct Summary {
     pub runs: Vec<RunResult>,
 }
 
-/// SplitMix64-style mixing of a seed and an index into an independent stream seed.
-#[must_use]
-pub fn derive_seed(seed: u64, index: u64) -> u64 {
-    let mut z = seed ^ index.wrapping_add(1).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
 /// Stream indices under a run's seed.
 const LEARN_ENV: u64 = 0;
 const EVAL_ENV: u64 = 1;
@@ -150,11 +142,11 @@ const EVAL_TIES: u64 = 3;
 /// Trains `protocol.runs` independent learners in parallel and summarises them.
 ///
 /// `make_env(seed)` builds an environment whose random stream is `seed`. Run `r` learns in
-/// `make_env(derive_seed(s, 0))` with agent seed `derive_seed(s, 2)`, where
-/// `s = derive_seed(protocol.seed, r)`; every evaluation point rebuilds the evaluation
-/// environment from `derive_seed(s, 1)`, so within a run all points see the same start
-/// states. Results are bitwise independent of the rayon thread count. `progress` is called
-/// once per evaluation point of every run.
+/// `make_env(derive_seed(s, &[0]))` with agent seed `derive_seed(s, &[2])`, where
+/// `s = derive_seed(protocol.seed, &[r])` ([`seeding::derive_seed`]); every evaluation point
+/// rebuilds the evaluation environment from `derive_seed(s, &[1])`, so within a run all points
+/// see the same start states. Results are bitwise independent of the rayon thread count.
+/// `progress` is called once per evaluation point of every run.
 pub fn train<E, F>(
     make_env: &F,
     features: &FeatureConfig,
@@ -191,7 +183,7 @@ where
     let runs = (0..protocol.runs)
         .into_par_iter()
         .map(|r| {
-            let seed = derive_seed(protocol.seed, r as u64);
+            let seed = derive_seed(protocol.seed, &[r as u64]);
             run_split(
                 make_learning_env,
                 make_eval_env,
@@ -243,9 +235,9 @@ where
 {
     protocol.validate()?;
     let start = Instant::now();
-    let mut env = make_learning_env(derive_seed(seed, LEARN_ENV)).map_err(Error::Environment)?;
+    let mut env = make_learning_env(derive_seed(seed, &[LEARN_ENV])).map_err(Error::Environment)?;
     let n_actions = env.n_actions();
-    let mut agent = Agent::new(n_actions, features, *params, derive_seed(seed, AGENT))?;
+    let mut agent = Agent::new(n_actions, features, *params, derive_seed(seed, &[AGENT]))?;
     let mut obs = vec![0.0; env.observation_len()];
     let mut mask = vec![true; n_actions];
     let eval_steps = protocol.eval_steps();
@@ -317,8 +309,8 @@ where
     E: Environment,
     F: Fn(u64) -> Result<E, String>,
 {
-    let mut env = make_env(derive_seed(seed, EVAL_ENV)).map_err(Error::Environment)?;
-    let mut ties = Pcg64Mcg::seed_from_u64(derive_seed(seed, EVAL_TIES));
+    let mut env = make_env(derive_seed(seed, &[EVAL_ENV])).map_err(Error::Environment)?;
+    let mut ties = Pcg64Mcg::seed_from_u64(derive_seed(seed, &[EVAL_TIES]));
     let mut obs = vec![0.0; env.observation_len()];
     let mut mask = vec![true; env.n_actions()];
     let mut total = 0.0f64;

@@ -6,7 +6,7 @@
 
 use linear_rl::{
     Agent, Dimension, Environment, FeatureConfig, FsrConfig, Outcome, Params, Protocol,
-    SearchConfig, derive_seed, random_search, train,
+    SearchConfig, random_search, train,
 };
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
@@ -258,7 +258,6 @@ fn results_are_identical_for_a_seed_and_independent_of_the_thread_count() {
     // The curves are not trivial, and runs differ from each other (independent streams).
     assert!(one.success_mean.iter().any(|&v| v > 0.0 && v < 1.0));
     assert!(one.runs.windows(2).any(|w| w[0].reward != w[1].reward));
-    assert_ne!(derive_seed(5, 0), derive_seed(5, 1));
 }
 
 #[test]

@@ -1,6 +1,7 @@
 //! Many worlds stepped in parallel into caller-provided contiguous buffers.
 
 use rayon::prelude::*;
+use seeding::derive_seed;
 
 use crate::env::{DISTANCE_DIM, Step, World, WorldConfig};
 use crate::error::Error;
@@ -29,7 +30,8 @@ pub struct BatchBuffers<'a> {
 /// resets that world (its action is ignored, reward 0, both flags false), as Gymnasium 1.x's
 /// default `AutoresetMode.NEXT_STEP` prescribes.
 ///
-/// World `i` is seeded from `(seed, i)` only, so results do not depend on the thread count.
+/// World `i` is seeded from the stream `[i]` of `seed` only, so results do not depend on the
+/// thread count.
 /// Like [`World`], a batch is a plain value: cloning or serialising it (feature `serde`) keeps
 /// its whole future.
 #[derive(Clone)]
@@ -37,15 +39,6 @@ pub struct BatchBuffers<'a> {
 pub struct Batch {
     worlds: Vec<World>,
     pending_reset: Vec<bool>,
-}
-
-/// Seed of world `index` in a batch seeded with `seed` (SplitMix64 finaliser).
-#[must_use]
-pub fn derive_seed(seed: u64, index: u64) -> u64 {
-    let mut z = seed ^ index.wrapping_add(1).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
 }
 
 impl Batch {
@@ -57,7 +50,7 @@ impl Batch {
             ));
         }
         let worlds = (0..n as u64)
-            .map(|i| World::new(config, derive_seed(seed, i)))
+            .map(|i| World::new(config, derive_seed(seed, &[i])))
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Self {
             worlds,

@@ -37,7 +37,7 @@ mod render;
 mod task;
 
 pub use action::{Action, Location, action_count, decode};
-pub use batch::{Batch, BatchBuffers, derive_seed};
+pub use batch::{Batch, BatchBuffers};
 pub use env::{DISTANCE_DIM, MAX_ACTIONS, Step, World, WorldConfig, distance_sensor};
 pub use error::Error;
 pub use frame::Frame;
