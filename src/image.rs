@@ -1,8 +1,8 @@
 //! PNG output, written atomically.
 
-use std::fs;
-use std::io::BufWriter;
 use std::path::Path;
+
+use crate::atomic;
 
 /// Errors writing an image.
 #[derive(Debug, thiserror::Error)]
@@ -34,8 +34,8 @@ pub enum Pixels {
     Rgb,
 }
 
-/// Writes `data` (row-major, `width × height` pixels) as a PNG at `path`. The image goes to a
-/// temporary file first and is renamed into place, so `path` is either absent or complete.
+/// Writes `data` (row-major, `width × height` pixels) as a PNG at `path`, atomically
+/// ([`atomic::write_with`]): `path` is either as it was or complete.
 pub fn write_png(
     path: &Path,
     data: &[u8],
@@ -43,25 +43,22 @@ pub fn write_png(
     height: u32,
     pixels: Pixels,
 ) -> Result<(), ImageError> {
-    let shown = path.display().to_string();
-    let io = |source| ImageError::Io {
-        path: shown.clone(),
-        source,
-    };
-    let tmp = path.with_extension("png.partial");
-    let file = fs::File::create(&tmp).map_err(io)?;
-    let mut encoder = png::Encoder::new(BufWriter::new(file), width, height);
-    encoder.set_color(match pixels {
-        Pixels::Gray => png::ColorType::Grayscale,
-        Pixels::Rgb => png::ColorType::Rgb,
-    });
-    encoder.set_depth(png::BitDepth::Eight);
-    let encode = |source| ImageError::Encode {
-        path: shown.clone(),
-        source,
-    };
-    let mut writer = encoder.write_header().map_err(encode)?;
-    writer.write_image_data(data).map_err(encode)?;
-    writer.finish().map_err(encode)?;
-    fs::rename(&tmp, path).map_err(io)
+    atomic::write_with(path, |out| {
+        let mut encoder = png::Encoder::new(out, width, height);
+        encoder.set_color(match pixels {
+            Pixels::Gray => png::ColorType::Grayscale,
+            Pixels::Rgb => png::ColorType::Rgb,
+        });
+        encoder.set_depth(png::BitDepth::Eight);
+        let mut writer = encoder.write_header()?;
+        writer.write_image_data(data)?;
+        writer.finish()
+    })
+    .map_err(|error| {
+        let path = path.display().to_string();
+        match error {
+            png::EncodingError::IoError(source) => ImageError::Io { path, source },
+            source => ImageError::Encode { path, source },
+        }
+    })
 }

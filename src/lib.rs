@@ -14,7 +14,8 @@
 //!
 //! - [`seeding`]: the seeds of every random stream, derived from one master seed.
 //!
-//! [`recording`] owns the MCAP format of tactile datasets and world episodes.
+//! [`recording`] owns the MCAP format of tactile datasets and world episodes; every file the
+//! package writes goes through [`atomic`].
 #![warn(missing_docs)]
 
 pub use curriculum;
@@ -24,6 +25,7 @@ pub use seeding;
 pub use tactile;
 pub use world2d;
 
+pub mod atomic;
 pub mod image;
 pub mod linear;
 pub mod logged;

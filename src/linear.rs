@@ -764,15 +764,12 @@ pub fn plot_curves(path: &Path, curves: &[Curve<'_>], y_max: f64) -> Result<(), 
             canvas.line(w[0], w[1], colour);
         }
     }
-    let file = std::fs::File::create(path).map_err(|e| fail(e.to_string()))?;
-    let mut encoder =
-        png::Encoder::new(std::io::BufWriter::new(file), PLOT_W as u32, PLOT_H as u32);
-    encoder.set_color(png::ColorType::Rgb);
-    encoder.set_depth(png::BitDepth::Eight);
-    let mut writer = encoder.write_header().map_err(|e| fail(e.to_string()))?;
-    writer
-        .write_image_data(&canvas.rgb)
-        .map_err(|e| fail(e.to_string()))
+    let (width, height) = (PLOT_W as u32, PLOT_H as u32);
+    crate::image::write_png(path, &canvas.rgb, width, height, crate::image::Pixels::Rgb)
+        // The image error names the path too; the plot error says it once.
+        .map_err(|e| {
+            fail(std::error::Error::source(&e).map_or_else(|| e.to_string(), ToString::to_string))
+        })
 }
 
 /// Writes Fig. 9.2/9.3-style plots of a Table 9 run, one PNG per representation

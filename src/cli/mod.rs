@@ -4,6 +4,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
+use scaffolding::atomic;
 
 mod linear;
 mod rank;
@@ -91,15 +92,13 @@ pub(crate) fn with_threads<T: Send>(
     }
 }
 
-/// Writes `text` to `path` atomically (a temporary file renamed into place), or to stdout.
+/// Writes `text` to `path` atomically ([`atomic::write`]), or to stdout.
 pub(crate) fn write_output(path: Option<&std::path::Path>, text: &str) -> Result<(), Failure> {
     let Some(path) = path else {
         print!("{text}");
         return Ok(());
     };
-    let tmp = path.with_extension("partial");
-    std::fs::write(&tmp, text)
-        .and_then(|()| std::fs::rename(&tmp, path))
+    atomic::write(path, text.as_bytes())
         .map_err(|e| Failure::Runtime(format!("cannot write {}: {e}", path.display())))
 }
 

@@ -14,6 +14,7 @@ use super::schema::{
     RAW_IMAGE_SCHEMA, TICK_NS, TOPIC_AGENT_IMAGE, TOPIC_GLANCE, TOPIC_PRESSURE, TOPIC_WORLD_STEP,
     WORLD_STEP_JSON_SCHEMA, WORLD_STEP_SCHEMA, WorldStep, mono8_image, pressure_image,
 };
+use crate::atomic;
 
 /// When the writer finishes a chunk and hands it to the operating system. A killed writer
 /// loses at most one chunk: up to `messages` messages or about `bytes` bytes.
@@ -219,13 +220,16 @@ impl RecordingWriter {
         self.end_frame()
     }
 
-    /// Writes the last chunk and the summary, and renames `PATH.partial` to `PATH`.
-    /// Returns the number of messages written.
+    /// Writes the last chunk and the summary, and renames `PATH.partial` to `PATH` once the
+    /// file is on the disk ([`atomic::finish_partial`]). Returns the number of messages written.
     pub fn finish(mut self) -> Result<u64, RecordingError> {
         let summary = self.mcap.finish()?;
-        std::fs::rename(&self.partial, &self.path).map_err(|source| RecordingError::Io {
-            path: self.path.display().to_string(),
-            source,
+        let file = self.mcap.into_inner();
+        atomic::finish_partial(&file, &self.partial, &self.path).map_err(|source| {
+            RecordingError::Io {
+                path: self.path.display().to_string(),
+                source,
+            }
         })?;
         Ok(summary
             .stats
