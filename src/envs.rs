@@ -10,7 +10,8 @@
 
 use rand::Rng;
 
-use crate::linear_rl::{Environment, Outcome, derive_seed};
+use crate::linear_rl::{Environment, Outcome};
+use crate::seeding::derive_seed;
 use crate::world2d::{
     self, DISTANCE_DIM, Location, Scenario, Task, World, WorldConfig, distance_sensor,
 };
@@ -135,7 +136,7 @@ impl CurriculumEnv {
         use_mask: bool,
     ) -> Result<Self, EnvError> {
         let curriculum =
-            Curriculum::new(SourceTasks, config, derive_seed(seed, CURRICULUM_STREAM))?;
+            Curriculum::new(SourceTasks, config, derive_seed(seed, &[CURRICULUM_STREAM]))?;
         Ok(Self {
             env: WorldEnv::new(world, seed, use_mask)?,
             curriculum,

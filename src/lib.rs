@@ -10,6 +10,7 @@
 //! - [`linear_rl`]: linear Q(λ) learners (FSR/RBF), the evaluation protocol and random search.
 //! - [`tactile`]: the tactile simulator: taxel array, stimuli, haptic glances, datasets.
 //! - [`curriculum`]: the four skill-transfer strategies.
+//! - [`seeding`]: the seeds of every random stream, derived from one master seed.
 //!
 //! Its own modules, by layer:
 //!
@@ -19,7 +20,8 @@
 //! - [`ranking`] and [`logged`]: the action-set ranking on the world and on logged transitions;
 //! - [`rollout`]: random rollouts;
 //! - [`experiments`]: the thesis' tables, one module each, beside its values;
-//! - [`recording`]: the MCAP format of tactile datasets and world episodes.
+//! - [`recording`]: the MCAP format of tactile datasets and world episodes;
+//! - [`atomic`]: every file the package writes goes through it.
 //!
 //! The command-line tool (`src/cli/`, feature `cli`) adds argument parsing, progress bars and
 //! PNG output; the library and the Python extension are built without them.
@@ -28,9 +30,11 @@
 pub use curriculum;
 pub use infotheory;
 pub use linear_rl;
+pub use seeding;
 pub use tactile;
 pub use world2d;
 
+pub mod atomic;
 pub mod envs;
 pub mod experiments;
 pub mod linear;
