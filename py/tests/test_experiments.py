@@ -9,7 +9,19 @@ import pytest
 
 pytest.importorskip("torch")
 
-from scaffolding.experiments import table_c1  # noqa: E402
+from scaffolding.experiments import _runs, table_c1  # noqa: E402
+
+
+def test_table_flags_take_comma_separated_glance_counts() -> None:
+    def parse(*argv: str) -> _runs.TableArgs:
+        return _runs.parse_table_args(argv, "table", None, (1, 6))
+
+    assert parse().glances == (1, 6)
+    args = parse("--glances", "2,3", "--out", "runs", "--jobs", "2")
+    assert (args.glances, args.out, args.jobs) == ((2, 3), Path("runs"), 2)
+    for bad in ("0,1", "2,x", ""):
+        with pytest.raises(SystemExit):
+            parse("--glances", bad)
 
 
 def test_table_results_do_not_depend_on_jobs(tmp_path: Path) -> None:

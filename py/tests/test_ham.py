@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -211,14 +213,24 @@ def test_live_source_follows_the_given_object_order() -> None:
         glances.LiveSource(FakeSimulator(), objects=["cube"])
 
 
-def test_cli_flags_map_to_args() -> None:
+def test_cli_flags_map_to_args(capsys: pytest.CaptureFixture[str]) -> None:
     args = ham.parse_args(["--glances", "2", "--random-locations", "--core", "mlp",
-                           "--no-progress", "--learning-rate", "0.01"])
+                           "--no-progress", "--learning-rate", "0.01", "--logdir", "runs/x"])
     assert (args.glances, args.random_locations, args.core, args.progress) == (2, True, "mlp", False)
-    assert args.learning_rate == 0.01
+    assert (args.learning_rate, args.logdir) == (0.01, "runs/x")
+    for bad in (["--core", "gru"], ["--resume"], ["--glances", "0"]):
+        with pytest.raises(SystemExit) as exit:
+            ham.parse_args(bad)
+        assert exit.value.code == 2, bad
+    capsys.readouterr()
     with pytest.raises(SystemExit):
-        ham.parse_args(["--core", "gru"])
-    assert all(ham.field_docs(ham.Args)[f] for f in ham.Args.__dataclass_fields__)
+        ham.parse_args(["--help"])
+    shown = capsys.readouterr().out
+    # Every field is a flag with its docstring's help line and its default.
+    fields = dataclasses.fields(ham.Args)
+    assert all(re.search(rf"--{f.name.replace('_', '-')}(?![\w-])", shown) for f in fields)
+    assert shown.count("(default:") == len(fields)
+    assert "seed of every random stream" in shown
 
 
 def test_resumed_run_is_bitwise_identical(tmp_path: Path) -> None:

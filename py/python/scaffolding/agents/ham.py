@@ -34,11 +34,8 @@ prints one JSON object, also saved as ``DIR/result.json``.
 
 from __future__ import annotations
 
-import argparse
-import ast
 import dataclasses
 import importlib
-import inspect
 import json
 import math
 import os
@@ -49,10 +46,11 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
+import tyro
 
 # OpenMP threads that spin while they wait starve each other on a busy machine (300 steps on
 # 2 threads took over 8 minutes instead of 40 s); set before torch loads OpenMP.
@@ -107,7 +105,7 @@ class Args:
     """units of the tactile and location networks' layers"""
     memory: int = 256
     """units of the memory (LSTM hidden state)"""
-    core: str = "lstm"
+    core: Literal["lstm", "mlp"] = "lstm"
     """memory network: ``lstm``, or ``mlp`` (rectified recurrence without gates)"""
     random_locations: bool = False
     """draw every glance uniformly at random (the π_rloc ablation)"""
@@ -138,44 +136,17 @@ class Args:
 _RESUMABLE = {"steps", "resume", "live_eval", "live_batches", "threads", "progress", "logdir"}
 
 
-def field_docs(cls: type) -> dict[str, str]:
-    """The docstring under each field of a dataclass, read from its source."""
-    node = ast.parse(inspect.getsource(cls)).body[0]
-    assert isinstance(node, ast.ClassDef)
-    body = node.body
-    docs: dict[str, str] = {}
-    for node, after in zip(body, body[1:]):
-        if (
-            isinstance(node, ast.AnnAssign)
-            and isinstance(node.target, ast.Name)
-            and isinstance(after, ast.Expr)
-            and isinstance(after.value, ast.Constant)
-            and isinstance(after.value.value, str)
-        ):
-            docs[node.target.id] = after.value.value
-    return docs
-
-
 def parse_args(argv: Sequence[str] | None = None) -> Args:
-    """Command-line flags from :class:`Args`: ``--batch-size 32``, ``--random-locations``."""
-    parser = argparse.ArgumentParser(
-        prog="python -m scaffolding.agents.ham", description=(__doc__ or "").split("\n\n")[0]
-    )
-    docs = field_docs(Args)
-    for f in dataclasses.fields(Args):
-        flag = "--" + f.name.replace("_", "-")
-        default = f.default
-        if isinstance(default, bool):
-            parser.add_argument(
-                flag, action=argparse.BooleanOptionalAction, default=default, help=docs[f.name]
-            )
-        else:
-            kind: Callable[[str], Any] = str if default is None else type(default)
-            parser.add_argument(flag, type=kind, default=default, help=docs[f.name])
-    args = Args(**vars(parser.parse_args(argv)))
+    """Command-line flags from :class:`Args` (``--batch-size 32``, ``--random-locations``),
+    parsed by tyro; ``--help`` shows each field's docstring and default."""
+    prog = "python -m scaffolding.agents.ham"
+    description = (__doc__ or "").split("\n\n")[0]
+    args = tyro.cli(Args, args=argv, prog=prog, description=description)
     problem = check_args(args)
     if problem:
-        parser.error(problem)
+        # argparse's convention for a bad combination of flags: usage error, exit status 2.
+        print(f"{prog}: error: {problem}", file=sys.stderr)
+        raise SystemExit(2)
     return args
 
 

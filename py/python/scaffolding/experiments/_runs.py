@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import multiprocessing
@@ -11,29 +10,66 @@ from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
+
+import tyro
 
 from scaffolding.agents import ham
 
 
-def add_common(parser: argparse.ArgumentParser, glances: Sequence[int]) -> None:
-    """The flags every table takes."""
-    parser.add_argument("--repeats", type=int, default=3, help="runs per cell (thesis: 10)")
-    parser.add_argument("--dataset", default="synthetic",
-                        help="MCAP glance file, .npz of its arrays, or synthetic")
-    parser.add_argument("--out", type=Path, default=None,
-                        help="directory for the runs, table.md, results.json and the plot")
-    parser.add_argument("--steps", type=int, default=10_000, help="training steps per run")
-    parser.add_argument("--glances", type=lambda s: [int(g) for g in s.split(",")],
-                        default=list(glances), help="comma-separated glance counts")
-    parser.add_argument("--seed", type=int, default=1, help="seed of the first repeat")
-    parser.add_argument("--threads", type=int, default=0, help="torch threads (0: default)")
-    parser.add_argument("--jobs", type=int, default=1,
-                        help="runs at once, each in its own process (use with --threads 1)")
-    parser.add_argument("--eval-every", type=int, default=500,
-                        help="steps between the accuracy points of the curve")
-    parser.add_argument("--eval-batches", type=int, default=100,
-                        help="fresh batches per accuracy evaluation (thesis: 100)")
+def _glance_counts(args: list[str]) -> tuple[int, ...]:
+    counts = tuple(int(g) for g in args[0].split(","))
+    if not counts or min(counts) < 1:
+        raise ValueError(f"glance counts must be at least 1, got {args[0]!r}")
+    return counts
+
+
+#: A comma-separated list of glance counts on the command line: ``--glances 1,2,3``.
+GlanceCounts = Annotated[
+    tuple[int, ...],
+    tyro.constructors.PrimitiveConstructorSpec(
+        nargs=1,
+        metavar="N,N,...",
+        instance_from_str=_glance_counts,
+        is_instance=lambda v: isinstance(v, tuple) and all(isinstance(g, int) for g in v),
+        str_from_instance=lambda v: [",".join(map(str, v))],
+    ),
+]
+
+
+@dataclass
+class TableArgs:
+    """The arguments every HAM table takes."""
+
+    glances: GlanceCounts
+    """comma-separated glance counts, one row each"""
+    repeats: int = 3
+    """runs per cell (thesis: 10)"""
+    dataset: str = "synthetic"
+    """glance data: an MCAP file, an ``.npz`` of its arrays, or ``synthetic``"""
+    out: Path | None = None
+    """directory for the runs, ``table.md``, ``results.json`` and the plot"""
+    steps: int = 10_000
+    """training steps per run"""
+    seed: int = 1
+    """seed of the first repeat (repeat ``r`` uses ``seed + r``)"""
+    threads: int = 0
+    """torch intra-op threads per run (0: leave torch's default)"""
+    jobs: int = 1
+    """runs at once, each in its own process (use with ``--threads 1``)"""
+    eval_every: int = 500
+    """steps between the accuracy points of the curve"""
+    eval_batches: int = 100
+    """fresh batches per accuracy evaluation (thesis: 100)"""
+
+
+def parse_table_args(
+    argv: Sequence[str] | None, prog: str, doc: str | None, glances: Sequence[int]
+) -> TableArgs:
+    """The flags of a table's CLI, parsed by tyro; ``glances`` is the table's default rows."""
+    description = (doc or "").split("\n\n")[0]
+    default = TableArgs(glances=tuple(glances))
+    return tyro.cli(TableArgs, args=argv, prog=prog, description=description, default=default)
 
 
 @dataclass(frozen=True)
@@ -45,7 +81,7 @@ class Cell:
     overrides: dict[str, Any] = field(default_factory=dict)
 
 
-def run_cells(options: argparse.Namespace, cells: Sequence[Cell]) -> list[list[dict[str, Any]]]:
+def run_cells(options: TableArgs, cells: Sequence[Cell]) -> list[list[dict[str, Any]]]:
     """The runs of every cell (repeat ``r`` with seed ``seed + r``), ``--jobs`` at a time; the
     results do not depend on ``--jobs``."""
     plan = [

@@ -10,7 +10,6 @@ best model in 4 trials). With ``--dataset synthetic`` both columns use the toy p
 
 from __future__ import annotations
 
-import argparse
 import importlib.util
 import sys
 from collections.abc import Sequence
@@ -34,10 +33,9 @@ def live_available(dataset: str) -> bool:
 
 def main(argv: Sequence[str] | None = None) -> None:
     """Runs the table."""
-    parser = argparse.ArgumentParser(prog="python -m scaffolding.experiments.table_12_1",
-                                     description=(__doc__ or "").split("\n\n")[0])
-    _runs.add_common(parser, GLANCES)
-    options = parser.parse_args(argv)
+    options = _runs.parse_table_args(
+        argv, "python -m scaffolding.experiments.table_12_1", __doc__, GLANCES
+    )
     live = live_available(options.dataset)
     if not live:
         print("scaffolding.tactile.Simulator is missing: no simulation column", file=sys.stderr)

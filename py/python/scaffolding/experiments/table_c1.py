@@ -9,7 +9,6 @@ fresh batches of the dataset.
 
 from __future__ import annotations
 
-import argparse
 from collections.abc import Sequence
 from typing import Any
 
@@ -20,10 +19,9 @@ GLANCES = (1, 2, 3, 4, 6, 8, 10)
 
 def main(argv: Sequence[str] | None = None) -> None:
     """Runs the table."""
-    parser = argparse.ArgumentParser(prog="python -m scaffolding.experiments.table_c1",
-                                     description=(__doc__ or "").split("\n\n")[0])
-    _runs.add_common(parser, GLANCES)
-    options = parser.parse_args(argv)
+    options = _runs.parse_table_args(
+        argv, "python -m scaffolding.experiments.table_c1", __doc__, GLANCES
+    )
     rows: list[list[str]] = []
     results: dict[str, Any] = {}
     curves: dict[str, list[dict[str, Any]]] = {}
