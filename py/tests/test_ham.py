@@ -299,6 +299,17 @@ def test_short_training_learns_the_synthetic_objects(tmp_path: Path) -> None:
     assert len(result["accuracy_per_glance"]) == 2
 
 
+@pytest.mark.parametrize("progress", [True, False])
+def test_progress_bar_goes_to_stderr_unless_silenced(
+    progress: bool, capsys: pytest.CaptureFixture[str]
+) -> None:
+    args = ham.Args(glances=1, steps=3, batch_size=4, eval_batches=1, threads=1,
+                    progress=progress)
+    ham.train(args)
+    err = capsys.readouterr().err
+    assert ("ham: 100%" in err and "3/3" in err) if progress else err == ""
+
+
 def test_real_simulator_glances() -> None:
     tactile = importlib.import_module("scaffolding.tactile") if importlib.util.find_spec(
         "scaffolding.tactile") else None

@@ -35,7 +35,6 @@ prints one JSON object, also saved as ``DIR/result.json``.
 from __future__ import annotations
 
 import dataclasses
-import importlib
 import json
 import math
 import os
@@ -51,6 +50,7 @@ from typing import Any, Literal
 import numpy as np
 import numpy.typing as npt
 import tyro
+from tqdm import tqdm
 
 # OpenMP threads that spin while they wait starve each other on a busy machine (300 steps on
 # 2 threads took over 8 minutes instead of 40 s); set before torch loads OpenMP.
@@ -507,35 +507,6 @@ def open_sources(args: Args) -> tuple[GlanceSource, Callable[[], GlanceSource]]:
     return data, live
 
 
-class _Progress:
-    """tqdm when it is installed, else a plain line on standard error every 2 %."""
-
-    def __init__(self, total: int, initial: int, enabled: bool) -> None:
-        self.total, self.n, self.enabled = total, initial, enabled
-        self.bar: Any = None
-        self.started = time.monotonic()
-        if enabled:
-            try:
-                tqdm = importlib.import_module("tqdm").tqdm
-                self.bar = tqdm(total=total, initial=initial, desc="ham", file=sys.stderr)
-            except ImportError:
-                pass
-
-    def update(self, accuracy: float) -> None:
-        self.n += 1
-        if self.bar is not None:
-            self.bar.update(1)
-            self.bar.set_postfix(acc=f"{accuracy:.3f}", refresh=False)
-        elif self.enabled and (self.n % max(1, self.total // 50) == 0 or self.n == self.total):
-            rate = self.n / max(time.monotonic() - self.started, 1e-9)
-            print(f"ham: step {self.n}/{self.total}, {rate:.1f} steps/s, acc {accuracy:.3f}",
-                  file=sys.stderr)
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
-
-
 def _writer(logdir: str | None) -> Any:
     """A TensorBoard writer, or ``None`` without a logdir or without tensorboard."""
     if logdir is None:
@@ -579,7 +550,9 @@ def train(
         if args.resume and (logdir / CHECKPOINT).exists():
             run.restore(load_checkpoint(logdir / CHECKPOINT), args)
     writer = _writer(args.logdir)
-    progress = _Progress(args.steps, run.step, args.progress)
+    progress = tqdm(
+        total=args.steps, initial=run.step, desc="ham", disable=not args.progress, file=sys.stderr
+    )
     try:
         while run.step < args.steps:
             lr = learning_rate(args, run.step)
@@ -598,7 +571,8 @@ def train(
             run.optimizer.step()
             run.step += 1
             reward = float(losses.reward)
-            progress.update(reward)
+            progress.set_postfix(acc=f"{reward:.3f}", refresh=False)
+            progress.update()
             if writer is not None:
                 for name in ("classification", "reinforce", "baseline"):
                     writer.add_scalar(f"loss/{name}", float(getattr(losses, name).detach()), run.step)

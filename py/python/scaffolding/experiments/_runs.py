@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import tyro
+from tqdm import tqdm
 
 from scaffolding.agents import ham
 
@@ -61,6 +62,8 @@ class TableArgs:
     """steps between the accuracy points of the curve"""
     eval_batches: int = 100
     """fresh batches per accuracy evaluation (thesis: 100)"""
+    progress: bool = True
+    """show a progress bar over the runs on standard error"""
 
 
 def parse_table_args(
@@ -95,22 +98,27 @@ def run_cells(options: TableArgs, cells: Sequence[Cell]) -> list[list[dict[str, 
         for c in cells for r in range(options.repeats)
     ]
     labels = [f"{c.tag}: {c.glances} glances, repeat {r}" for c in cells for r in range(options.repeats)]
-    if options.jobs > 1:
-        # Fresh interpreters: a forked torch can deadlock on its thread pools.
-        with ProcessPoolExecutor(options.jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
-            futures = [pool.submit(ham.train, args) for args in plan]
-            results = [_report(label, f.result()) for label, f in zip(labels, futures)]
-    else:
-        results = [_report(label, ham.train(args)) for label, args in zip(labels, plan)]
+    bar = tqdm(total=len(plan), desc="runs", disable=not options.progress, file=sys.stderr)
+    with bar:
+        if options.jobs > 1:
+            # Fresh interpreters: a forked torch can deadlock on its thread pools.
+            context = multiprocessing.get_context("spawn")
+            with ProcessPoolExecutor(options.jobs, mp_context=context) as pool:
+                futures = [pool.submit(ham.train, args) for args in plan]
+                results = [_report(bar, label, f.result()) for label, f in zip(labels, futures)]
+        else:
+            results = [_report(bar, label, ham.train(args)) for label, args in zip(labels, plan)]
     n = options.repeats
     return [results[i * n:(i + 1) * n] for i in range(len(cells))]
 
 
-def _report(label: str, result: dict[str, Any]) -> dict[str, Any]:
+def _report(bar: tqdm[Any], label: str, result: dict[str, Any]) -> dict[str, Any]:
+    """Prints one run's accuracy above the progress bar (also without one) and advances it."""
     live = result["accuracy_live"]
-    print(f"{label}: accuracy {result['accuracy']:.3f}"
-          + ("" if live is None else f", live {live:.3f}")
-          + f" ({result['wall_seconds']:.0f} s)", file=sys.stderr, flush=True)
+    bar.write(f"{label}: accuracy {result['accuracy']:.3f}"
+              + ("" if live is None else f", live {live:.3f}")
+              + f" ({result['wall_seconds']:.0f} s)", file=sys.stderr)
+    bar.update()
     return result
 
 
