@@ -21,6 +21,7 @@ torch = pytest.importorskip("torch")
 # The machines that run these tests are small and shared: one thread is faster there.
 torch.set_num_threads(1)
 
+from scaffolding._common import atomic_write  # noqa: E402
 from scaffolding.agents import glances, ham  # noqa: E402
 
 ARGS = ham.Args(batch_size=8, glances=3)
@@ -251,7 +252,7 @@ def test_resumed_run_is_bitwise_identical(tmp_path: Path) -> None:
 
 def test_failed_save_leaves_the_previous_checkpoint(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     path = tmp_path / ham.CHECKPOINT
-    ham.save_atomic({"step": 1, "w": torch.arange(4)}, path)
+    ham.save_checkpoint({"step": 1, "w": torch.arange(4)}, path)
 
     def broken(obj: object, f: object) -> None:
         f.write(b"half a checkpoint")  # type: ignore[attr-defined]
@@ -259,10 +260,25 @@ def test_failed_save_leaves_the_previous_checkpoint(tmp_path: Path, monkeypatch:
 
     monkeypatch.setattr(ham.torch, "save", broken)
     with pytest.raises(OSError, match="disk full"):
-        ham.save_atomic({"step": 2}, path)
+        ham.save_checkpoint({"step": 2}, path)
     monkeypatch.undo()
     assert ham.load_checkpoint(path)["step"] == 1
     assert os.listdir(tmp_path) == [ham.CHECKPOINT]
+
+
+def test_atomic_text_write_replaces_the_file_whole(tmp_path: Path) -> None:
+    path = tmp_path / ham.RESULT
+    path.write_text("old")
+    with pytest.raises(RuntimeError), atomic_write(path, "w") as f:
+        f.write("half")
+        raise RuntimeError
+    assert path.read_text() == "old" and os.listdir(tmp_path) == [ham.RESULT]
+    with atomic_write(path, "w") as f:
+        f.write("new ✓")
+    assert path.read_text(encoding="utf-8") == "new ✓" and os.listdir(tmp_path) == [ham.RESULT]
+    umask = os.umask(0)
+    os.umask(umask)
+    assert path.stat().st_mode & 0o777 == 0o666 & ~umask
 
 
 def test_killed_save_leaves_the_previous_checkpoint(tmp_path: Path) -> None:
@@ -270,13 +286,13 @@ def test_killed_save_leaves_the_previous_checkpoint(tmp_path: Path) -> None:
     child = textwrap.dedent(f"""
         import sys, torch
         from pathlib import Path
-        from scaffolding.agents.ham import save_atomic
+        from scaffolding.agents.ham import save_checkpoint
         path = Path({str(path)!r})
-        save_atomic({{"step": 1}}, path)
+        save_checkpoint({{"step": 1}}, path)
         print("ready", flush=True)
         big = torch.zeros(20_000_000)
         for step in range(2, 10**6):
-            save_atomic({{"step": step, "w": big}}, path)
+            save_checkpoint({{"step": step, "w": big}}, path)
     """)
     with subprocess.Popen([sys.executable, "-c", child], stdout=subprocess.PIPE, text=True) as proc:
         try:

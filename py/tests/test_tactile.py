@@ -157,3 +157,17 @@ def test_grid_lookup_agrees_with_the_exhaustive_search() -> None:
             for p in (grid[0], grid[len(phis)]))
     midpoint = (grid[0] + grid[len(phis)]) / 2
     assert index.nearest(np.array([0]), midpoint[None])[0] == min(a, b)
+
+
+def test_npz_copy_holds_the_dataset_arrays(tmp_path: Any) -> None:
+    path = tmp_path / "glances.mcap"
+    pressure = np.random.default_rng(1).random((2, 16, 16), dtype=np.float32)
+    scaffolding.tactile.write_glances(
+        path, objects=["groove", "edge"], poses=[[0.1, 0.2], [-0.3, 0.0]],
+        events=["tactile", "deviation"], depths=[0.5, 0.0], pressure=pressure)
+    data = scaffolding.tactile.Dataset(path)
+    data.save_npz(tmp_path / "glances.npz")
+    with np.load(tmp_path / "glances.npz") as saved:
+        assert np.array_equal(saved["pressure"], pressure)
+        assert saved["labels"].tolist() == [1, 0] and saved["objects"].tolist() == ["edge", "groove"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["glances.mcap", "glances.npz"]

@@ -1,9 +1,15 @@
-"""What the single and the vector environment share: spaces, argument checks, seeding."""
+"""What the package's modules share: spaces, argument checks and seeding of the single and the
+vector environment, and the one way the package writes a file."""
 
 from __future__ import annotations
 
+import contextlib
 import math
-from typing import Any
+import os
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+from typing import IO, Any, Literal
 
 import numpy as np
 from gymnasium import spaces
@@ -80,3 +86,33 @@ def check_options(options: object) -> object:
             f"unknown reset option(s) {sorted(map(repr, unknown))}; the only option is 'task'"
         )
     return options.get("task")
+
+
+@contextlib.contextmanager
+def atomic_write(path: str | os.PathLike[str], mode: Literal["w", "wb"] = "wb") -> Iterator[IO[Any]]:
+    """Opens a new temporary file beside ``path`` (a unique name in the same directory) for
+    writing; when the block ends without an error the file is flushed, fsynced and renamed
+    onto ``path`` with ``os.replace``, and the directory is fsynced. A crash at any point
+    leaves either the old or the new file, whole; on an error the temporary file is removed.
+    ``mode`` ``"w"`` writes UTF-8 text."""
+    target = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, mode, encoding="utf-8" if mode == "w" else None) as f:
+            # mkstemp creates the file for its owner only; give it the usual permissions.
+            umask = os.umask(0)
+            os.umask(umask)
+            os.fchmod(f.fileno(), 0o666 & ~umask)
+            yield f
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, target)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+    directory = os.open(target.parent, os.O_RDONLY)
+    try:
+        os.fsync(directory)
+    finally:
+        os.close(directory)

@@ -47,6 +47,7 @@ import numpy as np
 import numpy.typing as npt
 
 from scaffolding import _native
+from scaffolding._common import atomic_write
 from scaffolding._native import InvalidConfigError, InvalidPoseError
 from scaffolding.infotheory import _name, _seed
 
@@ -280,10 +281,11 @@ class Dataset:
         return arrays
 
     def save_npz(self, path: str | os.PathLike[str]) -> None:
-        """Writes :meth:`to_numpy` into a compressed ``.npz`` file."""
+        """Writes :meth:`to_numpy` into the compressed ``.npz`` file ``path``, atomically."""
         # Typed loosely: numpy's stub would match a keyword array against `allow_pickle`.
         arrays: dict[str, Any] = self.to_numpy()
-        np.savez_compressed(path, **arrays)
+        with atomic_write(path) as f:
+            np.savez_compressed(f, **arrays)
 
 
 def write_glances(

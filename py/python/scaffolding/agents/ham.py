@@ -40,7 +40,6 @@ import math
 import os
 import random
 import sys
-import tempfile
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -60,6 +59,7 @@ import torch  # noqa: E402
 import torch.nn.functional as F  # noqa: E402
 from torch import nn  # noqa: E402
 
+from scaffolding._common import atomic_write  # noqa: E402
 from scaffolding.agents.glances import (  # noqa: E402
     PHI_MAX,
     TAXELS,
@@ -411,28 +411,11 @@ def evaluate(
 # Checkpoints
 
 
-def save_atomic(obj: Any, path: Path) -> None:
-    """``torch.save`` into a temporary file beside ``path``, fsync, then ``os.replace``: a
-    crash at any point leaves either the old or the new file, whole."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        # mkstemp creates the file for its owner only; give it the usual permissions.
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        with os.fdopen(fd, "wb") as f:
-            torch.save(obj, f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
-    directory = os.open(path.parent, os.O_RDONLY)
-    try:
-        os.fsync(directory)
-    finally:
-        os.close(directory)
+def save_checkpoint(state: dict[str, Any], path: Path) -> None:
+    """``torch.save`` through :func:`scaffolding._common.atomic_write`: a crash at any point
+    leaves either the old or the new checkpoint, whole."""
+    with atomic_write(path) as f:
+        torch.save(state, f)
 
 
 @dataclass
@@ -481,7 +464,7 @@ class Run:
 
 
 def load_checkpoint(path: Path) -> dict[str, Any]:
-    """Reads a checkpoint written by :func:`save_atomic` (tensors and plain Python values
+    """Reads a checkpoint written by :func:`save_checkpoint` (tensors and plain Python values
     only: ``weights_only`` loading runs no pickled code)."""
     state: dict[str, Any] = torch.load(path, weights_only=True)
     return state
@@ -582,14 +565,14 @@ def train(
                 _record(run, writer, evaluate(model, source, args, args.eval_batches,
                                               (args.seed, run.step)))
             if logdir is not None and run.step % args.checkpoint_every == 0:
-                save_atomic(run.state(args), logdir / CHECKPOINT)
+                save_checkpoint(run.state(args), logdir / CHECKPOINT)
     finally:
         progress.close()
     final = evaluate(model, source, args, args.eval_batches, (args.seed, args.steps))
     if not run.curve or run.curve[-1]["step"] != run.step:
         _record(run, writer, final)
     if logdir is not None:
-        save_atomic(run.state(args), logdir / CHECKPOINT)
+        save_checkpoint(run.state(args), logdir / CHECKPOINT)
     accuracy_live: float | None = None
     if args.live_eval:
         if live is None:
@@ -616,9 +599,8 @@ def train(
         "wall_seconds": time.monotonic() - started,
     }
     if logdir is not None:
-        tmp = logdir / f".{RESULT}.tmp"
-        tmp.write_text(json.dumps(result, indent=1) + "\n")
-        os.replace(tmp, logdir / RESULT)
+        with atomic_write(logdir / RESULT, "w") as f:
+            f.write(json.dumps(result, indent=1) + "\n")
     return result
 
 

@@ -15,6 +15,7 @@ from typing import Annotated, Any
 import tyro
 from tqdm import tqdm
 
+from scaffolding._common import atomic_write
 from scaffolding.agents import ham
 
 
@@ -162,8 +163,10 @@ def write_outputs(out: Path | None, table: str, results: dict[str, Any]) -> None
     if out is None:
         return
     out.mkdir(parents=True, exist_ok=True)
-    (out / "table.md").write_text(table)
-    (out / "results.json").write_text(json.dumps(results, indent=1) + "\n")
+    with atomic_write(out / "table.md", "w") as f:
+        f.write(table)
+    with atomic_write(out / "results.json", "w") as f:
+        f.write(json.dumps(results, indent=1) + "\n")
 
 
 def plot_curves(out: Path | None, curves: dict[str, list[dict[str, Any]]], title: str) -> None:
@@ -190,5 +193,6 @@ def plot_curves(out: Path | None, curves: dict[str, list[dict[str, Any]]], title
     ax.legend()
     ax.grid(alpha=0.3)
     out.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out / "accuracy.png", dpi=120, bbox_inches="tight")
+    with atomic_write(out / "accuracy.png") as f:
+        fig.savefig(f, format="png", dpi=120, bbox_inches="tight")
     plt.close(fig)
