@@ -38,6 +38,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<world::PyWorld>()?;
     m.add_class::<batch::PyBatch>()?;
     m.add_class::<tactile::PyTactileSimulator>()?;
+    m.add_class::<tactile::PyPoseIndex>()?;
     m.add_class::<curriculum::PyCurriculum>()?;
     m.add_function(wrap_pyfunction!(batch::bench_batch, m)?)?;
     m.add_function(wrap_pyfunction!(pool::set_num_threads, m)?)?;

@@ -1,10 +1,12 @@
-//! `scaffolding.tactile`: the tactile simulator of the `tactile` crate, one glance a call.
+//! `scaffolding.tactile`: the tactile simulator of the `tactile` crate, one glance a call, and
+//! its nearest-recorded-pose lookup for batches of queries.
 
 use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray2};
+use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2};
 use pyo3::prelude::*;
 use scaffolding::tactile::{
-    ControllerConfig, Error, Model, STIMULI, SensorConfig, SensorPose, Simulator, object_index,
+    ControllerConfig, Error, Model, PoseIndex, STIMULI, SensorConfig, SensorPose, Simulator,
+    object_index,
 };
 
 use crate::errors::{Kind, error};
@@ -15,7 +17,7 @@ fn from_tactile(err: Error) -> PyErr {
         Error::UnknownObject { .. } | Error::UnknownModel(_) => Kind::UnknownName,
         Error::PoseOutOfRange { .. } => Kind::InvalidPose,
         Error::ObjectIndex { .. } | Error::InvalidConfig(_) => Kind::InvalidConfig,
-        Error::DatasetMismatch(_) => Kind::InvalidData,
+        Error::DatasetMismatch(_) | Error::NoGlances { .. } => Kind::InvalidData,
         // `tactile::Error` is non-exhaustive: a later variant is at least a ScaffoldingError.
         _ => Kind::Base,
     };
@@ -75,5 +77,84 @@ impl PyTactileSimulator {
     #[getter]
     fn model(&self) -> &'static str {
         self.sim.sensor().model.name()
+    }
+}
+
+/// Nearest recorded pose of the same object, for batches of queries.
+///
+/// `poses` `(N, 2)` `[x, phi]` and `labels` `(N,)` (object indices below `n_objects`)
+/// describe the recorded glances. `nearest` measures Euclidean distance in the normalised
+/// pose `(x, phi / 0.3π)` and gives ties to the first recorded glance. An object recorded on a
+/// full grid (every `x` with every `phi`, as `scaffolding tactile record` writes) is looked up
+/// per axis, whatever its size; any other by comparing with each of its glances. Shapes that
+/// do not match, negative labels and objects without glances raise `InvalidDataError`, labels
+/// past `n_objects` `InvalidConfigError`, poses that are not finite `InvalidPoseError`.
+#[pyclass(name = "PoseIndex", module = "scaffolding._native", frozen)]
+pub(crate) struct PyPoseIndex {
+    index: PoseIndex,
+}
+
+/// `labels` `(N,)` and `poses` `(N, 2)` as `(object, x, phi)` triples, or the `InvalidDataError`
+/// that says which shape or label is wrong.
+fn glances(
+    labels: &PyArrayLike1<'_, i64, AllowTypeChange>,
+    poses: &PyArrayLike2<'_, f64, AllowTypeChange>,
+) -> PyResult<Vec<(usize, f64, f64)>> {
+    let (labels, poses) = (labels.as_array(), poses.as_array());
+    if poses.ncols() != 2 || poses.nrows() != labels.len() {
+        return Err(error(
+            Kind::InvalidData,
+            format!(
+                "labels must be (N,) and poses (N, 2), got ({},) and {:?}",
+                labels.len(),
+                poses.shape()
+            ),
+        ));
+    }
+    labels
+        .iter()
+        .zip(poses.rows())
+        .map(|(&label, pose)| {
+            let object = usize::try_from(label).map_err(|_| {
+                error(
+                    Kind::InvalidData,
+                    format!("labels must be object indices, got {label}"),
+                )
+            })?;
+            Ok((object, pose[0], pose[1]))
+        })
+        .collect()
+}
+
+#[pymethods]
+impl PyPoseIndex {
+    #[new]
+    fn new(
+        poses: PyArrayLike2<'_, f64, AllowTypeChange>,
+        labels: PyArrayLike1<'_, i64, AllowTypeChange>,
+        n_objects: usize,
+    ) -> PyResult<Self> {
+        let index = PoseIndex::new(n_objects, glances(&labels, &poses)?).map_err(from_tactile)?;
+        Ok(Self { index })
+    }
+
+    /// The row of the recorded glance nearest to each query `(labels[i], poses[i])`.
+    fn nearest<'py>(
+        &self,
+        py: Python<'py>,
+        labels: PyArrayLike1<'py, i64, AllowTypeChange>,
+        poses: PyArrayLike2<'py, f64, AllowTypeChange>,
+    ) -> PyResult<Bound<'py, PyArray1<i64>>> {
+        let queries = glances(&labels, &poses)?;
+        let rows = py
+            .detach(|| {
+                queries
+                    .iter()
+                    .map(|&(object, x, phi)| self.index.nearest(object, x, phi))
+                    .collect::<Result<Vec<usize>, Error>>()
+            })
+            .map_err(from_tactile)?;
+        let rows: Vec<i64> = rows.iter().map(|&r| r as i64).collect();
+        Ok(rows.into_pyarray(py))
     }
 }

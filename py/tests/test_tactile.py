@@ -171,3 +171,22 @@ def test_npz_copy_holds_the_dataset_arrays(tmp_path: Any) -> None:
         assert np.array_equal(saved["pressure"], pressure)
         assert saved["labels"].tolist() == [1, 0] and saved["objects"].tolist() == ["edge", "groove"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["glances.mcap", "glances.npz"]
+
+
+def test_pose_index_rejects_bad_queries_with_typed_errors() -> None:
+    index = scaffolding.tactile.PoseIndex([[0.0, 0.0], [0.5, 0.1]], [0, 2], 3)
+    # Any integer labels and real poses are converted, as numpy would.
+    rows = index.nearest(np.array([2, 0], dtype=np.int32), np.ones((2, 2), dtype=np.float32))
+    assert rows.dtype == np.int64 and rows.tolist() == [1, 0]
+    with pytest.raises(scaffolding.InvalidDataError, match="no recorded glances of object 1"):
+        index.nearest([1], [[0.0, 0.0]])
+    with pytest.raises(scaffolding.InvalidDataError, match="poses"):
+        index.nearest([0, 2], [[0.0, 0.0]])
+    with pytest.raises(scaffolding.InvalidDataError, match="object indices"):
+        index.nearest([-1], [[0.0, 0.0]])
+    with pytest.raises(scaffolding.InvalidConfigError, match="out of range"):
+        index.nearest([3], [[0.0, 0.0]])
+    with pytest.raises(scaffolding.InvalidPoseError):
+        index.nearest([0], [[np.nan, 0.0]])
+    with pytest.raises(scaffolding.InvalidConfigError):
+        scaffolding.tactile.PoseIndex([[0.0, 0.0]], [3], 3)

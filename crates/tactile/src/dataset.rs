@@ -1,9 +1,10 @@
-//! Glance datasets over (x, φ) grids, nearest-pose lookup and the pose-aware accuracy.
+//! Glance datasets over (x, φ) grids, their nearest-pose lookup and the pose-aware accuracy.
 
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::glance::{Event, PHI_MAX, SensorPose, Simulator};
+use crate::pose_index::PoseIndex;
 use crate::sensor::SensorConfig;
 use crate::stimulus::STIMULI;
 
@@ -53,16 +54,6 @@ impl Grid {
             x: x.clamp(-1.0, 1.0),
             phi: phi.clamp(-PHI_MAX, PHI_MAX),
         }
-    }
-
-    /// Index of the grid pose nearest to (x, φ) (each axis rounded; outside the range, the
-    /// nearest end).
-    fn nearest(&self, x: f32, phi: f32) -> usize {
-        let step = |v: f32, lo: f32, hi: f32, n: usize| {
-            let t = ((v - lo) / (hi - lo) * (n - 1) as f32).round();
-            t.clamp(0.0, (n - 1) as f32) as usize
-        };
-        step(x, -1.0, 1.0, self.nx) * self.nphi + step(phi, -PHI_MAX, PHI_MAX, self.nphi)
     }
 }
 
@@ -170,33 +161,15 @@ impl Dataset {
         &self.pressure[i * self.taxel_count..(i + 1) * self.taxel_count]
     }
 
-    /// For each query pose (x, φ), the index of the recorded glance of `object` whose pose is
-    /// nearest (the thesis' lookup during training, §12.1.4).
-    pub fn nearest(&self, object: usize, queries: &[(f32, f32)]) -> Result<Vec<usize>> {
-        let slot = self
-            .objects
-            .iter()
-            .position(|&o| o == object)
-            .ok_or(Error::ObjectIndex {
-                index: object,
-                count: STIMULI.len(),
-            })?;
-        queries
-            .iter()
-            .map(|&(x, phi)| {
-                for (what, v) in [("x", x), ("phi", phi)] {
-                    if !v.is_finite() {
-                        return Err(Error::PoseOutOfRange {
-                            what,
-                            value: v,
-                            min: f32::NEG_INFINITY,
-                            max: f32::INFINITY,
-                        });
-                    }
-                }
-                Ok(slot * self.grid.len() + self.grid.nearest(x, phi))
-            })
-            .collect()
+    /// The nearest-pose lookup over these glances (the thesis' lookup during training,
+    /// §12.1.4); objects are indices into [`STIMULI`]. Fails with [`Error::ObjectIndex`] for
+    /// an object index past [`STIMULI`].
+    pub fn pose_index(&self) -> Result<PoseIndex> {
+        let glances = self.object.iter().zip(&self.pose);
+        PoseIndex::new(
+            STIMULI.len(),
+            glances.map(|(&o, p)| (o, f64::from(p.x), f64::from(p.phi))),
+        )
     }
 
     /// Accuracy of the best classifier of one glance that knows the pose: it compares the
@@ -315,19 +288,19 @@ mod tests {
     }
 
     #[test]
-    fn nearest_rounds_each_axis_and_clamps() {
-        let d = toy([[0.0; 2]; 8]);
+    fn the_pose_index_finds_the_nearest_grid_pose_of_the_object() {
+        let index = toy([[0.0; 2]; 8]).pose_index().unwrap();
+        let nearest = |x: f64, phi: f64| index.nearest(1, x, phi).unwrap();
         assert_eq!(
-            d.nearest(1, &[(-0.9, 0.1), (0.2, -3.0), (5.0, 5.0)])
-                .unwrap(),
+            [nearest(-0.9, 0.1), nearest(0.2, -3.0), nearest(5.0, 5.0)],
             [5, 6, 7]
         );
         assert!(matches!(
-            d.nearest(3, &[(0.0, 0.0)]),
-            Err(Error::ObjectIndex { .. })
+            index.nearest(3, 0.0, 0.0),
+            Err(Error::NoGlances { object: 3 })
         ));
         assert!(matches!(
-            d.nearest(0, &[(f32::NAN, 0.0)]),
+            index.nearest(0, f64::NAN, 0.0),
             Err(Error::PoseOutOfRange { .. })
         ));
     }

@@ -20,6 +20,12 @@ pub enum Error {
         /// The number of objects.
         count: usize,
     },
+    /// An object without recorded glances, asked for its nearest one.
+    #[error("no recorded glances of object {object}")]
+    NoGlances {
+        /// The object index given.
+        object: usize,
+    },
     /// A pose component outside its range, or not finite.
     #[error("{what} = {value} is outside [{min}, {max}]")]
     PoseOutOfRange {

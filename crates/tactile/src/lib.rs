@@ -6,7 +6,8 @@
 //! first event and retracts, returning the pressure image, the pose, the [`Event`] and the
 //! contact depth. [`Simulator::dataset`] records glances over pose grids in parallel, the
 //! thesis' 41 × 41 grid per object and the 161 604-glance floating-sensor grid ([`Grid`]);
-//! [`Dataset::nearest`] looks poses up and [`Dataset::pose_aware_accuracy`] scores how
+//! [`PoseIndex`] finds the recorded glance nearest to a pose (for any recorded poses, the grid's
+//! via [`Dataset::pose_index`]) and [`Dataset::pose_aware_accuracy`] scores how
 //! distinguishable the objects are from one glance. Geometry comes from parry3d.
 //!
 //! The crate does not store datasets in files and knows nothing of learning.
@@ -54,11 +55,13 @@
 mod dataset;
 mod error;
 mod glance;
+mod pose_index;
 mod sensor;
 mod stimulus;
 
 pub use dataset::{Dataset, Grid};
 pub use error::{Error, Result};
 pub use glance::{ControllerConfig, Event, Glance, PHI_MAX, SensorPose, Simulator};
+pub use pose_index::PoseIndex;
 pub use sensor::{LEVELS, Model, SensorConfig};
 pub use stimulus::{Profile, STIMULI, ZONE_HALF_WIDTH, object_index};

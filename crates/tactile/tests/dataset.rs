@@ -52,8 +52,9 @@ fn nearest_pose_lookup_agrees_with_brute_force() {
             (2.0 * t.fract() - 1.0, 0.9 * ((t * 1.7).fract() * 2.0 - 1.0))
         })
         .collect();
-    let found = d.nearest(0, &queries).unwrap();
-    for (&(x, phi), &i) in queries.iter().zip(&found) {
+    let index = d.pose_index().unwrap();
+    for &(x, phi) in &queries {
+        let i = index.nearest(0, f64::from(x), f64::from(phi)).unwrap();
         assert_eq!(d.object[i], 0);
         let cost = |j: usize| {
             let p = d.pose[j];

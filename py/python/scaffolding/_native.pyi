@@ -28,6 +28,7 @@ __all__ = [
     "World",
     "Batch",
     "TactileSimulator",
+    "PoseIndex",
     "CurriculumSampler",
     "bench_batch",
     "set_num_threads",
@@ -350,3 +351,10 @@ class TactileSimulator:
     def objects(self) -> list[str]: ...
     @property
     def model(self) -> str: ...
+
+@final
+class PoseIndex:
+    def __new__(
+        cls, poses: npt.ArrayLike, labels: npt.ArrayLike, n_objects: int
+    ) -> PoseIndex: ...
+    def nearest(self, labels: npt.ArrayLike, poses: npt.ArrayLike) -> npt.NDArray[np.int64]: ...

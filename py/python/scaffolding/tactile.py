@@ -124,88 +124,9 @@ def normalised_pose(poses: npt.ArrayLike) -> npt.NDArray[np.float64]:
     return out
 
 
-class PoseIndex:
-    """Nearest recorded pose of the same object, for batches of queries.
-
-    ``poses`` ``(N, 2)`` ``[x, phi]`` and ``labels`` ``(N,)`` (object indices below
-    ``n_objects``) describe the recorded glances. :meth:`nearest` measures Euclidean distance
-    in the normalised pose ``(x, phi / 0.3π)`` and gives ties to the first recorded glance.
-    An object recorded on a full grid (every ``x`` with every ``phi``, as ``scaffolding
-    tactile record`` writes) is looked up per axis, whatever its size; any other costs one
-    matrix product per object present in the batch.
-    """
-
-    def __init__(self, poses: npt.ArrayLike, labels: npt.ArrayLike, n_objects: int) -> None:
-        labels_a = np.asarray(labels, dtype=np.int64)
-        normalised = normalised_pose(poses)
-        if labels_a.ndim != 1 or normalised.shape[0] != labels_a.shape[0]:
-            raise ValueError(f"poses must be (N, 2) and labels (N,), got {labels_a.shape}")
-        self._rows = [np.flatnonzero(labels_a == o) for o in range(n_objects)]
-        self._poses = [normalised[rows] for rows in self._rows]
-        self._sq_norms = [(p * p).sum(axis=1) for p in self._poses]
-        self._grids = [_Grid.of(p, rows) for p, rows in zip(self._poses, self._rows)]
-
-    def nearest(self, labels: npt.ArrayLike, poses: npt.ArrayLike) -> npt.NDArray[np.int64]:
-        """Row of the recorded glance nearest to each query ``(labels[i], poses[i])``."""
-        labels_a = np.asarray(labels, dtype=np.int64)
-        query = normalised_pose(poses)
-        if labels_a.ndim != 1 or query.shape[0] != labels_a.shape[0]:
-            raise ValueError(
-                f"labels must be (B,) and poses (B, 2), got {labels_a.shape} and {query.shape}"
-            )
-        out = np.empty(labels_a.shape[0], dtype=np.int64)
-        for o in np.unique(labels_a):
-            if not 0 <= o < len(self._rows) or self._rows[o].size == 0:
-                raise ValueError(f"no recorded glances of object {o}")
-            rows = np.flatnonzero(labels_a == o)
-            grid = self._grids[o]
-            if grid is not None:
-                out[rows] = grid.nearest(query[rows])
-                continue
-            # |q - p|² = |p|² - 2 q·p + |q|²; the last term does not change the argmin.
-            d = self._sq_norms[o][None, :] - 2.0 * (query[rows] @ self._poses[o].T)
-            out[rows] = self._rows[o][d.argmin(axis=1)]
-        return out
-
-
-class _Grid:
-    """One object's glances on a full grid: the nearest pose is the nearest value on each
-    axis, found among the two values that bracket the query's coordinate."""
-
-    def __init__(self, xs: npt.NDArray[np.float64], phis: npt.NDArray[np.float64],
-                 table: npt.NDArray[np.int64]) -> None:
-        self.xs, self.phis, self.table = xs, phis, table
-
-    @staticmethod
-    def of(poses: npt.NDArray[np.float64], rows: npt.NDArray[np.int64]) -> _Grid | None:
-        """The grid of ``poses`` (recorded as ``rows``), or ``None`` if they are not one."""
-        xs, ix = np.unique(poses[:, 0], return_inverse=True)
-        phis, iphi = np.unique(poses[:, 1], return_inverse=True)
-        if len(rows) < 2 or len(xs) * len(phis) != len(rows):
-            return None
-        table = np.full((len(xs), len(phis)), -1, dtype=np.int64)
-        table[ix, iphi] = rows
-        return _Grid(xs, phis, table) if (table >= 0).all() else None
-
-    def nearest(self, query: npt.NDArray[np.float64]) -> npt.NDArray[np.int64]:
-        """Recorded row nearest to each normalised query pose; ties to the smaller row."""
-        best_d = np.full(len(query), np.inf)
-        best = np.full(len(query), np.iinfo(np.int64).max)
-        for i in _bracket(self.xs, query[:, 0]):
-            for j in _bracket(self.phis, query[:, 1]):
-                d = (query[:, 0] - self.xs[i]) ** 2 + (query[:, 1] - self.phis[j]) ** 2
-                row = self.table[i, j]
-                better = (d < best_d) | ((d == best_d) & (row < best))
-                best_d = np.where(better, d, best_d)
-                best = np.where(better, row, best)
-        return best
-
-
-def _bracket(values: npt.NDArray[np.float64], q: npt.NDArray[np.float64]) -> tuple[
-        npt.NDArray[np.intp], npt.NDArray[np.intp]]:
-    """Indices of the sorted ``values`` just below and just above each ``q`` (clamped)."""
-    hi = np.clip(np.searchsorted(values, q), 0, len(values) - 1)
-    return np.maximum(hi - 1, 0), hi
+#: Nearest recorded pose of the same object, for batches of queries (crate ``tactile``'s
+#: lookup; its docstring says how distance and ties are defined).
+PoseIndex = _native.PoseIndex
 
 
 class Dataset:

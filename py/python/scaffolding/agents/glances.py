@@ -79,8 +79,8 @@ class DatasetSource:
 
     ``pressure`` is ``(N, 16, 16)``, ``poses`` ``(N, 2)`` ``[x, phi]``, ``labels`` ``(N,)``
     indices into ``objects``. Distances are Euclidean in the normalised pose
-    ``(x, phi / 0.3π)``; ties go to the first recorded glance. The lookup is one matrix
-    product per object present in the batch.
+    ``(x, phi / 0.3π)``; ties go to the first recorded glance (the lookup is
+    :class:`scaffolding.tactile.PoseIndex`).
     """
 
     def __init__(
