@@ -1,4 +1,4 @@
-//! Glance datasets in MCAP, behind `scaffolding.tactile.Dataset` and
+//! Glance datasets in MCAP, behind `scaffolding.tactile.GlanceFile` and
 //! `scaffolding.tactile.write_glances`: the Rust reader and writer of
 //! `scaffolding::recording`, so Python reads exactly what the CLI writes.
 //!

@@ -152,7 +152,7 @@ def test_dataset_lookup_returns_the_nearest_recording_of_the_same_object() -> No
     poses = np.stack([rng.uniform(-1, 1, n), rng.uniform(-glances.PHI_MAX, glances.PHI_MAX, n)], 1)
     labels = rng.integers(3, size=n)
     pressure = rng.random((n, 16, 16), dtype=np.float32)
-    data = glances.DatasetSource(pressure, poses, labels, ["a", "b", "c"])
+    data = glances.RecordedSource(pressure, poses, labels, ["a", "b", "c"])
     q_labels = rng.integers(3, size=50)
     q_poses = np.stack([rng.uniform(-1, 1, 50), rng.uniform(-1, 1, 50)], 1)
     got = data.glance(q_labels, q_poses)
@@ -169,8 +169,8 @@ def test_npz_dataset_keeps_its_contact_model(tmp_path: Path) -> None:
               "labels": np.array([0, 1]), "objects": np.array(["a", "b"])}
     np.savez(tmp_path / "point.npz", model=np.array("point"), **arrays)
     np.savez(tmp_path / "unnamed.npz", **arrays)
-    assert glances.DatasetSource.from_npz(tmp_path / "point.npz").model == "point"
-    assert glances.DatasetSource.from_npz(tmp_path / "unnamed.npz").model == "patch"
+    assert glances.RecordedSource.from_npz(tmp_path / "point.npz").model == "point"
+    assert glances.RecordedSource.from_npz(tmp_path / "unnamed.npz").model == "patch"
 
 
 def test_grid_dataset_reproduces_the_source_on_its_grid() -> None:
@@ -193,7 +193,7 @@ def test_bad_batches_are_rejected() -> None:
     with pytest.raises(ValueError, match="poses"):
         data.glance(np.array([0, 1]), np.zeros((2, 3)))
     with pytest.raises(ValueError, match="finite"):
-        glances.DatasetSource(np.zeros((1, 16, 16)), [[np.nan, 0]], [0], ["a"])
+        glances.RecordedSource(np.zeros((1, 16, 16)), [[np.nan, 0]], [0], ["a"])
 
 
 class FakeSimulator:

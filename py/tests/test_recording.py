@@ -1,5 +1,5 @@
 """MCAP glance datasets: our files open with the plain ``mcap`` package, files it writes by our
-documented schema open as :class:`scaffolding.tactile.Dataset`, and damaged files raise the
+documented schema open as :class:`scaffolding.tactile.GlanceFile`, and damaged files raise the
 documented exceptions (never anything else)."""
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ def glance_file(tmp_path_factory: pytest.TempPathFactory) -> pathlib.Path:
 
 
 def test_dataset_reads_back_what_was_written(glance_file: pathlib.Path) -> None:
-    data = tactile.Dataset(glance_file)
+    data = tactile.GlanceFile(glance_file)
     a = arrays()
     assert len(data) == N
     assert data.pressure.dtype == np.float32 and data.pressure.shape == (N, 16, 16)
@@ -55,7 +55,7 @@ def test_dataset_reads_back_what_was_written(glance_file: pathlib.Path) -> None:
 
 
 def test_export_to_npz(glance_file: pathlib.Path, tmp_path: pathlib.Path) -> None:
-    data = tactile.Dataset(glance_file)
+    data = tactile.GlanceFile(glance_file)
     data.save_npz(tmp_path / "glances.npz")
     with np.load(tmp_path / "glances.npz") as npz:
         np.testing.assert_array_equal(npz["pressure"], data.pressure)
@@ -134,7 +134,7 @@ def test_a_file_of_the_plain_mcap_package_opens_as_a_dataset(
 ) -> None:
     path = tmp_path / "plain.mcap"
     write_with_plain_mcap(path, compression)
-    data = tactile.Dataset(path)
+    data = tactile.GlanceFile(path)
     np.testing.assert_array_equal(data.pressure, np.float32(arrays()["pressure"]))
     np.testing.assert_array_equal(data.poses, np.float32(arrays()["poses"]))
     assert data.object_names == arrays()["objects"]
@@ -146,8 +146,8 @@ def test_truncated_files_raise_and_recover(glance_file: pathlib.Path, tmp_path: 
     for cut in range(0, len(data), max(1, len(data) // 200)):
         path.write_bytes(data[:cut])
         with pytest.raises(scaffolding.TruncatedRecordingError):
-            tactile.Dataset(path)
-        recovered = tactile.Dataset(path, recover=True)
+            tactile.GlanceFile(path)
+        recovered = tactile.GlanceFile(path, recover=True)
         assert recovered.damage is not None
         np.testing.assert_array_equal(
             recovered.pressure, np.float32(arrays()["pressure"])[: len(recovered)]
@@ -160,9 +160,9 @@ def test_corrupt_and_missing_files_raise(glance_file: pathlib.Path, tmp_path: pa
     path = tmp_path / "flipped.mcap"
     path.write_bytes(bytes(data))
     with pytest.raises(scaffolding.CorruptRecordingError):
-        tactile.Dataset(path)
+        tactile.GlanceFile(path)
     with pytest.raises(scaffolding.RecordingFileError):
-        tactile.Dataset(tmp_path / "missing.mcap")
+        tactile.GlanceFile(tmp_path / "missing.mcap")
     assert issubclass(scaffolding.CorruptRecordingError, ValueError)
     assert issubclass(scaffolding.RecordingFileError, OSError)
 
@@ -194,5 +194,5 @@ def test_random_damage_raises_a_recording_error(
     path = tmp_path_factory.mktemp("damage") / "damaged.mcap"
     path.write_bytes(bytes(data))
     with pytest.raises(scaffolding.RecordingError):
-        tactile.Dataset(path)
-    tactile.Dataset(path, recover=True)
+        tactile.GlanceFile(path)
+    tactile.GlanceFile(path, recover=True)

@@ -123,7 +123,7 @@ def test_dataset_nearest_finds_the_closest_recorded_pose_of_the_same_object(tmp_
     scaffolding.tactile.write_glances(
         path, objects=objects, poses=poses, events=["tactile"] * n, depths=np.zeros(n),
         pressure=rng.random((n, 16, 16), dtype=np.float32))
-    data = scaffolding.tactile.Dataset(path)
+    data = scaffolding.tactile.GlanceFile(path)
     q_labels = rng.integers(3, size=40)
     q_poses = np.stack([rng.uniform(-1, 1, 40), rng.uniform(-PHI_MAX, PHI_MAX, 40)], 1)
     got = data.nearest(q_labels, q_poses)
@@ -165,7 +165,7 @@ def test_npz_copy_holds_the_dataset_arrays(tmp_path: Any) -> None:
     scaffolding.tactile.write_glances(
         path, objects=["groove", "edge"], poses=[[0.1, 0.2], [-0.3, 0.0]],
         events=["tactile", "deviation"], depths=[0.5, 0.0], pressure=pressure)
-    data = scaffolding.tactile.Dataset(path)
+    data = scaffolding.tactile.GlanceFile(path)
     data.save_npz(tmp_path / "glances.npz")
     with np.load(tmp_path / "glances.npz") as saved:
         assert np.array_equal(saved["pressure"], pressure)

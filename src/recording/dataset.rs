@@ -1,8 +1,8 @@
-//! Tactile glance datasets ([`tactile::Dataset`]) written as recordings.
+//! Tactile glance datasets ([`tactile::GridDataset`]) written as recordings.
 
 use std::path::Path;
 
-use tactile::{Dataset, STIMULI};
+use tactile::{GridDataset, STIMULI};
 
 use super::{
     ChunkLimits, Glance, Provenance, RecordingError, RecordingWriter, TACTILE_TAXELS,
@@ -12,7 +12,7 @@ use super::{
 /// Writes every glance of `dataset` into a new recording at `path` (through `PATH.partial`,
 /// renamed when complete), calling `progress` after each; returns the number of messages.
 pub fn write_dataset(
-    dataset: &Dataset,
+    dataset: &GridDataset,
     path: &Path,
     provenance: &Provenance,
     progress: &dyn Fn(),

@@ -60,7 +60,7 @@ impl Grid {
 /// Glances of several objects over one grid of poses, as columns: glance `i` is object
 /// `objects[i / grid.len()]` at pose `grid.pose(i % grid.len())`.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Dataset {
+pub struct GridDataset {
     /// The poses.
     pub grid: Grid,
     /// Object indices (into [`STIMULI`]) in the dataset, in order.
@@ -83,7 +83,7 @@ impl Simulator {
     /// Glances of `objects` at every pose of `grid`, in parallel on the current rayon pool.
     /// Glance `i`'s noise is stream `i` of `seed`, so the result is identical for the same
     /// seed whatever the number of threads.
-    pub fn dataset(&self, grid: Grid, objects: &[usize], seed: u64) -> Result<Dataset> {
+    pub fn dataset(&self, grid: Grid, objects: &[usize], seed: u64) -> Result<GridDataset> {
         self.dataset_with_progress(grid, objects, seed, &|| {})
     }
 
@@ -94,7 +94,7 @@ impl Simulator {
         objects: &[usize],
         seed: u64,
         progress: &(dyn Fn() + Sync),
-    ) -> Result<Dataset> {
+    ) -> Result<GridDataset> {
         grid.validate()?;
         if objects.is_empty() {
             return Err(Error::InvalidConfig("a dataset needs an object".into()));
@@ -115,7 +115,7 @@ impl Simulator {
         for g in &glances {
             pressure.extend_from_slice(&g.pressure);
         }
-        Ok(Dataset {
+        Ok(GridDataset {
             grid,
             objects: objects.to_vec(),
             taxel_count,
@@ -129,7 +129,7 @@ impl Simulator {
 }
 
 impl Simulator {
-    /// The one-glance accuracy of [`Dataset::pose_aware_accuracy`] for `objects` over `grid`:
+    /// The one-glance accuracy of [`GridDataset::pose_aware_accuracy`] for `objects` over `grid`:
     /// readings from this simulator (noise stream `seed`), templates from the same simulator
     /// without noise or quantisation.
     pub fn one_glance_accuracy(&self, grid: Grid, objects: &[usize], seed: u64) -> Result<f64> {
@@ -145,7 +145,7 @@ impl Simulator {
     }
 }
 
-impl Dataset {
+impl GridDataset {
     /// Number of glances.
     pub fn len(&self) -> usize {
         self.object.len()
@@ -178,7 +178,7 @@ impl Dataset {
     /// is the maximum-likelihood choice under Gaussian reading noise and equal priors. Ties
     /// are split evenly: a glance whose object is among `t` equally near templates scores
     /// `1/t`. The mean over all glances is returned.
-    pub fn pose_aware_accuracy(&self, templates: &Dataset) -> Result<f64> {
+    pub fn pose_aware_accuracy(&self, templates: &GridDataset) -> Result<f64> {
         if self.grid != templates.grid
             || self.objects != templates.objects
             || self.taxel_count != templates.taxel_count
@@ -229,9 +229,9 @@ mod tests {
     use super::*;
 
     /// Two objects on a 2 × 2 grid with two-taxel images, from `(object, pose) → image`.
-    fn toy(images: [[f32; 2]; 8]) -> Dataset {
+    fn toy(images: [[f32; 2]; 8]) -> GridDataset {
         let grid = Grid { nx: 2, nphi: 2 };
-        Dataset {
+        GridDataset {
             grid,
             objects: vec![0, 1],
             taxel_count: 2,

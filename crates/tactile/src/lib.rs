@@ -7,7 +7,7 @@
 //! contact depth. [`Simulator::dataset`] records glances over pose grids in parallel, the
 //! thesis' 41 × 41 grid per object and the 161 604-glance floating-sensor grid ([`Grid`]);
 //! [`PoseIndex`] finds the recorded glance nearest to a pose (for any recorded poses, the grid's
-//! via [`Dataset::pose_index`]) and [`Dataset::pose_aware_accuracy`] scores how
+//! via [`GridDataset::pose_index`]) and [`GridDataset::pose_aware_accuracy`] scores how
 //! distinguishable the objects are from one glance. Geometry comes from parry3d.
 //!
 //! The crate does not store datasets in files and knows nothing of learning.
@@ -59,7 +59,7 @@ mod pose_index;
 mod sensor;
 mod stimulus;
 
-pub use dataset::{Dataset, Grid};
+pub use dataset::{Grid, GridDataset};
 pub use error::{Error, Result};
 pub use glance::{ControllerConfig, Event, Glance, PHI_MAX, SensorPose, Simulator};
 pub use pose_index::PoseIndex;

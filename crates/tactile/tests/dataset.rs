@@ -1,7 +1,7 @@
 //! Datasets: identical for the same seed whatever the thread count, nearest-pose lookup that
 //! agrees with brute force, and the one-glance accuracy of the thesis' grid in range.
 
-use tactile::{ControllerConfig, Dataset, Grid, Model, SensorConfig, Simulator};
+use tactile::{ControllerConfig, Grid, GridDataset, Model, SensorConfig, Simulator};
 
 fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
     rayon::ThreadPoolBuilder::new()
@@ -11,7 +11,7 @@ fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
         .install(f)
 }
 
-fn bits(d: &Dataset) -> Vec<u32> {
+fn bits(d: &GridDataset) -> Vec<u32> {
     d.pressure.iter().map(|p| p.to_bits()).collect()
 }
 

@@ -10,7 +10,7 @@ first event: ``"tactile"`` (a taxel passed the threshold; the glance succeeded),
 Glance datasets are MCAP files with one message pair per glance (see ``docs/recording.md``):
 a 16 × 16 pressure image as ``foxglove.RawImage`` (``32FC1``) on ``/tactile/pressure``, and its pose,
 object, event and contact depth as ``scaffolding.Glance`` on ``/tactile/glance``. The files open
-in Foxglove and with the plain ``mcap`` package; :class:`Dataset` reads them through the Rust
+in Foxglove and with the plain ``mcap`` package; :class:`GlanceFile` reads them through the Rust
 reader, which checks every CRC.
 
 Units: ``x`` is the position across the object's exploration zone, normalised to [-1, 1];
@@ -21,7 +21,7 @@ Errors: a file that cannot be read raises :class:`scaffolding.RecordingFileError
 ``OSError``); one that ends before its footer :class:`scaffolding.TruncatedRecordingError`,
 damaged bytes :class:`scaffolding.CorruptRecordingError`, messages that do not follow the
 schema :class:`scaffolding.RecordingSchemaError` (all three ``ValueError``). Every one derives
-from :class:`scaffolding.RecordingError`. ``Dataset(path, recover=True)`` reads a damaged or
+from :class:`scaffolding.RecordingError`. ``GlanceFile(path, recover=True)`` reads a damaged or
 unfinished file (e.g. the ``.partial`` of a killed recording) up to its last intact chunk.
 
 >>> import numpy as np, tempfile, pathlib
@@ -32,7 +32,7 @@ unfinished file (e.g. the ``.partial`` of a killed recording) up to its last int
 ...         path, objects=["edge", "flat"], poses=[[0.0, 0.1], [0.5, -0.2]],
 ...         events=["tactile", "no-contact"], depths=[0.8, 0.0],
 ...         pressure=np.full((2, 16, 16), 0.25, dtype=np.float32))
-...     data = tactile.Dataset(path)
+...     data = tactile.GlanceFile(path)
 >>> written, len(data), data.objects, data.labels.tolist(), data.pressure.shape
 (4, 2, ['edge', 'flat'], [0, 1], (2, 16, 16))
 """
@@ -51,7 +51,7 @@ from scaffolding._common import atomic_write
 from scaffolding._native import InvalidConfigError, InvalidPoseError
 from scaffolding.infotheory import _name, _seed
 
-__all__ = ["PHI_MAX", "Dataset", "PoseIndex", "Simulator", "normalised_pose", "write_glances"]
+__all__ = ["PHI_MAX", "GlanceFile", "PoseIndex", "Simulator", "normalised_pose", "write_glances"]
 
 #: The largest tilt about the y axis (rad), 0.3π.
 PHI_MAX = 0.3 * np.pi
@@ -129,7 +129,7 @@ def normalised_pose(poses: npt.ArrayLike) -> npt.NDArray[np.float64]:
 PoseIndex = _native.PoseIndex
 
 
-class Dataset:
+class GlanceFile:
     """The glances of an MCAP dataset file, as arrays.
 
     Attributes:
@@ -183,7 +183,7 @@ class Dataset:
         return self._index.nearest(labels, poses)
 
     def __repr__(self) -> str:
-        return f"Dataset({len(self)} glances, objects={self.objects})"
+        return f"GlanceFile({len(self)} glances, objects={self.objects})"
 
     def to_numpy(self) -> dict[str, npt.NDArray[np.generic]]:
         """The dataset as plain arrays (strings as fixed-width unicode, no pickling needed):

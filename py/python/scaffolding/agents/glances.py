@@ -5,10 +5,10 @@ A glance source knows a list of ``objects`` and answers a batch of glances at on
 ``(B, 2)`` ``[x, phi]`` with ``x`` in [-1, 1] and ``phi`` in [-0.3π, 0.3π] (radians), and
 returns the pressure images ``(B, 16, 16)`` float32. Three sources:
 
-* :class:`DatasetSource` — a recorded dataset (the thesis' training data, §12.1.4): each glance
+* :class:`RecordedSource` — a recorded dataset (the thesis' training data, §12.1.4): each glance
   is the recorded one of the same object whose pose is nearest, measured in the normalised
-  pose ``(x, phi / 0.3π)``. :meth:`DatasetSource.from_mcap` opens a dataset file through
-  :class:`scaffolding.tactile.Dataset`.
+  pose ``(x, phi / 0.3π)``. :meth:`RecordedSource.from_mcap` opens a dataset file through
+  :class:`scaffolding.tactile.GlanceFile`.
 * :class:`LiveSource` — every glance simulated by a simulator object with ``objects`` and
   ``glance(object, x, phi) -> (pressure, event)``, such as :class:`scaffolding.tactile.Simulator`
   (the thesis' "Simulation" column).
@@ -34,12 +34,12 @@ from typing import Any, Protocol
 import numpy as np
 import numpy.typing as npt
 
-from scaffolding.tactile import PHI_MAX, Dataset, PoseIndex, normalised_pose
+from scaffolding.tactile import PHI_MAX, GlanceFile, PoseIndex, normalised_pose
 
 __all__ = [
     "PHI_MAX",
     "TAXELS",
-    "DatasetSource",
+    "RecordedSource",
     "GlanceSource",
     "LiveSource",
     "SyntheticSource",
@@ -74,7 +74,7 @@ def _check_batch(labels: npt.NDArray[Any], poses: npt.NDArray[Any], n_objects: i
         raise ValueError(f"labels must index {n_objects} objects, got {labels.min()}..{labels.max()}")
 
 
-class DatasetSource:
+class RecordedSource:
     """A recorded glance dataset; each glance returns the nearest recorded pose's image.
 
     ``pressure`` is ``(N, 16, 16)``, ``poses`` ``(N, 2)`` ``[x, phi]``, ``labels`` ``(N,)``
@@ -124,16 +124,16 @@ class DatasetSource:
         return len(self._pressure)
 
     @classmethod
-    def from_mcap(cls, path: str | os.PathLike[str]) -> DatasetSource:
-        """Opens an MCAP glance file with :class:`scaffolding.tactile.Dataset`."""
-        data = Dataset(path)
+    def from_mcap(cls, path: str | os.PathLike[str]) -> RecordedSource:
+        """Opens an MCAP glance file with :class:`scaffolding.tactile.GlanceFile`."""
+        data = GlanceFile(path)
         model = data.metadata.get("model", "patch")
         return cls(data.pressure, data.poses, data.labels, data.objects, model=model)
 
     @classmethod
-    def from_npz(cls, path: str | os.PathLike[str]) -> DatasetSource:
+    def from_npz(cls, path: str | os.PathLike[str]) -> RecordedSource:
         """Opens an ``.npz`` with arrays ``pressure``, ``poses``, ``labels``, ``objects`` and
-        optionally ``model`` (as written by ``scaffolding.tactile.Dataset.save_npz``)."""
+        optionally ``model`` (as written by ``scaffolding.tactile.GlanceFile.save_npz``)."""
         with np.load(path) as f:
             model = str(f["model"]) if "model" in f else "patch"
             return cls(f["pressure"], f["poses"], f["labels"], [str(o) for o in f["objects"]],
@@ -242,7 +242,7 @@ class SyntheticSource:
             image = image + self._noise * self._rng.standard_normal(image.shape)
         return image.astype(np.float32)
 
-    def grid_dataset(self, per_axis: int = 41) -> DatasetSource:
+    def grid_dataset(self, per_axis: int = 41) -> RecordedSource:
         """Records every object on a ``per_axis`` × ``per_axis`` grid over
         ``x`` ∈ [-1, 1], ``phi`` ∈ [-0.3π, 0.3π] (41 × 41 as in §12.1.4)."""
         x, phi = np.meshgrid(
@@ -252,4 +252,4 @@ class SyntheticSource:
         n = len(self.OBJECTS)
         labels = np.repeat(np.arange(n, dtype=np.int64), len(grid))
         poses = np.tile(grid, (n, 1))
-        return DatasetSource(self.glance(labels, poses), poses, labels, self.objects)
+        return RecordedSource(self.glance(labels, poses), poses, labels, self.objects)

@@ -63,7 +63,7 @@ from scaffolding._common import atomic_write  # noqa: E402
 from scaffolding.agents.glances import (  # noqa: E402
     PHI_MAX,
     TAXELS,
-    DatasetSource,
+    RecordedSource,
     GlanceSource,
     LiveSource,
     SyntheticSource,
@@ -480,7 +480,7 @@ def open_sources(args: Args) -> tuple[GlanceSource, Callable[[], GlanceSource]]:
         toy = SyntheticSource(noise=0.02, seed=args.seed)
         return toy.grid_dataset(), lambda: toy
     path = Path(args.dataset)
-    data = DatasetSource.from_npz(path) if path.suffix == ".npz" else DatasetSource.from_mcap(path)
+    data = RecordedSource.from_npz(path) if path.suffix == ".npz" else RecordedSource.from_mcap(path)
 
     def live() -> GlanceSource:
         from scaffolding import tactile  # type: ignore[attr-defined, unused-ignore]
