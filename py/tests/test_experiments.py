@@ -9,7 +9,7 @@ import pytest
 
 pytest.importorskip("torch")
 
-from scaffolding.experiments import _runs, table_c1  # noqa: E402
+from scaffolding.experiments import _runs, table_c1
 
 
 def test_table_flags_take_comma_separated_glance_counts() -> None:
@@ -27,9 +27,28 @@ def test_table_flags_take_comma_separated_glance_counts() -> None:
 def test_table_results_do_not_depend_on_jobs(tmp_path: Path) -> None:
     def accuracies(jobs: int) -> list[float]:
         out = tmp_path / f"jobs{jobs}"
-        table_c1.main(["--dataset", "synthetic", "--steps", "20", "--repeats", "2",
-                       "--glances", "2", "--eval-every", "10", "--eval-batches", "2",
-                       "--threads", "1", "--jobs", str(jobs), "--out", str(out)])
+        table_c1.main(
+            [
+                "--dataset",
+                "synthetic",
+                "--steps",
+                "20",
+                "--repeats",
+                "2",
+                "--glances",
+                "2",
+                "--eval-every",
+                "10",
+                "--eval-batches",
+                "2",
+                "--threads",
+                "1",
+                "--jobs",
+                str(jobs),
+                "--out",
+                str(out),
+            ]
+        )
         runs = json.loads((out / "results.json").read_text())["runs"]["2"]
         assert (out / "table.md").read_text().startswith("| glances |")
         return [r["accuracy"] for policy in ("learned", "random") for r in runs[policy]]

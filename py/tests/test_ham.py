@@ -31,7 +31,10 @@ def cli(*argv: str) -> dict[str, object]:
     """Runs the CLI in a new process and returns its JSON result."""
     done = subprocess.run(
         [sys.executable, "-m", "scaffolding.agents.ham", "--threads", "1", "--no-progress", *argv],
-        capture_output=True, text=True, check=True, timeout=120,
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=120,
     )
     result: dict[str, object] = json.loads(done.stdout.strip().splitlines()[-1])
     return result
@@ -75,7 +78,9 @@ def test_model_rollout_shapes_and_gradients() -> None:
     torch.manual_seed(0)
     source = glances.SyntheticSource()
     model = ham.HAM(len(source.objects), ARGS)
-    assert all(float(b.detach().abs().sum()) == 0 for n, b in model.named_parameters() if "bias" in n)
+    assert all(
+        float(b.detach().abs().sum()) == 0 for n, b in model.named_parameters() if "bias" in n
+    )
     labels = np.arange(8) % 4
     out = ham.rollout(model, source, labels, 3, torch.Generator().manual_seed(0), False)
     assert [t.shape for t in out.logits] == [(8, 4)] * 3
@@ -165,8 +170,12 @@ def test_dataset_lookup_returns_the_nearest_recording_of_the_same_object() -> No
 
 def test_npz_dataset_keeps_its_contact_model(tmp_path: Path) -> None:
     # The live evaluation simulates with the contact model that recorded the dataset.
-    arrays = {"pressure": np.zeros((2, 16, 16), np.float32), "poses": np.zeros((2, 2)),
-              "labels": np.array([0, 1]), "objects": np.array(["a", "b"])}
+    arrays = {
+        "pressure": np.zeros((2, 16, 16), np.float32),
+        "poses": np.zeros((2, 2)),
+        "labels": np.array([0, 1]),
+        "objects": np.array(["a", "b"]),
+    }
     np.savez(tmp_path / "point.npz", model=np.array("point"), **arrays)
     np.savez(tmp_path / "unnamed.npz", **arrays)
     assert glances.RecordedSource.from_npz(tmp_path / "point.npz").model == "point"
@@ -199,7 +208,7 @@ def test_bad_batches_are_rejected() -> None:
 class FakeSimulator:
     """The duck-typed simulator interface: ``objects`` and ``glance(object, x, phi)``."""
 
-    objects = ["groove", "flat"]
+    objects = ("groove", "flat")
 
     def glance(self, object: str, x: float, phi: float) -> tuple[np.ndarray, str]:
         return np.full((16, 16), x + (object == "flat"), dtype=np.float32), "tactile"
@@ -215,9 +224,26 @@ def test_live_source_follows_the_given_object_order() -> None:
 
 
 def test_cli_flags_map_to_args(capsys: pytest.CaptureFixture[str]) -> None:
-    args = ham.parse_args(["--glances", "2", "--random-locations", "--core", "mlp",
-                           "--no-progress", "--learning-rate", "0.01", "--logdir", "runs/x"])
-    assert (args.glances, args.random_locations, args.core, args.progress) == (2, True, "mlp", False)
+    args = ham.parse_args(
+        [
+            "--glances",
+            "2",
+            "--random-locations",
+            "--core",
+            "mlp",
+            "--no-progress",
+            "--learning-rate",
+            "0.01",
+            "--logdir",
+            "runs/x",
+        ]
+    )
+    assert (args.glances, args.random_locations, args.core, args.progress) == (
+        2,
+        True,
+        "mlp",
+        False,
+    )
     assert (args.learning_rate, args.logdir) == (0.01, "runs/x")
     for bad in (["--core", "gru"], ["--resume"], ["--glances", "0"]):
         with pytest.raises(SystemExit) as exit:
@@ -235,8 +261,20 @@ def test_cli_flags_map_to_args(capsys: pytest.CaptureFixture[str]) -> None:
 
 
 def test_resumed_run_is_bitwise_identical(tmp_path: Path) -> None:
-    common = ["--dataset", "synthetic", "--glances", "2", "--batch-size", "8",
-              "--eval-every", "5", "--eval-batches", "2", "--checkpoint-every", "10"]
+    common = [
+        "--dataset",
+        "synthetic",
+        "--glances",
+        "2",
+        "--batch-size",
+        "8",
+        "--eval-every",
+        "5",
+        "--eval-batches",
+        "2",
+        "--checkpoint-every",
+        "10",
+    ]
     whole = cli(*common, "--steps", "20", "--logdir", str(tmp_path / "whole"))
     cli(*common, "--steps", "10", "--logdir", str(tmp_path / "split"))
     resumed = cli(*common, "--steps", "20", "--resume", "--logdir", str(tmp_path / "split"))
@@ -250,7 +288,9 @@ def test_resumed_run_is_bitwise_identical(tmp_path: Path) -> None:
     assert saved == resumed and saved["steps"] == 20 and saved["accuracy_live"] is None
 
 
-def test_failed_save_leaves_the_previous_checkpoint(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_failed_save_leaves_the_previous_checkpoint(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     path = tmp_path / ham.CHECKPOINT
     ham.save_checkpoint({"step": 1, "w": torch.arange(4)}, path)
 
@@ -305,8 +345,18 @@ def test_killed_save_leaves_the_previous_checkpoint(tmp_path: Path) -> None:
 
 
 def test_short_training_learns_the_synthetic_objects(tmp_path: Path) -> None:
-    args = ham.Args(dataset="synthetic", glances=2, steps=300, batch_size=32, eval_every=150,
-                    eval_batches=10, live_eval=True, live_batches=5, progress=False, threads=1)
+    args = ham.Args(
+        dataset="synthetic",
+        glances=2,
+        steps=300,
+        batch_size=32,
+        eval_every=150,
+        eval_batches=10,
+        live_eval=True,
+        live_batches=5,
+        progress=False,
+        threads=1,
+    )
     result = ham.train(args)
     assert result["steps"] == 300 and [p["step"] for p in result["curve"]] == [150, 300]
     # Chance is 0.25; a single random glance cannot separate flat from one-bump objects.
@@ -319,16 +369,18 @@ def test_short_training_learns_the_synthetic_objects(tmp_path: Path) -> None:
 def test_progress_bar_goes_to_stderr_unless_silenced(
     progress: bool, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    args = ham.Args(glances=1, steps=3, batch_size=4, eval_batches=1, threads=1,
-                    progress=progress)
+    args = ham.Args(glances=1, steps=3, batch_size=4, eval_batches=1, threads=1, progress=progress)
     ham.train(args)
     err = capsys.readouterr().err
     assert ("ham: 100%" in err and "3/3" in err) if progress else err == ""
 
 
 def test_real_simulator_glances() -> None:
-    tactile = importlib.import_module("scaffolding.tactile") if importlib.util.find_spec(
-        "scaffolding.tactile") else None
+    tactile = (
+        importlib.import_module("scaffolding.tactile")
+        if importlib.util.find_spec("scaffolding.tactile")
+        else None
+    )
     if tactile is None or not hasattr(tactile, "Simulator"):
         pytest.skip("scaffolding.tactile has no Simulator")
     sim = tactile.Simulator(seed=0)
@@ -338,6 +390,8 @@ def test_real_simulator_glances() -> None:
 
 
 def test_package_imports_without_torch() -> None:
-    code = ("import sys; sys.modules['torch'] = None; import scaffolding, scaffolding.agents, "
-            "scaffolding.experiments, scaffolding.agents.glances, scaffolding.experiments.thesis")
+    code = (
+        "import sys; sys.modules['torch'] = None; import scaffolding, scaffolding.agents, "
+        "scaffolding.experiments, scaffolding.agents.glances, scaffolding.experiments.thesis"
+    )
     subprocess.run([sys.executable, "-c", code], check=True, timeout=60)

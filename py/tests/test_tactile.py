@@ -121,14 +121,19 @@ def test_dataset_nearest_finds_the_closest_recorded_pose_of_the_same_object(tmp_
     objects = [["edge", "flat", "groove"][i] for i in rng.integers(3, size=n)]
     path = tmp_path / "glances.mcap"
     scaffolding.tactile.write_glances(
-        path, objects=objects, poses=poses, events=["tactile"] * n, depths=np.zeros(n),
-        pressure=rng.random((n, 16, 16), dtype=np.float32))
+        path,
+        objects=objects,
+        poses=poses,
+        events=["tactile"] * n,
+        depths=np.zeros(n),
+        pressure=rng.random((n, 16, 16), dtype=np.float32),
+    )
     data = scaffolding.tactile.GlanceFile(path)
     q_labels = rng.integers(3, size=40)
     q_poses = np.stack([rng.uniform(-1, 1, 40), rng.uniform(-PHI_MAX, PHI_MAX, 40)], 1)
     got = data.nearest(q_labels, q_poses)
     normalised = scaffolding.tactile.normalised_pose
-    for label, pose, row in zip(q_labels, q_poses, got):
+    for label, pose, row in zip(q_labels, q_poses, got, strict=True):
         mine = np.flatnonzero(data.labels == label)
         d = ((normalised(data.poses[mine]) - normalised(pose)) ** 2).sum(axis=1)
         assert row == mine[np.argmin(d)]
@@ -148,13 +153,15 @@ def test_grid_lookup_agrees_with_the_exhaustive_search() -> None:
     q_labels = rng.integers(2, size=500)
     q_poses = rng.uniform(-1.2, 1.2, (500, 2)) * [1, PHI_MAX]
     normalised = scaffolding.tactile.normalised_pose
-    for label, pose, row in zip(q_labels, q_poses, index.nearest(q_labels, q_poses)):
+    for label, pose, row in zip(q_labels, q_poses, index.nearest(q_labels, q_poses), strict=True):
         mine = np.flatnonzero(labels[order] == label)
         d = ((normalised(poses[order][mine]) - normalised(pose)) ** 2).sum(axis=1)
         assert row == mine[np.argmin(d)]
     # Halfway between two grid poses the first recorded one wins.
-    a, b = (np.flatnonzero((labels[order] == 0) & np.all(poses[order] == p, axis=1))[0]
-            for p in (grid[0], grid[len(phis)]))
+    a, b = (
+        np.flatnonzero((labels[order] == 0) & np.all(poses[order] == p, axis=1))[0]
+        for p in (grid[0], grid[len(phis)])
+    )
     midpoint = (grid[0] + grid[len(phis)]) / 2
     assert index.nearest(np.array([0]), midpoint[None])[0] == min(a, b)
 
@@ -163,13 +170,21 @@ def test_npz_copy_holds_the_dataset_arrays(tmp_path: Any) -> None:
     path = tmp_path / "glances.mcap"
     pressure = np.random.default_rng(1).random((2, 16, 16), dtype=np.float32)
     scaffolding.tactile.write_glances(
-        path, objects=["groove", "edge"], poses=[[0.1, 0.2], [-0.3, 0.0]],
-        events=["tactile", "deviation"], depths=[0.5, 0.0], pressure=pressure)
+        path,
+        objects=["groove", "edge"],
+        poses=[[0.1, 0.2], [-0.3, 0.0]],
+        events=["tactile", "deviation"],
+        depths=[0.5, 0.0],
+        pressure=pressure,
+    )
     data = scaffolding.tactile.GlanceFile(path)
     data.save_npz(tmp_path / "glances.npz")
     with np.load(tmp_path / "glances.npz") as saved:
         assert np.array_equal(saved["pressure"], pressure)
-        assert saved["labels"].tolist() == [1, 0] and saved["objects"].tolist() == ["edge", "groove"]
+        assert saved["labels"].tolist() == [1, 0] and saved["objects"].tolist() == [
+            "edge",
+            "groove",
+        ]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["glances.mcap", "glances.npz"]
 
 

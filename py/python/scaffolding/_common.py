@@ -50,18 +50,14 @@ def observation_space(obs: object, normalize_image: object) -> spaces.Space[Any]
         return distance_space()
     if obs == "image":
         return image_space(bool(normalize_image))
-    return spaces.Dict(
-        {"distance": distance_space(), "image": image_space(bool(normalize_image))}
-    )
+    return spaces.Dict({"distance": distance_space(), "image": image_space(bool(normalize_image))})
 
 
 def check_render_mode(render_mode: object) -> str | None:
     """``None`` or ``"rgb_array"``."""
     if render_mode is None or (isinstance(render_mode, str) and render_mode == "rgb_array"):
         return render_mode
-    raise InvalidConfigError(
-        f"render_mode must be None or 'rgb_array', got {render_mode!r}"
-    )
+    raise InvalidConfigError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
 
 
 def rust_seed(rng: np.random.Generator) -> int:
@@ -89,7 +85,9 @@ def check_options(options: object) -> object:
 
 
 @contextlib.contextmanager
-def atomic_write(path: str | os.PathLike[str], mode: Literal["w", "wb"] = "wb") -> Iterator[IO[Any]]:
+def atomic_write(
+    path: str | os.PathLike[str], mode: Literal["w", "wb"] = "wb"
+) -> Iterator[IO[Any]]:
     """Opens a new temporary file beside ``path`` (a unique name in the same directory) for
     writing; when the block ends without an error the file is flushed, fsynced and renamed
     onto ``path`` with ``os.replace``, and the directory is fsynced. A crash at any point

@@ -8,10 +8,10 @@ first event: ``"tactile"`` (a taxel passed the threshold; the glance succeeded),
 ``"no-contact"``, ``"over-force"`` or ``"deviation"`` (the housing touched first).
 
 Glance datasets are MCAP files with one message pair per glance (see ``docs/recording.md``):
-a 16 × 16 pressure image as ``foxglove.RawImage`` (``32FC1``) on ``/tactile/pressure``, and its pose,
-object, event and contact depth as ``scaffolding.Glance`` on ``/tactile/glance``. The files open
-in Foxglove and with the plain ``mcap`` package; :class:`GlanceFile` reads them through the Rust
-reader, which checks every CRC.
+a 16 × 16 pressure image as ``foxglove.RawImage`` (``32FC1``) on ``/tactile/pressure``, and its
+pose, object, event and contact depth as ``scaffolding.Glance`` on ``/tactile/glance``. The files
+open in Foxglove and with the plain ``mcap`` package; :class:`GlanceFile` reads them through the
+Rust reader, which checks every CRC.
 
 Units: ``x`` is the position across the object's exploration zone, normalised to [-1, 1];
 ``phi`` the tilt about the zone's y axis in radians, in [-0.3π, 0.3π]; ``depths`` millimetres
@@ -101,9 +101,7 @@ class Simulator:
         """The contact model, ``"patch"`` or ``"point"``."""
         return self._native.model
 
-    def glance(
-        self, object: str, x: float, phi: float
-    ) -> tuple[npt.NDArray[np.float32], str]:
+    def glance(self, object: str, x: float, phi: float) -> tuple[npt.NDArray[np.float32], str]:
         """Executes one haptic glance onto ``object`` at ``(x, phi)``.
 
         Returns the reading when the glance stopped, a ``(16, 16)`` float32 array in units of

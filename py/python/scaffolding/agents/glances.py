@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
-from typing import Any, Protocol
+from typing import Any, ClassVar, Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -39,9 +39,9 @@ from scaffolding.tactile import PHI_MAX, GlanceFile, PoseIndex, normalised_pose
 __all__ = [
     "PHI_MAX",
     "TAXELS",
-    "RecordedSource",
     "GlanceSource",
     "LiveSource",
+    "RecordedSource",
     "SyntheticSource",
     "normalised_pose",
 ]
@@ -71,7 +71,9 @@ def _check_batch(labels: npt.NDArray[Any], poses: npt.NDArray[Any], n_objects: i
             f"labels must be (B,) and poses (B, 2), got {labels.shape} and {poses.shape}"
         )
     if labels.size and (labels.min() < 0 or labels.max() >= n_objects):
-        raise ValueError(f"labels must index {n_objects} objects, got {labels.min()}..{labels.max()}")
+        raise ValueError(
+            f"labels must index {n_objects} objects, got {labels.min()}..{labels.max()}"
+        )
 
 
 class RecordedSource:
@@ -136,10 +138,13 @@ class RecordedSource:
         optionally ``model`` (as written by ``scaffolding.tactile.GlanceFile.save_npz``)."""
         with np.load(path) as f:
             model = str(f["model"]) if "model" in f else "patch"
-            return cls(f["pressure"], f["poses"], f["labels"], [str(o) for o in f["objects"]],
-                       model=model)
+            return cls(
+                f["pressure"], f["poses"], f["labels"], [str(o) for o in f["objects"]], model=model
+            )
 
-    def nearest(self, labels: npt.NDArray[np.int64], poses: npt.NDArray[Any]) -> npt.NDArray[np.int64]:
+    def nearest(
+        self, labels: npt.NDArray[np.int64], poses: npt.NDArray[Any]
+    ) -> npt.NDArray[np.int64]:
         """Row of the nearest recorded glance of each label's object."""
         labels = np.asarray(labels, dtype=np.int64)
         poses = np.asarray(poses)
@@ -182,7 +187,7 @@ class LiveSource:
         _check_batch(labels, poses, len(self._objects))
         out = np.empty((labels.shape[0], TAXELS, TAXELS), dtype=np.float32)
         self.events = []
-        for i, (label, (x, phi)) in enumerate(zip(labels.tolist(), poses.tolist())):
+        for i, (label, (x, phi)) in enumerate(zip(labels.tolist(), poses.tolist(), strict=True)):
             pressure, event = self._simulator.glance(self._objects[label], x, phi)
             out[i] = pressure
             self.events.append(str(event))
@@ -201,7 +206,12 @@ class SyntheticSource:
     """
 
     OBJECTS = ("flat", "bump-left", "bump-right", "two-bumps")
-    _BUMPS = {"flat": (), "bump-left": (-0.6,), "bump-right": (0.6,), "two-bumps": (-0.6, 0.6)}
+    _BUMPS: ClassVar[dict[str, tuple[float, ...]]] = {
+        "flat": (),
+        "bump-left": (-0.6,),
+        "bump-right": (0.6,),
+        "two-bumps": (-0.6, 0.6),
+    }
 
     def __init__(
         self, *, noise: float = 0.0, seed: int = 0, half_width: float = 0.3, depth: float = 0.05

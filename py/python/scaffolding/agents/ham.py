@@ -55,17 +55,17 @@ from tqdm import tqdm
 # 2 threads took over 8 minutes instead of 40 s); set before torch loads OpenMP.
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
-import torch  # noqa: E402
-import torch.nn.functional as F  # noqa: E402
-from torch import nn  # noqa: E402
+import torch
+import torch.nn.functional as F
+from torch import nn
 
-from scaffolding._common import atomic_write  # noqa: E402
-from scaffolding.agents.glances import (  # noqa: E402
+from scaffolding._common import atomic_write
+from scaffolding.agents.glances import (
     PHI_MAX,
     TAXELS,
-    RecordedSource,
     GlanceSource,
     LiveSource,
+    RecordedSource,
     SyntheticSource,
 )
 
@@ -153,15 +153,22 @@ def parse_args(argv: Sequence[str] | None = None) -> Args:
 def check_args(args: Args) -> str | None:
     """What is wrong with ``args``, or ``None``."""
     counts = ("glances", "steps", "batch_size", "lr_decay_steps", "hidden", "memory")
-    for name in counts + ("eval_batches", "live_batches", "checkpoint_every"):
+    for name in (*counts, "eval_batches", "live_batches", "checkpoint_every"):
         if getattr(args, name) < 1:
             return f"--{name.replace('_', '-')} must be at least 1"
     if args.eval_every < 0 or args.threads < 0:
         return "--eval-every and --threads must not be negative"
     if args.core not in ("lstm", "mlp"):
         return f"--core must be lstm or mlp, got {args.core!r}"
-    reals = ("learning_rate", "lr_decay", "lr_min", "momentum", "beta", "sigma_min",
-             "max_grad_norm")
+    reals = (
+        "learning_rate",
+        "lr_decay",
+        "lr_min",
+        "momentum",
+        "beta",
+        "sigma_min",
+        "max_grad_norm",
+    )
     if not all(math.isfinite(getattr(args, n)) and getattr(args, n) >= 0 for n in reals):
         return f"{', '.join('--' + n.replace('_', '-') for n in reals)} must be finite and ≥ 0"
     if not 0 < args.sigma_min < 1:
@@ -366,7 +373,8 @@ def hybrid_loss(out: Rollout, labels: torch.Tensor, beta: float) -> Losses:
     reward = (final.argmax(1) == labels).to(final.dtype)
     classification = F.cross_entropy(final, labels, reduction="sum")
     reinforce = final.new_zeros(())
-    for log_prob, b in zip(out.log_probs, out.baselines):
+    # The location drawn after glance s pairs with b(τ_1:s); the last baseline has none.
+    for log_prob, b in zip(out.log_probs, out.baselines, strict=False):
         reinforce = reinforce - beta * ((reward - b.detach()) * log_prob).sum()
     baseline = sum(((reward - b) ** 2).sum() for b in out.baselines)
     assert isinstance(baseline, torch.Tensor)
@@ -449,7 +457,9 @@ class Run:
         """Continues from a checkpoint of a run with the same arguments."""
         saved = state["args"]
         changed = [
-            k for k, v in dataclasses.asdict(args).items() if k not in _RESUMABLE and saved.get(k) != v
+            k
+            for k, v in dataclasses.asdict(args).items()
+            if k not in _RESUMABLE and saved.get(k) != v
         ]
         if changed:
             raise ValueError(f"the checkpoint was made with other arguments: {changed}")
@@ -480,7 +490,9 @@ def open_sources(args: Args) -> tuple[GlanceSource, Callable[[], GlanceSource]]:
         toy = SyntheticSource(noise=0.02, seed=args.seed)
         return toy.grid_dataset(), lambda: toy
     path = Path(args.dataset)
-    data = RecordedSource.from_npz(path) if path.suffix == ".npz" else RecordedSource.from_mcap(path)
+    data = (
+        RecordedSource.from_npz(path) if path.suffix == ".npz" else RecordedSource.from_mcap(path)
+    )
 
     def live() -> GlanceSource:
         from scaffolding import tactile  # type: ignore[attr-defined, unused-ignore]
@@ -558,12 +570,17 @@ def train(
             progress.update()
             if writer is not None:
                 for name in ("classification", "reinforce", "baseline"):
-                    writer.add_scalar(f"loss/{name}", float(getattr(losses, name).detach()), run.step)
+                    writer.add_scalar(
+                        f"loss/{name}", float(getattr(losses, name).detach()), run.step
+                    )
                 writer.add_scalar("train/reward", reward, run.step)
                 writer.add_scalar("train/learning_rate", lr, run.step)
             if args.eval_every and run.step % args.eval_every == 0 and run.step < args.steps:
-                _record(run, writer, evaluate(model, source, args, args.eval_batches,
-                                              (args.seed, run.step)))
+                _record(
+                    run,
+                    writer,
+                    evaluate(model, source, args, args.eval_batches, (args.seed, run.step)),
+                )
             if logdir is not None and run.step % args.checkpoint_every == 0:
                 save_checkpoint(run.state(args), logdir / CHECKPOINT)
     finally:
@@ -577,8 +594,7 @@ def train(
     if args.live_eval:
         if live is None:
             raise ValueError("--live-eval needs a live glance source")
-        live_accuracy = evaluate(model, live(), args, args.live_batches,
-                                 (args.seed, args.steps, 1))
+        live_accuracy = evaluate(model, live(), args, args.live_batches, (args.seed, args.steps, 1))
         accuracy_live = live_accuracy[-1]
         if writer is not None:
             writer.add_scalar("eval/accuracy_live", accuracy_live, run.step)

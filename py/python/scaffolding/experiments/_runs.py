@@ -90,15 +90,23 @@ def run_cells(options: TableArgs, cells: Sequence[Cell]) -> list[list[dict[str, 
     results do not depend on ``--jobs``."""
     plan = [
         ham.Args(
-            dataset=options.dataset, glances=c.glances, steps=options.steps,
+            dataset=options.dataset,
+            glances=c.glances,
+            steps=options.steps,
             seed=options.seed + r,
             logdir=None if options.out is None else str(options.out / f"{c.tag}-g{c.glances}-r{r}"),
-            threads=options.threads, eval_every=options.eval_every,
-            eval_batches=options.eval_batches, progress=False, **c.overrides,
+            threads=options.threads,
+            eval_every=options.eval_every,
+            eval_batches=options.eval_batches,
+            progress=False,
+            **c.overrides,
         )
-        for c in cells for r in range(options.repeats)
+        for c in cells
+        for r in range(options.repeats)
     ]
-    labels = [f"{c.tag}: {c.glances} glances, repeat {r}" for c in cells for r in range(options.repeats)]
+    labels = [
+        f"{c.tag}: {c.glances} glances, repeat {r}" for c in cells for r in range(options.repeats)
+    ]
     bar = tqdm(total=len(plan), desc="runs", disable=not options.progress, file=sys.stderr)
     with bar:
         if options.jobs > 1:
@@ -106,19 +114,28 @@ def run_cells(options: TableArgs, cells: Sequence[Cell]) -> list[list[dict[str, 
             context = multiprocessing.get_context("spawn")
             with ProcessPoolExecutor(options.jobs, mp_context=context) as pool:
                 futures = [pool.submit(ham.train, args) for args in plan]
-                results = [_report(bar, label, f.result()) for label, f in zip(labels, futures)]
+                results = [
+                    _report(bar, label, f.result())
+                    for label, f in zip(labels, futures, strict=True)
+                ]
         else:
-            results = [_report(bar, label, ham.train(args)) for label, args in zip(labels, plan)]
+            results = [
+                _report(bar, label, ham.train(args))
+                for label, args in zip(labels, plan, strict=True)
+            ]
     n = options.repeats
-    return [results[i * n:(i + 1) * n] for i in range(len(cells))]
+    return [results[i * n : (i + 1) * n] for i in range(len(cells))]
 
 
 def _report(bar: tqdm[Any], label: str, result: dict[str, Any]) -> dict[str, Any]:
     """Prints one run's accuracy above the progress bar (also without one) and advances it."""
     live = result["accuracy_live"]
-    bar.write(f"{label}: accuracy {result['accuracy']:.3f}"
-              + ("" if live is None else f", live {live:.3f}")
-              + f" ({result['wall_seconds']:.0f} s)", file=sys.stderr)
+    bar.write(
+        f"{label}: accuracy {result['accuracy']:.3f}"
+        + ("" if live is None else f", live {live:.3f}")
+        + f" ({result['wall_seconds']:.0f} s)",
+        file=sys.stderr,
+    )
     bar.update()
     return result
 

@@ -43,21 +43,32 @@ def main(argv: Sequence[str] | None = None) -> None:
     results: dict[str, Any] = {}
     curves: dict[str, list[dict[str, Any]]] = {}
     cells = [_runs.Cell(g, "table12.1", {"live_eval": live}) for g in options.glances]
-    for g, runs in zip(options.glances, _runs.run_cells(options, cells)):
+    for g, runs in zip(options.glances, _runs.run_cells(options, cells), strict=True):
         results[str(g)] = runs
         curves[f"{g} glance{'s' if g > 1 else ''}"] = runs
-        rows.append([
-            str(g),
-            _runs.cell([r["accuracy"] for r in runs]),
-            _runs.thesis_cell(thesis.TABLE_12_1_DATASET, g),
-            _runs.cell([r["accuracy_live"] for r in runs]),
-            _runs.thesis_cell(thesis.TABLE_12_1_SIMULATION, g),
-        ])
+        rows.append(
+            [
+                str(g),
+                _runs.cell([r["accuracy"] for r in runs]),
+                _runs.thesis_cell(thesis.TABLE_12_1_DATASET, g),
+                _runs.cell([r["accuracy_live"] for r in runs]),
+                _runs.thesis_cell(thesis.TABLE_12_1_SIMULATION, g),
+            ]
+        )
     table = _runs.markdown(
-        ["glances", "dataset (ours)", "dataset (thesis)", "simulation (ours)",
-         "simulation (thesis)"], rows)
+        [
+            "glances",
+            "dataset (ours)",
+            "dataset (thesis)",
+            "simulation (ours)",
+            "simulation (thesis)",
+        ],
+        rows,
+    )
     _runs.write_outputs(options.out, table, {"dataset": options.dataset, "runs": results})
-    _runs.plot_curves(options.out, curves, f"HAM accuracy during training (Fig. 12.5), {options.dataset}")
+    _runs.plot_curves(
+        options.out, curves, f"HAM accuracy during training (Fig. 12.5), {options.dataset}"
+    )
 
 
 if __name__ == "__main__":

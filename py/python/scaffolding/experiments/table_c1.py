@@ -25,25 +25,35 @@ def main(argv: Sequence[str] | None = None) -> None:
     rows: list[list[str]] = []
     results: dict[str, Any] = {}
     curves: dict[str, list[dict[str, Any]]] = {}
-    cells = [cell for g in options.glances for cell in (
-        _runs.Cell(g, "tableC.1-learned"), _runs.Cell(g, "tableC.1-random", {"random_locations": True}))]
+    cells = [
+        cell
+        for g in options.glances
+        for cell in (
+            _runs.Cell(g, "tableC.1-learned"),
+            _runs.Cell(g, "tableC.1-random", {"random_locations": True}),
+        )
+    ]
     runs = _runs.run_cells(options, cells)
-    for g, learned, rand in zip(options.glances, runs[::2], runs[1::2]):
+    for g, learned, rand in zip(options.glances, runs[::2], runs[1::2], strict=True):
         results[str(g)] = {"learned": learned, "random": rand}
         curves[f"{g} learned"] = learned
         curves[f"{g} random"] = rand
-        rows.append([
-            str(g),
-            _runs.cell([r["accuracy"] for r in learned]),
-            _runs.thesis_cell(thesis.TABLE_C1_LEARNED, g),
-            _runs.cell([r["accuracy"] for r in rand]),
-            _runs.thesis_cell(thesis.TABLE_C1_RANDOM, g),
-        ])
+        rows.append(
+            [
+                str(g),
+                _runs.cell([r["accuracy"] for r in learned]),
+                _runs.thesis_cell(thesis.TABLE_C1_LEARNED, g),
+                _runs.cell([r["accuracy"] for r in rand]),
+                _runs.thesis_cell(thesis.TABLE_C1_RANDOM, g),
+            ]
+        )
     table = _runs.markdown(
-        ["glances", "π_LSTM (ours)", "π_LSTM (thesis)", "π_rloc (ours)", "π_rloc (thesis)"],
-        rows)
+        ["glances", "π_LSTM (ours)", "π_LSTM (thesis)", "π_rloc (ours)", "π_rloc (thesis)"], rows
+    )
     _runs.write_outputs(options.out, table, {"dataset": options.dataset, "runs": results})
-    _runs.plot_curves(options.out, curves, f"HAM accuracy during training (Tab. C.1 setup), {options.dataset}")
+    _runs.plot_curves(
+        options.out, curves, f"HAM accuracy during training (Tab. C.1 setup), {options.dataset}"
+    )
 
 
 if __name__ == "__main__":
