@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -19,6 +21,7 @@ torch = pytest.importorskip("torch")
 # The machines that run these tests are small and shared: one thread is faster there.
 torch.set_num_threads(1)
 
+from scaffolding._common import atomic_write  # noqa: E402
 from scaffolding.agents import glances, ham  # noqa: E402
 
 ARGS = ham.Args(batch_size=8, glances=3)
@@ -28,7 +31,10 @@ def cli(*argv: str) -> dict[str, object]:
     """Runs the CLI in a new process and returns its JSON result."""
     done = subprocess.run(
         [sys.executable, "-m", "scaffolding.agents.ham", "--threads", "1", "--no-progress", *argv],
-        capture_output=True, text=True, check=True, timeout=120,
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=120,
     )
     result: dict[str, object] = json.loads(done.stdout.strip().splitlines()[-1])
     return result
@@ -72,7 +78,9 @@ def test_model_rollout_shapes_and_gradients() -> None:
     torch.manual_seed(0)
     source = glances.SyntheticSource()
     model = ham.HAM(len(source.objects), ARGS)
-    assert all(float(b.detach().abs().sum()) == 0 for n, b in model.named_parameters() if "bias" in n)
+    assert all(
+        float(b.detach().abs().sum()) == 0 for n, b in model.named_parameters() if "bias" in n
+    )
     labels = np.arange(8) % 4
     out = ham.rollout(model, source, labels, 3, torch.Generator().manual_seed(0), False)
     assert [t.shape for t in out.logits] == [(8, 4)] * 3
@@ -149,7 +157,7 @@ def test_dataset_lookup_returns_the_nearest_recording_of_the_same_object() -> No
     poses = np.stack([rng.uniform(-1, 1, n), rng.uniform(-glances.PHI_MAX, glances.PHI_MAX, n)], 1)
     labels = rng.integers(3, size=n)
     pressure = rng.random((n, 16, 16), dtype=np.float32)
-    data = glances.DatasetSource(pressure, poses, labels, ["a", "b", "c"])
+    data = glances.RecordedSource(pressure, poses, labels, ["a", "b", "c"])
     q_labels = rng.integers(3, size=50)
     q_poses = np.stack([rng.uniform(-1, 1, 50), rng.uniform(-1, 1, 50)], 1)
     got = data.glance(q_labels, q_poses)
@@ -162,12 +170,16 @@ def test_dataset_lookup_returns_the_nearest_recording_of_the_same_object() -> No
 
 def test_npz_dataset_keeps_its_contact_model(tmp_path: Path) -> None:
     # The live evaluation simulates with the contact model that recorded the dataset.
-    arrays = {"pressure": np.zeros((2, 16, 16), np.float32), "poses": np.zeros((2, 2)),
-              "labels": np.array([0, 1]), "objects": np.array(["a", "b"])}
+    arrays = {
+        "pressure": np.zeros((2, 16, 16), np.float32),
+        "poses": np.zeros((2, 2)),
+        "labels": np.array([0, 1]),
+        "objects": np.array(["a", "b"]),
+    }
     np.savez(tmp_path / "point.npz", model=np.array("point"), **arrays)
     np.savez(tmp_path / "unnamed.npz", **arrays)
-    assert glances.DatasetSource.from_npz(tmp_path / "point.npz").model == "point"
-    assert glances.DatasetSource.from_npz(tmp_path / "unnamed.npz").model == "patch"
+    assert glances.RecordedSource.from_npz(tmp_path / "point.npz").model == "point"
+    assert glances.RecordedSource.from_npz(tmp_path / "unnamed.npz").model == "patch"
 
 
 def test_grid_dataset_reproduces_the_source_on_its_grid() -> None:
@@ -190,13 +202,13 @@ def test_bad_batches_are_rejected() -> None:
     with pytest.raises(ValueError, match="poses"):
         data.glance(np.array([0, 1]), np.zeros((2, 3)))
     with pytest.raises(ValueError, match="finite"):
-        glances.DatasetSource(np.zeros((1, 16, 16)), [[np.nan, 0]], [0], ["a"])
+        glances.RecordedSource(np.zeros((1, 16, 16)), [[np.nan, 0]], [0], ["a"])
 
 
 class FakeSimulator:
     """The duck-typed simulator interface: ``objects`` and ``glance(object, x, phi)``."""
 
-    objects = ["groove", "flat"]
+    objects = ("groove", "flat")
 
     def glance(self, object: str, x: float, phi: float) -> tuple[np.ndarray, str]:
         return np.full((16, 16), x + (object == "flat"), dtype=np.float32), "tactile"
@@ -211,19 +223,58 @@ def test_live_source_follows_the_given_object_order() -> None:
         glances.LiveSource(FakeSimulator(), objects=["cube"])
 
 
-def test_cli_flags_map_to_args() -> None:
-    args = ham.parse_args(["--glances", "2", "--random-locations", "--core", "mlp",
-                           "--no-progress", "--learning-rate", "0.01"])
-    assert (args.glances, args.random_locations, args.core, args.progress) == (2, True, "mlp", False)
-    assert args.learning_rate == 0.01
+def test_cli_flags_map_to_args(capsys: pytest.CaptureFixture[str]) -> None:
+    args = ham.parse_args(
+        [
+            "--glances",
+            "2",
+            "--random-locations",
+            "--core",
+            "mlp",
+            "--no-progress",
+            "--learning-rate",
+            "0.01",
+            "--logdir",
+            "runs/x",
+        ]
+    )
+    assert (args.glances, args.random_locations, args.core, args.progress) == (
+        2,
+        True,
+        "mlp",
+        False,
+    )
+    assert (args.learning_rate, args.logdir) == (0.01, "runs/x")
+    for bad in (["--core", "gru"], ["--resume"], ["--glances", "0"]):
+        with pytest.raises(SystemExit) as exit:
+            ham.parse_args(bad)
+        assert exit.value.code == 2, bad
+    capsys.readouterr()
     with pytest.raises(SystemExit):
-        ham.parse_args(["--core", "gru"])
-    assert all(ham.field_docs(ham.Args)[f] for f in ham.Args.__dataclass_fields__)
+        ham.parse_args(["--help"])
+    shown = capsys.readouterr().out
+    # Every field is a flag with its docstring's help line and its default.
+    fields = dataclasses.fields(ham.Args)
+    assert all(re.search(rf"--{f.name.replace('_', '-')}(?![\w-])", shown) for f in fields)
+    assert shown.count("(default:") == len(fields)
+    assert "seed of every random stream" in shown
 
 
 def test_resumed_run_is_bitwise_identical(tmp_path: Path) -> None:
-    common = ["--dataset", "synthetic", "--glances", "2", "--batch-size", "8",
-              "--eval-every", "5", "--eval-batches", "2", "--checkpoint-every", "10"]
+    common = [
+        "--dataset",
+        "synthetic",
+        "--glances",
+        "2",
+        "--batch-size",
+        "8",
+        "--eval-every",
+        "5",
+        "--eval-batches",
+        "2",
+        "--checkpoint-every",
+        "10",
+    ]
     whole = cli(*common, "--steps", "20", "--logdir", str(tmp_path / "whole"))
     cli(*common, "--steps", "10", "--logdir", str(tmp_path / "split"))
     resumed = cli(*common, "--steps", "20", "--resume", "--logdir", str(tmp_path / "split"))
@@ -237,9 +288,11 @@ def test_resumed_run_is_bitwise_identical(tmp_path: Path) -> None:
     assert saved == resumed and saved["steps"] == 20 and saved["accuracy_live"] is None
 
 
-def test_failed_save_leaves_the_previous_checkpoint(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_failed_save_leaves_the_previous_checkpoint(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     path = tmp_path / ham.CHECKPOINT
-    ham.save_atomic({"step": 1, "w": torch.arange(4)}, path)
+    ham.save_checkpoint({"step": 1, "w": torch.arange(4)}, path)
 
     def broken(obj: object, f: object) -> None:
         f.write(b"half a checkpoint")  # type: ignore[attr-defined]
@@ -247,10 +300,25 @@ def test_failed_save_leaves_the_previous_checkpoint(tmp_path: Path, monkeypatch:
 
     monkeypatch.setattr(ham.torch, "save", broken)
     with pytest.raises(OSError, match="disk full"):
-        ham.save_atomic({"step": 2}, path)
+        ham.save_checkpoint({"step": 2}, path)
     monkeypatch.undo()
     assert ham.load_checkpoint(path)["step"] == 1
     assert os.listdir(tmp_path) == [ham.CHECKPOINT]
+
+
+def test_atomic_text_write_replaces_the_file_whole(tmp_path: Path) -> None:
+    path = tmp_path / ham.RESULT
+    path.write_text("old")
+    with pytest.raises(RuntimeError), atomic_write(path, "w") as f:
+        f.write("half")
+        raise RuntimeError
+    assert path.read_text() == "old" and os.listdir(tmp_path) == [ham.RESULT]
+    with atomic_write(path, "w") as f:
+        f.write("new ✓")
+    assert path.read_text(encoding="utf-8") == "new ✓" and os.listdir(tmp_path) == [ham.RESULT]
+    umask = os.umask(0)
+    os.umask(umask)
+    assert path.stat().st_mode & 0o777 == 0o666 & ~umask
 
 
 def test_killed_save_leaves_the_previous_checkpoint(tmp_path: Path) -> None:
@@ -258,13 +326,13 @@ def test_killed_save_leaves_the_previous_checkpoint(tmp_path: Path) -> None:
     child = textwrap.dedent(f"""
         import sys, torch
         from pathlib import Path
-        from scaffolding.agents.ham import save_atomic
+        from scaffolding.agents.ham import save_checkpoint
         path = Path({str(path)!r})
-        save_atomic({{"step": 1}}, path)
+        save_checkpoint({{"step": 1}}, path)
         print("ready", flush=True)
         big = torch.zeros(20_000_000)
         for step in range(2, 10**6):
-            save_atomic({{"step": step, "w": big}}, path)
+            save_checkpoint({{"step": step, "w": big}}, path)
     """)
     with subprocess.Popen([sys.executable, "-c", child], stdout=subprocess.PIPE, text=True) as proc:
         try:
@@ -277,8 +345,18 @@ def test_killed_save_leaves_the_previous_checkpoint(tmp_path: Path) -> None:
 
 
 def test_short_training_learns_the_synthetic_objects(tmp_path: Path) -> None:
-    args = ham.Args(dataset="synthetic", glances=2, steps=300, batch_size=32, eval_every=150,
-                    eval_batches=10, live_eval=True, live_batches=5, progress=False, threads=1)
+    args = ham.Args(
+        dataset="synthetic",
+        glances=2,
+        steps=300,
+        batch_size=32,
+        eval_every=150,
+        eval_batches=10,
+        live_eval=True,
+        live_batches=5,
+        progress=False,
+        threads=1,
+    )
     result = ham.train(args)
     assert result["steps"] == 300 and [p["step"] for p in result["curve"]] == [150, 300]
     # Chance is 0.25; a single random glance cannot separate flat from one-bump objects.
@@ -287,9 +365,22 @@ def test_short_training_learns_the_synthetic_objects(tmp_path: Path) -> None:
     assert len(result["accuracy_per_glance"]) == 2
 
 
+@pytest.mark.parametrize("progress", [True, False])
+def test_progress_bar_goes_to_stderr_unless_silenced(
+    progress: bool, capsys: pytest.CaptureFixture[str]
+) -> None:
+    args = ham.Args(glances=1, steps=3, batch_size=4, eval_batches=1, threads=1, progress=progress)
+    ham.train(args)
+    err = capsys.readouterr().err
+    assert ("ham: 100%" in err and "3/3" in err) if progress else err == ""
+
+
 def test_real_simulator_glances() -> None:
-    tactile = importlib.import_module("scaffolding.tactile") if importlib.util.find_spec(
-        "scaffolding.tactile") else None
+    tactile = (
+        importlib.import_module("scaffolding.tactile")
+        if importlib.util.find_spec("scaffolding.tactile")
+        else None
+    )
     if tactile is None or not hasattr(tactile, "Simulator"):
         pytest.skip("scaffolding.tactile has no Simulator")
     sim = tactile.Simulator(seed=0)
@@ -299,6 +390,8 @@ def test_real_simulator_glances() -> None:
 
 
 def test_package_imports_without_torch() -> None:
-    code = ("import sys; sys.modules['torch'] = None; import scaffolding, scaffolding.agents, "
-            "scaffolding.experiments, scaffolding.agents.glances, scaffolding.experiments.thesis")
+    code = (
+        "import sys; sys.modules['torch'] = None; import scaffolding, scaffolding.agents, "
+        "scaffolding.experiments, scaffolding.agents.glances, scaffolding.experiments.thesis"
+    )
     subprocess.run([sys.executable, "-c", code], check=True, timeout=60)

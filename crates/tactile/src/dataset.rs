@@ -1,9 +1,10 @@
-//! Glance datasets over (x, φ) grids, nearest-pose lookup and the pose-aware accuracy.
+//! Glance datasets over (x, φ) grids, their nearest-pose lookup and the pose-aware accuracy.
 
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::glance::{Event, PHI_MAX, SensorPose, Simulator};
+use crate::pose_index::PoseIndex;
 use crate::sensor::SensorConfig;
 use crate::stimulus::STIMULI;
 
@@ -54,22 +55,12 @@ impl Grid {
             phi: phi.clamp(-PHI_MAX, PHI_MAX),
         }
     }
-
-    /// Index of the grid pose nearest to (x, φ) (each axis rounded; outside the range, the
-    /// nearest end).
-    fn nearest(&self, x: f32, phi: f32) -> usize {
-        let step = |v: f32, lo: f32, hi: f32, n: usize| {
-            let t = ((v - lo) / (hi - lo) * (n - 1) as f32).round();
-            t.clamp(0.0, (n - 1) as f32) as usize
-        };
-        step(x, -1.0, 1.0, self.nx) * self.nphi + step(phi, -PHI_MAX, PHI_MAX, self.nphi)
-    }
 }
 
 /// Glances of several objects over one grid of poses, as columns: glance `i` is object
 /// `objects[i / grid.len()]` at pose `grid.pose(i % grid.len())`.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Dataset {
+pub struct GridDataset {
     /// The poses.
     pub grid: Grid,
     /// Object indices (into [`STIMULI`]) in the dataset, in order.
@@ -92,7 +83,7 @@ impl Simulator {
     /// Glances of `objects` at every pose of `grid`, in parallel on the current rayon pool.
     /// Glance `i`'s noise is stream `i` of `seed`, so the result is identical for the same
     /// seed whatever the number of threads.
-    pub fn dataset(&self, grid: Grid, objects: &[usize], seed: u64) -> Result<Dataset> {
+    pub fn dataset(&self, grid: Grid, objects: &[usize], seed: u64) -> Result<GridDataset> {
         self.dataset_with_progress(grid, objects, seed, &|| {})
     }
 
@@ -103,7 +94,7 @@ impl Simulator {
         objects: &[usize],
         seed: u64,
         progress: &(dyn Fn() + Sync),
-    ) -> Result<Dataset> {
+    ) -> Result<GridDataset> {
         grid.validate()?;
         if objects.is_empty() {
             return Err(Error::InvalidConfig("a dataset needs an object".into()));
@@ -124,7 +115,7 @@ impl Simulator {
         for g in &glances {
             pressure.extend_from_slice(&g.pressure);
         }
-        Ok(Dataset {
+        Ok(GridDataset {
             grid,
             objects: objects.to_vec(),
             taxel_count,
@@ -138,7 +129,7 @@ impl Simulator {
 }
 
 impl Simulator {
-    /// The one-glance accuracy of [`Dataset::pose_aware_accuracy`] for `objects` over `grid`:
+    /// The one-glance accuracy of [`GridDataset::pose_aware_accuracy`] for `objects` over `grid`:
     /// readings from this simulator (noise stream `seed`), templates from the same simulator
     /// without noise or quantisation.
     pub fn one_glance_accuracy(&self, grid: Grid, objects: &[usize], seed: u64) -> Result<f64> {
@@ -154,7 +145,7 @@ impl Simulator {
     }
 }
 
-impl Dataset {
+impl GridDataset {
     /// Number of glances.
     pub fn len(&self) -> usize {
         self.object.len()
@@ -170,33 +161,15 @@ impl Dataset {
         &self.pressure[i * self.taxel_count..(i + 1) * self.taxel_count]
     }
 
-    /// For each query pose (x, φ), the index of the recorded glance of `object` whose pose is
-    /// nearest (the thesis' lookup during training, §12.1.4).
-    pub fn nearest(&self, object: usize, queries: &[(f32, f32)]) -> Result<Vec<usize>> {
-        let slot = self
-            .objects
-            .iter()
-            .position(|&o| o == object)
-            .ok_or(Error::ObjectIndex {
-                index: object,
-                count: STIMULI.len(),
-            })?;
-        queries
-            .iter()
-            .map(|&(x, phi)| {
-                for (what, v) in [("x", x), ("phi", phi)] {
-                    if !v.is_finite() {
-                        return Err(Error::PoseOutOfRange {
-                            what,
-                            value: v,
-                            min: f32::NEG_INFINITY,
-                            max: f32::INFINITY,
-                        });
-                    }
-                }
-                Ok(slot * self.grid.len() + self.grid.nearest(x, phi))
-            })
-            .collect()
+    /// The nearest-pose lookup over these glances (the thesis' lookup during training,
+    /// §12.1.4); objects are indices into [`STIMULI`]. Fails with [`Error::ObjectIndex`] for
+    /// an object index past [`STIMULI`].
+    pub fn pose_index(&self) -> Result<PoseIndex> {
+        let glances = self.object.iter().zip(&self.pose);
+        PoseIndex::new(
+            STIMULI.len(),
+            glances.map(|(&o, p)| (o, f64::from(p.x), f64::from(p.phi))),
+        )
     }
 
     /// Accuracy of the best classifier of one glance that knows the pose: it compares the
@@ -205,7 +178,7 @@ impl Dataset {
     /// is the maximum-likelihood choice under Gaussian reading noise and equal priors. Ties
     /// are split evenly: a glance whose object is among `t` equally near templates scores
     /// `1/t`. The mean over all glances is returned.
-    pub fn pose_aware_accuracy(&self, templates: &Dataset) -> Result<f64> {
+    pub fn pose_aware_accuracy(&self, templates: &GridDataset) -> Result<f64> {
         if self.grid != templates.grid
             || self.objects != templates.objects
             || self.taxel_count != templates.taxel_count
@@ -256,9 +229,9 @@ mod tests {
     use super::*;
 
     /// Two objects on a 2 × 2 grid with two-taxel images, from `(object, pose) → image`.
-    fn toy(images: [[f32; 2]; 8]) -> Dataset {
+    fn toy(images: [[f32; 2]; 8]) -> GridDataset {
         let grid = Grid { nx: 2, nphi: 2 };
-        Dataset {
+        GridDataset {
             grid,
             objects: vec![0, 1],
             taxel_count: 2,
@@ -315,19 +288,19 @@ mod tests {
     }
 
     #[test]
-    fn nearest_rounds_each_axis_and_clamps() {
-        let d = toy([[0.0; 2]; 8]);
+    fn the_pose_index_finds_the_nearest_grid_pose_of_the_object() {
+        let index = toy([[0.0; 2]; 8]).pose_index().unwrap();
+        let nearest = |x: f64, phi: f64| index.nearest(1, x, phi).unwrap();
         assert_eq!(
-            d.nearest(1, &[(-0.9, 0.1), (0.2, -3.0), (5.0, 5.0)])
-                .unwrap(),
+            [nearest(-0.9, 0.1), nearest(0.2, -3.0), nearest(5.0, 5.0)],
             [5, 6, 7]
         );
         assert!(matches!(
-            d.nearest(3, &[(0.0, 0.0)]),
-            Err(Error::ObjectIndex { .. })
+            index.nearest(3, 0.0, 0.0),
+            Err(Error::NoGlances { object: 3 })
         ));
         assert!(matches!(
-            d.nearest(0, &[(f32::NAN, 0.0)]),
+            index.nearest(0, f64::NAN, 0.0),
             Err(Error::PoseOutOfRange { .. })
         ));
     }

@@ -1,7 +1,7 @@
 //! Datasets: identical for the same seed whatever the thread count, nearest-pose lookup that
 //! agrees with brute force, and the one-glance accuracy of the thesis' grid in range.
 
-use tactile::{ControllerConfig, Dataset, Grid, Model, SensorConfig, Simulator};
+use tactile::{ControllerConfig, Grid, GridDataset, Model, SensorConfig, Simulator};
 
 fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
     rayon::ThreadPoolBuilder::new()
@@ -11,7 +11,7 @@ fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
         .install(f)
 }
 
-fn bits(d: &Dataset) -> Vec<u32> {
+fn bits(d: &GridDataset) -> Vec<u32> {
     d.pressure.iter().map(|p| p.to_bits()).collect()
 }
 
@@ -52,8 +52,9 @@ fn nearest_pose_lookup_agrees_with_brute_force() {
             (2.0 * t.fract() - 1.0, 0.9 * ((t * 1.7).fract() * 2.0 - 1.0))
         })
         .collect();
-    let found = d.nearest(0, &queries).unwrap();
-    for (&(x, phi), &i) in queries.iter().zip(&found) {
+    let index = d.pose_index().unwrap();
+    for &(x, phi) in &queries {
+        let i = index.nearest(0, f64::from(x), f64::from(phi)).unwrap();
         assert_eq!(d.object[i], 0);
         let cost = |j: usize| {
             let p = d.pose[j];

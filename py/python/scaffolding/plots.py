@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from scaffolding._common import atomic_write
 from scaffolding.experiments import thesis
 
 if TYPE_CHECKING:
@@ -76,8 +77,9 @@ class Figure:
     rows: list[list[Panel]] = field(default_factory=list)
 
 
-def _learning_panels(reports: Sequence[dict[str, Any]], labels: Sequence[str],
-                     name: str) -> list[Panel]:
+def _learning_panels(
+    reports: Sequence[dict[str, Any]], labels: Sequence[str], name: str
+) -> list[Panel]:
     """⟨R⟩ and success-rate panels of linear-learner reports, one curve per report."""
     threshold = reports[0]["protocol"]["success_threshold"]
     goal = max((max(r["reward_mean"], default=0.0) for r in reports), default=0.0)
@@ -86,10 +88,21 @@ def _learning_panels(reports: Sequence[dict[str, Any]], labels: Sequence[str],
         return [Curve(label, r["eval_steps"], r[mean], r[sem]) for r, label in zip(reports, labels)]
 
     return [
-        Panel(f"{name}: ⟨R⟩", STEPS, RETURN, curves("reward_mean", "reward_sem"),
-              ylim=(0.0, max(10.0, goal * 1.05))),
-        Panel(f"{name}: success rate", STEPS, SUCCESS, curves("success_mean", "success_sem"),
-              ylim=(0.0, 1.0), threshold=(threshold, f"{threshold:.0%} success (threshold)")),
+        Panel(
+            f"{name}: ⟨R⟩",
+            STEPS,
+            RETURN,
+            curves("reward_mean", "reward_sem"),
+            ylim=(0.0, max(10.0, goal * 1.05)),
+        ),
+        Panel(
+            f"{name}: success rate",
+            STEPS,
+            SUCCESS,
+            curves("success_mean", "success_sem"),
+            ylim=(0.0, 1.0),
+            threshold=(threshold, f"{threshold:.0%} success (threshold)"),
+        ),
     ]
 
 
@@ -107,8 +120,10 @@ def linear_figure(report: dict[str, Any]) -> Figure:
     """The learning curves of one ``train-linear`` report."""
     name = f"{report['scenario']}, {report['frame']}, {report['repr'].upper()}"
     label = f"{_scheme_label(report)} ({len(report['runs'])} runs)"
-    return Figure(f"Linear Q(λ) learning curves: {name}",
-                  [_learning_panels([report], [label], report["repr"].upper())])
+    return Figure(
+        f"Linear Q(λ) learning curves: {name}",
+        [_learning_panels([report], [label], report["repr"].upper())],
+    )
 
 
 def table9_figure(table: dict[str, Any], repr: str | None = None) -> Figure:
@@ -123,15 +138,21 @@ def table9_figure(table: dict[str, Any], repr: str | None = None) -> Figure:
     for rp in reprs:
         reports = [r for r in results if r["repr"] == rp]
         number = "9.2" if rp == "rbf" else "9.1"
-        rows.append(_learning_panels(reports, [r["frame"] for r in reports],
-                                     f"{rp.upper()} (Tab. {number})"))
+        rows.append(
+            _learning_panels(
+                reports, [r["frame"] for r in reports], f"{rp.upper()} (Tab. {number})"
+            )
+        )
     return Figure("Learning curves per frame, Extension-of-Reach (Fig. 9.2/9.3)", rows)
 
 
 def _fastest(reports: Sequence[tuple[int, dict[str, Any]]]) -> int | None:
     """The index of the row that reached the threshold first (then: higher R_global)."""
-    reached = [(r["steps_to_threshold"], -r["r_global_mean"], i)
-               for i, r in reports if r["steps_to_threshold"] is not None]
+    reached = [
+        (r["steps_to_threshold"], -r["r_global_mean"], i)
+        for i, r in reports
+        if r["steps_to_threshold"] is not None
+    ]
     return min(reached)[2] if reached else None
 
 
@@ -144,8 +165,13 @@ def table10_figure(table: dict[str, Any], rows: str = "fastest") -> Figure:
         chosen = list(range(len(results)))
     elif rows == "fastest":
         regular = next((i for i, r in indexed if r["curriculum"] is None), None)
-        first = _fastest([(i, r) for i, r in indexed
-                          if r["curriculum"] and r["curriculum"]["strategy"] == "strategy-1"])
+        first = _fastest(
+            [
+                (i, r)
+                for i, r in indexed
+                if r["curriculum"] and r["curriculum"]["strategy"] == "strategy-1"
+            ]
+        )
         best = _fastest([(i, r) for i, r in indexed if r["curriculum"]])
         chosen = list(dict.fromkeys(i for i in (regular, first, best) if i is not None))
     else:
@@ -153,8 +179,10 @@ def table10_figure(table: dict[str, Any], rows: str = "fastest") -> Figure:
     reports = [results[i] for i in chosen]
     repr = table["repr"]
     number = "10.2" if repr == "rbf" else "10.1"
-    return Figure(f"Skill transfer, {repr.upper()} learner (Tab. {number}, Fig. 10.3/10.4)",
-                  [_learning_panels(reports, [_scheme_label(r) for r in reports], repr.upper())])
+    return Figure(
+        f"Skill transfer, {repr.upper()} learner (Tab. {number}, Fig. 10.3/10.4)",
+        [_learning_panels(reports, [_scheme_label(r) for r in reports], repr.upper())],
+    )
 
 
 def _accuracy_curve(label: str, runs: Sequence[dict[str, Any]], reference: float | None) -> Curve:
@@ -176,18 +204,32 @@ def ham_figure(results: dict[str, Any]) -> Figure:
         glances = f"{n} glance{'s' if n > 1 else ''}"
         if isinstance(cell, dict):  # Tab. C.1: learned and random locations
             c1 = True
-            for policy, table in (("learned", thesis.TABLE_C1_LEARNED),
-                                  ("random", thesis.TABLE_C1_RANDOM)):
+            for policy, table in (
+                ("learned", thesis.TABLE_C1_LEARNED),
+                ("random", thesis.TABLE_C1_RANDOM),
+            ):
                 ref = table.get(n)
-                curves.append(_accuracy_curve(f"{glances}, {policy} locations", cell[policy],
-                                              None if ref is None else ref[0]))
+                curves.append(
+                    _accuracy_curve(
+                        f"{glances}, {policy} locations",
+                        cell[policy],
+                        None if ref is None else ref[0],
+                    )
+                )
         else:
             ref = thesis.TABLE_12_1_DATASET.get(n)
             curves.append(_accuracy_curve(glances, cell, None if ref is None else ref[0]))
-    title = ("HAM accuracy during training (Tab. C.1 setup)" if c1
-             else "HAM accuracy during training (Fig. 12.5)")
-    panel = Panel(f"dataset: {dataset}; dashed: the thesis' final accuracy",
-                  "training steps (batches)", "accuracy (fraction classified correctly)", curves)
+    title = (
+        "HAM accuracy during training (Tab. C.1 setup)"
+        if c1
+        else "HAM accuracy during training (Fig. 12.5)"
+    )
+    panel = Panel(
+        f"dataset: {dataset}; dashed: the thesis' final accuracy",
+        "training steps (batches)",
+        "accuracy (fraction classified correctly)",
+        curves,
+    )
     return Figure(title, [[panel]])
 
 
@@ -201,8 +243,10 @@ def figure_from(doc: dict[str, Any], *, repr: str | None = None, rows: str = "fa
         return table9_figure(doc, repr)
     if "runs" in doc and "dataset" in doc:
         return ham_figure(doc)
-    raise ValueError("not a figure's data: expected a train-linear --json report, table-9.json, "
-                     "table-10-*.json or a HAM results.json")
+    raise ValueError(
+        "not a figure's data: expected a train-linear --json report, table-9.json, "
+        "table-10-*.json or a HAM results.json"
+    )
 
 
 def draw(figure: Figure) -> MplFigure:
@@ -216,8 +260,9 @@ def draw(figure: Figure) -> MplFigure:
     except ImportError as e:
         raise ImportError("drawing needs matplotlib: pip install 'scaffolding[torch]'") from e
     n_rows, n_cols = len(figure.rows), max(len(r) for r in figure.rows)
-    fig, axes = plt.subplots(n_rows, n_cols, figsize=(6.4 * n_cols, 4.6 * n_rows),
-                             squeeze=False, layout="constrained")
+    fig, axes = plt.subplots(
+        n_rows, n_cols, figsize=(6.4 * n_cols, 4.6 * n_rows), squeeze=False, layout="constrained"
+    )
     fig.suptitle(figure.title)
     styles = ["-", "--", "-.", ":"]
     markers = ["o", "s", "^", "D", "v", "P", "X", "*"]
@@ -228,11 +273,23 @@ def draw(figure: Figure) -> MplFigure:
                 lo = [m - s for m, s in zip(c.mean, c.sem)]
                 hi = [m + s for m, s in zip(c.mean, c.sem)]
                 ax.fill_between(c.steps, lo, hi, color=colour, alpha=0.2, linewidth=0)
-                ax.plot(c.steps, c.mean, color=colour, linestyle=styles[k % len(styles)],
-                        marker=markers[k % len(markers)], markersize=4, label=c.label)
+                ax.plot(
+                    c.steps,
+                    c.mean,
+                    color=colour,
+                    linestyle=styles[k % len(styles)],
+                    marker=markers[k % len(markers)],
+                    markersize=4,
+                    label=c.label,
+                )
                 if c.reference is not None:
-                    ax.axhline(c.reference, color=colour, linestyle=(0, (4, 3)), linewidth=1,
-                               label=f"thesis: {c.label}")
+                    ax.axhline(
+                        c.reference,
+                        color=colour,
+                        linestyle=(0, (4, 3)),
+                        linewidth=1,
+                        label=f"thesis: {c.label}",
+                    )
             if panel.threshold is not None:
                 value, label = panel.threshold
                 ax.axhline(value, color="black", linestyle=":", linewidth=1.2, label=label)
@@ -245,7 +302,7 @@ def draw(figure: Figure) -> MplFigure:
             ax.xaxis.set_major_formatter(EngFormatter(sep=""))
             ax.grid(alpha=0.3)
             ax.legend(fontsize="small", ncols=2 if len(panel.curves) > 6 else 1)
-        for ax in row_axes[len(row):]:
+        for ax in row_axes[len(row) :]:
             ax.set_visible(False)
     return fig
 
@@ -256,20 +313,32 @@ def save(figure: Figure, path: Path) -> None:
 
     fig = draw(figure)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    with atomic_write(path) as f:
+        fig.savefig(f, format=path.suffix.lstrip(".") or "png", dpi=110)
     plt.close(fig)
 
 
 def main(argv: Sequence[str] | None = None) -> None:
     """Draws the figure of a JSON file."""
-    parser = argparse.ArgumentParser(prog="python -m scaffolding.plots",
-                                     description=(__doc__ or "").split("\n\n")[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m scaffolding.plots", description=(__doc__ or "").split("\n\n")[0]
+    )
     parser.add_argument("file", type=Path, help="the figure's data (JSON)")
-    parser.add_argument("--out", type=Path, required=True, help="the image to write (.png, .svg, .pdf)")
-    parser.add_argument("--repr", choices=["fsr", "rbf"], default=None,
-                        help="table-9.json: only this representation")
-    parser.add_argument("--rows", choices=["fastest", "all"], default="fastest",
-                        help="table-10-*.json: the thesis' selection of rows, or every row")
+    parser.add_argument(
+        "--out", type=Path, required=True, help="the image to write (.png, .svg, .pdf)"
+    )
+    parser.add_argument(
+        "--repr",
+        choices=["fsr", "rbf"],
+        default=None,
+        help="table-9.json: only this representation",
+    )
+    parser.add_argument(
+        "--rows",
+        choices=["fastest", "all"],
+        default="fastest",
+        help="table-10-*.json: the thesis' selection of rows, or every row",
+    )
     options = parser.parse_args(argv)
     try:
         doc = json.loads(options.file.read_text())

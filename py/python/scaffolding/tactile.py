@@ -8,10 +8,10 @@ first event: ``"tactile"`` (a taxel passed the threshold; the glance succeeded),
 ``"no-contact"``, ``"over-force"`` or ``"deviation"`` (the housing touched first).
 
 Glance datasets are MCAP files with one message pair per glance (see ``docs/recording.md``):
-a 16 × 16 pressure image as ``foxglove.RawImage`` (``32FC1``) on ``/tactile/pressure``, and its pose,
-object, event and contact depth as ``scaffolding.Glance`` on ``/tactile/glance``. The files open
-in Foxglove and with the plain ``mcap`` package; :class:`Dataset` reads them through the Rust
-reader, which checks every CRC.
+a 16 × 16 pressure image as ``foxglove.RawImage`` (``32FC1``) on ``/tactile/pressure``, and its
+pose, object, event and contact depth as ``scaffolding.Glance`` on ``/tactile/glance``. The files
+open in Foxglove and with the plain ``mcap`` package; :class:`GlanceFile` reads them through the
+Rust reader, which checks every CRC.
 
 Units: ``x`` is the position across the object's exploration zone, normalised to [-1, 1];
 ``phi`` the tilt about the zone's y axis in radians, in [-0.3π, 0.3π]; ``depths`` millimetres
@@ -21,7 +21,7 @@ Errors: a file that cannot be read raises :class:`scaffolding.RecordingFileError
 ``OSError``); one that ends before its footer :class:`scaffolding.TruncatedRecordingError`,
 damaged bytes :class:`scaffolding.CorruptRecordingError`, messages that do not follow the
 schema :class:`scaffolding.RecordingSchemaError` (all three ``ValueError``). Every one derives
-from :class:`scaffolding.RecordingError`. ``Dataset(path, recover=True)`` reads a damaged or
+from :class:`scaffolding.RecordingError`. ``GlanceFile(path, recover=True)`` reads a damaged or
 unfinished file (e.g. the ``.partial`` of a killed recording) up to its last intact chunk.
 
 >>> import numpy as np, tempfile, pathlib
@@ -32,7 +32,7 @@ unfinished file (e.g. the ``.partial`` of a killed recording) up to its last int
 ...         path, objects=["edge", "flat"], poses=[[0.0, 0.1], [0.5, -0.2]],
 ...         events=["tactile", "no-contact"], depths=[0.8, 0.0],
 ...         pressure=np.full((2, 16, 16), 0.25, dtype=np.float32))
-...     data = tactile.Dataset(path)
+...     data = tactile.GlanceFile(path)
 >>> written, len(data), data.objects, data.labels.tolist(), data.pressure.shape
 (4, 2, ['edge', 'flat'], [0, 1], (2, 16, 16))
 """
@@ -47,10 +47,11 @@ import numpy as np
 import numpy.typing as npt
 
 from scaffolding import _native
+from scaffolding._common import atomic_write
 from scaffolding._native import InvalidConfigError, InvalidPoseError
 from scaffolding.infotheory import _name, _seed
 
-__all__ = ["PHI_MAX", "Dataset", "PoseIndex", "Simulator", "normalised_pose", "write_glances"]
+__all__ = ["PHI_MAX", "GlanceFile", "PoseIndex", "Simulator", "normalised_pose", "write_glances"]
 
 #: The largest tilt about the y axis (rad), 0.3π.
 PHI_MAX = 0.3 * np.pi
@@ -100,9 +101,7 @@ class Simulator:
         """The contact model, ``"patch"`` or ``"point"``."""
         return self._native.model
 
-    def glance(
-        self, object: str, x: float, phi: float
-    ) -> tuple[npt.NDArray[np.float32], str]:
+    def glance(self, object: str, x: float, phi: float) -> tuple[npt.NDArray[np.float32], str]:
         """Executes one haptic glance onto ``object`` at ``(x, phi)``.
 
         Returns the reading when the glance stopped, a ``(16, 16)`` float32 array in units of
@@ -123,91 +122,12 @@ def normalised_pose(poses: npt.ArrayLike) -> npt.NDArray[np.float64]:
     return out
 
 
-class PoseIndex:
-    """Nearest recorded pose of the same object, for batches of queries.
-
-    ``poses`` ``(N, 2)`` ``[x, phi]`` and ``labels`` ``(N,)`` (object indices below
-    ``n_objects``) describe the recorded glances. :meth:`nearest` measures Euclidean distance
-    in the normalised pose ``(x, phi / 0.3π)`` and gives ties to the first recorded glance.
-    An object recorded on a full grid (every ``x`` with every ``phi``, as ``scaffolding
-    tactile record`` writes) is looked up per axis, whatever its size; any other costs one
-    matrix product per object present in the batch.
-    """
-
-    def __init__(self, poses: npt.ArrayLike, labels: npt.ArrayLike, n_objects: int) -> None:
-        labels_a = np.asarray(labels, dtype=np.int64)
-        normalised = normalised_pose(poses)
-        if labels_a.ndim != 1 or normalised.shape[0] != labels_a.shape[0]:
-            raise ValueError(f"poses must be (N, 2) and labels (N,), got {labels_a.shape}")
-        self._rows = [np.flatnonzero(labels_a == o) for o in range(n_objects)]
-        self._poses = [normalised[rows] for rows in self._rows]
-        self._sq_norms = [(p * p).sum(axis=1) for p in self._poses]
-        self._grids = [_Grid.of(p, rows) for p, rows in zip(self._poses, self._rows)]
-
-    def nearest(self, labels: npt.ArrayLike, poses: npt.ArrayLike) -> npt.NDArray[np.int64]:
-        """Row of the recorded glance nearest to each query ``(labels[i], poses[i])``."""
-        labels_a = np.asarray(labels, dtype=np.int64)
-        query = normalised_pose(poses)
-        if labels_a.ndim != 1 or query.shape[0] != labels_a.shape[0]:
-            raise ValueError(
-                f"labels must be (B,) and poses (B, 2), got {labels_a.shape} and {query.shape}"
-            )
-        out = np.empty(labels_a.shape[0], dtype=np.int64)
-        for o in np.unique(labels_a):
-            if not 0 <= o < len(self._rows) or self._rows[o].size == 0:
-                raise ValueError(f"no recorded glances of object {o}")
-            rows = np.flatnonzero(labels_a == o)
-            grid = self._grids[o]
-            if grid is not None:
-                out[rows] = grid.nearest(query[rows])
-                continue
-            # |q - p|² = |p|² - 2 q·p + |q|²; the last term does not change the argmin.
-            d = self._sq_norms[o][None, :] - 2.0 * (query[rows] @ self._poses[o].T)
-            out[rows] = self._rows[o][d.argmin(axis=1)]
-        return out
+#: Nearest recorded pose of the same object, for batches of queries (crate ``tactile``'s
+#: lookup; its docstring says how distance and ties are defined).
+PoseIndex = _native.PoseIndex
 
 
-class _Grid:
-    """One object's glances on a full grid: the nearest pose is the nearest value on each
-    axis, found among the two values that bracket the query's coordinate."""
-
-    def __init__(self, xs: npt.NDArray[np.float64], phis: npt.NDArray[np.float64],
-                 table: npt.NDArray[np.int64]) -> None:
-        self.xs, self.phis, self.table = xs, phis, table
-
-    @staticmethod
-    def of(poses: npt.NDArray[np.float64], rows: npt.NDArray[np.int64]) -> _Grid | None:
-        """The grid of ``poses`` (recorded as ``rows``), or ``None`` if they are not one."""
-        xs, ix = np.unique(poses[:, 0], return_inverse=True)
-        phis, iphi = np.unique(poses[:, 1], return_inverse=True)
-        if len(rows) < 2 or len(xs) * len(phis) != len(rows):
-            return None
-        table = np.full((len(xs), len(phis)), -1, dtype=np.int64)
-        table[ix, iphi] = rows
-        return _Grid(xs, phis, table) if (table >= 0).all() else None
-
-    def nearest(self, query: npt.NDArray[np.float64]) -> npt.NDArray[np.int64]:
-        """Recorded row nearest to each normalised query pose; ties to the smaller row."""
-        best_d = np.full(len(query), np.inf)
-        best = np.full(len(query), np.iinfo(np.int64).max)
-        for i in _bracket(self.xs, query[:, 0]):
-            for j in _bracket(self.phis, query[:, 1]):
-                d = (query[:, 0] - self.xs[i]) ** 2 + (query[:, 1] - self.phis[j]) ** 2
-                row = self.table[i, j]
-                better = (d < best_d) | ((d == best_d) & (row < best))
-                best_d = np.where(better, d, best_d)
-                best = np.where(better, row, best)
-        return best
-
-
-def _bracket(values: npt.NDArray[np.float64], q: npt.NDArray[np.float64]) -> tuple[
-        npt.NDArray[np.intp], npt.NDArray[np.intp]]:
-    """Indices of the sorted ``values`` just below and just above each ``q`` (clamped)."""
-    hi = np.clip(np.searchsorted(values, q), 0, len(values) - 1)
-    return np.maximum(hi - 1, 0), hi
-
-
-class Dataset:
+class GlanceFile:
     """The glances of an MCAP dataset file, as arrays.
 
     Attributes:
@@ -261,7 +181,7 @@ class Dataset:
         return self._index.nearest(labels, poses)
 
     def __repr__(self) -> str:
-        return f"Dataset({len(self)} glances, objects={self.objects})"
+        return f"GlanceFile({len(self)} glances, objects={self.objects})"
 
     def to_numpy(self) -> dict[str, npt.NDArray[np.generic]]:
         """The dataset as plain arrays (strings as fixed-width unicode, no pickling needed):
@@ -280,10 +200,11 @@ class Dataset:
         return arrays
 
     def save_npz(self, path: str | os.PathLike[str]) -> None:
-        """Writes :meth:`to_numpy` into a compressed ``.npz`` file."""
+        """Writes :meth:`to_numpy` into the compressed ``.npz`` file ``path``, atomically."""
         # Typed loosely: numpy's stub would match a keyword array against `allow_pickle`.
         arrays: dict[str, Any] = self.to_numpy()
-        np.savez_compressed(path, **arrays)
+        with atomic_write(path) as f:
+            np.savez_compressed(f, **arrays)
 
 
 def write_glances(

@@ -5,10 +5,10 @@ A glance source knows a list of ``objects`` and answers a batch of glances at on
 ``(B, 2)`` ``[x, phi]`` with ``x`` in [-1, 1] and ``phi`` in [-0.3π, 0.3π] (radians), and
 returns the pressure images ``(B, 16, 16)`` float32. Three sources:
 
-* :class:`DatasetSource` — a recorded dataset (the thesis' training data, §12.1.4): each glance
+* :class:`RecordedSource` — a recorded dataset (the thesis' training data, §12.1.4): each glance
   is the recorded one of the same object whose pose is nearest, measured in the normalised
-  pose ``(x, phi / 0.3π)``. :meth:`DatasetSource.from_mcap` opens a dataset file through
-  :class:`scaffolding.tactile.Dataset`.
+  pose ``(x, phi / 0.3π)``. :meth:`RecordedSource.from_mcap` opens a dataset file through
+  :class:`scaffolding.tactile.GlanceFile`.
 * :class:`LiveSource` — every glance simulated by a simulator object with ``objects`` and
   ``glance(object, x, phi) -> (pressure, event)``, such as :class:`scaffolding.tactile.Simulator`
   (the thesis' "Simulation" column).
@@ -29,19 +29,19 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
-from typing import Any, Protocol
+from typing import Any, ClassVar, Protocol
 
 import numpy as np
 import numpy.typing as npt
 
-from scaffolding.tactile import PHI_MAX, Dataset, PoseIndex, normalised_pose
+from scaffolding.tactile import PHI_MAX, GlanceFile, PoseIndex, normalised_pose
 
 __all__ = [
     "PHI_MAX",
     "TAXELS",
-    "DatasetSource",
     "GlanceSource",
     "LiveSource",
+    "RecordedSource",
     "SyntheticSource",
     "normalised_pose",
 ]
@@ -71,16 +71,18 @@ def _check_batch(labels: npt.NDArray[Any], poses: npt.NDArray[Any], n_objects: i
             f"labels must be (B,) and poses (B, 2), got {labels.shape} and {poses.shape}"
         )
     if labels.size and (labels.min() < 0 or labels.max() >= n_objects):
-        raise ValueError(f"labels must index {n_objects} objects, got {labels.min()}..{labels.max()}")
+        raise ValueError(
+            f"labels must index {n_objects} objects, got {labels.min()}..{labels.max()}"
+        )
 
 
-class DatasetSource:
+class RecordedSource:
     """A recorded glance dataset; each glance returns the nearest recorded pose's image.
 
     ``pressure`` is ``(N, 16, 16)``, ``poses`` ``(N, 2)`` ``[x, phi]``, ``labels`` ``(N,)``
     indices into ``objects``. Distances are Euclidean in the normalised pose
-    ``(x, phi / 0.3π)``; ties go to the first recorded glance. The lookup is one matrix
-    product per object present in the batch.
+    ``(x, phi / 0.3π)``; ties go to the first recorded glance (the lookup is
+    :class:`scaffolding.tactile.PoseIndex`).
     """
 
     def __init__(
@@ -124,22 +126,25 @@ class DatasetSource:
         return len(self._pressure)
 
     @classmethod
-    def from_mcap(cls, path: str | os.PathLike[str]) -> DatasetSource:
-        """Opens an MCAP glance file with :class:`scaffolding.tactile.Dataset`."""
-        data = Dataset(path)
+    def from_mcap(cls, path: str | os.PathLike[str]) -> RecordedSource:
+        """Opens an MCAP glance file with :class:`scaffolding.tactile.GlanceFile`."""
+        data = GlanceFile(path)
         model = data.metadata.get("model", "patch")
         return cls(data.pressure, data.poses, data.labels, data.objects, model=model)
 
     @classmethod
-    def from_npz(cls, path: str | os.PathLike[str]) -> DatasetSource:
+    def from_npz(cls, path: str | os.PathLike[str]) -> RecordedSource:
         """Opens an ``.npz`` with arrays ``pressure``, ``poses``, ``labels``, ``objects`` and
-        optionally ``model`` (as written by ``scaffolding.tactile.Dataset.save_npz``)."""
+        optionally ``model`` (as written by ``scaffolding.tactile.GlanceFile.save_npz``)."""
         with np.load(path) as f:
             model = str(f["model"]) if "model" in f else "patch"
-            return cls(f["pressure"], f["poses"], f["labels"], [str(o) for o in f["objects"]],
-                       model=model)
+            return cls(
+                f["pressure"], f["poses"], f["labels"], [str(o) for o in f["objects"]], model=model
+            )
 
-    def nearest(self, labels: npt.NDArray[np.int64], poses: npt.NDArray[Any]) -> npt.NDArray[np.int64]:
+    def nearest(
+        self, labels: npt.NDArray[np.int64], poses: npt.NDArray[Any]
+    ) -> npt.NDArray[np.int64]:
         """Row of the nearest recorded glance of each label's object."""
         labels = np.asarray(labels, dtype=np.int64)
         poses = np.asarray(poses)
@@ -182,7 +187,7 @@ class LiveSource:
         _check_batch(labels, poses, len(self._objects))
         out = np.empty((labels.shape[0], TAXELS, TAXELS), dtype=np.float32)
         self.events = []
-        for i, (label, (x, phi)) in enumerate(zip(labels.tolist(), poses.tolist())):
+        for i, (label, (x, phi)) in enumerate(zip(labels.tolist(), poses.tolist(), strict=True)):
             pressure, event = self._simulator.glance(self._objects[label], x, phi)
             out[i] = pressure
             self.events.append(str(event))
@@ -201,7 +206,12 @@ class SyntheticSource:
     """
 
     OBJECTS = ("flat", "bump-left", "bump-right", "two-bumps")
-    _BUMPS = {"flat": (), "bump-left": (-0.6,), "bump-right": (0.6,), "two-bumps": (-0.6, 0.6)}
+    _BUMPS: ClassVar[dict[str, tuple[float, ...]]] = {
+        "flat": (),
+        "bump-left": (-0.6,),
+        "bump-right": (0.6,),
+        "two-bumps": (-0.6, 0.6),
+    }
 
     def __init__(
         self, *, noise: float = 0.0, seed: int = 0, half_width: float = 0.3, depth: float = 0.05
@@ -242,7 +252,7 @@ class SyntheticSource:
             image = image + self._noise * self._rng.standard_normal(image.shape)
         return image.astype(np.float32)
 
-    def grid_dataset(self, per_axis: int = 41) -> DatasetSource:
+    def grid_dataset(self, per_axis: int = 41) -> RecordedSource:
         """Records every object on a ``per_axis`` × ``per_axis`` grid over
         ``x`` ∈ [-1, 1], ``phi`` ∈ [-0.3π, 0.3π] (41 × 41 as in §12.1.4)."""
         x, phi = np.meshgrid(
@@ -252,4 +262,4 @@ class SyntheticSource:
         n = len(self.OBJECTS)
         labels = np.repeat(np.arange(n, dtype=np.int64), len(grid))
         poses = np.tile(grid, (n, 1))
-        return DatasetSource(self.glance(labels, poses), poses, labels, self.objects)
+        return RecordedSource(self.glance(labels, poses), poses, labels, self.objects)

@@ -34,40 +34,38 @@ prints one JSON object, also saved as ``DIR/result.json``.
 
 from __future__ import annotations
 
-import argparse
-import ast
 import dataclasses
-import importlib
-import inspect
 import json
 import math
 import os
 import random
 import sys
-import tempfile
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
+import tyro
+from tqdm import tqdm
 
 # OpenMP threads that spin while they wait starve each other on a busy machine (300 steps on
 # 2 threads took over 8 minutes instead of 40 s); set before torch loads OpenMP.
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
-import torch  # noqa: E402
-import torch.nn.functional as F  # noqa: E402
-from torch import nn  # noqa: E402
+import torch
+import torch.nn.functional as F
+from torch import nn
 
-from scaffolding.agents.glances import (  # noqa: E402
+from scaffolding._common import atomic_write
+from scaffolding.agents.glances import (
     PHI_MAX,
     TAXELS,
-    DatasetSource,
     GlanceSource,
     LiveSource,
+    RecordedSource,
     SyntheticSource,
 )
 
@@ -107,7 +105,7 @@ class Args:
     """units of the tactile and location networks' layers"""
     memory: int = 256
     """units of the memory (LSTM hidden state)"""
-    core: str = "lstm"
+    core: Literal["lstm", "mlp"] = "lstm"
     """memory network: ``lstm``, or ``mlp`` (rectified recurrence without gates)"""
     random_locations: bool = False
     """draw every glance uniformly at random (the π_rloc ablation)"""
@@ -138,59 +136,39 @@ class Args:
 _RESUMABLE = {"steps", "resume", "live_eval", "live_batches", "threads", "progress", "logdir"}
 
 
-def field_docs(cls: type) -> dict[str, str]:
-    """The docstring under each field of a dataclass, read from its source."""
-    node = ast.parse(inspect.getsource(cls)).body[0]
-    assert isinstance(node, ast.ClassDef)
-    body = node.body
-    docs: dict[str, str] = {}
-    for node, after in zip(body, body[1:]):
-        if (
-            isinstance(node, ast.AnnAssign)
-            and isinstance(node.target, ast.Name)
-            and isinstance(after, ast.Expr)
-            and isinstance(after.value, ast.Constant)
-            and isinstance(after.value.value, str)
-        ):
-            docs[node.target.id] = after.value.value
-    return docs
-
-
 def parse_args(argv: Sequence[str] | None = None) -> Args:
-    """Command-line flags from :class:`Args`: ``--batch-size 32``, ``--random-locations``."""
-    parser = argparse.ArgumentParser(
-        prog="python -m scaffolding.agents.ham", description=(__doc__ or "").split("\n\n")[0]
-    )
-    docs = field_docs(Args)
-    for f in dataclasses.fields(Args):
-        flag = "--" + f.name.replace("_", "-")
-        default = f.default
-        if isinstance(default, bool):
-            parser.add_argument(
-                flag, action=argparse.BooleanOptionalAction, default=default, help=docs[f.name]
-            )
-        else:
-            kind: Callable[[str], Any] = str if default is None else type(default)
-            parser.add_argument(flag, type=kind, default=default, help=docs[f.name])
-    args = Args(**vars(parser.parse_args(argv)))
+    """Command-line flags from :class:`Args` (``--batch-size 32``, ``--random-locations``),
+    parsed by tyro; ``--help`` shows each field's docstring and default."""
+    prog = "python -m scaffolding.agents.ham"
+    description = (__doc__ or "").split("\n\n")[0]
+    args = tyro.cli(Args, args=argv, prog=prog, description=description)
     problem = check_args(args)
     if problem:
-        parser.error(problem)
+        # argparse's convention for a bad combination of flags: usage error, exit status 2.
+        print(f"{prog}: error: {problem}", file=sys.stderr)
+        raise SystemExit(2)
     return args
 
 
 def check_args(args: Args) -> str | None:
     """What is wrong with ``args``, or ``None``."""
     counts = ("glances", "steps", "batch_size", "lr_decay_steps", "hidden", "memory")
-    for name in counts + ("eval_batches", "live_batches", "checkpoint_every"):
+    for name in (*counts, "eval_batches", "live_batches", "checkpoint_every"):
         if getattr(args, name) < 1:
             return f"--{name.replace('_', '-')} must be at least 1"
     if args.eval_every < 0 or args.threads < 0:
         return "--eval-every and --threads must not be negative"
     if args.core not in ("lstm", "mlp"):
         return f"--core must be lstm or mlp, got {args.core!r}"
-    reals = ("learning_rate", "lr_decay", "lr_min", "momentum", "beta", "sigma_min",
-             "max_grad_norm")
+    reals = (
+        "learning_rate",
+        "lr_decay",
+        "lr_min",
+        "momentum",
+        "beta",
+        "sigma_min",
+        "max_grad_norm",
+    )
     if not all(math.isfinite(getattr(args, n)) and getattr(args, n) >= 0 for n in reals):
         return f"{', '.join('--' + n.replace('_', '-') for n in reals)} must be finite and ≥ 0"
     if not 0 < args.sigma_min < 1:
@@ -395,7 +373,8 @@ def hybrid_loss(out: Rollout, labels: torch.Tensor, beta: float) -> Losses:
     reward = (final.argmax(1) == labels).to(final.dtype)
     classification = F.cross_entropy(final, labels, reduction="sum")
     reinforce = final.new_zeros(())
-    for log_prob, b in zip(out.log_probs, out.baselines):
+    # The location drawn after glance s pairs with b(τ_1:s); the last baseline has none.
+    for log_prob, b in zip(out.log_probs, out.baselines, strict=False):
         reinforce = reinforce - beta * ((reward - b.detach()) * log_prob).sum()
     baseline = sum(((reward - b) ** 2).sum() for b in out.baselines)
     assert isinstance(baseline, torch.Tensor)
@@ -440,28 +419,11 @@ def evaluate(
 # Checkpoints
 
 
-def save_atomic(obj: Any, path: Path) -> None:
-    """``torch.save`` into a temporary file beside ``path``, fsync, then ``os.replace``: a
-    crash at any point leaves either the old or the new file, whole."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        # mkstemp creates the file for its owner only; give it the usual permissions.
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        with os.fdopen(fd, "wb") as f:
-            torch.save(obj, f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
-    directory = os.open(path.parent, os.O_RDONLY)
-    try:
-        os.fsync(directory)
-    finally:
-        os.close(directory)
+def save_checkpoint(state: dict[str, Any], path: Path) -> None:
+    """``torch.save`` through :func:`scaffolding._common.atomic_write`: a crash at any point
+    leaves either the old or the new checkpoint, whole."""
+    with atomic_write(path) as f:
+        torch.save(state, f)
 
 
 @dataclass
@@ -495,7 +457,9 @@ class Run:
         """Continues from a checkpoint of a run with the same arguments."""
         saved = state["args"]
         changed = [
-            k for k, v in dataclasses.asdict(args).items() if k not in _RESUMABLE and saved.get(k) != v
+            k
+            for k, v in dataclasses.asdict(args).items()
+            if k not in _RESUMABLE and saved.get(k) != v
         ]
         if changed:
             raise ValueError(f"the checkpoint was made with other arguments: {changed}")
@@ -510,7 +474,7 @@ class Run:
 
 
 def load_checkpoint(path: Path) -> dict[str, Any]:
-    """Reads a checkpoint written by :func:`save_atomic` (tensors and plain Python values
+    """Reads a checkpoint written by :func:`save_checkpoint` (tensors and plain Python values
     only: ``weights_only`` loading runs no pickled code)."""
     state: dict[str, Any] = torch.load(path, weights_only=True)
     return state
@@ -526,7 +490,9 @@ def open_sources(args: Args) -> tuple[GlanceSource, Callable[[], GlanceSource]]:
         toy = SyntheticSource(noise=0.02, seed=args.seed)
         return toy.grid_dataset(), lambda: toy
     path = Path(args.dataset)
-    data = DatasetSource.from_npz(path) if path.suffix == ".npz" else DatasetSource.from_mcap(path)
+    data = (
+        RecordedSource.from_npz(path) if path.suffix == ".npz" else RecordedSource.from_mcap(path)
+    )
 
     def live() -> GlanceSource:
         from scaffolding import tactile  # type: ignore[attr-defined, unused-ignore]
@@ -534,35 +500,6 @@ def open_sources(args: Args) -> tuple[GlanceSource, Callable[[], GlanceSource]]:
         return LiveSource(tactile.Simulator(model=data.model, seed=args.seed), objects=data.objects)
 
     return data, live
-
-
-class _Progress:
-    """tqdm when it is installed, else a plain line on standard error every 2 %."""
-
-    def __init__(self, total: int, initial: int, enabled: bool) -> None:
-        self.total, self.n, self.enabled = total, initial, enabled
-        self.bar: Any = None
-        self.started = time.monotonic()
-        if enabled:
-            try:
-                tqdm = importlib.import_module("tqdm").tqdm
-                self.bar = tqdm(total=total, initial=initial, desc="ham", file=sys.stderr)
-            except ImportError:
-                pass
-
-    def update(self, accuracy: float) -> None:
-        self.n += 1
-        if self.bar is not None:
-            self.bar.update(1)
-            self.bar.set_postfix(acc=f"{accuracy:.3f}", refresh=False)
-        elif self.enabled and (self.n % max(1, self.total // 50) == 0 or self.n == self.total):
-            rate = self.n / max(time.monotonic() - self.started, 1e-9)
-            print(f"ham: step {self.n}/{self.total}, {rate:.1f} steps/s, acc {accuracy:.3f}",
-                  file=sys.stderr)
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
 
 
 def _writer(logdir: str | None) -> Any:
@@ -608,7 +545,9 @@ def train(
         if args.resume and (logdir / CHECKPOINT).exists():
             run.restore(load_checkpoint(logdir / CHECKPOINT), args)
     writer = _writer(args.logdir)
-    progress = _Progress(args.steps, run.step, args.progress)
+    progress = tqdm(
+        total=args.steps, initial=run.step, desc="ham", disable=not args.progress, file=sys.stderr
+    )
     try:
         while run.step < args.steps:
             lr = learning_rate(args, run.step)
@@ -627,30 +566,35 @@ def train(
             run.optimizer.step()
             run.step += 1
             reward = float(losses.reward)
-            progress.update(reward)
+            progress.set_postfix(acc=f"{reward:.3f}", refresh=False)
+            progress.update()
             if writer is not None:
                 for name in ("classification", "reinforce", "baseline"):
-                    writer.add_scalar(f"loss/{name}", float(getattr(losses, name).detach()), run.step)
+                    writer.add_scalar(
+                        f"loss/{name}", float(getattr(losses, name).detach()), run.step
+                    )
                 writer.add_scalar("train/reward", reward, run.step)
                 writer.add_scalar("train/learning_rate", lr, run.step)
             if args.eval_every and run.step % args.eval_every == 0 and run.step < args.steps:
-                _record(run, writer, evaluate(model, source, args, args.eval_batches,
-                                              (args.seed, run.step)))
+                _record(
+                    run,
+                    writer,
+                    evaluate(model, source, args, args.eval_batches, (args.seed, run.step)),
+                )
             if logdir is not None and run.step % args.checkpoint_every == 0:
-                save_atomic(run.state(args), logdir / CHECKPOINT)
+                save_checkpoint(run.state(args), logdir / CHECKPOINT)
     finally:
         progress.close()
     final = evaluate(model, source, args, args.eval_batches, (args.seed, args.steps))
     if not run.curve or run.curve[-1]["step"] != run.step:
         _record(run, writer, final)
     if logdir is not None:
-        save_atomic(run.state(args), logdir / CHECKPOINT)
+        save_checkpoint(run.state(args), logdir / CHECKPOINT)
     accuracy_live: float | None = None
     if args.live_eval:
         if live is None:
             raise ValueError("--live-eval needs a live glance source")
-        live_accuracy = evaluate(model, live(), args, args.live_batches,
-                                 (args.seed, args.steps, 1))
+        live_accuracy = evaluate(model, live(), args, args.live_batches, (args.seed, args.steps, 1))
         accuracy_live = live_accuracy[-1]
         if writer is not None:
             writer.add_scalar("eval/accuracy_live", accuracy_live, run.step)
@@ -671,9 +615,8 @@ def train(
         "wall_seconds": time.monotonic() - started,
     }
     if logdir is not None:
-        tmp = logdir / f".{RESULT}.tmp"
-        tmp.write_text(json.dumps(result, indent=1) + "\n")
-        os.replace(tmp, logdir / RESULT)
+        with atomic_write(logdir / RESULT, "w") as f:
+            f.write(json.dumps(result, indent=1) + "\n")
     return result
 
 

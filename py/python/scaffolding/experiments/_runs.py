@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import multiprocessing
@@ -11,29 +10,70 @@ from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
+import tyro
+from tqdm import tqdm
+
+from scaffolding._common import atomic_write
 from scaffolding.agents import ham
 
 
-def add_common(parser: argparse.ArgumentParser, glances: Sequence[int]) -> None:
-    """The flags every table takes."""
-    parser.add_argument("--repeats", type=int, default=3, help="runs per cell (thesis: 10)")
-    parser.add_argument("--dataset", default="synthetic",
-                        help="MCAP glance file, .npz of its arrays, or synthetic")
-    parser.add_argument("--out", type=Path, default=None,
-                        help="directory for the runs, table.md, results.json and the plot")
-    parser.add_argument("--steps", type=int, default=10_000, help="training steps per run")
-    parser.add_argument("--glances", type=lambda s: [int(g) for g in s.split(",")],
-                        default=list(glances), help="comma-separated glance counts")
-    parser.add_argument("--seed", type=int, default=1, help="seed of the first repeat")
-    parser.add_argument("--threads", type=int, default=0, help="torch threads (0: default)")
-    parser.add_argument("--jobs", type=int, default=1,
-                        help="runs at once, each in its own process (use with --threads 1)")
-    parser.add_argument("--eval-every", type=int, default=500,
-                        help="steps between the accuracy points of the curve")
-    parser.add_argument("--eval-batches", type=int, default=100,
-                        help="fresh batches per accuracy evaluation (thesis: 100)")
+def _glance_counts(args: list[str]) -> tuple[int, ...]:
+    counts = tuple(int(g) for g in args[0].split(","))
+    if not counts or min(counts) < 1:
+        raise ValueError(f"glance counts must be at least 1, got {args[0]!r}")
+    return counts
+
+
+#: A comma-separated list of glance counts on the command line: ``--glances 1,2,3``.
+GlanceCounts = Annotated[
+    tuple[int, ...],
+    tyro.constructors.PrimitiveConstructorSpec(
+        nargs=1,
+        metavar="N,N,...",
+        instance_from_str=_glance_counts,
+        is_instance=lambda v: isinstance(v, tuple) and all(isinstance(g, int) for g in v),
+        str_from_instance=lambda v: [",".join(map(str, v))],
+    ),
+]
+
+
+@dataclass
+class TableArgs:
+    """The arguments every HAM table takes."""
+
+    glances: GlanceCounts
+    """comma-separated glance counts, one row each"""
+    repeats: int = 3
+    """runs per cell (thesis: 10)"""
+    dataset: str = "synthetic"
+    """glance data: an MCAP file, an ``.npz`` of its arrays, or ``synthetic``"""
+    out: Path | None = None
+    """directory for the runs, ``table.md``, ``results.json`` and the plot"""
+    steps: int = 10_000
+    """training steps per run"""
+    seed: int = 1
+    """seed of the first repeat (repeat ``r`` uses ``seed + r``)"""
+    threads: int = 0
+    """torch intra-op threads per run (0: leave torch's default)"""
+    jobs: int = 1
+    """runs at once, each in its own process (use with ``--threads 1``)"""
+    eval_every: int = 500
+    """steps between the accuracy points of the curve"""
+    eval_batches: int = 100
+    """fresh batches per accuracy evaluation (thesis: 100)"""
+    progress: bool = True
+    """show a progress bar over the runs on standard error"""
+
+
+def parse_table_args(
+    argv: Sequence[str] | None, prog: str, doc: str | None, glances: Sequence[int]
+) -> TableArgs:
+    """The flags of a table's CLI, parsed by tyro; ``glances`` is the table's default rows."""
+    description = (doc or "").split("\n\n")[0]
+    default = TableArgs(glances=tuple(glances))
+    return tyro.cli(TableArgs, args=argv, prog=prog, description=description, default=default)
 
 
 @dataclass(frozen=True)
@@ -45,36 +85,58 @@ class Cell:
     overrides: dict[str, Any] = field(default_factory=dict)
 
 
-def run_cells(options: argparse.Namespace, cells: Sequence[Cell]) -> list[list[dict[str, Any]]]:
+def run_cells(options: TableArgs, cells: Sequence[Cell]) -> list[list[dict[str, Any]]]:
     """The runs of every cell (repeat ``r`` with seed ``seed + r``), ``--jobs`` at a time; the
     results do not depend on ``--jobs``."""
     plan = [
         ham.Args(
-            dataset=options.dataset, glances=c.glances, steps=options.steps,
+            dataset=options.dataset,
+            glances=c.glances,
+            steps=options.steps,
             seed=options.seed + r,
             logdir=None if options.out is None else str(options.out / f"{c.tag}-g{c.glances}-r{r}"),
-            threads=options.threads, eval_every=options.eval_every,
-            eval_batches=options.eval_batches, progress=False, **c.overrides,
+            threads=options.threads,
+            eval_every=options.eval_every,
+            eval_batches=options.eval_batches,
+            progress=False,
+            **c.overrides,
         )
-        for c in cells for r in range(options.repeats)
+        for c in cells
+        for r in range(options.repeats)
     ]
-    labels = [f"{c.tag}: {c.glances} glances, repeat {r}" for c in cells for r in range(options.repeats)]
-    if options.jobs > 1:
-        # Fresh interpreters: a forked torch can deadlock on its thread pools.
-        with ProcessPoolExecutor(options.jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
-            futures = [pool.submit(ham.train, args) for args in plan]
-            results = [_report(label, f.result()) for label, f in zip(labels, futures)]
-    else:
-        results = [_report(label, ham.train(args)) for label, args in zip(labels, plan)]
+    labels = [
+        f"{c.tag}: {c.glances} glances, repeat {r}" for c in cells for r in range(options.repeats)
+    ]
+    bar = tqdm(total=len(plan), desc="runs", disable=not options.progress, file=sys.stderr)
+    with bar:
+        if options.jobs > 1:
+            # Fresh interpreters: a forked torch can deadlock on its thread pools.
+            context = multiprocessing.get_context("spawn")
+            with ProcessPoolExecutor(options.jobs, mp_context=context) as pool:
+                futures = [pool.submit(ham.train, args) for args in plan]
+                results = [
+                    _report(bar, label, f.result())
+                    for label, f in zip(labels, futures, strict=True)
+                ]
+        else:
+            results = [
+                _report(bar, label, ham.train(args))
+                for label, args in zip(labels, plan, strict=True)
+            ]
     n = options.repeats
-    return [results[i * n:(i + 1) * n] for i in range(len(cells))]
+    return [results[i * n : (i + 1) * n] for i in range(len(cells))]
 
 
-def _report(label: str, result: dict[str, Any]) -> dict[str, Any]:
+def _report(bar: tqdm[Any], label: str, result: dict[str, Any]) -> dict[str, Any]:
+    """Prints one run's accuracy above the progress bar (also without one) and advances it."""
     live = result["accuracy_live"]
-    print(f"{label}: accuracy {result['accuracy']:.3f}"
-          + ("" if live is None else f", live {live:.3f}")
-          + f" ({result['wall_seconds']:.0f} s)", file=sys.stderr, flush=True)
+    bar.write(
+        f"{label}: accuracy {result['accuracy']:.3f}"
+        + ("" if live is None else f", live {live:.3f}")
+        + f" ({result['wall_seconds']:.0f} s)",
+        file=sys.stderr,
+    )
+    bar.update()
     return result
 
 
@@ -118,8 +180,10 @@ def write_outputs(out: Path | None, table: str, results: dict[str, Any]) -> None
     if out is None:
         return
     out.mkdir(parents=True, exist_ok=True)
-    (out / "table.md").write_text(table)
-    (out / "results.json").write_text(json.dumps(results, indent=1) + "\n")
+    with atomic_write(out / "table.md", "w") as f:
+        f.write(table)
+    with atomic_write(out / "results.json", "w") as f:
+        f.write(json.dumps(results, indent=1) + "\n")
 
 
 def plot(out: Path | None, results: dict[str, Any]) -> None:

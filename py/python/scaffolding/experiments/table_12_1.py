@@ -10,7 +10,6 @@ best model in 4 trials). With ``--dataset synthetic`` both columns use the toy p
 
 from __future__ import annotations
 
-import argparse
 import importlib.util
 import sys
 from collections.abc import Sequence
@@ -34,28 +33,36 @@ def live_available(dataset: str) -> bool:
 
 def main(argv: Sequence[str] | None = None) -> None:
     """Runs the table."""
-    parser = argparse.ArgumentParser(prog="python -m scaffolding.experiments.table_12_1",
-                                     description=(__doc__ or "").split("\n\n")[0])
-    _runs.add_common(parser, GLANCES)
-    options = parser.parse_args(argv)
+    options = _runs.parse_table_args(
+        argv, "python -m scaffolding.experiments.table_12_1", __doc__, GLANCES
+    )
     live = live_available(options.dataset)
     if not live:
         print("scaffolding.tactile.Simulator is missing: no simulation column", file=sys.stderr)
     rows: list[list[str]] = []
     results: dict[str, Any] = {}
     cells = [_runs.Cell(g, "table12.1", {"live_eval": live}) for g in options.glances]
-    for g, runs in zip(options.glances, _runs.run_cells(options, cells)):
+    for g, runs in zip(options.glances, _runs.run_cells(options, cells), strict=True):
         results[str(g)] = runs
-        rows.append([
-            str(g),
-            _runs.cell([r["accuracy"] for r in runs]),
-            _runs.thesis_cell(thesis.TABLE_12_1_DATASET, g),
-            _runs.cell([r["accuracy_live"] for r in runs]),
-            _runs.thesis_cell(thesis.TABLE_12_1_SIMULATION, g),
-        ])
+        rows.append(
+            [
+                str(g),
+                _runs.cell([r["accuracy"] for r in runs]),
+                _runs.thesis_cell(thesis.TABLE_12_1_DATASET, g),
+                _runs.cell([r["accuracy_live"] for r in runs]),
+                _runs.thesis_cell(thesis.TABLE_12_1_SIMULATION, g),
+            ]
+        )
     table = _runs.markdown(
-        ["glances", "dataset (ours)", "dataset (thesis)", "simulation (ours)",
-         "simulation (thesis)"], rows)
+        [
+            "glances",
+            "dataset (ours)",
+            "dataset (thesis)",
+            "simulation (ours)",
+            "simulation (thesis)",
+        ],
+        rows,
+    )
     summary = {"dataset": options.dataset, "runs": results}
     _runs.write_outputs(options.out, table, summary)
     _runs.plot(options.out, summary)

@@ -9,7 +9,6 @@ fresh batches of the dataset.
 
 from __future__ import annotations
 
-import argparse
 from collections.abc import Sequence
 from typing import Any
 
@@ -20,27 +19,34 @@ GLANCES = (1, 2, 3, 4, 6, 8, 10)
 
 def main(argv: Sequence[str] | None = None) -> None:
     """Runs the table."""
-    parser = argparse.ArgumentParser(prog="python -m scaffolding.experiments.table_c1",
-                                     description=(__doc__ or "").split("\n\n")[0])
-    _runs.add_common(parser, GLANCES)
-    options = parser.parse_args(argv)
+    options = _runs.parse_table_args(
+        argv, "python -m scaffolding.experiments.table_c1", __doc__, GLANCES
+    )
     rows: list[list[str]] = []
     results: dict[str, Any] = {}
-    cells = [cell for g in options.glances for cell in (
-        _runs.Cell(g, "tableC.1-learned"), _runs.Cell(g, "tableC.1-random", {"random_locations": True}))]
+    cells = [
+        cell
+        for g in options.glances
+        for cell in (
+            _runs.Cell(g, "tableC.1-learned"),
+            _runs.Cell(g, "tableC.1-random", {"random_locations": True}),
+        )
+    ]
     runs = _runs.run_cells(options, cells)
-    for g, learned, rand in zip(options.glances, runs[::2], runs[1::2]):
+    for g, learned, rand in zip(options.glances, runs[::2], runs[1::2], strict=True):
         results[str(g)] = {"learned": learned, "random": rand}
-        rows.append([
-            str(g),
-            _runs.cell([r["accuracy"] for r in learned]),
-            _runs.thesis_cell(thesis.TABLE_C1_LEARNED, g),
-            _runs.cell([r["accuracy"] for r in rand]),
-            _runs.thesis_cell(thesis.TABLE_C1_RANDOM, g),
-        ])
+        rows.append(
+            [
+                str(g),
+                _runs.cell([r["accuracy"] for r in learned]),
+                _runs.thesis_cell(thesis.TABLE_C1_LEARNED, g),
+                _runs.cell([r["accuracy"] for r in rand]),
+                _runs.thesis_cell(thesis.TABLE_C1_RANDOM, g),
+            ]
+        )
     table = _runs.markdown(
-        ["glances", "π_LSTM (ours)", "π_LSTM (thesis)", "π_rloc (ours)", "π_rloc (thesis)"],
-        rows)
+        ["glances", "π_LSTM (ours)", "π_LSTM (thesis)", "π_rloc (ours)", "π_rloc (thesis)"], rows
+    )
     summary = {"dataset": options.dataset, "runs": results}
     _runs.write_outputs(options.out, table, summary)
     _runs.plot(options.out, summary)
