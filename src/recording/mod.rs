@@ -73,11 +73,11 @@ pub enum RecordingError {
     },
     /// The bytes are not a valid MCAP file: a bad magic, a failed CRC, a malformed record.
     #[error(
-        "the recording is corrupt at byte {offset}: {reason} \
+        "the recording is corrupt (found by byte {offset}): {reason} \
          ({recovered_messages} messages before it can be recovered)"
     )]
     Corrupt {
-        /// Start of the damaged record.
+        /// How far the file had been read when the damage was found.
         offset: u64,
         /// What is wrong.
         reason: String,

@@ -1,20 +1,24 @@
 //! Reading recordings strictly or in recovery mode.
 //!
-//! The file is read whole and framed here, not by the mcap crate's readers: record lengths are
-//! checked against the bytes that exist, chunks are decompressed with a bound and their CRC
-//! checked before a record inside them is parsed, and the data-section and summary CRCs are
-//! checked as their records arrive. Record bodies are then parsed by `mcap::read::parse_record`.
-//! Damage of any kind ends the read with a [`RecordingError`] and keeps every message of the
-//! intact chunks before it.
+//! The bytes stream through the mcap crate's sans-io [`LinearReader`]: it frames the records,
+//! decompresses each chunk and checks its CRC before it yields a record inside it, and checks
+//! the data-section CRC, the summary CRC and the closing magic. Schemas and channels are linked
+//! by mcap's [`ChannelAccumulator`]. This module adds what the crate leaves to its callers: the
+//! header comes first, the data-end and footer records come once and in order, and each
+//! channel's sequence numbers have no gap. Damage of any kind ends the read with a
+//! [`RecordingError`] and keeps every message before it: those of the intact chunks.
 
-use std::borrow::Cow;
+use std::collections::hash_map::Entry;
 use std::collections::{BTreeMap, BTreeSet, HashMap};
-use std::io::Read;
+use std::fs::File;
+use std::io::{BufReader, ErrorKind, Read};
 use std::path::Path;
+use std::sync::Arc;
 
-use mcap::MAGIC;
-use mcap::read::parse_record;
+use mcap::read::{ChannelAccumulator, parse_record};
 use mcap::records::{Record, op};
+use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
+use mcap::{MAGIC, McapError};
 
 use super::RecordingError;
 use super::schema::{
@@ -23,16 +27,14 @@ use super::schema::{
     decode_mono8, decode_pressure,
 };
 
-/// Bytes of a record's opcode and length.
-const RECORD_PREFIX: usize = 9;
+/// The longest record or chunk (compressed or not) the reader accepts. Our chunks hold about
+/// 1 MiB ([`ChunkLimits`](super::ChunkLimits)); the bound keeps a damaged length field from
+/// making the reader allocate without limit.
+const RECORD_LIMIT: usize = 1 << 30;
 
-/// A channel of a recording.
-#[derive(Clone, Debug)]
-struct Channel {
-    topic: String,
-    schema: String,
-    message_encoding: String,
-}
+/// The most bytes taken from the source at once, so a damaged length asks for no more memory
+/// than the file has.
+const READ_BLOCK: usize = 1 << 20;
 
 /// A channel as read: where it is kept and the sequence number its next message must have.
 struct ChannelState {
@@ -51,7 +53,7 @@ struct Message {
 /// The messages of an MCAP file, with its channels and provenance.
 #[derive(Clone, Debug, Default)]
 pub struct Recording {
-    channels: Vec<Channel>,
+    channels: Vec<Arc<mcap::Channel<'static>>>,
     messages: Vec<Message>,
     metadata: BTreeMap<String, String>,
 }
@@ -62,44 +64,80 @@ pub struct Recording {
 pub struct Recovered {
     /// Every message of the chunks before the damage.
     pub recording: Recording,
-    /// The truncation or corruption that ended the read.
+    /// The truncation, corruption or read error that ended the read.
     pub damage: Option<RecordingError>,
+}
+
+impl Recovered {
+    /// The recording if the read reached the end undamaged, else what stopped it.
+    fn strict(self) -> Result<Recording, RecordingError> {
+        match self.damage {
+            None => Ok(self.recording),
+            Some(err) => Err(err),
+        }
+    }
 }
 
 impl Recording {
     /// Reads a whole file, strictly: a truncated or damaged file is an error.
     pub fn open(path: &Path) -> Result<Self, RecordingError> {
-        Self::from_bytes(&read_file(path)?)
+        Self::recover(path)?.strict()
     }
 
     /// Reads every message up to the last intact chunk of a file, e.g. the `.partial` file of
-    /// a killed writer. Fails only when the file cannot be read at all.
+    /// a killed writer. Fails only when the file cannot be opened.
     pub fn recover(path: &Path) -> Result<Recovered, RecordingError> {
-        Ok(Self::recover_bytes(&read_file(path)?))
+        let name = path.display().to_string();
+        let file = File::open(path).map_err(|source| RecordingError::Io {
+            path: name.clone(),
+            source,
+        })?;
+        Ok(Self::read(BufReader::new(file), name))
     }
 
     /// [`open`](Self::open) on bytes in memory.
     pub fn from_bytes(bytes: &[u8]) -> Result<Self, RecordingError> {
-        let recovered = Self::recover_bytes(bytes);
-        match recovered.damage {
-            None => Ok(recovered.recording),
-            Some(err) => Err(err),
-        }
+        Self::recover_bytes(bytes).strict()
     }
 
     /// [`recover`](Self::recover) on bytes in memory.
     #[must_use]
     pub fn recover_bytes(bytes: &[u8]) -> Recovered {
-        let mut scanner = Scanner {
-            bytes,
-            schemas: HashMap::new(),
-            channels: HashMap::new(),
-            recording: Recording::default(),
+        Self::read(bytes, "the bytes in memory".into())
+    }
+
+    /// Streams `source` through the linear reader until its end or the first damage; `name`
+    /// says what failed in an I/O error.
+    fn read(source: impl Read, name: String) -> Recovered {
+        let options = LinearReaderOptions::default()
+            .with_prevalidate_chunk_crcs(true)
+            .with_validate_data_section_crc(true)
+            .with_validate_summary_section_crc(true)
+            .with_check_finishes_after_end_magic(true)
+            .with_record_length_limit(RECORD_LIMIT);
+        let mut linear = LinearReader::new_with_options(options);
+        let mut source = Source {
+            inner: source,
+            name,
+            read: 0,
+            tail: Vec::new(),
         };
-        let damage = scanner.run().err();
+        let mut contents = Contents::default();
+        let stop = loop {
+            let step = match linear.next_event() {
+                None => break None,
+                Some(Err(err)) => Err(Stop::from(err)),
+                Some(Ok(LinearReadEvent::ReadRequest(want))) => source.fill(&mut linear, want),
+                Some(Ok(LinearReadEvent::Record { opcode, data })) => contents.record(opcode, data),
+            };
+            if let Err(stop) = step {
+                break Some(stop);
+            }
+        };
+        let recovered_messages = contents.recording.messages.len();
         Recovered {
-            recording: scanner.recording,
-            damage,
+            recording: contents.recording,
+            damage: stop.map(|stop| source.damage(stop, recovered_messages)),
         }
     }
 
@@ -119,7 +157,7 @@ impl Recording {
     /// Names of the schemas of the file's channels, sorted.
     #[must_use]
     pub fn schemas(&self) -> Vec<String> {
-        let names: BTreeSet<&str> = self.channels.iter().map(|c| c.schema.as_str()).collect();
+        let names: BTreeSet<&str> = self.channels.iter().map(|c| schema_name(c)).collect();
         names.into_iter().map(str::to_string).collect()
     }
 
@@ -185,12 +223,13 @@ impl Recording {
                 continue;
             }
             let expected = if is_main { main.1 } else { companion.1 };
-            if channel.schema != expected || channel.message_encoding != "json" {
+            let found = schema_name(channel);
+            if found != expected || channel.message_encoding != "json" {
                 return Err(schema(
                     &channel.topic,
                     format!(
-                        "channel has schema {:?} in encoding {:?}, expected {expected:?} in json",
-                        channel.schema, channel.message_encoding
+                        "channel has schema {found:?} in encoding {:?}, expected {expected:?} in json",
+                        channel.message_encoding
                     ),
                 ));
             }
@@ -219,11 +258,9 @@ impl Recording {
     }
 }
 
-fn read_file(path: &Path) -> Result<Vec<u8>, RecordingError> {
-    std::fs::read(path).map_err(|source| RecordingError::Io {
-        path: path.display().to_string(),
-        source,
-    })
+/// The name of a channel's schema; empty for a channel without one.
+fn schema_name<'a>(channel: &'a mcap::Channel<'_>) -> &'a str {
+    channel.schema.as_ref().map_or("", |s| s.name.as_str())
 }
 
 fn schema(topic: &str, reason: impl Into<String>) -> RecordingError {
@@ -243,301 +280,181 @@ fn unpaired(topic: &str, m: &Message) -> RecordingError {
     )
 }
 
-/// Why framing stopped.
-enum Cut {
-    /// The bytes end inside a record.
-    Short,
-    /// The record cannot be right.
+/// What ended a read early.
+enum Stop {
+    /// The bytes end before the file does.
+    Eof,
+    /// The bytes cannot be right.
     Bad(String),
+    /// The source could not be read.
+    Io(std::io::Error),
 }
 
-struct Scanner<'a> {
-    bytes: &'a [u8],
-    /// Schema id → name.
-    schemas: HashMap<u16, String>,
+impl From<McapError> for Stop {
+    fn from(err: McapError) -> Self {
+        match err {
+            McapError::UnexpectedEof => Stop::Eof,
+            other => Stop::Bad(other.to_string()),
+        }
+    }
+}
+
+/// The bytes of a recording, counted as they are handed to the linear reader.
+struct Source<R> {
+    inner: R,
+    /// What the bytes are called in an I/O error.
+    name: String,
+    /// Bytes handed to the reader so far.
+    read: u64,
+    /// The last bytes handed over, a magic's length of them (all, when there are fewer): they
+    /// tell a cut file from one with a damaged length field.
+    tail: Vec<u8>,
+}
+
+impl<R: Read> Source<R> {
+    /// Hands the reader up to `want` more bytes; none at the end of the source.
+    fn fill(&mut self, linear: &mut LinearReader, want: usize) -> Result<(), Stop> {
+        let buf = linear.insert(want.min(READ_BLOCK));
+        let got = loop {
+            match self.inner.read(buf) {
+                Ok(got) => break got,
+                Err(err) if err.kind() == ErrorKind::Interrupted => {}
+                Err(err) => return Err(Stop::Io(err)),
+            }
+        };
+        self.tail
+            .extend_from_slice(&buf[got.saturating_sub(MAGIC.len())..got]);
+        self.tail
+            .drain(..self.tail.len().saturating_sub(MAGIC.len()));
+        self.read += got as u64;
+        linear.notify_read(got);
+        Ok(())
+    }
+
+    /// The error for what stopped the read, `recovered_messages` after the start.
+    fn damage(&self, stop: Stop, recovered_messages: usize) -> RecordingError {
+        let corrupt = |reason: String| RecordingError::Corrupt {
+            offset: self.read,
+            reason,
+            recovered_messages,
+        };
+        match stop {
+            Stop::Io(source) => RecordingError::Io {
+                path: self.name.clone(),
+                source,
+            },
+            Stop::Bad(reason) => corrupt(reason),
+            Stop::Eof if self.read < MAGIC.len() as u64 && !MAGIC.starts_with(&self.tail) => {
+                corrupt("not an MCAP file (no magic)".into())
+            }
+            // A file cut short rarely ends in the closing magic; one that does has a damaged
+            // length field.
+            Stop::Eof if self.read >= 2 * MAGIC.len() as u64 && self.tail.ends_with(MAGIC) => {
+                corrupt("a record runs past the end of the file".into())
+            }
+            Stop::Eof => RecordingError::Truncated {
+                offset: self.read,
+                recovered_messages,
+            },
+        }
+    }
+}
+
+/// Where in the file a record is.
+#[derive(Clone, Copy, Default, PartialEq, Eq)]
+enum Section {
+    /// Before the header.
+    #[default]
+    Start,
+    /// After the header, before the data-end record.
+    Data,
+    /// After the data-end record.
+    Summary,
+}
+
+/// The recording as its records arrive.
+#[derive(Default)]
+struct Contents {
+    section: Section,
+    links: ChannelAccumulator<'static>,
     /// Channel id → its entry in `recording.channels`.
     channels: HashMap<u16, ChannelState>,
     recording: Recording,
 }
 
-impl Scanner<'_> {
-    fn run(&mut self) -> Result<(), RecordingError> {
-        let bytes = self.bytes;
-        if bytes.len() < MAGIC.len() {
-            return Err(if MAGIC.starts_with(bytes) {
-                self.truncated(bytes.len())
-            } else {
-                self.corrupt(0, "not an MCAP file (no magic)")
-            });
-        }
-        if &bytes[..MAGIC.len()] != MAGIC {
-            return Err(self.corrupt(0, "not an MCAP file (bad magic)"));
-        }
-        let mut pos = MAGIC.len();
-        // Where the summary section starts, once the data-end record is read.
-        let mut summary_start = None;
-        loop {
-            let (opcode, body, next) = match frame(bytes, pos) {
-                Ok(record) => record,
-                // A file cut short rarely ends in the closing magic; one that does has a
-                // damaged length field.
-                Err(Cut::Short) if !ends_closed(bytes) => return Err(self.truncated(pos)),
-                Err(Cut::Short) => {
-                    return Err(self.corrupt(pos, "record length runs past the end of the file"));
-                }
-                Err(Cut::Bad(reason)) => return Err(self.corrupt(pos, reason)),
-            };
-            let in_summary = summary_start.is_some();
-            match opcode {
-                op::HEADER if pos == MAGIC.len() => {}
-                _ if pos == MAGIC.len() => {
-                    return Err(self.corrupt(pos, "the first record is not a header"));
-                }
-                op::HEADER => return Err(self.corrupt(pos, "a second header record")),
-                op::FOOTER => {
-                    let Some(start) = summary_start else {
-                        return Err(self.corrupt(pos, "footer before the data-end record"));
-                    };
-                    return self.footer(pos, body, next, start);
-                }
-                _ if in_summary => {}
-                op::DATA_END => {
-                    let crc = data_end_crc(body).map_err(|r| self.corrupt(pos, r))?;
-                    if crc != 0 && crc32fast::hash(&bytes[..pos]) != crc {
-                        return Err(self.corrupt(pos, "data section CRC mismatch"));
-                    }
-                    summary_start = Some(next);
-                }
-                op::CHUNK => self.chunk(body).map_err(|r| self.corrupt(pos, r))?,
-                op::SCHEMA | op::CHANNEL | op::MESSAGE => {
-                    let mut staged = Vec::new();
-                    self.record(opcode, body, &mut staged)
-                        .map_err(|r| self.corrupt(pos, r))?;
-                    self.recording.messages.append(&mut staged);
-                }
-                op::METADATA => self.metadata(body).map_err(|r| self.corrupt(pos, r))?,
-                // Indexes, statistics, attachments and private records are not needed to read
-                // the messages; the data-section CRC covers them.
-                _ => {}
+impl Contents {
+    fn record(&mut self, opcode: u8, data: &[u8]) -> Result<(), Stop> {
+        let bad = |reason: &str| Err(Stop::Bad(reason.into()));
+        match (self.section, opcode) {
+            (Section::Start, op::HEADER) => self.section = Section::Data,
+            (Section::Start, _) => return bad("the first record is not a header"),
+            (_, op::HEADER) => return bad("a second header record"),
+            (Section::Data, op::DATA_END) if data.len() != 4 => {
+                return bad("data-end record of the wrong length");
             }
-            pos = next;
-        }
-    }
-
-    fn footer(
-        &self,
-        pos: usize,
-        body: &[u8],
-        next: usize,
-        summary_start: usize,
-    ) -> Result<(), RecordingError> {
-        let bytes = self.bytes;
-        let [start, offset_start, crc] = match body {
-            [a @ .., b, c, d, e] if a.len() == 16 => [
-                u64::from_le_bytes(a[..8].try_into().unwrap_or_default()),
-                u64::from_le_bytes(a[8..].try_into().unwrap_or_default()),
-                u64::from(u32::from_le_bytes([*b, *c, *d, *e])),
-            ],
-            _ => return Err(self.corrupt(pos, "footer of the wrong length")),
-        };
-        let summary_empty = summary_start == pos;
-        let start_ok = if summary_empty {
-            start == 0
-        } else {
-            start == summary_start as u64
-        };
-        if !start_ok || offset_start > pos as u64 || (offset_start != 0 && offset_start < start) {
-            return Err(self.corrupt(pos, "footer offsets do not match the file"));
-        }
-        // The summary CRC covers the summary section and the footer up to its CRC field.
-        let crc_end = pos + RECORD_PREFIX + 16;
-        if crc != 0 && u64::from(crc32fast::hash(&bytes[summary_start..crc_end])) != crc {
-            return Err(self.corrupt(pos, "summary section CRC mismatch"));
-        }
-        let tail = &bytes[next..];
-        if tail == MAGIC {
-            Ok(())
-        } else if tail.len() < MAGIC.len() && MAGIC.starts_with(tail) {
-            Err(self.truncated(bytes.len()))
-        } else {
-            Err(self.corrupt(next, "bad closing magic, or bytes after it"))
-        }
-    }
-
-    /// Decompresses and checks a chunk, then takes its records; its messages are kept only if
-    /// the whole chunk is sound.
-    fn chunk(&mut self, body: &[u8]) -> Result<(), String> {
-        let Record::Chunk { header, data } =
-            parse_record(op::CHUNK, body).map_err(|e| format!("bad chunk header: {e}"))?
-        else {
-            return Err("bad chunk header".into());
-        };
-        let content = decompress(&header.compression, &data, header.uncompressed_size)?;
-        if header.uncompressed_crc != 0 && crc32fast::hash(&content) != header.uncompressed_crc {
-            return Err("chunk CRC mismatch".into());
-        }
-        let mut staged = Vec::new();
-        let mut pos = 0;
-        while pos < content.len() {
-            let (opcode, record, next) = frame(&content, pos).map_err(|cut| match cut {
-                Cut::Short => "a record runs past the end of its chunk".to_string(),
-                Cut::Bad(reason) => reason,
-            })?;
-            match opcode {
-                op::SCHEMA | op::CHANNEL | op::MESSAGE => {
-                    self.record(opcode, record, &mut staged)?
-                }
-                _ => return Err(format!("record 0x{opcode:02x} is not allowed in a chunk")),
+            (Section::Data, op::DATA_END) => self.section = Section::Summary,
+            (Section::Summary, op::DATA_END) => return bad("a second data-end record"),
+            (Section::Data, op::FOOTER) => return bad("footer before the data-end record"),
+            // The summary repeats schemas and channels; its CRC covers it.
+            (Section::Summary, _) => {}
+            (Section::Data, op::SCHEMA | op::CHANNEL | op::MESSAGE | op::METADATA) => {
+                let record = parse_record(opcode, data)
+                    .map_err(|e| Stop::Bad(format!("bad record: {e}")))?;
+                self.data_record(record)?;
             }
-            pos = next;
+            // Indexes, statistics, attachments and private records are not needed to read
+            // the messages; the data-section CRC covers them.
+            (Section::Data, _) => {}
         }
-        self.recording.messages.append(&mut staged);
         Ok(())
     }
 
-    fn record(&mut self, opcode: u8, body: &[u8], staged: &mut Vec<Message>) -> Result<(), String> {
-        let record = parse_record(opcode, body).map_err(|e| format!("bad record: {e}"))?;
+    fn data_record(&mut self, record: Record) -> Result<(), Stop> {
         match record {
-            Record::Schema { header, .. } => {
-                if header.id == 0 {
-                    return Err("schema with id 0".into());
-                }
-                self.schemas.insert(header.id, header.name);
-            }
+            Record::Schema { header, data } => self.links.add_schema_from_slice(header, &data)?,
             Record::Channel(channel) => {
-                let schema = match channel.schema_id {
-                    0 => String::new(),
-                    id => self.schemas.get(&id).cloned().ok_or_else(|| {
-                        format!("channel {} has unknown schema {id}", channel.topic)
-                    })?,
-                };
-                let entry = Channel {
-                    topic: channel.topic,
-                    schema,
-                    message_encoding: channel.message_encoding,
-                };
-                if let Some(known) = self.channels.get(&channel.id) {
-                    let old = &self.recording.channels[known.index];
-                    if old.topic != entry.topic || old.schema != entry.schema {
-                        return Err(format!("channel {} redefined differently", channel.id));
-                    }
-                } else {
-                    let state = ChannelState {
+                let id = channel.id;
+                self.links.add_channel(channel)?;
+                if let Entry::Vacant(entry) = self.channels.entry(id)
+                    && let Some(linked) = self.links.get(id)
+                {
+                    entry.insert(ChannelState {
                         index: self.recording.channels.len(),
                         next_sequence: 0,
-                    };
-                    self.channels.insert(channel.id, state);
-                    self.recording.channels.push(entry);
+                    });
+                    self.recording.channels.push(linked);
                 }
             }
             Record::Message { header, data } => {
-                let channel = self
-                    .channels
-                    .get_mut(&header.channel_id)
-                    .ok_or_else(|| format!("message on unknown channel {}", header.channel_id))?;
-                // Our writers number each topic's messages 0, 1, 2, …: a gap means a record was
-                // lost (e.g. a chunk whose opcode was damaged and so skipped).
+                let channel =
+                    self.channels
+                        .get_mut(&header.channel_id)
+                        .ok_or(McapError::UnknownChannel(
+                            header.sequence,
+                            header.channel_id,
+                        ))?;
+                // Our writers number each channel's messages 0, 1, 2, …: a gap means a record
+                // was lost (e.g. a chunk whose opcode was damaged and so skipped).
                 if header.sequence != channel.next_sequence {
-                    return Err(format!(
+                    return Err(Stop::Bad(format!(
                         "message {} of channel {} follows message {}: messages are missing",
                         header.sequence,
                         header.channel_id,
                         i64::from(channel.next_sequence) - 1
-                    ));
+                    )));
                 }
                 channel.next_sequence = channel.next_sequence.wrapping_add(1);
-                staged.push(Message {
+                self.recording.messages.push(Message {
                     channel: channel.index,
                     sequence: header.sequence,
                     data: data.into_owned(),
                 });
             }
+            Record::Metadata(metadata) if metadata.name == METADATA_NAME => {
+                self.recording.metadata = metadata.metadata;
+            }
             _ => {}
         }
         Ok(())
     }
-
-    fn metadata(&mut self, body: &[u8]) -> Result<(), String> {
-        if let Record::Metadata(metadata) =
-            parse_record(op::METADATA, body).map_err(|e| format!("bad metadata: {e}"))?
-            && metadata.name == METADATA_NAME
-        {
-            self.recording.metadata = metadata.metadata;
-        }
-        Ok(())
-    }
-
-    fn truncated(&self, offset: usize) -> RecordingError {
-        RecordingError::Truncated {
-            offset: offset as u64,
-            recovered_messages: self.recording.messages.len(),
-        }
-    }
-
-    fn corrupt(&self, offset: usize, reason: impl Into<String>) -> RecordingError {
-        RecordingError::Corrupt {
-            offset: offset as u64,
-            reason: reason.into(),
-            recovered_messages: self.recording.messages.len(),
-        }
-    }
-}
-
-/// Whether the file ends with a closing magic after its opening one.
-fn ends_closed(bytes: &[u8]) -> bool {
-    bytes.len() >= 2 * MAGIC.len() && bytes.ends_with(MAGIC)
-}
-
-/// The record at `pos`: opcode, body and where the next record starts.
-fn frame(bytes: &[u8], pos: usize) -> Result<(u8, &[u8], usize), Cut> {
-    let rest = &bytes[pos..];
-    if rest.len() < RECORD_PREFIX {
-        return Err(Cut::Short);
-    }
-    let opcode = rest[0];
-    let mut len = [0u8; 8];
-    len.copy_from_slice(&rest[1..RECORD_PREFIX]);
-    let len = u64::from_le_bytes(len);
-    if opcode == 0 {
-        return Err(Cut::Bad("record with opcode 0".into()));
-    }
-    let available = (rest.len() - RECORD_PREFIX) as u64;
-    if len > available {
-        return Err(Cut::Short);
-    }
-    let end = RECORD_PREFIX + len as usize;
-    Ok((opcode, &rest[RECORD_PREFIX..end], pos + end))
-}
-
-fn data_end_crc(body: &[u8]) -> Result<u32, String> {
-    match body {
-        [a, b, c, d] => Ok(u32::from_le_bytes([*a, *b, *c, *d])),
-        _ => Err("data-end record of the wrong length".into()),
-    }
-}
-
-/// A chunk's records, decompressed without ever holding more than `size` bytes.
-fn decompress<'a>(compression: &str, data: &'a [u8], size: u64) -> Result<Cow<'a, [u8]>, String> {
-    let content = match compression {
-        "" => Cow::Borrowed(data),
-        "zstd" => {
-            let mut out = Vec::new();
-            zstd::stream::read::Decoder::with_buffer(data)
-                .and_then(|d| d.take(size.saturating_add(1)).read_to_end(&mut out))
-                .map_err(|e| format!("zstd chunk does not decompress: {e}"))?;
-            Cow::Owned(out)
-        }
-        other => {
-            return Err(format!(
-                "unsupported chunk compression {other:?} (this reader knows zstd and none)"
-            ));
-        }
-    };
-    if content.len() as u64 != size {
-        return Err(format!(
-            "chunk holds {} bytes, its header says {size}",
-            content.len()
-        ));
-    }
-    Ok(content)
 }
