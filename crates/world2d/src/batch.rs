@@ -7,6 +7,13 @@ use crate::error::Error;
 use crate::render::AGENT_SIZE;
 use crate::task::Task;
 
+/// Worlds one rayon task steps at least. Handing work to another thread costs microseconds
+/// (waking it, stealing, joining), about what stepping a few dozen worlds costs, so smaller
+/// batches step inline on the calling thread and larger ones are split into runs of at least
+/// this many worlds. Where the splits fall changes no result: each world only touches its own
+/// state and rows.
+const MIN_WORLDS_PER_TASK: usize = 32;
+
 /// Output buffers of a batch call, one row per world, written in place.
 pub struct BatchBuffers<'a> {
     /// `n × 11` distance observations.
@@ -87,11 +94,10 @@ impl Batch {
     /// that is given, and otherwise continues its random stream.
     pub fn reset(&mut self, seeds: &[Option<u64>]) -> Result<(), Error> {
         check("seeds", seeds.len(), self.len())?;
-        self.worlds
-            .par_iter_mut()
-            .zip(self.pending_reset.par_iter_mut())
-            .zip(seeds.par_iter())
-            .for_each(|((world, pending), seed)| {
+        (&mut self.worlds, &mut self.pending_reset, seeds)
+            .into_par_iter()
+            .with_min_len(MIN_WORLDS_PER_TASK)
+            .for_each(|(world, pending, seed)| {
                 if let Some(seed) = *seed {
                     world.reseed(seed);
                 }
@@ -128,11 +134,13 @@ impl Batch {
             self.worlds
                 .par_iter_mut()
                 .zip(images.par_chunks_mut(AGENT_SIZE * AGENT_SIZE))
+                .with_min_len(MIN_WORLDS_PER_TASK)
                 .try_for_each(|(w, img)| w.render_agent(img))?;
         }
         self.worlds
             .par_iter()
             .zip(distances.par_chunks_mut(DISTANCE_DIM))
+            .with_min_len(MIN_WORLDS_PER_TASK)
             .for_each(|(w, d)| d.copy_from_slice(&w.distances()));
         Ok(())
     }
@@ -155,49 +163,65 @@ impl Batch {
             });
         }
         let image_len = AGENT_SIZE * AGENT_SIZE;
-        let mut images: Vec<Option<&mut [u8]>> = match out.images {
+        let images: Vec<Option<&mut [u8]>> = match out.images {
             Some(images) => {
                 check("images", images.len(), n * image_len)?;
                 images.chunks_mut(image_len).map(Some).collect()
             }
             None => (0..n).map(|_| None).collect(),
         };
-        let steps = self
-            .worlds
-            .par_iter_mut()
-            .zip(self.pending_reset.par_iter_mut())
-            .zip(actions.par_iter())
-            .zip(out.distances.par_chunks_mut(DISTANCE_DIM))
-            .zip(images.par_iter_mut())
-            .map(|((((world, pending), &action), distances), image)| {
-                let step = if *pending {
-                    world.reset();
-                    Step {
-                        reward: 0.0,
-                        terminated: false,
-                        truncated: false,
-                        executed_action: action as usize,
-                        first_contact: false,
+        (
+            &mut self.worlds,
+            &mut self.pending_reset,
+            actions,
+            out.distances.par_chunks_mut(DISTANCE_DIM),
+            images,
+            &mut *out.rewards,
+            &mut *out.terminated,
+            &mut *out.truncated,
+            &mut *out.executed,
+            &mut *out.first_contact,
+        )
+            .into_par_iter()
+            .with_min_len(MIN_WORLDS_PER_TASK)
+            .try_for_each(
+                |(
+                    world,
+                    pending,
+                    &action,
+                    distances,
+                    image,
+                    reward,
+                    terminated,
+                    truncated,
+                    executed,
+                    first_contact,
+                )| {
+                    let step = if *pending {
+                        world.reset();
+                        Step {
+                            reward: 0.0,
+                            terminated: false,
+                            truncated: false,
+                            executed_action: action as usize,
+                            first_contact: false,
+                        }
+                    } else {
+                        world.step(action as usize)?
+                    };
+                    *pending = step.terminated || step.truncated;
+                    distances.copy_from_slice(&world.distances());
+                    if let Some(image) = image {
+                        world.render_agent(image)?;
                     }
-                } else {
-                    world.step(action as usize)?
-                };
-                *pending = step.terminated || step.truncated;
-                distances.copy_from_slice(&world.distances());
-                if let Some(image) = image {
-                    world.render_agent(image)?;
-                }
-                Ok(step)
-            })
-            .collect::<Result<Vec<Step>, Error>>()?;
-        for (i, step) in steps.iter().enumerate() {
-            out.rewards[i] = step.reward;
-            out.terminated[i] = step.terminated;
-            out.truncated[i] = step.truncated;
-            out.executed[i] = step.executed_action as u32;
-            out.first_contact[i] = step.first_contact;
-        }
-        Ok(())
+                    *reward = step.reward;
+                    *terminated = step.terminated;
+                    *truncated = step.truncated;
+                    *executed = step.executed_action as u32;
+                    *first_contact = step.first_contact;
+                    Ok(())
+                },
+            )
     }
 }
 
