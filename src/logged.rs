@@ -152,10 +152,27 @@ fn ids(
         .collect()
 }
 
-/// States as f32 rows (continuous) or ids (discrete).
-enum States {
-    Continuous { dim: usize, rows: Vec<f32> },
+/// The states of logged transitions: sensor vectors, tessellated by K-Means, or cell ids.
+#[derive(Clone, Debug, PartialEq)]
+pub enum States {
+    /// `rows.len() / dim` sensor vectors of `dim` components, row after row.
+    Continuous {
+        /// Components per state.
+        dim: usize,
+        /// The vectors, row-major.
+        rows: Vec<f32>,
+    },
+    /// Cell ids, already discrete.
     Discrete(Vec<u32>),
+}
+
+impl States {
+    fn len(&self) -> usize {
+        match self {
+            States::Continuous { dim, rows } => rows.len() / (*dim).max(1),
+            States::Discrete(ids) => ids.len(),
+        }
+    }
 }
 
 fn states(array: Array, n: u64, path: &str, name: &'static str) -> Result<States, LoggedError> {
@@ -229,16 +246,69 @@ pub fn rank_logged(
         &shown,
         "next_state",
     )?;
+    rank_transitions(
+        &state,
+        &action,
+        &next,
+        &action_set,
+        cells,
+        repeats,
+        mi,
+        seed,
+    )
+    .map_err(|err| match err {
+        LoggedError::Invalid { name, problem, .. } => LoggedError::Invalid {
+            path: shown,
+            name,
+            problem,
+        },
+        err => err,
+    })
+}
+
+/// Ranks the action sets of logged transitions in memory, row `i` being the transition
+/// `(state[i], action[i], next_state[i])` logged with action set `action_set[i]` (what
+/// [`rank_logged`] does with a file's arrays). Errors about the arrays give `transitions` as
+/// their `path`.
+#[allow(clippy::too_many_arguments)] // the four arrays, then rank_logged's arguments
+pub fn rank_transitions(
+    state: &States,
+    action: &[u32],
+    next_state: &States,
+    action_set: &[u32],
+    cells: &[usize],
+    repeats: usize,
+    mi: &MiConfig,
+    seed: u64,
+) -> Result<Ranking, LoggedError> {
+    let invalid = |name, problem: String| LoggedError::Invalid {
+        path: "transitions".into(),
+        name,
+        problem,
+    };
+    let n = action.len();
+    if n == 0 {
+        return Err(invalid("action", "no transitions".into()));
+    }
+    for (name, len) in [
+        ("action_set", action_set.len()),
+        ("state", state.len()),
+        ("next_state", next_state.len()),
+    ] {
+        if len != n {
+            return Err(invalid(name, format!("has {len} rows, expected N = {n}")));
+        }
+    }
     let n_actions = action.iter().max().map_or(1, |&m| m as usize + 1);
     let n_sets = action_set.iter().max().map_or(1, |&m| m as usize + 1);
 
     // per K: (K, values[set][repeat])
-    let per_k: Vec<(usize, Vec<Vec<f64>>)> = match (state, next) {
+    let per_k: Vec<(usize, Vec<Vec<f64>>)> = match (state, next_state) {
         (States::Discrete(s), States::Discrete(s2)) => {
-            let k = s.iter().chain(&s2).max().map_or(1, |&m| m as usize + 1);
+            let k = s.iter().chain(s2).max().map_or(1, |&m| m as usize + 1);
             vec![(
                 k,
-                per_set(&s, &action, &s2, &action_set, n_sets, k, n_actions, mi)?
+                per_set(s, action, s2, action_set, n_sets, k, n_actions, mi)?
                     .into_iter()
                     .map(|v| vec![v])
                     .collect(),
@@ -251,7 +321,7 @@ pub fn rank_logged(
                 rows: rows2,
             },
         ) if dim == dim2 => {
-            let all: Vec<f32> = rows.iter().chain(&rows2).copied().collect();
+            let all: Vec<f32> = rows.iter().chain(rows2).copied().collect();
             cells
                 .iter()
                 .enumerate()
@@ -263,11 +333,11 @@ pub fn rank_logged(
                             seed: derive_seed(seed, 1000 * i as u64 + r),
                             ..Default::default()
                         };
-                        let voronoi = infotheory::kmeans(&all, dim, &config)?.voronoi();
-                        let s = voronoi.assign(&rows)?;
-                        let s2 = voronoi.assign(&rows2)?;
+                        let voronoi = infotheory::kmeans(&all, *dim, &config)?.voronoi();
+                        let s = voronoi.assign(rows)?;
+                        let s2 = voronoi.assign(rows2)?;
                         for (set, m) in
-                            per_set(&s, &action, &s2, &action_set, n_sets, k, n_actions, mi)?
+                            per_set(&s, action, &s2, action_set, n_sets, k, n_actions, mi)?
                                 .into_iter()
                                 .enumerate()
                         {
@@ -279,11 +349,10 @@ pub fn rank_logged(
                 .collect::<Result<_, LoggedError>>()?
         }
         _ => {
-            return Err(LoggedError::Invalid {
-                path: shown,
-                name: "next_state",
-                problem: "must have the same shape and kind as `state`".into(),
-            });
+            return Err(invalid(
+                "next_state",
+                "must have the same shape and kind as `state`".into(),
+            ));
         }
     };
     let mut ranking = Ranking::new(mi);

@@ -11,14 +11,14 @@ use std::time::Instant;
 
 use numpy::{
     Element, PyArray1, PyArray2, PyArray3, PyArray4, PyArrayMethods, PyReadonlyArray2,
-    PyUntypedArray, PyUntypedArrayMethods,
+    PyReadwriteArray1, PyReadwriteArray2, PyReadwriteArray4, PyUntypedArray, PyUntypedArrayMethods,
 };
 use pyo3::intern;
 use pyo3::prelude::*;
-use pyo3::types::{PyBytes, PyType};
+use pyo3::types::{PyBytes, PyDict, PyType};
 use world2d::{AGENT_SIZE, Batch, BatchBuffers, DISTANCE_DIM, RENDER_SIZE, Task};
 
-use crate::config::{Encoding, Obs, flag, world_config};
+use crate::config::{Encoding, EnvSpec, count};
 use crate::errors::{Kind, error, from_world};
 use crate::pool;
 use crate::world::task_from;
@@ -157,6 +157,79 @@ fn slice_mut<'a, T: Element>(
     view.as_slice_mut().map_err(numpy_error)
 }
 
+/// The buffers, borrowed for writing through numpy's borrow checking (so that no other
+/// borrow can alias them meanwhile).
+struct Borrowed<'py> {
+    distances: PyReadwriteArray2<'py, f32>,
+    images: Option<PyReadwriteArray4<'py, u8>>,
+    images_f32: Option<PyReadwriteArray4<'py, f32>>,
+    rewards: PyReadwriteArray1<'py, f64>,
+    terminated: PyReadwriteArray1<'py, bool>,
+    truncated: PyReadwriteArray1<'py, bool>,
+    executed: PyReadwriteArray1<'py, i64>,
+    stepped: PyReadwriteArray1<'py, bool>,
+    first_contact: PyReadwriteArray1<'py, bool>,
+    task: PyReadwriteArray2<'py, f32>,
+    action_mask: PyReadwriteArray2<'py, bool>,
+}
+
+/// The borrowed buffers as slices, to be written with the GIL released.
+struct Slices<'a> {
+    distances: &'a mut [f32],
+    images: Option<&'a mut [u8]>,
+    images_f32: Option<&'a mut [f32]>,
+    rewards: &'a mut [f64],
+    terminated: &'a mut [bool],
+    truncated: &'a mut [bool],
+    executed: &'a mut [i64],
+    stepped: &'a mut [bool],
+    first_contact: &'a mut [bool],
+    task: &'a mut [f32],
+    action_mask: &'a mut [bool],
+}
+
+impl Buffers {
+    fn borrow<'py>(&self, py: Python<'py>) -> PyResult<Borrowed<'py>> {
+        fn write<'py, T: Element, D: numpy::ndarray::Dimension>(
+            array: &Py<numpy::PyArray<T, D>>,
+            py: Python<'py>,
+        ) -> PyResult<numpy::PyReadwriteArray<'py, T, D>> {
+            array.bind(py).try_readwrite().map_err(numpy_error)
+        }
+        Ok(Borrowed {
+            distances: write(&self.distances, py)?,
+            images: self.images.as_ref().map(|a| write(a, py)).transpose()?,
+            images_f32: self.images_f32.as_ref().map(|a| write(a, py)).transpose()?,
+            rewards: write(&self.rewards, py)?,
+            terminated: write(&self.terminated, py)?,
+            truncated: write(&self.truncated, py)?,
+            executed: write(&self.executed, py)?,
+            stepped: write(&self.stepped, py)?,
+            first_contact: write(&self.first_contact, py)?,
+            task: write(&self.task, py)?,
+            action_mask: write(&self.action_mask, py)?,
+        })
+    }
+}
+
+impl Borrowed<'_> {
+    fn slices(&mut self) -> PyResult<Slices<'_>> {
+        Ok(Slices {
+            distances: slice_mut(&mut self.distances)?,
+            images: self.images.as_mut().map(slice_mut).transpose()?,
+            images_f32: self.images_f32.as_mut().map(slice_mut).transpose()?,
+            rewards: slice_mut(&mut self.rewards)?,
+            terminated: slice_mut(&mut self.terminated)?,
+            truncated: slice_mut(&mut self.truncated)?,
+            executed: slice_mut(&mut self.executed)?,
+            stepped: slice_mut(&mut self.stepped)?,
+            first_contact: slice_mut(&mut self.first_contact)?,
+            task: slice_mut(&mut self.task)?,
+            action_mask: slice_mut(&mut self.action_mask)?,
+        })
+    }
+}
+
 impl PyBatch {
     /// Wraps a batch, allocating its output arrays.
     fn with_batch(py: Python<'_>, batch: Batch, encoding: Encoding) -> Self {
@@ -207,34 +280,15 @@ impl PyBatch {
         let Self {
             batch, pixels, out, ..
         } = self;
-        let mut distances = out
-            .distances
-            .bind(py)
-            .try_readwrite()
-            .map_err(numpy_error)?;
-        let mut images = out
-            .images
-            .as_ref()
-            .map(|a| a.bind(py).try_readwrite())
-            .transpose()
-            .map_err(numpy_error)?;
-        let mut images_f32 = out
-            .images_f32
-            .as_ref()
-            .map(|a| a.bind(py).try_readwrite())
-            .transpose()
-            .map_err(numpy_error)?;
-        let mut task = out.task.bind(py).try_readwrite().map_err(numpy_error)?;
-        let mut mask = out
-            .action_mask
-            .bind(py)
-            .try_readwrite()
-            .map_err(numpy_error)?;
-        let distances = slice_mut(&mut distances)?;
-        let images = images.as_mut().map(slice_mut).transpose()?;
-        let images_f32 = images_f32.as_mut().map(slice_mut).transpose()?;
-        let task = slice_mut(&mut task)?;
-        let mask = slice_mut(&mut mask)?;
+        let mut borrowed = out.borrow(py)?;
+        let Slices {
+            distances,
+            images,
+            images_f32,
+            task,
+            action_mask: mask,
+            ..
+        } = borrowed.slices()?;
         let result = py.detach(|| {
             pool.install(|| {
                 before(batch)?;
@@ -257,41 +311,28 @@ impl PyBatch {
 #[pymethods]
 impl PyBatch {
     #[new]
-    #[pyo3(signature = (*, n, scenario, frame, goal_reward, contact_reward, action_noise, max_steps, obs, normalize_image, seed))]
-    #[allow(clippy::too_many_arguments)] // one per keyword argument of the environment
+    #[pyo3(signature = (*, n, scenario, seed, **arguments))]
     fn new(
         py: Python<'_>,
-        n: usize,
+        n: &Bound<'_, PyAny>,
         scenario: &Bound<'_, PyAny>,
-        frame: &Bound<'_, PyAny>,
-        goal_reward: &Bound<'_, PyAny>,
-        contact_reward: &Bound<'_, PyAny>,
-        action_noise: &Bound<'_, PyAny>,
-        max_steps: &Bound<'_, PyAny>,
-        obs: &Bound<'_, PyAny>,
-        normalize_image: &Bound<'_, PyAny>,
         seed: u64,
+        arguments: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
-        let config = world_config(
-            scenario,
-            frame,
-            goal_reward,
-            contact_reward,
-            action_noise,
-            max_steps,
-        )?;
-        let encoding = Encoding {
-            obs: Obs::parse(obs)?,
-            normalize_image: flag("normalize_image", normalize_image)?,
+        let n = count("num_envs", n, MAX_ENVS as u64)? as usize;
+        let spec = EnvSpec::parse(scenario, arguments)?;
+        let batch = Batch::new(spec.world, n, seed).map_err(from_world)?;
+        Ok(Self::with_batch(py, batch, spec.encoding))
+    }
+
+    /// The keyword arguments of every world (every one, defaults included).
+    #[getter]
+    fn arguments<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let spec = EnvSpec {
+            world: *self.batch.worlds()[0].config(),
+            encoding: self.encoding,
         };
-        if !(1..=MAX_ENVS).contains(&n) {
-            return Err(error(
-                Kind::InvalidConfig,
-                format!("a batch has 1 to {MAX_ENVS} worlds, got {n}"),
-            ));
-        }
-        let batch = Batch::new(config, n, seed).map_err(from_world)?;
-        Ok(Self::with_batch(py, batch, encoding))
+        spec.arguments(py)
     }
 
     /// Starts new episodes everywhere; world `i` is re-seeded first when `seeds[i]` is given,
@@ -356,58 +397,20 @@ impl PyBatch {
             out,
             ..
         } = self;
-        let mut distances = out
-            .distances
-            .bind(py)
-            .try_readwrite()
-            .map_err(numpy_error)?;
-        let mut images = out
-            .images
-            .as_ref()
-            .map(|a| a.bind(py).try_readwrite())
-            .transpose()
-            .map_err(numpy_error)?;
-        let mut images_f32 = out
-            .images_f32
-            .as_ref()
-            .map(|a| a.bind(py).try_readwrite())
-            .transpose()
-            .map_err(numpy_error)?;
-        let mut rewards = out.rewards.bind(py).try_readwrite().map_err(numpy_error)?;
-        let mut terminated = out
-            .terminated
-            .bind(py)
-            .try_readwrite()
-            .map_err(numpy_error)?;
-        let mut truncated = out
-            .truncated
-            .bind(py)
-            .try_readwrite()
-            .map_err(numpy_error)?;
-        let mut executed = out.executed.bind(py).try_readwrite().map_err(numpy_error)?;
-        let mut stepped = out.stepped.bind(py).try_readwrite().map_err(numpy_error)?;
-        let mut first_contact = out
-            .first_contact
-            .bind(py)
-            .try_readwrite()
-            .map_err(numpy_error)?;
-        let mut task = out.task.bind(py).try_readwrite().map_err(numpy_error)?;
-        let mut mask = out
-            .action_mask
-            .bind(py)
-            .try_readwrite()
-            .map_err(numpy_error)?;
-        let distances = slice_mut(&mut distances)?;
-        let images = images.as_mut().map(slice_mut).transpose()?;
-        let images_f32 = images_f32.as_mut().map(slice_mut).transpose()?;
-        let mask = slice_mut(&mut mask)?;
-        let rewards = slice_mut(&mut rewards)?;
-        let terminated = slice_mut(&mut terminated)?;
-        let truncated = slice_mut(&mut truncated)?;
-        let executed = slice_mut(&mut executed)?;
-        let stepped = slice_mut(&mut stepped)?;
-        let first_contact = slice_mut(&mut first_contact)?;
-        let task = slice_mut(&mut task)?;
+        let mut borrowed = out.borrow(py)?;
+        let Slices {
+            distances,
+            images,
+            images_f32,
+            rewards,
+            terminated,
+            truncated,
+            executed,
+            stepped,
+            first_contact,
+            task,
+            action_mask: mask,
+        } = borrowed.slices()?;
         let result = py.detach(|| {
             pool.install(|| {
                 let images = match images_f32 {
@@ -550,37 +553,19 @@ impl PyBatch {
     ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyBytes>,))> {
         let py = slf.py();
         let this = slf.borrow();
-        let read = |a: &Py<PyArray1<bool>>| -> PyResult<Vec<bool>> {
-            Ok(a.bind(py)
-                .try_readonly()
-                .map_err(numpy_error)?
-                .as_array()
-                .to_vec())
-        };
-        let out = &this.out;
+        let mut borrowed = this.out.borrow(py)?;
+        let out = borrowed.slices()?;
         let state = State {
             version: STATE_VERSION,
             batch: this.batch.clone(),
             encoding: this.encoding,
             pending: this.pending.clone(),
-            rewards: out
-                .rewards
-                .bind(py)
-                .try_readonly()
-                .map_err(numpy_error)?
-                .as_array()
-                .to_vec(),
-            terminated: read(&out.terminated)?,
-            truncated: read(&out.truncated)?,
-            executed: out
-                .executed
-                .bind(py)
-                .try_readonly()
-                .map_err(numpy_error)?
-                .as_array()
-                .to_vec(),
-            stepped: read(&out.stepped)?,
-            first_contact: read(&out.first_contact)?,
+            rewards: out.rewards.to_vec(),
+            terminated: out.terminated.to_vec(),
+            truncated: out.truncated.to_vec(),
+            executed: out.executed.to_vec(),
+            stepped: out.stepped.to_vec(),
+            first_contact: out.first_contact.to_vec(),
         };
         let bytes = postcard::to_allocvec(&state)
             .map_err(|e| error(Kind::InvalidState, format!("cannot encode the batch: {e}")))?;
@@ -628,19 +613,16 @@ impl PyBatch {
         }
         let mut this = Self::with_batch(py, state.batch, state.encoding);
         this.pending = state.pending;
-        let out = &this.out;
-        let fill_bool = |a: &Py<PyArray1<bool>>, v: &[bool]| -> PyResult<()> {
-            slice_mut(&mut a.bind(py).try_readwrite().map_err(numpy_error)?)?.copy_from_slice(v);
-            Ok(())
-        };
-        slice_mut(&mut out.rewards.bind(py).try_readwrite().map_err(numpy_error)?)?
-            .copy_from_slice(&state.rewards);
-        slice_mut(&mut out.executed.bind(py).try_readwrite().map_err(numpy_error)?)?
-            .copy_from_slice(&state.executed);
-        fill_bool(&out.terminated, &state.terminated)?;
-        fill_bool(&out.truncated, &state.truncated)?;
-        fill_bool(&out.stepped, &state.stepped)?;
-        fill_bool(&out.first_contact, &state.first_contact)?;
+        {
+            let mut borrowed = this.out.borrow(py)?;
+            let out = borrowed.slices()?;
+            out.rewards.copy_from_slice(&state.rewards);
+            out.terminated.copy_from_slice(&state.terminated);
+            out.truncated.copy_from_slice(&state.truncated);
+            out.executed.copy_from_slice(&state.executed);
+            out.stepped.copy_from_slice(&state.stepped);
+            out.first_contact.copy_from_slice(&state.first_contact);
+        }
         this.observe_all(py, |_| Ok(()))?;
         Ok(this)
     }
@@ -665,33 +647,23 @@ fn write_tasks(batch: &Batch, task: &mut [f32]) {
     }
 }
 
-/// Times `world2d::Batch` alone: `n` worlds (n = `actions.shape[1]`) seeded with `seed`, reset,
-/// then stepped once per row of `actions` into preallocated Rust buffers, with the GIL released
-/// on the same pool the native vector environment uses. Returns the seconds of the stepping
-/// loop: the reference rate for the vector environment's overhead.
+/// Times `world2d::Batch` alone: `n` worlds (n = `actions.shape[1]`) of the environment with
+/// these keyword arguments, seeded with `seed`, reset, then stepped once per row of `actions`
+/// into preallocated Rust buffers (images too if `obs` has them), with the GIL released on the
+/// same pool the native vector environment uses. Returns the seconds of the stepping loop: the
+/// reference rate for the vector environment's overhead.
 #[pyfunction]
-#[pyo3(signature = (actions, *, scenario, frame, goal_reward, contact_reward, action_noise, max_steps, images, seed))]
-#[allow(clippy::too_many_arguments)] // one per keyword argument of the environment
+#[pyo3(signature = (actions, *, scenario, seed, **arguments))]
 pub(crate) fn bench_batch(
     py: Python<'_>,
     actions: PyReadonlyArray2<'_, i64>,
     scenario: &Bound<'_, PyAny>,
-    frame: &Bound<'_, PyAny>,
-    goal_reward: &Bound<'_, PyAny>,
-    contact_reward: &Bound<'_, PyAny>,
-    action_noise: &Bound<'_, PyAny>,
-    max_steps: &Bound<'_, PyAny>,
-    images: bool,
     seed: u64,
+    arguments: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<f64> {
-    let config = world_config(
-        scenario,
-        frame,
-        goal_reward,
-        contact_reward,
-        action_noise,
-        max_steps,
-    )?;
+    let spec = EnvSpec::parse(scenario, arguments)?;
+    let config = spec.world;
+    let images = spec.encoding.obs.has_image();
     let [steps, n] = [actions.shape()[0], actions.shape()[1]];
     let n_actions = config.n_actions();
     let actions = actions

@@ -1,11 +1,15 @@
-//! Keyword arguments to [`WorldConfig`], and what an observation contains.
+//! The environments' keyword arguments, declared once: their names, how each is read from
+//! Python, and their defaults, which are [`WorldConfig::default`]'s.
 //!
 //! Arguments arrive as arbitrary Python objects and are validated here, so that a wrong type or
 //! an out-of-range number raises `InvalidConfigError`/`UnknownNameError` rather than a bare
 //! `TypeError` or `OverflowError`. Nothing is clamped: a value that does not fit is rejected.
+//! The Python package reads the defaults from `ENV_DEFAULTS` and builds the environments'
+//! signatures and documentation from them.
 
+use pyo3::IntoPyObjectExt;
 use pyo3::prelude::*;
-use pyo3::types::PyBool;
+use pyo3::types::{PyBool, PyDict};
 use world2d::{Frame, Scenario, WorldConfig};
 
 use crate::errors::{Kind, error, from_world};
@@ -22,19 +26,30 @@ pub(crate) enum Obs {
 }
 
 impl Obs {
-    pub(crate) fn parse(obs: &Bound<'_, PyAny>) -> PyResult<Self> {
-        match obs.extract::<&str>().ok() {
-            Some("distance") => Ok(Obs::Distance),
-            Some("image") => Ok(Obs::Image),
-            Some("both") => Ok(Obs::Both),
-            _ => Err(error(
-                Kind::InvalidConfig,
-                format!(
-                    "obs must be one of 'distance', 'image', 'both'; got {}",
-                    repr(obs)
-                ),
-            )),
+    const ALL: [Obs; 3] = [Obs::Distance, Obs::Image, Obs::Both];
+
+    fn name(self) -> &'static str {
+        match self {
+            Obs::Distance => "distance",
+            Obs::Image => "image",
+            Obs::Both => "both",
         }
+    }
+
+    fn parse(obs: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let text = obs.extract::<&str>().ok();
+        Self::ALL
+            .into_iter()
+            .find(|mode| Some(mode.name()) == text)
+            .ok_or_else(|| {
+                error(
+                    Kind::InvalidConfig,
+                    format!(
+                        "obs must be one of 'distance', 'image', 'both'; got {}",
+                        repr(obs)
+                    ),
+                )
+            })
     }
 
     pub(crate) fn has_image(self) -> bool {
@@ -49,6 +64,132 @@ pub(crate) struct Encoding {
     pub obs: Obs,
     /// Images as `float32` in [0, 1] (byte / 255) instead of `uint8`.
     pub normalize_image: bool,
+}
+
+impl Default for Encoding {
+    fn default() -> Self {
+        Self {
+            // The linear learners' sensor (§9); the image is for the deep learners.
+            obs: Obs::Distance,
+            // Bytes, the Atari/SB3 convention; the thesis' byte / 255 is opt-in.
+            normalize_image: false,
+        }
+    }
+}
+
+/// Everything an environment's keyword arguments set.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct EnvSpec {
+    /// The world.
+    pub world: WorldConfig,
+    /// Its observations.
+    pub encoding: Encoding,
+}
+
+/// One keyword argument: how it is read into a spec, and how a spec's value looks in Python.
+struct Argument {
+    name: &'static str,
+    set: fn(&mut EnvSpec, &Bound<'_, PyAny>) -> PyResult<()>,
+    get: for<'py> fn(&EnvSpec, Python<'py>) -> PyResult<Bound<'py, PyAny>>,
+}
+
+/// The keyword arguments of every environment (the scenario is the environment's own).
+const ARGUMENTS: [Argument; 7] = [
+    Argument {
+        name: "frame",
+        set: |spec, value| {
+            spec.world.frame = name::<Frame>("frame", value)?;
+            Ok(())
+        },
+        get: |spec, py| spec.world.frame.name().into_bound_py_any(py),
+    },
+    Argument {
+        name: "obs",
+        set: |spec, value| {
+            spec.encoding.obs = Obs::parse(value)?;
+            Ok(())
+        },
+        get: |spec, py| spec.encoding.obs.name().into_bound_py_any(py),
+    },
+    Argument {
+        name: "goal_reward",
+        set: |spec, value| {
+            spec.world.goal_reward = real32("goal_reward", value)?;
+            Ok(())
+        },
+        get: |spec, py| f64::from(spec.world.goal_reward).into_bound_py_any(py),
+    },
+    Argument {
+        name: "contact_reward",
+        set: |spec, value| {
+            spec.world.contact_reward = flag("contact_reward", value)?;
+            Ok(())
+        },
+        get: |spec, py| spec.world.contact_reward.into_bound_py_any(py),
+    },
+    Argument {
+        name: "action_noise",
+        set: |spec, value| {
+            spec.world.action_noise = number("action_noise", value)?;
+            Ok(())
+        },
+        get: |spec, py| spec.world.action_noise.into_bound_py_any(py),
+    },
+    Argument {
+        name: "max_steps",
+        set: |spec, value| {
+            spec.world.max_steps = count("max_steps", value, u32::MAX.into())? as u32;
+            Ok(())
+        },
+        get: |spec, py| spec.world.max_steps.into_bound_py_any(py),
+    },
+    Argument {
+        name: "normalize_image",
+        set: |spec, value| {
+            spec.encoding.normalize_image = flag("normalize_image", value)?;
+            Ok(())
+        },
+        get: |spec, py| spec.encoding.normalize_image.into_bound_py_any(py),
+    },
+];
+
+impl EnvSpec {
+    /// The spec of `scenario` with the given keyword arguments, the others at their defaults.
+    pub(crate) fn parse(
+        scenario: &Bound<'_, PyAny>,
+        arguments: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let mut spec = Self::default();
+        spec.world.scenario = name::<Scenario>("scenario", scenario)?;
+        for (key, value) in arguments.into_iter().flatten() {
+            let argument = ARGUMENTS
+                .iter()
+                .find(|a| key.extract::<&str>().is_ok_and(|key| key == a.name))
+                .ok_or_else(|| {
+                    let names: Vec<_> = ARGUMENTS.iter().map(|a| a.name).collect();
+                    error(
+                        Kind::InvalidConfig,
+                        format!(
+                            "unknown argument {}; the arguments are {}",
+                            repr(&key),
+                            names.join(", ")
+                        ),
+                    )
+                })?;
+            (argument.set)(&mut spec, &value)?;
+        }
+        spec.world.validate().map_err(from_world)?;
+        Ok(spec)
+    }
+
+    /// The keyword arguments that give this spec, as a dict.
+    pub(crate) fn arguments<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let dict = PyDict::new(py);
+        for argument in &ARGUMENTS {
+            dict.set_item(argument.name, (argument.get)(self, py)?)?;
+        }
+        Ok(dict)
+    }
 }
 
 pub(crate) fn repr(obj: &Bound<'_, PyAny>) -> String {
@@ -91,55 +232,46 @@ fn number(what: &str, value: &Bound<'_, PyAny>) -> PyResult<f64> {
     })
 }
 
-pub(crate) fn flag(what: &str, value: &Bound<'_, PyAny>) -> PyResult<bool> {
+/// A real that fits in an `f32`: f64 → f32 rounds, and a finite value beyond f32's range
+/// (which would become infinite) is rejected.
+fn real32(what: &str, value: &Bound<'_, PyAny>) -> PyResult<f32> {
+    let wide = number(what, value)?;
+    let narrow = wide as f32;
+    if wide.is_finite() && !narrow.is_finite() {
+        return Err(error(
+            Kind::InvalidConfig,
+            format!("{what} {wide} does not fit in a 32-bit float"),
+        ));
+    }
+    Ok(narrow)
+}
+
+/// An integer in `[1, max]` (not a bool).
+pub(crate) fn count(what: &str, value: &Bound<'_, PyAny>, max: u64) -> PyResult<u64> {
+    let n = if value.is_instance_of::<PyBool>() {
+        None
+    } else {
+        value
+            .extract::<u64>()
+            .ok()
+            .filter(|n| (1..=max).contains(n))
+    };
+    n.ok_or_else(|| {
+        error(
+            Kind::InvalidConfig,
+            format!(
+                "{what} must be an integer in [1, {max}], got {}",
+                repr(value)
+            ),
+        )
+    })
+}
+
+fn flag(what: &str, value: &Bound<'_, PyAny>) -> PyResult<bool> {
     value.extract::<bool>().map_err(|_| {
         error(
             Kind::InvalidConfig,
             format!("{what} must be a bool, got {}", repr(value)),
         )
     })
-}
-
-/// Converts the keyword arguments shared by the single and the vector environment.
-pub(crate) fn world_config(
-    scenario: &Bound<'_, PyAny>,
-    frame: &Bound<'_, PyAny>,
-    goal_reward: &Bound<'_, PyAny>,
-    contact_reward: &Bound<'_, PyAny>,
-    action_noise: &Bound<'_, PyAny>,
-    max_steps: &Bound<'_, PyAny>,
-) -> PyResult<WorldConfig> {
-    let goal = number("goal_reward", goal_reward)?;
-    // f64 → f32 rounds; a value beyond f32's range becomes infinite and is rejected below.
-    let goal_reward = goal as f32;
-    if goal.is_finite() && !goal_reward.is_finite() {
-        return Err(error(
-            Kind::InvalidConfig,
-            format!("goal_reward {goal} does not fit in a 32-bit float"),
-        ));
-    }
-    let max_steps = if max_steps.is_instance_of::<PyBool>() {
-        None
-    } else {
-        max_steps.extract::<u32>().ok()
-    }
-    .ok_or_else(|| {
-        error(
-            Kind::InvalidConfig,
-            format!(
-                "max_steps must be an integer in [1, 2**32 - 1], got {}",
-                repr(max_steps)
-            ),
-        )
-    })?;
-    let config = WorldConfig {
-        scenario: name::<Scenario>("scenario", scenario)?,
-        frame: name::<Frame>("frame", frame)?,
-        goal_reward,
-        contact_reward: flag("contact_reward", contact_reward)?,
-        action_noise: number("action_noise", action_noise)?,
-        max_steps,
-    };
-    config.validate().map_err(from_world)?;
-    Ok(config)
 }

@@ -11,9 +11,12 @@ use std::path::PathBuf;
 
 use infotheory::{Estimator, KMeansConfig, MiConfig, Unit, Voronoi};
 use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
+};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
+use scaffolding::logged::{States, rank_transitions};
 use scaffolding::ranking::{Ranking, RankingConfig, rank_action_sets};
 use scaffolding::world2d::{Frame, Scenario};
 
@@ -278,6 +281,60 @@ pub(crate) fn rank_logged_file<'py>(
     let ranking = py
         .detach(|| {
             pool.install(|| scaffolding::logged::rank_logged(&path, &cells, repeats, &mi, seed))
+        })
+        .map_err(from_logged)?;
+    ranking_dict(py, &ranking)
+}
+
+/// States from Python: float32 `(N, D)` sensor vectors or uint32 `(N,)` cell ids.
+fn logged_states(states: &Bound<'_, PyAny>) -> PyResult<States> {
+    if let Ok(ids) = states.extract::<PyReadonlyArray1<'_, u32>>() {
+        return Ok(States::Discrete(ids.as_array().to_vec()));
+    }
+    let rows_array: PyReadonlyArray2<'_, f32> = states.extract()?;
+    Ok(States::Continuous {
+        dim: rows_array.shape()[1],
+        rows: rows(&rows_array),
+    })
+}
+
+/// Ranks the action sets of logged transitions given as arrays (`scaffolding rank-actions
+/// --transitions` without the file).
+#[pyfunction]
+#[pyo3(signature = (state, action, next_state, action_set, *, cells, repeats, estimator, unit, seed))]
+#[allow(clippy::too_many_arguments)] // one per argument of the Python function
+pub(crate) fn rank_logged<'py>(
+    py: Python<'py>,
+    state: &Bound<'py, PyAny>,
+    action: PyReadonlyArray1<'py, u32>,
+    next_state: &Bound<'py, PyAny>,
+    action_set: PyReadonlyArray1<'py, u32>,
+    cells: Vec<usize>,
+    repeats: usize,
+    estimator: &str,
+    unit: &str,
+    seed: u64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mi = mi_config(estimator, unit, 1)?;
+    let state = logged_states(state)?;
+    let next_state = logged_states(next_state)?;
+    let action = action.as_array().to_vec();
+    let action_set = action_set.as_array().to_vec();
+    let pool = pool::get(py)?;
+    let ranking = py
+        .detach(|| {
+            pool.install(|| {
+                rank_transitions(
+                    &state,
+                    &action,
+                    &next_state,
+                    &action_set,
+                    &cells,
+                    repeats,
+                    &mi,
+                    seed,
+                )
+            })
         })
         .map_err(from_logged)?;
     ranking_dict(py, &ranking)

@@ -11,7 +11,7 @@
 //!
 //! * `errors` — the one place where Rust errors become Python exceptions.
 //! * `pool` — the rayon pool, rebuilt after `fork`.
-//! * `config` — keyword arguments to [`world2d::WorldConfig`] and the observation modes.
+//! * `config` — the environments' keyword arguments, their defaults and validation.
 //! * `info` — the functions behind `scaffolding.infotheory`.
 //! * `tactile` — the tactile simulator behind `scaffolding.tactile`.
 //! * `recording` — glance datasets in MCAP, behind `scaffolding.tactile`.
@@ -46,6 +46,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(info::assign, m)?)?;
     m.add_function(wrap_pyfunction!(info::mutual_information, m)?)?;
     m.add_function(wrap_pyfunction!(info::rank_actions, m)?)?;
+    m.add_function(wrap_pyfunction!(info::rank_logged, m)?)?;
     m.add_function(wrap_pyfunction!(info::rank_logged_file, m)?)?;
     m.add_function(wrap_pyfunction!(linear::train_linear, m)?)?;
     m.add_function(wrap_pyfunction!(recording::read_glances, m)?)?;
@@ -56,6 +57,14 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     )?;
     m.add("UNITS", info::UNITS.map(infotheory::Unit::name).to_vec())?;
     m.add("MAX_ENVS", batch::MAX_ENVS)?;
+    m.add(
+        "ENV_DEFAULTS",
+        config::EnvSpec::default().arguments(m.py())?,
+    )?;
+    m.add(
+        "DEFAULT_SCENARIO",
+        world2d::WorldConfig::default().scenario.name(),
+    )?;
     m.add("DISTANCE_DIM", world2d::DISTANCE_DIM)?;
     m.add("AGENT_SIZE", world2d::AGENT_SIZE)?;
     m.add("RENDER_SIZE", world2d::RENDER_SIZE)?;

@@ -22,12 +22,12 @@ fn from_linear(err: LinearError) -> PyErr {
 }
 
 /// Trains linear Q(λ) learners on our world with the thesis' protocol and returns the report
-/// as JSON (the same document as `scaffolding train-linear --json`).
+/// as a dict (the same document as `scaffolding train-linear --json`).
 #[pyfunction]
 #[pyo3(signature = (*, scenario, frame, repr, preset, steps, eval_points, eval_episodes, runs, seed))]
 #[allow(clippy::too_many_arguments)] // one per keyword argument of the Python function
-pub(crate) fn train_linear(
-    py: Python<'_>,
+pub(crate) fn train_linear<'py>(
+    py: Python<'py>,
     scenario: &str,
     frame: &str,
     repr: &str,
@@ -37,7 +37,7 @@ pub(crate) fn train_linear(
     eval_episodes: usize,
     runs: usize,
     seed: u64,
-) -> PyResult<String> {
+) -> PyResult<Bound<'py, PyAny>> {
     let frame: Frame = frame.parse().map_err(from_world)?;
     let scenario: Scenario = scenario.parse().map_err(from_world)?;
     let repr: Repr = repr
@@ -67,5 +67,5 @@ pub(crate) fn train_linear(
     let report = py
         .detach(|| pool.install(|| train(&config, &label, &|| {})))
         .map_err(from_linear)?;
-    serde_json::to_string(&report).map_err(|e| error(Kind::Base, e.to_string()))
+    pythonize::pythonize(py, &report).map_err(|e| error(Kind::Base, e.to_string()))
 }

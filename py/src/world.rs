@@ -13,7 +13,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyBytes, PyDict, PyType};
 use world2d::{AGENT_SIZE, RENDER_SIZE, World};
 
-use crate::config::{Encoding, Obs, repr, world_config};
+use crate::config::{Encoding, EnvSpec, Obs, repr};
 use crate::errors::{Kind, error, from_world};
 
 /// Version of the pickled state layout; bump when `State` changes.
@@ -169,35 +169,27 @@ impl PyWorld {
 #[pymethods]
 impl PyWorld {
     #[new]
-    #[pyo3(signature = (*, scenario, frame, goal_reward, contact_reward, action_noise, max_steps, obs, normalize_image, seed))]
-    #[allow(clippy::too_many_arguments)] // one per keyword argument of the environment
+    #[pyo3(signature = (*, scenario, seed, **arguments))]
     fn new(
         scenario: &Bound<'_, PyAny>,
-        frame: &Bound<'_, PyAny>,
-        goal_reward: &Bound<'_, PyAny>,
-        contact_reward: &Bound<'_, PyAny>,
-        action_noise: &Bound<'_, PyAny>,
-        max_steps: &Bound<'_, PyAny>,
-        obs: &Bound<'_, PyAny>,
-        normalize_image: &Bound<'_, PyAny>,
         seed: u64,
+        arguments: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
-        let config = world_config(
-            scenario,
-            frame,
-            goal_reward,
-            contact_reward,
-            action_noise,
-            max_steps,
-        )?;
-        let encoding = Encoding {
-            obs: Obs::parse(obs)?,
-            normalize_image: crate::config::flag("normalize_image", normalize_image)?,
-        };
+        let spec = EnvSpec::parse(scenario, arguments)?;
         Ok(Self {
-            world: World::new(config, seed).map_err(from_world)?,
-            encoding,
+            world: World::new(spec.world, seed).map_err(from_world)?,
+            encoding: spec.encoding,
         })
+    }
+
+    /// The keyword arguments this world was made with (every one, defaults included).
+    #[getter]
+    fn arguments<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let spec = EnvSpec {
+            world: *self.world.config(),
+            encoding: self.encoding,
+        };
+        spec.arguments(py)
     }
 
     /// Re-seeds the world's random stream (start states and action noise).

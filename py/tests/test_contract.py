@@ -5,6 +5,7 @@ different seeds differ, pickling keeps the future, and the documented spaces and
 from __future__ import annotations
 
 import copy
+import inspect
 import pickle
 from typing import Any
 
@@ -14,6 +15,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
 
 import scaffolding
+import scaffolding.vector
 from conftest import ENV_IDS, OBS_MODES, same
 
 
@@ -259,3 +261,30 @@ def test_registered_ids() -> None:
         spec = gym.spec(env_id)
         assert isinstance(spec.entry_point, str) and isinstance(spec.vector_entry_point, str)
         assert spec.max_episode_steps is None  # the env truncates itself (max_steps)
+
+
+def test_arguments_are_declared_once() -> None:
+    """Every environment takes exactly the extension's keyword arguments, with its defaults,
+    and documents each of them."""
+    from scaffolding import _native
+    from scaffolding._common import EnvArguments
+    from scaffolding.envs import ScaffoldingEnv
+    from scaffolding.vector import ScaffoldingVectorEnv
+
+    defaults = _native.ENV_DEFAULTS
+    assert set(EnvArguments.__annotations__) == set(defaults)
+    for cls in (ScaffoldingEnv, ScaffoldingVectorEnv):
+        parameters = inspect.signature(cls).parameters
+        for name, default in defaults.items():
+            assert parameters[name].kind is inspect.Parameter.KEYWORD_ONLY
+            assert parameters[name].default == default
+            assert f"``{name}``" in (ScaffoldingEnv.__doc__ or "")
+    env = gym.make("scaffolding/ToolCentered-v0", max_steps=7).unwrapped
+    assert env.world.arguments == {**defaults, "max_steps": 7}  # type: ignore[attr-defined]
+
+
+def test_unknown_argument_is_rejected() -> None:
+    with pytest.raises(scaffolding.InvalidConfigError, match="unknown argument 'max_step'"):
+        gym.make("scaffolding/SingleObject-v0", max_step=7)
+    with pytest.raises(scaffolding.InvalidConfigError, match="unknown argument"):
+        scaffolding.vector.SingleObjectVectorEnv(num_envs=2, goal=1.0)  # type: ignore[call-arg]

@@ -24,10 +24,10 @@ use scaffolding::world2d::{Frame, Scenario, WorldConfig};
 #[derive(Args)]
 pub(crate) struct JobArgs {
     /// Scenario: single-object, extension-of-reach or tool-centered.
-    #[arg(long, default_value = "extension-of-reach")]
+    #[arg(long, default_value_t = WorldConfig::default().scenario)]
     scenario: Scenario,
     /// Coordinate frame (action set).
-    #[arg(long, default_value = "target-tool-goal")]
+    #[arg(long, default_value_t = WorldConfig::default().frame)]
     frame: Frame,
     /// State representation: fsr or rbf.
     #[arg(long, default_value = "fsr")]

@@ -26,7 +26,7 @@ pub(crate) enum WorldCommand {
 #[derive(Args)]
 pub(crate) struct SampleArgs {
     /// Scenario: single-object, extension-of-reach or tool-centered.
-    #[arg(long, default_value = "extension-of-reach")]
+    #[arg(long, default_value_t = WorldConfig::default().scenario)]
     scenario: Scenario,
     /// Number of tasks.
     #[arg(long, default_value_t = 10)]
@@ -42,10 +42,10 @@ pub(crate) struct SampleArgs {
 #[derive(Args)]
 pub(crate) struct RenderArgs {
     /// Scenario of the start state.
-    #[arg(long, default_value = "extension-of-reach")]
+    #[arg(long, default_value_t = WorldConfig::default().scenario)]
     scenario: Scenario,
     /// Coordinate frame (does not change a start state's picture; kept for symmetry).
-    #[arg(long, default_value = "target-tool-goal")]
+    #[arg(long, default_value_t = WorldConfig::default().frame)]
     frame: Frame,
     /// Random seed of the start state.
     #[arg(long, default_value_t = 0)]
@@ -67,10 +67,10 @@ enum Policy {
 #[derive(Args)]
 pub(crate) struct RolloutArgs {
     /// Scenario.
-    #[arg(long, default_value = "extension-of-reach")]
+    #[arg(long, default_value_t = WorldConfig::default().scenario)]
     scenario: Scenario,
     /// Coordinate frame (action set).
-    #[arg(long, default_value = "target-tool-goal")]
+    #[arg(long, default_value_t = WorldConfig::default().frame)]
     frame: Frame,
     /// Policy to run.
     #[arg(long, value_enum, default_value = "random")]
@@ -88,10 +88,10 @@ pub(crate) struct RolloutArgs {
     #[arg(long)]
     json: bool,
     /// Probability of executing a random action instead of the chosen one.
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = WorldConfig::default().action_noise)]
     action_noise: f64,
     /// Episode step limit.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = WorldConfig::default().max_steps)]
     max_steps: u32,
     /// Record every step (poses, action, reward, agent image) into this MCAP file; it is
     /// written as FILE.partial and renamed when the run is complete.

@@ -1,19 +1,104 @@
-"""What the single and the vector environment share: spaces, argument checks, seeding."""
+"""What the single and the vector environment share: their keyword arguments, spaces,
+argument checks, seeding."""
 
 from __future__ import annotations
 
+import inspect
 import math
-from typing import Any
+import textwrap
+from collections.abc import Callable
+from typing import Annotated, Any, TypedDict, TypeVar, get_type_hints
 
 import numpy as np
 from gymnasium import spaces
 
-from scaffolding._native import AGENT_SIZE, DISTANCE_DIM, DOMAIN_HALF, InvalidConfigError
+from scaffolding._native import (
+    AGENT_SIZE,
+    DISTANCE_DIM,
+    DOMAIN_HALF,
+    ENV_DEFAULTS,
+    FRAMES,
+    InvalidConfigError,
+)
 
 #: Metadata of every environment; the vector environments add ``autoreset_mode``.
 METADATA: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 4}
 
-OBS_MODES = ("distance", "image", "both")
+
+class EnvArguments(TypedDict, total=False):
+    """The keyword arguments of every environment with their documentation; the names and
+    validation are the extension's, the defaults ``scaffolding._native.ENV_DEFAULTS``
+    (the Rust world's defaults)."""
+
+    frame: Annotated[
+        str,
+        "the action set, i.e. the coordinate frame the four move actions refer to: "
+        + ", ".join(f"``{name!r}``" for name in FRAMES)
+        + ".",
+    ]
+    obs: Annotated[
+        str,
+        "``'distance'`` (the 11-vector), ``'image'`` (the 84 × 84 × 1 agent image) or "
+        "``'both'`` (a Dict space with keys ``'distance'`` and ``'image'``).",
+    ]
+    goal_reward: Annotated[
+        float,
+        "r_goal, paid when the target reaches the goal (the thesis uses 10 for the linear "
+        "and DQN learners, 1 for RAA3C).",
+    ]
+    contact_reward: Annotated[
+        bool, "also pay 0.1 · r_goal for the first tool–target contact of an episode."
+    ]
+    action_noise: Annotated[
+        float,
+        "in [0, 1], the probability that a uniformly random action is executed instead of "
+        "the chosen one.",
+    ]
+    max_steps: Annotated[int, "≥ 1, episodes are truncated after this many steps."]
+    normalize_image: Annotated[
+        bool,
+        "images as float32 in [0, 1] (the thesis' normalised image, byte / 255) instead of "
+        "uint8.",
+    ]
+
+
+_ARGUMENTS = get_type_hints(EnvArguments, include_extras=True)
+
+
+def arguments_doc() -> str:
+    """The ``## Arguments`` entries of :class:`EnvArguments`, defaults included."""
+    return "\n".join(
+        textwrap.fill(
+            f"``{name}`` ({hint.__origin__.__name__}, default ``{ENV_DEFAULTS[name]!r}``): "
+            f"{hint.__metadata__[0]}",
+            width=92,
+            initial_indent="    * ",
+            subsequent_indent="      ",
+        )
+        for name, hint in _ARGUMENTS.items()
+    )
+
+
+F = TypeVar("F", bound=Callable[..., None])
+
+
+def with_env_arguments(init: F) -> F:
+    """Gives an ``__init__(..., **arguments: Unpack[EnvArguments])`` the signature it
+    behaves as: every argument keyword-only, with its type and default, before the
+    function's own keyword-only parameters."""
+    signature = inspect.signature(init)
+    parameters = signature.parameters.values()
+    positional = [p for p in parameters if p.kind < p.KEYWORD_ONLY]
+    keyword = [p for p in parameters if p.kind is p.KEYWORD_ONLY]
+    spelled = [
+        inspect.Parameter(
+            name, inspect.Parameter.KEYWORD_ONLY, default=ENV_DEFAULTS[name],
+            annotation=hint.__origin__,
+        )
+        for name, hint in _ARGUMENTS.items()
+    ]
+    init.__signature__ = signature.replace(parameters=[*positional, *spelled, *keyword])  # type: ignore[attr-defined]
+    return init
 
 
 def distance_space() -> spaces.Box:
@@ -34,19 +119,15 @@ def image_space(normalize_image: bool) -> spaces.Box:
     return spaces.Box(low=0, high=255, shape=shape, dtype=np.uint8)
 
 
-def observation_space(obs: object, normalize_image: object) -> spaces.Space[Any]:
-    """The observation space of one environment."""
-    if not isinstance(obs, str) or obs not in OBS_MODES:
-        raise InvalidConfigError(f"obs must be one of {OBS_MODES}, got {obs!r}")
-    if not isinstance(normalize_image, (bool, np.bool_)):
-        raise InvalidConfigError(f"normalize_image must be a bool, got {normalize_image!r}")
+def observation_space(arguments: dict[str, Any]) -> spaces.Space[Any]:
+    """The observation space of one environment, from its native world's (validated)
+    ``arguments``."""
+    obs, normalize_image = arguments["obs"], arguments["normalize_image"]
     if obs == "distance":
         return distance_space()
     if obs == "image":
-        return image_space(bool(normalize_image))
-    return spaces.Dict(
-        {"distance": distance_space(), "image": image_space(bool(normalize_image))}
-    )
+        return image_space(normalize_image)
+    return spaces.Dict({"distance": distance_space(), "image": image_space(normalize_image)})
 
 
 def check_render_mode(render_mode: object) -> str | None:

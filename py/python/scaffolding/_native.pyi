@@ -36,6 +36,7 @@ __all__ = [
     "assign",
     "mutual_information",
     "rank_actions",
+    "rank_logged",
     "rank_logged_file",
     "train_linear",
     "read_glances",
@@ -43,6 +44,8 @@ __all__ = [
     "ESTIMATORS",
     "UNITS",
     "MAX_ENVS",
+    "ENV_DEFAULTS",
+    "DEFAULT_SCENARIO",
     "DISTANCE_DIM",
     "AGENT_SIZE",
     "RENDER_SIZE",
@@ -54,6 +57,8 @@ __all__ = [
 ]
 
 MAX_ENVS: int
+ENV_DEFAULTS: dict[str, Any]
+DEFAULT_SCENARIO: str
 DISTANCE_DIM: int
 AGENT_SIZE: int
 RENDER_SIZE: int
@@ -121,16 +126,7 @@ class RecordingSchemaError(RecordingError, ValueError):
 def set_num_threads(n: int | None = None) -> None: ...
 def num_threads() -> int: ...
 def bench_batch(
-    actions: npt.NDArray[np.int64],
-    *,
-    scenario: object,
-    frame: object,
-    goal_reward: object,
-    contact_reward: object,
-    action_noise: object,
-    max_steps: object,
-    images: bool,
-    seed: int,
+    actions: npt.NDArray[np.int64], *, scenario: object, seed: int, **arguments: object
 ) -> float: ...
 def kmeans(
     points: npt.NDArray[np.float32],
@@ -173,6 +169,18 @@ def rank_actions(
     cells: list[int],
     samples: int,
     transitions: int,
+    repeats: int,
+    estimator: str,
+    unit: str,
+    seed: int,
+) -> dict[str, Any]: ...
+def rank_logged(
+    state: npt.NDArray[np.float32] | npt.NDArray[np.uint32],
+    action: npt.NDArray[np.uint32],
+    next_state: npt.NDArray[np.float32] | npt.NDArray[np.uint32],
+    action_set: npt.NDArray[np.uint32],
+    *,
+    cells: list[int],
     repeats: int,
     estimator: str,
     unit: str,
@@ -221,7 +229,7 @@ def train_linear(
     eval_episodes: int,
     runs: int,
     seed: int,
-) -> str: ...
+) -> dict[str, Any]: ...
 @final
 class CurriculumSampler:
     def __new__(
@@ -250,19 +258,7 @@ class CurriculumSampler:
 
 @final
 class World:
-    def __new__(
-        cls,
-        *,
-        scenario: object,
-        frame: object,
-        goal_reward: object,
-        contact_reward: object,
-        action_noise: object,
-        max_steps: object,
-        obs: object,
-        normalize_image: object,
-        seed: int,
-    ) -> World: ...
+    def __new__(cls, *, scenario: object, seed: int, **arguments: object) -> World: ...
     def reseed(self, seed: int) -> None: ...
     def reset(self) -> tuple[Any, dict[str, Any]]: ...
     def reset_to(self, task: object) -> tuple[Any, dict[str, Any]]: ...
@@ -289,6 +285,8 @@ class World:
     def scenario(self) -> str: ...
     @property
     def frame(self) -> str: ...
+    @property
+    def arguments(self) -> dict[str, Any]: ...
     def bench_steps(self, actions: npt.NDArray[np.int64]) -> float: ...
     def __reduce__(self) -> tuple[Any, tuple[bytes]]: ...
     @classmethod
@@ -296,24 +294,13 @@ class World:
 
 @final
 class Batch:
-    def __new__(
-        cls,
-        *,
-        n: int,
-        scenario: object,
-        frame: object,
-        goal_reward: object,
-        contact_reward: object,
-        action_noise: object,
-        max_steps: object,
-        obs: object,
-        normalize_image: object,
-        seed: int,
-    ) -> Batch: ...
+    def __new__(cls, *, n: object, scenario: object, seed: int, **arguments: object) -> Batch: ...
     def reset(self, seeds: list[int | None], tasks: list[object | None] | None = None) -> None: ...
     def step(self, actions: object) -> bool: ...
     def render_rgb(self, index: int) -> npt.NDArray[np.uint8]: ...
     def __len__(self) -> int: ...
+    @property
+    def arguments(self) -> dict[str, Any]: ...
     @property
     def n_actions(self) -> int: ...
     @property

@@ -71,17 +71,7 @@ def _time_vector(envs: gym.vector.VectorEnv[Any, Any, Any], actions: np.ndarray[
 
 
 def _time_rust(scenario: str, kwargs: dict[str, Any], actions: np.ndarray[Any, Any]) -> float:
-    return _native.bench_batch(
-        actions,
-        scenario=scenario,
-        frame=kwargs.get("frame", "target-tool-goal"),
-        goal_reward=kwargs.get("goal_reward", 10.0),
-        contact_reward=kwargs.get("contact_reward", False),
-        action_noise=kwargs.get("action_noise", 0.1),
-        max_steps=kwargs.get("max_steps", 100),
-        images=kwargs.get("obs", "distance") != "distance",
-        seed=0,
-    )
+    return _native.bench_batch(actions, scenario=scenario, seed=0, **kwargs)
 
 
 def measure(
@@ -168,8 +158,10 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--steps", type=int, default=2000, help="vector steps per measurement")
     parser.add_argument("--repeat", type=int, default=5, help="best of this many runs")
     parser.add_argument("--kinds", nargs="+", default=list(KINDS), choices=KINDS)
-    parser.add_argument("--obs", default="distance", choices=["distance", "image", "both"])
-    parser.add_argument("--frame", default="target-tool-goal", choices=scaffolding.FRAMES)
+    parser.add_argument(
+        "--obs", default=_native.ENV_DEFAULTS["obs"], choices=["distance", "image", "both"]
+    )
+    parser.add_argument("--frame", default=_native.ENV_DEFAULTS["frame"], choices=scaffolding.FRAMES)
     parser.add_argument("--threads", type=int, default=None, help="rayon threads (default: all)")
     parser.add_argument("--single-steps", type=int, default=20_000)
     args = parser.parse_args(argv)

@@ -7,7 +7,7 @@ Three classes, one per scenario of §8.4, registered as ``scaffolding/SingleObje
 
 from __future__ import annotations
 
-from typing import Any, ClassVar, SupportsFloat
+from typing import TYPE_CHECKING, Any, ClassVar, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
@@ -15,12 +15,18 @@ from gymnasium import spaces
 
 from scaffolding._common import (
     METADATA,
+    EnvArguments,
+    arguments_doc,
     check_options,
     check_render_mode,
     observation_space,
     rust_seed,
+    with_env_arguments,
 )
 from scaffolding._native import World
+
+if TYPE_CHECKING:
+    from typing_extensions import Unpack
 
 __all__ = ["ExtensionOfReachEnv", "ScaffoldingEnv", "SingleObjectEnv", "ToolCenteredEnv"]
 
@@ -29,60 +35,34 @@ Observation = Any
 
 
 class ScaffoldingEnv(gym.Env[Observation, np.int64]):
-    """Base class of the three scenario environments; use one of the subclasses.
+    __doc__ = f"""Base class of the three scenario environments; use one of the subclasses.
 
     ## Arguments
 
-    * ``frame`` (str, default ``"target-tool-goal"``): the action set, i.e. the coordinate
-      frame the four move actions refer to: ``"world"``, ``"tool-fixpoint"``,
-      ``"target-tool-goal"``, ``"tool-centroid"``, ``"target-tool"``, ``"goal-tool"``.
-    * ``obs`` (str, default ``"distance"``): ``"distance"`` (the 11-vector),
-      ``"image"`` (the 84 × 84 × 1 agent image) or ``"both"`` (a Dict space with keys
-      ``"distance"`` and ``"image"``).
-    * ``goal_reward`` (float, default 10): r_goal, paid when the target reaches the goal
-      (the thesis uses 10 for the linear and DQN learners, 1 for RAA3C).
-    * ``contact_reward`` (bool, default False): also pay 0.1 · r_goal for the first
-      tool–target contact of an episode.
-    * ``action_noise`` (float in [0, 1], default 0.1): probability that a uniformly random
-      action is executed instead of the chosen one.
-    * ``max_steps`` (int ≥ 1, default 100): episodes are truncated after this many steps.
-    * ``normalize_image`` (bool, default False): images as float32 in [0, 1] (the thesis'
-      normalised image, byte / 255) instead of uint8.
+{arguments_doc()}
     * ``render_mode`` (``None`` or ``"rgb_array"``): ``render()`` returns the 300 × 300 × 3
       view for people.
 
-    Invalid arguments raise :class:`scaffolding.InvalidConfigError` (unknown frame names
+    Every argument is keyword-only. Invalid arguments raise
+    :class:`scaffolding.InvalidConfigError` (unknown frame names
     :class:`scaffolding.UnknownNameError`), both ``ValueError`` subclasses.
     """
 
     metadata: dict[str, Any] = dict(METADATA)  # noqa: RUF012 (Gymnasium's convention)
     scenario: ClassVar[str] = ""
 
+    @with_env_arguments
     def __init__(
-        self,
-        frame: str = "target-tool-goal",
-        obs: str = "distance",
-        goal_reward: float = 10.0,
-        contact_reward: bool = False,
-        action_noise: float = 0.1,
-        max_steps: int = 100,
-        normalize_image: bool = False,
-        render_mode: str | None = None,
+        self, *, render_mode: str | None = None, **arguments: Unpack[EnvArguments]
     ) -> None:
         self.render_mode = check_render_mode(render_mode)
-        self.observation_space = observation_space(obs, normalize_image)
         self._world = World(
             scenario=self.scenario,
-            frame=frame,
-            goal_reward=goal_reward,
-            contact_reward=contact_reward,
-            action_noise=action_noise,
-            max_steps=max_steps,
-            obs=obs,
-            normalize_image=normalize_image,
             # Until the first seeded reset, the world follows an unseeded `np_random`.
             seed=rust_seed(self.np_random),
+            **arguments,
         )
+        self.observation_space = observation_space(self._world.arguments)
         self.action_space = spaces.Discrete(self._world.n_actions)
 
     def reset(
@@ -178,7 +158,7 @@ class SingleObjectEnv(ScaffoldingEnv):
 
     ## Rewards
 
-    ``goal_reward`` (default 10) on the step the target's centre enters the goal area;
+    ``goal_reward`` on the step the target's centre enters the goal area;
     optionally 0.1 · ``goal_reward`` for the first tool–target contact of an episode
     (``contact_reward=True``); 0 otherwise.
 
@@ -191,8 +171,7 @@ class SingleObjectEnv(ScaffoldingEnv):
 
     ## Episode End
 
-    Terminated when the target is in the goal area; truncated after ``max_steps`` steps
-    (default 100).
+    Terminated when the target is in the goal area; truncated after ``max_steps`` steps.
 
     ## Arguments
 
@@ -246,7 +225,7 @@ class ExtensionOfReachEnv(ScaffoldingEnv):
 
     ## Rewards
 
-    ``goal_reward`` (default 10) when the target reaches the goal area; optionally
+    ``goal_reward`` when the target reaches the goal area; optionally
     0.1 · ``goal_reward`` for the first tool–target contact of an episode.
 
     ## Starting State
@@ -306,7 +285,7 @@ class ToolCenteredEnv(ScaffoldingEnv):
 
     ## Rewards
 
-    ``goal_reward`` (default 10) when the target reaches the goal area; optionally
+    ``goal_reward`` when the target reaches the goal area; optionally
     0.1 · ``goal_reward`` for the first tool–target contact of an episode.
 
     ## Starting State

@@ -39,7 +39,6 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import tempfile
 from collections.abc import Sequence
 from typing import Any, TypedDict, cast
 
@@ -451,7 +450,6 @@ def rank_logged(
     used as they are (``cells`` and ``repeats`` are then irrelevant: one value per action set,
     K = the largest id + 1). Action sets are named by their id (``"0"``, ``"1"``, …).
 
-    The arrays go through a temporary ``.npz`` file (see :func:`rank_logged_file`).
     """
     a = _ids("action", action)
     n = len(a)
@@ -464,24 +462,18 @@ def rank_logged(
             f"state and next_state must be alike, got {s.dtype} {s.shape} and "
             f"{s2.dtype} {s2.shape}"
         )
-    checked = (
-        _cells(cells),
-        _count("repeats", repeats, 1),
-        _name("estimator", estimator),
-        _name("unit", unit),
-        _seed(seed),
+    ranking = _native.rank_logged(
+        s,
+        a,
+        s2,
+        sets,
+        cells=_cells(cells),
+        repeats=_count("repeats", repeats, 1),
+        estimator=_name("estimator", estimator),
+        unit=_name("unit", unit),
+        seed=_seed(seed),
     )
-    with tempfile.TemporaryDirectory(prefix="scaffolding-") as folder:
-        path = os.path.join(folder, "transitions.npz")
-        np.savez(path, state=s, action=a, next_state=s2, action_set=sets)
-        return rank_logged_file(
-            path,
-            cells=checked[0],
-            repeats=checked[1],
-            estimator=checked[2],
-            unit=checked[3],
-            seed=checked[4],
-        )
+    return cast(Ranking, ranking)
 
 
 def rank_logged_file(

@@ -6,7 +6,6 @@ The learners themselves run in Rust (crate ``linear_rl``); this module is the Py
 
 from __future__ import annotations
 
-import json
 from typing import Any
 
 from scaffolding import _native
@@ -15,8 +14,8 @@ from scaffolding.infotheory import _count, _name, _seed
 
 def train(
     *,
-    scenario: str = "extension-of-reach",
-    frame: str = "target-tool-goal",
+    scenario: str = _native.DEFAULT_SCENARIO,
+    frame: str = _native.ENV_DEFAULTS["frame"],
     repr: str = "fsr",
     preset: str = "auto",
     steps: int = 500_000,
@@ -40,7 +39,7 @@ def train(
     >>> sorted(k for k in report if k.startswith("r_global"))
     ['r_global_mean', 'r_global_sem']
     """
-    text = _native.train_linear(
+    return _native.train_linear(
         scenario=_name("scenario", scenario),
         frame=_name("frame", frame),
         repr=_name("repr", repr),
@@ -51,5 +50,3 @@ def train(
         runs=_count("runs", runs, 1),
         seed=_seed(seed),
     )
-    report: dict[str, Any] = json.loads(text)
-    return report

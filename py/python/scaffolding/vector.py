@@ -30,7 +30,7 @@ task would have. With ``action_noise=0`` the episode itself is the same.
 
 from __future__ import annotations
 
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from gymnasium import spaces
@@ -40,18 +40,22 @@ from gymnasium.vector.utils import batch_space
 
 from scaffolding._common import (
     METADATA,
+    EnvArguments,
     check_options,
     check_render_mode,
     observation_space,
     rust_seed,
+    with_env_arguments,
 )
 from scaffolding._native import (
-    MAX_ENVS,
     Batch,
     InvalidActionError,
     InvalidConfigError,
     InvalidTaskError,
 )
+
+if TYPE_CHECKING:
+    from typing_extensions import Unpack
 
 __all__ = [
     "ExtensionOfReachVectorEnv",
@@ -69,9 +73,9 @@ class ScaffoldingVectorEnv(VectorEnv[Any, np.ndarray[Any, Any], np.ndarray[Any, 
     * ``num_envs`` (int, 1 ≤ num_envs ≤ 2**20): the number of worlds.
     * ``frame``, ``obs``, ``goal_reward``, ``contact_reward``, ``action_noise``,
       ``max_steps``, ``normalize_image``, ``render_mode``: as for the single environment
-      (:class:`scaffolding.envs.ScaffoldingEnv`).
-    * ``copy`` (bool, default True): return copies of the observation arrays; ``False``
-      returns the preallocated arrays themselves, which the next call overwrites.
+      (:class:`scaffolding.envs.ScaffoldingEnv`), keyword-only.
+    * ``copy`` (bool, default True, keyword-only): return copies of the observation arrays;
+      ``False`` returns the preallocated arrays themselves, which the next call overwrites.
 
     Actions are an integer array of shape ``(num_envs,)``; anything else (another shape, a
     float or bool dtype, a value outside the action space) raises
@@ -100,45 +104,28 @@ class ScaffoldingVectorEnv(VectorEnv[Any, np.ndarray[Any, Any], np.ndarray[Any, 
     }
     scenario: ClassVar[str] = ""
 
+    @with_env_arguments
     def __init__(
         self,
         num_envs: int = 1,
-        frame: str = "target-tool-goal",
-        obs: str = "distance",
-        goal_reward: float = 10.0,
-        contact_reward: bool = False,
-        action_noise: float = 0.1,
-        max_steps: int = 100,
-        normalize_image: bool = False,
+        *,
         render_mode: str | None = None,
         copy: bool = True,
+        **arguments: Unpack[EnvArguments],
     ) -> None:
-        if isinstance(num_envs, (bool, np.bool_)) or not isinstance(num_envs, (int, np.integer)):
-            raise InvalidConfigError(f"num_envs must be an integer, got {num_envs!r}")
-        if not 1 <= num_envs <= MAX_ENVS:
-            raise InvalidConfigError(f"num_envs must be in [1, {MAX_ENVS}], got {num_envs}")
         if not isinstance(copy, (bool, np.bool_)):
             raise InvalidConfigError(f"copy must be a bool, got {copy!r}")
-        self.num_envs = int(num_envs)
         self.render_mode = check_render_mode(render_mode)
         self.copy = bool(copy)
-        self.single_observation_space = observation_space(obs, normalize_image)
-        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self._batch = Batch(
-            n=self.num_envs,
-            scenario=self.scenario,
-            frame=frame,
-            goal_reward=goal_reward,
-            contact_reward=contact_reward,
-            action_noise=action_noise,
-            max_steps=max_steps,
-            obs=obs,
-            normalize_image=normalize_image,
-            seed=rust_seed(self.np_random),
+            n=num_envs, scenario=self.scenario, seed=rust_seed(self.np_random), **arguments
         )
+        self.num_envs = len(self._batch)
+        self.single_observation_space = observation_space(self._batch.arguments)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.single_action_space = spaces.Discrete(self._batch.n_actions)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
-        self._obs_mode = obs
+        self._obs_mode = self._batch.arguments["obs"]
         self._bind_buffers()
         self._all = np.ones(self.num_envs, dtype=np.bool_)
 
