@@ -14,8 +14,8 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::linear_rl::{
-    self, Environment, FeatureConfig, Outcome, Params, Protocol, Repr, RunResult, SearchConfig,
-    SearchResult, Summary,
+    self, Environment, FeatureConfig, Outcome, Params, Protocol, Repr, RunError, RunResult,
+    SearchConfig, SearchResult, Summary,
 };
 use crate::ranking::{Ranking, RankingConfig, RankingError, rank_action_sets};
 use crate::skill_transfer::CurriculumEnv;
@@ -55,6 +55,26 @@ pub enum LinearError {
     },
 }
 
+/// A run's errors: a world error while learning stays a world error.
+impl From<RunError<world2d::Error>> for LinearError {
+    fn from(err: RunError<world2d::Error>) -> Self {
+        match err {
+            RunError::Learner(err) => Self::Learner(err),
+            RunError::Environment(err) => Self::World(err),
+        }
+    }
+}
+
+/// A curriculum run's errors: the curriculum environment's own are already ours.
+impl From<RunError<LinearError>> for LinearError {
+    fn from(err: RunError<LinearError>) -> Self {
+        match err {
+            RunError::Learner(err) => Self::Learner(err),
+            RunError::Environment(err) => err,
+        }
+    }
+}
+
 /// The tool-use world as a learning environment: observation s_dist, mask A(s).
 pub struct WorldEnv {
     world: World,
@@ -83,6 +103,8 @@ impl WorldEnv {
 }
 
 impl Environment for WorldEnv {
+    type Error = world2d::Error;
+
     fn n_actions(&self) -> usize {
         self.world.config().n_actions()
     }
@@ -107,8 +129,8 @@ impl Environment for WorldEnv {
         }
     }
 
-    fn step(&mut self, action: usize) -> Result<Outcome, String> {
-        let step = self.world.step(action).map_err(|e| e.to_string())?;
+    fn step(&mut self, action: usize) -> Result<Outcome, world2d::Error> {
+        let step = self.world.step(action)?;
         Ok(Outcome {
             reward: step.reward,
             terminated: step.terminated,
@@ -314,9 +336,9 @@ impl TrainReport {
     }
 }
 
-fn env_factory(config: &LinearConfig) -> impl Fn(u64) -> Result<WorldEnv, String> + Sync {
+fn env_factory(config: &LinearConfig) -> impl Fn(u64) -> Result<WorldEnv, world2d::Error> + Sync {
     let (world, mask) = (config.world, config.use_action_mask);
-    move |seed| WorldEnv::new(world, seed, mask).map_err(|e| e.to_string())
+    move |seed| WorldEnv::new(world, seed, mask)
 }
 
 /// Trains `config.protocol.runs` learners in parallel; `progress` is called once per
@@ -340,9 +362,7 @@ pub fn train(
             // Built once here so that a bad configuration fails before any run starts.
             CurriculumEnv::new(config.world, curriculum, 0, config.use_action_mask)?;
             let (world, mask) = (config.world, config.use_action_mask);
-            let learning = move |seed| {
-                CurriculumEnv::new(world, curriculum, seed, mask).map_err(|e| e.to_string())
-            };
+            let learning = move |seed| CurriculumEnv::new(world, curriculum, seed, mask);
             linear_rl::train_split(
                 &learning,
                 &env_factory(config),

@@ -83,6 +83,8 @@ impl CurriculumEnv {
 }
 
 impl Environment for CurriculumEnv {
+    type Error = LinearError;
+
     fn n_actions(&self) -> usize {
         self.env.n_actions()
     }
@@ -120,7 +122,7 @@ impl Environment for CurriculumEnv {
         self.env.action_mask(mask);
     }
 
-    fn step(&mut self, action: usize) -> Result<Outcome, String> {
+    fn step(&mut self, action: usize) -> Result<Outcome, LinearError> {
         let outcome = self.env.step(action)?;
         self.solved |= outcome.terminated;
         Ok(outcome)

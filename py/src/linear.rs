@@ -1,25 +1,12 @@
 //! `scaffolding.linear`: the linear Q(λ) learners of the root package (`train-linear`).
 
 use pyo3::prelude::*;
-use scaffolding::linear::{LinearConfig, LinearError, resolve_preset, train};
-use scaffolding::linear_rl::{self, FeatureConfig, Protocol, Repr};
+use scaffolding::linear::{LinearConfig, resolve_preset, train};
+use scaffolding::linear_rl::{FeatureConfig, Protocol, Repr};
 use world2d::{Frame, Scenario, WorldConfig};
 
-use crate::errors::{Kind, error, from_ranking, from_world};
+use crate::errors::{Kind, error, from_linear, from_repr, from_world};
 use crate::pool;
-
-/// The Python exception for a failure of the linear-learner pipeline.
-fn from_linear(err: LinearError) -> PyErr {
-    match err {
-        LinearError::Learner(linear_rl::Error::UnknownPreset { .. })
-        | LinearError::Preset { .. } => error(Kind::UnknownName, err.to_string()),
-        LinearError::Learner(_) | LinearError::Plot { .. } | LinearError::Curriculum(_) => {
-            error(Kind::InvalidConfig, err.to_string())
-        }
-        LinearError::World(err) => from_world(err),
-        LinearError::Ranking(err) => from_ranking(err),
-    }
-}
 
 /// Trains linear Q(λ) learners on our world with the thesis' protocol and returns the report
 /// as a dict (the same document as `scaffolding train-linear --json`).
@@ -40,9 +27,7 @@ pub(crate) fn train_linear<'py>(
 ) -> PyResult<Bound<'py, PyAny>> {
     let frame: Frame = frame.parse().map_err(from_world)?;
     let scenario: Scenario = scenario.parse().map_err(from_world)?;
-    let repr: Repr = repr
-        .parse()
-        .map_err(|e: linear_rl::Error| error(Kind::UnknownName, e.to_string()))?;
+    let repr: Repr = repr.parse().map_err(from_repr)?;
     let (label, params) = resolve_preset(preset, frame, repr).map_err(from_linear)?;
     let config = LinearConfig {
         world: WorldConfig {

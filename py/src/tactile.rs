@@ -4,23 +4,10 @@ use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray2};
 use pyo3::prelude::*;
 use scaffolding::tactile::{
-    ControllerConfig, Error, Model, STIMULI, SensorConfig, SensorPose, Simulator, object_index,
+    ControllerConfig, Model, STIMULI, SensorConfig, SensorPose, Simulator, object_index,
 };
 
-use crate::errors::{Kind, error};
-
-/// The Python exception for a `tactile` error; each variant has exactly one class.
-fn from_tactile(err: Error) -> PyErr {
-    let kind = match &err {
-        Error::UnknownObject { .. } | Error::UnknownModel(_) => Kind::UnknownName,
-        Error::PoseOutOfRange { .. } => Kind::InvalidPose,
-        Error::ObjectIndex { .. } | Error::InvalidConfig(_) => Kind::InvalidConfig,
-        Error::DatasetMismatch(_) => Kind::InvalidData,
-        // `tactile::Error` is non-exhaustive: a later variant is at least a ScaffoldingError.
-        _ => Kind::Base,
-    };
-    error(kind, err.to_string())
-}
+use crate::errors::from_tactile;
 
 /// The tactile simulator with the default Myrmex sensor and controller.
 #[pyclass(name = "TactileSimulator", module = "scaffolding._native", frozen)]

@@ -248,6 +248,24 @@ def test_exceptions_pickle() -> None:
         assert type(again) is scaffolding.InvalidActionError and str(again) == str(error)
 
 
+def test_every_exception_class_is_documented_importable_and_pickles() -> None:
+    import pickle
+
+    from scaffolding import _native
+
+    classes = [
+        value for value in vars(_native).values()
+        if isinstance(value, type) and issubclass(value, scaffolding.ScaffoldingError)
+    ]
+    assert len(classes) == 18
+    for cls in classes:
+        assert cls.__module__ == "scaffolding" and getattr(scaffolding, cls.__name__) is cls
+        assert cls.__doc__ and cls.__doc__.endswith(".") and "  " not in cls.__doc__
+        again = pickle.loads(pickle.dumps(cls("message")))
+        assert type(again) is cls and str(again) == "message"
+    assert scaffolding.RecordingFileError.__bases__ == (scaffolding.RecordingError, OSError)
+
+
 def test_bad_seeds_raise_gymnasiums_error() -> None:
     env = SingleObjectEnv()
     for seed in (-1, 1.5, "1"):

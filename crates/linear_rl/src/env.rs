@@ -18,6 +18,9 @@ pub struct Outcome {
 /// `truncated`); the protocol never cuts an episode short, so an environment without a step
 /// limit can make an evaluation run forever.
 pub trait Environment {
+    /// What can go wrong in [`Environment::step`] or in building the environment; a run
+    /// reports it as [`crate::RunError::Environment`].
+    type Error;
     /// Number of actions; actions are `0..n_actions()`.
     fn n_actions(&self) -> usize;
     /// Length of the observation vector.
@@ -39,6 +42,6 @@ pub trait Environment {
     fn is_source_episode(&self) -> bool {
         false
     }
-    /// Executes an action. Errors are reported as [`crate::Error::Environment`].
-    fn step(&mut self, action: usize) -> Result<Outcome, String>;
+    /// Executes an action.
+    fn step(&mut self, action: usize) -> Result<Outcome, Self::Error>;
 }

@@ -1,4 +1,5 @@
-//! The crate's one error type.
+//! The crate's errors: [`Error`] for its own checks, [`RunError`] for a run, which can also
+//! fail in the environment.
 
 /// Everything that can go wrong in this crate. Public functions validate their input and
 /// return one of these instead of panicking.
@@ -58,7 +59,16 @@ pub enum Error {
         /// The known names, comma-separated.
         expected: String,
     },
-    /// The environment failed; its message.
+}
+
+/// What can stop a learning run: the learner or protocol, or the environment (with the
+/// environment's own error, [`crate::Environment::Error`]).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RunError<E> {
+    /// The learner, protocol or search rejected its input or failed.
+    #[error(transparent)]
+    Learner(#[from] Error),
+    /// The environment failed to be built or to step.
     #[error("environment: {0}")]
-    Environment(String),
+    Environment(E),
 }

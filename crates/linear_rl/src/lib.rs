@@ -54,7 +54,7 @@ mod search;
 
 pub use agent::{Agent, BoyanClock, Params};
 pub use env::{Environment, Outcome};
-pub use error::Error;
+pub use error::{Error, RunError};
 pub use features::{Dimension, FeatureConfig, FeatureMap, FsrConfig, RbfConfig, Repr};
 pub use presets::{thesis_preset, thesis_preset_names};
 pub use protocol::{

@@ -9,7 +9,7 @@ use rayon::prelude::*;
 
 use crate::agent::{Agent, Params};
 use crate::env::Environment;
-use crate::error::Error;
+use crate::error::{Error, RunError};
 use crate::features::FeatureConfig;
 
 /// How long to learn, how to evaluate and how many runs.
@@ -161,17 +161,19 @@ pub fn train<E, F>(
     params: &Params,
     protocol: &Protocol,
     progress: &(dyn Fn() + Sync),
-) -> Result<Summary, Error>
+) -> Result<Summary, RunError<E::Error>>
 where
     E: Environment,
-    F: Fn(u64) -> Result<E, String> + Sync,
+    E::Error: Send,
+    F: Fn(u64) -> Result<E, E::Error> + Sync,
 {
     train_split(make_env, make_env, features, params, protocol, progress)
 }
 
 /// [`train`] with different environments for learning and for evaluation: runs learn in
 /// `make_learning_env` (a curriculum, say) and are evaluated in `make_eval_env` (the target
-/// task), with the seeds of [`train`].
+/// task), with the seeds of [`train`]. An evaluation environment's errors are reported as the
+/// learning environment's.
 pub fn train_split<L, E, FL, FE>(
     make_learning_env: &FL,
     make_eval_env: &FE,
@@ -179,12 +181,14 @@ pub fn train_split<L, E, FL, FE>(
     params: &Params,
     protocol: &Protocol,
     progress: &(dyn Fn() + Sync),
-) -> Result<Summary, Error>
+) -> Result<Summary, RunError<L::Error>>
 where
     L: Environment,
+    L::Error: Send,
     E: Environment,
-    FL: Fn(u64) -> Result<L, String> + Sync,
-    FE: Fn(u64) -> Result<E, String> + Sync,
+    E::Error: Into<L::Error>,
+    FL: Fn(u64) -> Result<L, L::Error> + Sync,
+    FE: Fn(u64) -> Result<E, E::Error> + Sync,
 {
     protocol.validate()?;
     params.validate()?;
@@ -214,10 +218,10 @@ pub fn run<E, F>(
     protocol: &Protocol,
     seed: u64,
     progress: &(dyn Fn() + Sync),
-) -> Result<RunResult, Error>
+) -> Result<RunResult, RunError<E::Error>>
 where
     E: Environment,
-    F: Fn(u64) -> Result<E, String> + Sync,
+    F: Fn(u64) -> Result<E, E::Error> + Sync,
 {
     run_split(
         make_env, make_env, features, params, protocol, seed, progress,
@@ -234,16 +238,17 @@ pub fn run_split<L, E, FL, FE>(
     protocol: &Protocol,
     seed: u64,
     progress: &(dyn Fn() + Sync),
-) -> Result<RunResult, Error>
+) -> Result<RunResult, RunError<L::Error>>
 where
     L: Environment,
     E: Environment,
-    FL: Fn(u64) -> Result<L, String>,
-    FE: Fn(u64) -> Result<E, String>,
+    E::Error: Into<L::Error>,
+    FL: Fn(u64) -> Result<L, L::Error>,
+    FE: Fn(u64) -> Result<E, E::Error>,
 {
     protocol.validate()?;
     let start = Instant::now();
-    let mut env = make_learning_env(derive_seed(seed, LEARN_ENV)).map_err(Error::Environment)?;
+    let mut env = make_learning_env(derive_seed(seed, LEARN_ENV)).map_err(RunError::Environment)?;
     let n_actions = env.n_actions();
     let mut agent = Agent::new(n_actions, features, *params, derive_seed(seed, AGENT))?;
     let mut obs = vec![0.0; env.observation_len()];
@@ -263,7 +268,7 @@ where
         env.action_mask(&mut mask);
         let mut action = agent.start(&obs, &mask)?;
         loop {
-            let outcome = env.step(action).map_err(Error::Environment)?;
+            let outcome = env.step(action).map_err(RunError::Environment)?;
             t += 1;
             source_steps += u64::from(source);
             let next = if outcome.terminated || outcome.truncated {
@@ -275,7 +280,11 @@ where
             };
             let next_action = agent.update(outcome.reward, next)?;
             while eval_steps.get(reward.len()) == Some(&t) {
-                let (r, s) = evaluate(make_eval_env, &mut agent, protocol.eval_episodes, seed)?;
+                let (r, s) = evaluate(make_eval_env, &mut agent, protocol.eval_episodes, seed)
+                    .map_err(|err| match err {
+                        RunError::Learner(err) => RunError::Learner(err),
+                        RunError::Environment(err) => RunError::Environment(err.into()),
+                    })?;
                 reward.push(r);
                 success.push(s);
                 progress();
@@ -312,12 +321,12 @@ fn evaluate<E, F>(
     agent: &mut Agent,
     episodes: usize,
     seed: u64,
-) -> Result<(f64, f64), Error>
+) -> Result<(f64, f64), RunError<E::Error>>
 where
     E: Environment,
-    F: Fn(u64) -> Result<E, String>,
+    F: Fn(u64) -> Result<E, E::Error>,
 {
-    let mut env = make_env(derive_seed(seed, EVAL_ENV)).map_err(Error::Environment)?;
+    let mut env = make_env(derive_seed(seed, EVAL_ENV)).map_err(RunError::Environment)?;
     let mut ties = Pcg64Mcg::seed_from_u64(derive_seed(seed, EVAL_TIES));
     let mut obs = vec![0.0; env.observation_len()];
     let mut mask = vec![true; env.n_actions()];
@@ -329,7 +338,7 @@ where
             env.observe(&mut obs);
             env.action_mask(&mut mask);
             let a = agent.greedy_action(&obs, &mask, &mut ties)?;
-            let outcome = env.step(a).map_err(Error::Environment)?;
+            let outcome = env.step(a).map_err(RunError::Environment)?;
             total += f64::from(outcome.reward);
             if outcome.terminated {
                 successes += 1;

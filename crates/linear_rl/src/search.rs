@@ -5,7 +5,7 @@ use rand_pcg::Pcg64Mcg;
 
 use crate::agent::{BoyanClock, Params};
 use crate::env::Environment;
-use crate::error::Error;
+use crate::error::{Error, RunError};
 use crate::features::FeatureConfig;
 use crate::protocol::{Protocol, train};
 
@@ -144,10 +144,11 @@ pub fn random_search<E, F>(
     search: &SearchConfig,
     protocol: &Protocol,
     progress: &(dyn Fn() + Sync),
-) -> Result<SearchResult, Error>
+) -> Result<SearchResult, RunError<E::Error>>
 where
     E: Environment,
-    F: Fn(u64) -> Result<E, String> + Sync,
+    E::Error: Send,
+    F: Fn(u64) -> Result<E, E::Error> + Sync,
 {
     search.space.validate()?;
     protocol.validate()?;
@@ -155,9 +156,7 @@ where
         start.validate()?;
     }
     if search.trials == 0 && search.start.is_none() {
-        return Err(Error::InvalidProtocol(
-            "a search needs at least one trial".into(),
-        ));
+        return Err(Error::InvalidProtocol("a search needs at least one trial".into()).into());
     }
     let mut rng = Pcg64Mcg::seed_from_u64(search.seed);
     let candidates: Vec<Params> = search

@@ -5,7 +5,7 @@
 //! Q*(s, left) = γ · Q*(max(s − 1, 0), right).
 
 use linear_rl::{
-    Agent, Dimension, Environment, FeatureConfig, FsrConfig, Outcome, Params, Protocol,
+    Agent, Dimension, Environment, FeatureConfig, FsrConfig, Outcome, Params, Protocol, RunError,
     SearchConfig, derive_seed, random_search, train,
 };
 use rand::{Rng, SeedableRng};
@@ -13,6 +13,15 @@ use rand_pcg::Pcg64Mcg;
 
 const GOAL_FROM: usize = 3;
 const STATES: usize = 5;
+
+/// What can go wrong in the chain.
+#[derive(Debug, Clone, PartialEq)]
+enum ChainError {
+    /// The learner chose an action the mask forbids.
+    MaskedAction,
+    /// The chain breaks at this step (a stand-in for a physics failure).
+    Broken { step: u32 },
+}
 
 struct Chain {
     state: usize,
@@ -22,6 +31,8 @@ struct Chain {
     masked: bool,
     /// Step limit of an episode.
     limit: u32,
+    /// Fail the step after this many steps of an episode.
+    break_after: Option<u32>,
 }
 
 impl Chain {
@@ -32,11 +43,14 @@ impl Chain {
             rng: Pcg64Mcg::seed_from_u64(seed),
             masked,
             limit,
+            break_after: None,
         }
     }
 }
 
 impl Environment for Chain {
+    type Error = ChainError;
+
     fn n_actions(&self) -> usize {
         2
     }
@@ -54,9 +68,12 @@ impl Environment for Chain {
         mask[0] = !(self.masked && self.state == 0);
         mask[1] = true;
     }
-    fn step(&mut self, action: usize) -> Result<Outcome, String> {
+    fn step(&mut self, action: usize) -> Result<Outcome, ChainError> {
         if self.masked && self.state == 0 && action == 0 {
-            return Err("masked action chosen".into());
+            return Err(ChainError::MaskedAction);
+        }
+        if self.break_after == Some(self.steps) {
+            return Err(ChainError::Broken { step: self.steps });
         }
         self.steps += 1;
         let goal = action == 1 && self.state == GOAL_FROM;
@@ -185,13 +202,41 @@ fn protocol(runs: usize) -> Protocol {
     }
 }
 
-fn make(seed: u64) -> Result<Chain, String> {
+fn make(seed: u64) -> Result<Chain, ChainError> {
     Ok(Chain::new(seed, true, 1000))
 }
 
 /// Episodes of at most 4 steps: early greedy policies fail often, so curves vary.
-fn make_short(seed: u64) -> Result<Chain, String> {
+fn make_short(seed: u64) -> Result<Chain, ChainError> {
     Ok(Chain::new(seed, true, 4))
+}
+
+#[test]
+fn an_environment_error_reaches_the_caller_as_the_environments_own() {
+    let broken = |seed| {
+        let mut chain = Chain::new(seed, true, 1000);
+        chain.break_after = Some(2);
+        Ok(chain)
+    };
+    let err = train(
+        &broken,
+        &tabular(),
+        &constant_rate(0.5, 0.5),
+        &protocol(2),
+        &|| (),
+    )
+    .unwrap_err();
+    assert_eq!(err, RunError::Environment(ChainError::Broken { step: 2 }));
+    let unbuildable = |_| Err::<Chain, _>(ChainError::Broken { step: 0 });
+    let err = train(
+        &unbuildable,
+        &tabular(),
+        &constant_rate(0.5, 0.5),
+        &protocol(2),
+        &|| (),
+    )
+    .unwrap_err();
+    assert_eq!(err, RunError::Environment(ChainError::Broken { step: 0 }));
 }
 
 #[test]
