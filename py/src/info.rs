@@ -16,7 +16,7 @@ use numpy::{
 };
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use scaffolding::logged::{States, rank_transitions};
+use scaffolding::logged::{LoggedError, States, rank_transitions};
 use scaffolding::ranking::{Ranking, RankingConfig, rank_action_sets};
 use scaffolding::world2d::{Frame, Scenario};
 
@@ -276,12 +276,23 @@ pub(crate) fn rank_logged_file<'py>(
     unit: &str,
     seed: u64,
 ) -> PyResult<Bound<'py, PyDict>> {
+    rank_logged_with(py, estimator, unit, |mi| {
+        scaffolding::logged::rank_logged(&path, &cells, repeats, mi, seed)
+    })
+}
+
+/// Runs a ranking of logged transitions on the pool, the GIL released, with the estimator and
+/// unit of these names.
+fn rank_logged_with<'py>(
+    py: Python<'py>,
+    estimator: &str,
+    unit: &str,
+    rank: impl FnOnce(&MiConfig) -> Result<Ranking, LoggedError> + Send,
+) -> PyResult<Bound<'py, PyDict>> {
     let mi = mi_config(estimator, unit, 1)?;
     let pool = pool::get(py)?;
     let ranking = py
-        .detach(|| {
-            pool.install(|| scaffolding::logged::rank_logged(&path, &cells, repeats, &mi, seed))
-        })
+        .detach(|| pool.install(|| rank(&mi)))
         .map_err(from_logged)?;
     ranking_dict(py, &ranking)
 }
@@ -315,27 +326,20 @@ pub(crate) fn rank_logged<'py>(
     unit: &str,
     seed: u64,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let mi = mi_config(estimator, unit, 1)?;
     let state = logged_states(state)?;
     let next_state = logged_states(next_state)?;
     let action = action.as_array().to_vec();
     let action_set = action_set.as_array().to_vec();
-    let pool = pool::get(py)?;
-    let ranking = py
-        .detach(|| {
-            pool.install(|| {
-                rank_transitions(
-                    &state,
-                    &action,
-                    &next_state,
-                    &action_set,
-                    &cells,
-                    repeats,
-                    &mi,
-                    seed,
-                )
-            })
-        })
-        .map_err(from_logged)?;
-    ranking_dict(py, &ranking)
+    rank_logged_with(py, estimator, unit, |mi| {
+        rank_transitions(
+            &state,
+            &action,
+            &next_state,
+            &action_set,
+            &cells,
+            repeats,
+            mi,
+            seed,
+        )
+    })
 }

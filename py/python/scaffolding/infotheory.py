@@ -462,18 +462,8 @@ def rank_logged(
             f"state and next_state must be alike, got {s.dtype} {s.shape} and "
             f"{s2.dtype} {s2.shape}"
         )
-    ranking = _native.rank_logged(
-        s,
-        a,
-        s2,
-        sets,
-        cells=_cells(cells),
-        repeats=_count("repeats", repeats, 1),
-        estimator=_name("estimator", estimator),
-        unit=_name("unit", unit),
-        seed=_seed(seed),
-    )
-    return cast(Ranking, ranking)
+    options = _logged_options(cells, repeats, estimator, unit, seed)
+    return cast(Ranking, _native.rank_logged(s, a, s2, sets, **options))
 
 
 def rank_logged_file(
@@ -493,12 +483,18 @@ def rank_logged_file(
     """
     if not isinstance(path, (str, os.PathLike)):
         raise InvalidConfigError(f"path must be a str or os.PathLike, got {path!r:.80}")
-    ranking = _native.rank_logged_file(
-        os.fspath(path),
-        cells=_cells(cells),
-        repeats=_count("repeats", repeats, 1),
-        estimator=_name("estimator", estimator),
-        unit=_name("unit", unit),
-        seed=_seed(seed),
-    )
-    return cast(Ranking, ranking)
+    options = _logged_options(cells, repeats, estimator, unit, seed)
+    return cast(Ranking, _native.rank_logged_file(os.fspath(path), **options))
+
+
+def _logged_options(
+    cells: Sequence[int], repeats: int, estimator: str, unit: str, seed: int
+) -> dict[str, Any]:
+    """The checked options of :func:`rank_logged` and :func:`rank_logged_file`."""
+    return {
+        "cells": _cells(cells),
+        "repeats": _count("repeats", repeats, 1),
+        "estimator": _name("estimator", estimator),
+        "unit": _name("unit", unit),
+        "seed": _seed(seed),
+    }
