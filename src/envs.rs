@@ -17,7 +17,7 @@ use crate::world2d::{
 };
 use curriculum::{Curriculum, CurriculumConfig, Episode, TaskSpace};
 
-/// Errors building a learning environment.
+/// Errors of a learning environment: building it or stepping its world.
 #[derive(Debug, thiserror::Error)]
 pub enum EnvError {
     /// The world rejected its configuration.
@@ -56,6 +56,8 @@ impl WorldEnv {
 }
 
 impl Environment for WorldEnv {
+    type Error = world2d::Error;
+
     fn n_actions(&self) -> usize {
         self.world.config().n_actions()
     }
@@ -80,8 +82,8 @@ impl Environment for WorldEnv {
         }
     }
 
-    fn step(&mut self, action: usize) -> Result<Outcome, String> {
-        let step = self.world.step(action).map_err(|e| e.to_string())?;
+    fn step(&mut self, action: usize) -> Result<Outcome, world2d::Error> {
+        let step = self.world.step(action)?;
         Ok(Outcome {
             reward: step.reward,
             terminated: step.terminated,
@@ -147,6 +149,8 @@ impl CurriculumEnv {
 }
 
 impl Environment for CurriculumEnv {
+    type Error = EnvError;
+
     fn n_actions(&self) -> usize {
         self.env.n_actions()
     }
@@ -184,7 +188,7 @@ impl Environment for CurriculumEnv {
         self.env.action_mask(mask);
     }
 
-    fn step(&mut self, action: usize) -> Result<Outcome, String> {
+    fn step(&mut self, action: usize) -> Result<Outcome, EnvError> {
         let outcome = self.env.step(action)?;
         self.solved |= outcome.terminated;
         Ok(outcome)

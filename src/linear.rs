@@ -15,7 +15,8 @@ use serde::Serialize;
 
 use crate::envs::{CurriculumEnv, EnvError, WorldEnv};
 use crate::linear_rl::{
-    self, FeatureConfig, Params, Protocol, Repr, RunResult, SearchConfig, SearchResult, Summary,
+    self, FeatureConfig, Params, Protocol, Repr, RunError, RunResult, SearchConfig, SearchResult,
+    Summary,
 };
 use crate::ranking::RankingError;
 use crate::world2d::{self, Frame, WorldConfig};
@@ -51,6 +52,26 @@ impl From<EnvError> for LinearError {
         match e {
             EnvError::World(e) => Self::World(e),
             EnvError::Curriculum(e) => Self::Curriculum(e),
+        }
+    }
+}
+
+/// A run's errors: a world error while learning stays a world error.
+impl From<RunError<world2d::Error>> for LinearError {
+    fn from(err: RunError<world2d::Error>) -> Self {
+        match err {
+            RunError::Learner(err) => Self::Learner(err),
+            RunError::Environment(err) => Self::World(err),
+        }
+    }
+}
+
+/// A curriculum run's errors: the curriculum environment's own become ours.
+impl From<RunError<EnvError>> for LinearError {
+    fn from(err: RunError<EnvError>) -> Self {
+        match err {
+            RunError::Learner(err) => Self::Learner(err),
+            RunError::Environment(err) => err.into(),
         }
     }
 }
@@ -252,9 +273,9 @@ impl TrainReport {
     }
 }
 
-fn env_factory(config: &LinearConfig) -> impl Fn(u64) -> Result<WorldEnv, String> + Sync {
+fn env_factory(config: &LinearConfig) -> impl Fn(u64) -> Result<WorldEnv, world2d::Error> + Sync {
     let (world, mask) = (config.world, config.use_action_mask);
-    move |seed| WorldEnv::new(world, seed, mask).map_err(|e| e.to_string())
+    move |seed| WorldEnv::new(world, seed, mask)
 }
 
 /// Trains `config.protocol.runs` learners in parallel; `progress` is called once per
@@ -278,9 +299,7 @@ pub fn train(
             // Built once here so that a bad configuration fails before any run starts.
             CurriculumEnv::new(config.world, curriculum, 0, config.use_action_mask)?;
             let (world, mask) = (config.world, config.use_action_mask);
-            let learning = move |seed| {
-                CurriculumEnv::new(world, curriculum, seed, mask).map_err(|e| e.to_string())
-            };
+            let learning = move |seed| CurriculumEnv::new(world, curriculum, seed, mask);
             linear_rl::train_split(
                 &learning,
                 &env_factory(config),

@@ -5,24 +5,10 @@ use numpy::ndarray::Array2;
 use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2};
 use pyo3::prelude::*;
 use scaffolding::tactile::{
-    ControllerConfig, Error, Model, PoseIndex, STIMULI, SensorConfig, SensorPose, Simulator,
-    object_index,
+    ControllerConfig, Model, PoseIndex, STIMULI, SensorConfig, SensorPose, Simulator, object_index,
 };
 
-use crate::errors::{Kind, error};
-
-/// The Python exception for a `tactile` error; each variant has exactly one class.
-fn from_tactile(err: Error) -> PyErr {
-    let kind = match &err {
-        Error::UnknownObject { .. } | Error::UnknownModel(_) => Kind::UnknownName,
-        Error::PoseOutOfRange { .. } => Kind::InvalidPose,
-        Error::ObjectIndex { .. } | Error::InvalidConfig(_) => Kind::InvalidConfig,
-        Error::DatasetMismatch(_) | Error::NoGlances { .. } => Kind::InvalidData,
-        // `tactile::Error` is non-exhaustive: a later variant is at least a ScaffoldingError.
-        _ => Kind::Base,
-    };
-    error(kind, err.to_string())
-}
+use crate::errors::{Kind, error, from_tactile};
 
 /// The tactile simulator with the default Myrmex sensor and controller.
 #[pyclass(name = "TactileSimulator", module = "scaffolding._native", frozen)]
@@ -151,7 +137,7 @@ impl PyPoseIndex {
                 queries
                     .iter()
                     .map(|&(object, x, phi)| self.index.nearest(object, x, phi))
-                    .collect::<Result<Vec<usize>, Error>>()
+                    .collect::<Result<Vec<usize>, scaffolding::tactile::Error>>()
             })
             .map_err(from_tactile)?;
         let rows: Vec<i64> = rows.iter().map(|&r| r as i64).collect();
