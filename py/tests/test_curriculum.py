@@ -73,7 +73,9 @@ def test_source_tasks_are_single_object_starts() -> None:
 
 def test_a_seeded_reset_restarts_the_curriculum() -> None:
     env = SkillTransfer(
-        gym.make("scaffolding/ExtensionOfReach-v0"), strategy="strategy-3", n_source=5,
+        gym.make("scaffolding/ExtensionOfReach-v0"),
+        strategy="strategy-3",
+        n_source=5,
         cluster_samples=200,
     )
     first = [env.reset(seed=9)[1]["task"].tolist()]
@@ -87,8 +89,11 @@ def test_a_seeded_reset_restarts_the_curriculum() -> None:
 @pytest.mark.parametrize("metric", METRICS)
 def test_gymnasium_check_env(metric: str) -> None:
     env = SkillTransfer(
-        gym.make("scaffolding/ExtensionOfReach-v0").unwrapped, strategy="strategy-4",
-        metric=metric, n_source=3, cluster_samples=200,
+        gym.make("scaffolding/ExtensionOfReach-v0").unwrapped,
+        strategy="strategy-4",
+        metric=metric,
+        n_source=3,
+        cluster_samples=200,
     )
     check_env(env)
 
@@ -99,7 +104,10 @@ def test_gymnasium_check_env(metric: str) -> None:
         ({"strategy": "strategy-5"}, scaffolding.UnknownNameError),
         ({"metric": "euclid"}, scaffolding.UnknownNameError),
         ({"n_source": -1}, scaffolding.InvalidConfigError),
-        ({"strategy": "strategy-3", "n_source": 50, "cluster_samples": 10}, scaffolding.TooManyClustersError),
+        (
+            {"strategy": "strategy-3", "n_source": 50, "cluster_samples": 10},
+            scaffolding.TooManyClustersError,
+        ),
         ({"seed": 2**64}, scaffolding.InvalidConfigError),
     ],
 )

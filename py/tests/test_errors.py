@@ -4,6 +4,7 @@ silently clamped)."""
 
 from __future__ import annotations
 
+import contextlib
 from typing import Any
 
 import gymnasium as gym
@@ -17,8 +18,25 @@ import scaffolding
 from scaffolding.envs import SingleObjectEnv, ToolCenteredEnv
 
 DTYPES = st.sampled_from(
-    ["int8", "int16", "int32", "int64", "uint8", "uint16", "uint32", "uint64", "float16",
-     "float32", "float64", "complex64", "bool", "U3", "S2", "O", "datetime64[s]"]
+    [
+        "int8",
+        "int16",
+        "int32",
+        "int64",
+        "uint8",
+        "uint16",
+        "uint32",
+        "uint64",
+        "float16",
+        "float32",
+        "float64",
+        "complex64",
+        "bool",
+        "U3",
+        "S2",
+        "O",
+        "datetime64[s]",
+    ]
 )
 
 scalars = st.one_of(
@@ -48,11 +66,13 @@ SETTINGS = settings(max_examples=150, deadline=None, suppress_health_check=[Heal
 
 
 def valid_action(action: Any, n: int) -> bool:
-    if isinstance(action, (bool, np.bool_)) or (isinstance(action, np.ndarray) and action.dtype == bool):
+    if isinstance(action, (bool, np.bool_)) or (
+        isinstance(action, np.ndarray) and action.dtype == bool
+    ):
         return False
     if isinstance(action, np.ndarray) and (action.shape != () or action.dtype.kind not in "iu"):
         return False
-    if isinstance(action, (int, np.integer)) or isinstance(action, np.ndarray):
+    if isinstance(action, (int, np.integer, np.ndarray)):
         return 0 <= int(action) < n
     return False
 
@@ -91,10 +111,8 @@ def test_vector_env_step(actions: Any) -> None:
     envs = scaffolding.vector.SingleObjectVectorEnv(num_envs=3)
     envs.reset(seed=0)
     array = None
-    try:
+    with contextlib.suppress(Exception):
         array = np.asarray(actions)
-    except Exception:
-        pass
     ok = (
         array is not None
         and array.shape == (3,)
@@ -109,7 +127,11 @@ def test_vector_env_step(actions: Any) -> None:
 
 
 @SETTINGS
-@given(task=st.one_of(scalars, arrays(), arrays(st.just((6,))), st.lists(st.floats(), min_size=6, max_size=6)))
+@given(
+    task=st.one_of(
+        scalars, arrays(), arrays(st.just((6,))), st.lists(st.floats(), min_size=6, max_size=6)
+    )
+)
 def test_reset_task(task: Any) -> None:
     env = ToolCenteredEnv()
     if task is None:  # {"task": None} means no task: one is drawn
@@ -130,9 +152,17 @@ def test_reset_task(task: Any) -> None:
         scalars,
         arrays(),
         arrays(st.just((2, 6))),
-        st.lists(st.one_of(st.none(), st.lists(st.floats(-12, 12), min_size=6, max_size=6)), min_size=2, max_size=2),
+        st.lists(
+            st.one_of(st.none(), st.lists(st.floats(-12, 12), min_size=6, max_size=6)),
+            min_size=2,
+            max_size=2,
+        ),
         st.sampled_from(
-            [[6.0, -6.0, 0.0, 0.0, 5.0, 0.0], [None, [6.0, -6.0, 0.0, 0.0, 5.0, 0.0]], np.zeros((2, 6))]
+            [
+                [6.0, -6.0, 0.0, 0.0, 5.0, 0.0],
+                [None, [6.0, -6.0, 0.0, 0.0, 5.0, 0.0]],
+                np.zeros((2, 6)),
+            ]
         ),
     )
 )
@@ -147,11 +177,11 @@ def test_vector_reset_task(task: Any) -> None:
         return
     if task is None:  # {"task": None} means no task: every world draws one
         return
-    per_world = (isinstance(task, list) and any(t is None or isinstance(t, list) for t in task)) or (
-        isinstance(task, np.ndarray) and task.ndim == 2
-    )
+    per_world = (
+        isinstance(task, list) and any(t is None or isinstance(t, list) for t in task)
+    ) or (isinstance(task, np.ndarray) and task.ndim == 2)
     expected = list(task) if per_world else [task, task]
-    for row, t in zip(info["task"], expected):
+    for row, t in zip(info["task"], expected, strict=True):
         if t is not None:  # accepted: six finite reals, reproduced as float32
             assert np.array_equal(row, np.asarray(t, dtype=np.float64).astype(np.float32))
 
@@ -162,8 +192,16 @@ config_values = st.one_of(scalars, arrays(st.just(())))
 @SETTINGS
 @given(
     key=st.sampled_from(
-        ["frame", "obs", "goal_reward", "contact_reward", "action_noise", "max_steps",
-         "normalize_image", "render_mode"]
+        [
+            "frame",
+            "obs",
+            "goal_reward",
+            "contact_reward",
+            "action_noise",
+            "max_steps",
+            "normalize_image",
+            "render_mode",
+        ]
     ),
     value=config_values,
 )
@@ -212,7 +250,10 @@ def test_documented_config_errors(kwargs: dict[str, Any], error: type[Exception]
             gym.make("scaffolding/SingleObject-v0", **kwargs)
         with pytest.raises(error):
             gym.make_vec(
-                "scaffolding/SingleObject-v0", num_envs=2, vectorization_mode="vector_entry_point", **kwargs
+                "scaffolding/SingleObject-v0",
+                num_envs=2,
+                vectorization_mode="vector_entry_point",
+                **kwargs,
             )
 
 
@@ -254,7 +295,8 @@ def test_every_exception_class_is_documented_importable_and_pickles() -> None:
     from scaffolding import _native
 
     classes = [
-        value for value in vars(_native).values()
+        value
+        for value in vars(_native).values()
         if isinstance(value, type) and issubclass(value, scaffolding.ScaffoldingError)
     ]
     assert len(classes) == 18

@@ -31,7 +31,9 @@ def test_fork_after_rayon_use() -> None:
         code = 1
         try:
             fresh = gym.make_vec(
-                "scaffolding/ExtensionOfReach-v0", num_envs=32, vectorization_mode="vector_entry_point"
+                "scaffolding/ExtensionOfReach-v0",
+                num_envs=32,
+                vectorization_mode="vector_entry_point",
             )
             if step_a_few(envs) == expected and step_a_few(fresh) == expected:
                 code = 0

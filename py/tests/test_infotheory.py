@@ -152,7 +152,9 @@ def test_assign_equals_brute_force() -> None:
         assert labels.dtype == np.int64 and labels.shape == (n,)
         assert np.array_equal(labels, brute_force(points, centroids))
     fit = infotheory.kmeans(points, 5)
-    assert np.array_equal(infotheory.assign(points, fit.centroids), brute_force(points, fit.centroids))
+    assert np.array_equal(
+        infotheory.assign(points, fit.centroids), brute_force(points, fit.centroids)
+    )
 
 
 def test_assign_ties_go_to_the_lowest_index_and_no_points_give_no_labels() -> None:
@@ -208,8 +210,15 @@ def test_rank_actions_ranks_every_frame_at_every_k() -> None:
 
 def test_rank_actions_options() -> None:
     ranking = infotheory.rank_actions(
-        scenario="tool-centered", frames=["world", "target-tool"], cells=8, samples=200,
-        transitions=64, repeats=1, estimator="miller-madow", unit="nats", seed=3,
+        scenario="tool-centered",
+        frames=["world", "target-tool"],
+        cells=8,
+        samples=200,
+        transitions=64,
+        repeats=1,
+        estimator="miller-madow",
+        unit="nats",
+        seed=3,
     )
     assert (ranking["unit"], ranking["estimator"]) == ("nats", "miller-madow")
     check_ranking(ranking, ["world", "target-tool"], [8], 1)
@@ -283,8 +292,20 @@ def test_rank_logged_file_errors(tmp_path: Any) -> None:
 # --- the boundary ----------------------------------------------------------------------------
 
 DTYPES = st.sampled_from(
-    ["int8", "int64", "uint8", "uint64", "float16", "float32", "float64", "complex64", "bool",
-     "U3", "O", "datetime64[s]"]
+    [
+        "int8",
+        "int64",
+        "uint8",
+        "uint64",
+        "float16",
+        "float32",
+        "float64",
+        "complex64",
+        "bool",
+        "U3",
+        "O",
+        "datetime64[s]",
+    ]
 )
 SETTINGS = settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
@@ -292,7 +313,9 @@ SETTINGS = settings(max_examples=100, deadline=None, suppress_health_check=[Heal
 def arrays(shape: Any = hnp.array_shapes(min_dims=0, max_dims=3, min_side=0, max_side=5)) -> Any:
     def build(dtype: str) -> Any:
         if dtype == "O":
-            return hnp.arrays(object, shape, elements=st.one_of(st.none(), st.floats(), st.text(max_size=2)))
+            return hnp.arrays(
+                object, shape, elements=st.one_of(st.none(), st.floats(), st.text(max_size=2))
+            )
         return hnp.arrays(np.dtype(dtype), shape)
 
     return DTYPES.flatmap(build)
@@ -317,7 +340,16 @@ anything = st.one_of(
     st.none(),
     st.text(max_size=3),
 )
-counts = st.one_of(st.integers(-2, 12), st.integers(1, 4), st.integers(1, 4), st.just(2**70), st.floats(), st.booleans(), st.none(), st.text(max_size=2))
+counts = st.one_of(
+    st.integers(-2, 12),
+    st.integers(1, 4),
+    st.integers(1, 4),
+    st.just(2**70),
+    st.floats(),
+    st.booleans(),
+    st.none(),
+    st.text(max_size=2),
+)
 
 
 def points_error(points: Any, allow_no_rows: bool = False) -> type[Exception] | None:
@@ -341,10 +373,16 @@ def is_count(value: Any) -> bool:
 
 
 @SETTINGS
-@given(points=anything, k=counts, seed=st.one_of(st.integers(-1, 2**64), st.integers(0, 9), st.floats()))
+@given(
+    points=anything,
+    k=counts,
+    seed=st.one_of(st.integers(-1, 2**64), st.integers(0, 9), st.floats()),
+)
 def test_kmeans_boundary(points: Any, k: Any, seed: Any) -> None:
     expected = points_error(points)
-    if expected is None and not (is_count(k) and 1 <= k < 2**63 and is_count(seed) and 0 <= seed < 2**64):
+    if expected is None and not (
+        is_count(k) and 1 <= k < 2**63 and is_count(seed) and 0 <= seed < 2**64
+    ):
         expected = scaffolding.InvalidConfigError
     if expected is None and k > len(np.asarray(points)):
         expected = scaffolding.TooManyClustersError
@@ -395,36 +433,59 @@ def ids_ok(value: Any) -> bool:
     except Exception:
         return False
     return (
-        array.ndim == 1 and array.size > 0 and array.dtype.kind in "iu"
-        and int(array.min()) >= 0 and int(array.max()) < 2**32
+        array.ndim == 1
+        and array.size > 0
+        and array.dtype.kind in "iu"
+        and int(array.min()) >= 0
+        and int(array.max()) < 2**32
     )
 
 
 @SETTINGS
 @given(
-    states=ids, actions=ids, next_states=ids,
-    n_states=st.one_of(st.none(), counts), n_actions=st.one_of(st.none(), counts),
-    estimator=st.sampled_from([*ESTIMATORS, "mle", None]), unit=st.sampled_from(["bits", "nats", "bans", 2]),
+    states=ids,
+    actions=ids,
+    next_states=ids,
+    n_states=st.one_of(st.none(), counts),
+    n_actions=st.one_of(st.none(), counts),
+    estimator=st.sampled_from([*ESTIMATORS, "mle", None]),
+    unit=st.sampled_from(["bits", "nats", "bans", 2]),
     min_visits=st.one_of(st.just(1), counts),
 )
 def test_mutual_information_boundary(
-    states: Any, actions: Any, next_states: Any, n_states: Any, n_actions: Any,
-    estimator: Any, unit: Any, min_visits: Any,
+    states: Any,
+    actions: Any,
+    next_states: Any,
+    n_states: Any,
+    n_actions: Any,
+    estimator: Any,
+    unit: Any,
+    min_visits: Any,
 ) -> None:
     valid = (
         all(ids_ok(x) for x in (states, actions, next_states))
         and len(states) == len(actions) == len(next_states)
-        and estimator in ESTIMATORS and unit in ("bits", "nats")
-        and is_count(min_visits) and min_visits >= 1
+        and estimator in ESTIMATORS
+        and unit in ("bits", "nats")
+        and is_count(min_visits)
+        and min_visits >= 1
     )
     must_succeed = valid and n_states is None and n_actions is None and min_visits == 1
     try:
         mi = infotheory.mutual_information(
-            states, actions, next_states, n_states=n_states, n_actions=n_actions,
-            estimator=estimator, unit=unit, min_visits=min_visits,
+            states,
+            actions,
+            next_states,
+            n_states=n_states,
+            n_actions=n_actions,
+            estimator=estimator,
+            unit=unit,
+            min_visits=min_visits,
         )
     except (
-        scaffolding.InvalidDataError, scaffolding.InvalidConfigError, scaffolding.UnknownNameError,
+        scaffolding.InvalidDataError,
+        scaffolding.InvalidConfigError,
+        scaffolding.UnknownNameError,
         scaffolding.NoEstimableCellsError,
     ) as error:
         assert isinstance(error, ValueError) and not must_succeed
@@ -438,11 +499,33 @@ def test_mutual_information_boundary(
 
 @SETTINGS
 @given(
-    key=st.sampled_from(["scenario", "frames", "cells", "samples", "transitions", "repeats", "estimator", "unit", "seed"]),
-    value=st.one_of(counts, st.lists(counts, max_size=3), st.sampled_from(["world", "plug-in", "bits", "extension-of-reach"])),
+    key=st.sampled_from(
+        [
+            "scenario",
+            "frames",
+            "cells",
+            "samples",
+            "transitions",
+            "repeats",
+            "estimator",
+            "unit",
+            "seed",
+        ]
+    ),
+    value=st.one_of(
+        counts,
+        st.lists(counts, max_size=3),
+        st.sampled_from(["world", "plug-in", "bits", "extension-of-reach"]),
+    ),
 )
 def test_rank_actions_boundary(key: str, value: Any) -> None:
-    kwargs: dict[str, Any] = {"samples": 40, "cells": (4,), "transitions": 16, "repeats": 1, "frames": ["world"]}
+    kwargs: dict[str, Any] = {
+        "samples": 40,
+        "cells": (4,),
+        "transitions": 16,
+        "repeats": 1,
+        "frames": ["world"],
+    }
     kwargs[key] = value
     try:
         ranking = infotheory.rank_actions(**kwargs)

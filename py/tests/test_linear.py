@@ -12,8 +12,14 @@ SMALL = dict(steps=2000, eval_points=2, eval_episodes=5, runs=2)
 
 def test_train_reports_the_protocol_figures() -> None:
     report = linear.train(seed=3, **SMALL)
-    for key in ("r_global_mean", "r_global_sem", "steps_to_threshold", "final_success_rate",
-                "reward_mean", "wall_seconds"):
+    for key in (
+        "r_global_mean",
+        "r_global_sem",
+        "steps_to_threshold",
+        "final_success_rate",
+        "reward_mean",
+        "wall_seconds",
+    ):
         assert key in report
     assert len(report["reward_mean"]) == 2
     assert 0.0 <= report["final_success_rate"] <= 1.0

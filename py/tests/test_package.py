@@ -16,14 +16,23 @@ import scaffolding.vector
 
 
 def test_import_does_not_load_torch() -> None:
-    code = "import sys, scaffolding, gymnasium as g; g.make('scaffolding/SingleObject-v0'); print('torch' in sys.modules)"
+    code = (
+        "import sys, scaffolding, gymnasium as g; g.make('scaffolding/SingleObject-v0'); "
+        "print('torch' in sys.modules)"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
 
 
 @pytest.mark.parametrize(
     "module",
-    [scaffolding, scaffolding.envs, scaffolding.vector, scaffolding.infotheory, scaffolding.tactile],
+    [
+        scaffolding,
+        scaffolding.envs,
+        scaffolding.vector,
+        scaffolding.infotheory,
+        scaffolding.tactile,
+    ],
 )
 def test_doctests(module: object) -> None:
     result = doctest.testmod(module, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)  # type: ignore[arg-type]
@@ -39,4 +48,4 @@ def test_bench_runs() -> None:
     assert set(rates) == {1, 2}
     assert all(rate > 0 for row in rates.values() for rate in row.values())
     rust, python = bench.single_step_overhead(steps=200, repeat=1)
-    assert 0 < rust and 0 < python
+    assert rust > 0 and python > 0

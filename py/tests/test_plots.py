@@ -16,15 +16,26 @@ pytest.importorskip("matplotlib")
 from scaffolding import plots
 
 
-def report(frame: str = "world", curriculum: dict[str, Any] | None = None,
-           steps_to_threshold: int | None = None) -> dict[str, Any]:
+def report(
+    frame: str = "world",
+    curriculum: dict[str, Any] | None = None,
+    steps_to_threshold: int | None = None,
+) -> dict[str, Any]:
     """A two-point ``train-linear --json`` report."""
     return {
-        "scenario": "extension-of-reach", "frame": frame, "repr": "fsr",
-        "protocol": {"success_threshold": 0.8}, "curriculum": curriculum,
-        "eval_steps": [100, 200], "reward_mean": [1.0, 8.0], "reward_sem": [0.5, 0.2],
-        "success_mean": [0.1, 0.8], "success_sem": [0.05, 0.02],
-        "steps_to_threshold": steps_to_threshold, "r_global_mean": 9.0, "runs": [{}, {}],
+        "scenario": "extension-of-reach",
+        "frame": frame,
+        "repr": "fsr",
+        "protocol": {"success_threshold": 0.8},
+        "curriculum": curriculum,
+        "eval_steps": [100, 200],
+        "reward_mean": [1.0, 8.0],
+        "reward_sem": [0.5, 0.2],
+        "success_mean": [0.1, 0.8],
+        "success_sem": [0.05, 0.02],
+        "steps_to_threshold": steps_to_threshold,
+        "r_global_mean": 9.0,
+        "runs": [{}, {}],
     }
 
 
@@ -54,8 +65,11 @@ def test_table_9_draws_one_curve_per_frame_and_one_row_per_representation() -> N
     table = {"results": [report("world"), report("goal-tool"), rbf], "ranking": None}
     fig = plots.draw(plots.figure_from(table))
     assert [ax.get_title() for ax in fig.axes] == [
-        "FSR (Tab. 9.1): ⟨R⟩", "FSR (Tab. 9.1): success rate",
-        "RBF (Tab. 9.2): ⟨R⟩", "RBF (Tab. 9.2): success rate"]
+        "FSR (Tab. 9.1): ⟨R⟩",
+        "FSR (Tab. 9.1): success rate",
+        "RBF (Tab. 9.2): ⟨R⟩",
+        "RBF (Tab. 9.2): success rate",
+    ]
     assert legend(fig.axes[0]) == ["world", "goal-tool"]
     only_rbf = plots.draw(plots.figure_from(table, repr="rbf"))
     assert legend(only_rbf.axes[0]) == ["goal-tool"]
@@ -64,17 +78,24 @@ def test_table_9_draws_one_curve_per_frame_and_one_row_per_representation() -> N
 
 
 def test_table_10_keeps_regular_learning_and_the_fastest_rows_as_the_thesis() -> None:
-    table = {"repr": "fsr", "rows_planned": 4, "results": [
-        report(),
-        report(curriculum=strategy(1, 15), steps_to_threshold=300),
-        report(curriculum=strategy(1, 25), steps_to_threshold=200),
-        report(curriculum=strategy(3, 25), steps_to_threshold=100),
-        report(curriculum=strategy(2, 50)),
-    ]}
+    table = {
+        "repr": "fsr",
+        "rows_planned": 4,
+        "results": [
+            report(),
+            report(curriculum=strategy(1, 15), steps_to_threshold=300),
+            report(curriculum=strategy(1, 25), steps_to_threshold=200),
+            report(curriculum=strategy(3, 25), steps_to_threshold=100),
+            report(curriculum=strategy(2, 50)),
+        ],
+    }
     fig = plots.draw(plots.figure_from(table))
     assert fig.get_suptitle().startswith("Skill transfer, FSR learner (Tab. 10.1")
     assert legend(fig.axes[0]) == [
-        "regular learning", "Strategy 1, N_source = 25", "Strategy 3 (pearson), N_source = 25"]
+        "regular learning",
+        "Strategy 1, N_source = 25",
+        "Strategy 3 (pearson), N_source = 25",
+    ]
     every = plots.draw(plots.figure_from(table, rows="all"))
     assert len(legend(every.axes[0])) == 5
 
@@ -86,21 +107,30 @@ def test_ham_curves_name_the_glances_and_draw_the_thesis_accuracy() -> None:
     assert fig.get_suptitle() == "HAM accuracy during training (Fig. 12.5)"
     assert ax.get_xlabel() == "training steps (batches)"
     assert legend(ax) == ["1 glance", "thesis: 1 glance"]
-    c1 = plots.figure_from({"dataset": "x.mcap", "runs": {"2": {"learned": [run], "random": [run]}}})
+    c1 = plots.figure_from(
+        {"dataset": "x.mcap", "runs": {"2": {"learned": [run], "random": [run]}}}
+    )
     assert [c.label for c in c1.rows[0][0].curves] == [
-        "2 glances, learned locations", "2 glances, random locations"]
+        "2 glances, learned locations",
+        "2 glances, random locations",
+    ]
     assert c1.rows[0][0].curves[0].reference == 0.831
 
 
 def test_the_command_writes_a_png_and_rejects_other_json(tmp_path: Path) -> None:
     data, out = tmp_path / "report.json", tmp_path / "curve.png"
     data.write_text(json.dumps(report()))
-    subprocess.run([sys.executable, "-m", "scaffolding.plots", str(data), "--out", str(out)],
-                   check=True)
+    subprocess.run(
+        [sys.executable, "-m", "scaffolding.plots", str(data), "--out", str(out)], check=True
+    )
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     data.write_text("{}")
-    bad = subprocess.run([sys.executable, "-m", "scaffolding.plots", str(data), "--out", str(out)],
-                         check=False, capture_output=True, text=True)
+    bad = subprocess.run(
+        [sys.executable, "-m", "scaffolding.plots", str(data), "--out", str(out)],
+        check=False,
+        capture_output=True,
+        text=True,
+    )
     assert bad.returncode == 2
     assert "not a figure's data" in bad.stderr
 

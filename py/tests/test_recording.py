@@ -78,7 +78,7 @@ def test_our_file_opens_with_the_plain_mcap_package(glance_file: pathlib.Path) -
     glances = [json.loads(m.data) for _, c, m in messages if c.topic == "/tactile/glance"]
     assert len(images) == len(glances) == N
     a = arrays()
-    for i, (image, glance) in enumerate(zip(images, glances)):
+    for i, (image, glance) in enumerate(zip(images, glances, strict=True)):
         assert (image["encoding"], image["width"], image["height"]) == ("32FC1", 16, 16)
         pressure = np.frombuffer(base64.b64decode(image["data"]), dtype="<f4").reshape(16, 16)
         np.testing.assert_array_equal(pressure, np.float32(a["pressure"][i]))
@@ -122,7 +122,10 @@ def write_with_plain_mcap(path: pathlib.Path, compression: CompressionType) -> N
             }
             for channel, message in ((images, image), (glances, glance)):
                 writer.add_message(
-                    channel, log_time=t, publish_time=t, sequence=i,
+                    channel,
+                    log_time=t,
+                    publish_time=t,
+                    sequence=i,
                     data=json.dumps(message).encode(),
                 )
         writer.finish()
@@ -140,7 +143,9 @@ def test_a_file_of_the_plain_mcap_package_opens_as_a_dataset(
     assert data.object_names == arrays()["objects"]
 
 
-def test_truncated_files_raise_and_recover(glance_file: pathlib.Path, tmp_path: pathlib.Path) -> None:
+def test_truncated_files_raise_and_recover(
+    glance_file: pathlib.Path, tmp_path: pathlib.Path
+) -> None:
     data = glance_file.read_bytes()
     path = tmp_path / "cut.mcap"
     for cut in range(0, len(data), max(1, len(data) // 200)):
@@ -179,11 +184,17 @@ def test_mismatched_arrays_raise(tmp_path: pathlib.Path) -> None:
 
 
 @settings(max_examples=200, deadline=None)
-@given(flips=st.lists(st.tuples(st.floats(0, 1, exclude_max=True), st.integers(1, 255)), min_size=1, max_size=4),
-       keep=st.floats(0.5, 1))
+@given(
+    flips=st.lists(
+        st.tuples(st.floats(0, 1, exclude_max=True), st.integers(1, 255)), min_size=1, max_size=4
+    ),
+    keep=st.floats(0.5, 1),
+)
 def test_random_damage_raises_a_recording_error(
-    glance_file: pathlib.Path, tmp_path_factory: pytest.TempPathFactory,
-    flips: list[tuple[float, int]], keep: float,
+    glance_file: pathlib.Path,
+    tmp_path_factory: pytest.TempPathFactory,
+    flips: list[tuple[float, int]],
+    keep: float,
 ) -> None:
     data = bytearray(glance_file.read_bytes())
     for at, mask in flips:

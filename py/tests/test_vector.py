@@ -26,7 +26,10 @@ def pair(env_id: str, n: int, **kwargs: Any) -> tuple[Any, Any]:
 @pytest.mark.parametrize(
     ("env_id", "obs", "n", "steps"),
     [(env_id, "distance", 5, 400) for env_id in ENV_IDS]
-    + [("scaffolding/ToolCentered-v0", "both", 3, 60), ("scaffolding/SingleObject-v0", "image", 2, 40)],
+    + [
+        ("scaffolding/ToolCentered-v0", "both", 3, 60),
+        ("scaffolding/SingleObject-v0", "image", 2, 40),
+    ],
 )
 def test_native_equals_sync(env_id: str, obs: str, n: int, steps: int) -> None:
     # Short episodes and a contact reward, so that resets and contacts happen often.
@@ -45,7 +48,7 @@ def test_native_equals_sync(env_id: str, obs: str, n: int, steps: int) -> None:
         ends += int(np.sum(a[2] | a[3]))
     assert ends > n
     # Reseeding mid-run, with a list of seeds, also matches.
-    seeds = [3, None] + list(range(100, 100 + n - 2))
+    seeds = [3, None, *list(range(100, 100 + n - 2))]
     assert same(native.reset(seed=seeds), sync.reset(seed=seeds))
     for _ in range(20):
         actions = rng.integers(0, native.single_action_space.n, size=n)
@@ -88,7 +91,10 @@ def test_native_vector_env_is_deterministic_and_thread_count_free() -> None:
 
 def test_copy_false_returns_the_preallocated_buffers() -> None:
     envs = gym.make_vec(
-        "scaffolding/SingleObject-v0", num_envs=4, vectorization_mode="vector_entry_point", copy=False
+        "scaffolding/SingleObject-v0",
+        num_envs=4,
+        vectorization_mode="vector_entry_point",
+        copy=False,
     )
     obs, _ = envs.reset(seed=0)
     obs2, *_ = envs.step(np.zeros(4, dtype=np.int64) + 2)
@@ -103,7 +109,9 @@ def test_copy_false_returns_the_preallocated_buffers() -> None:
 
 
 def test_accepted_action_dtypes() -> None:
-    envs = gym.make_vec("scaffolding/SingleObject-v0", num_envs=3, vectorization_mode="vector_entry_point")
+    envs = gym.make_vec(
+        "scaffolding/SingleObject-v0", num_envs=3, vectorization_mode="vector_entry_point"
+    )
     envs.reset(seed=0)
     for dtype in (np.int8, np.int16, np.int32, np.int64, np.uint8, np.uint16, np.uint32, np.uint64):
         envs.step(np.array([0, 1, 10], dtype=dtype))
@@ -114,7 +122,9 @@ def test_accepted_action_dtypes() -> None:
 
 def test_render_returns_one_frame_per_world() -> None:
     envs = gym.make_vec(
-        "scaffolding/SingleObject-v0", num_envs=2, vectorization_mode="vector_entry_point",
+        "scaffolding/SingleObject-v0",
+        num_envs=2,
+        vectorization_mode="vector_entry_point",
         render_mode="rgb_array",
     )
     envs.reset(seed=0)
@@ -131,7 +141,9 @@ def test_one_task_for_every_world_equals_sync() -> None:
     # Without action noise the episodes from the same task are the same (the native worlds
     # drew one start state more, which only the noise and later starts would show).
     native, sync = pair("scaffolding/SingleObject-v0", 3, action_noise=0.0, max_steps=100)
-    assert same(native.reset(seed=1, options={"task": TASK}), sync.reset(seed=1, options={"task": TASK}))
+    assert same(
+        native.reset(seed=1, options={"task": TASK}), sync.reset(seed=1, options={"task": TASK})
+    )
     assert native.reset(seed=1, options={"task": TASK})[1]["task"].tolist() == [TASK] * 3
     sync.reset(seed=1, options={"task": TASK})
     rng = np.random.default_rng(2)
@@ -144,7 +156,9 @@ def test_one_task_for_every_world_equals_sync() -> None:
 
 
 def test_per_world_tasks() -> None:
-    envs = gym.make_vec("scaffolding/ToolCentered-v0", num_envs=3, vectorization_mode="vector_entry_point")
+    envs = gym.make_vec(
+        "scaffolding/ToolCentered-v0", num_envs=3, vectorization_mode="vector_entry_point"
+    )
     drawn, drawn_info = envs.reset(seed=4)
     obs, info = envs.reset(seed=4, options={"task": [TASK, None, OTHER_TASK]})
     assert info["task"][0].tolist() == TASK and info["task"][2].tolist() == OTHER_TASK
@@ -166,7 +180,9 @@ def test_per_world_tasks() -> None:
     ],
 )
 def test_invalid_tasks_change_no_world(task: Any) -> None:
-    envs = gym.make_vec("scaffolding/SingleObject-v0", num_envs=3, vectorization_mode="vector_entry_point")
+    envs = gym.make_vec(
+        "scaffolding/SingleObject-v0", num_envs=3, vectorization_mode="vector_entry_point"
+    )
     obs, info = envs.reset(seed=0)
     with pytest.raises(scaffolding.InvalidTaskError):
         envs.reset(options={"task": task})
@@ -179,8 +195,12 @@ def test_invalid_tasks_change_no_world(task: Any) -> None:
 @pytest.mark.parametrize("obs", ["distance", "both"])
 def test_pickle_round_trip_keeps_the_future(obs: str) -> None:
     envs = gym.make_vec(
-        "scaffolding/ExtensionOfReach-v0", num_envs=5, vectorization_mode="vector_entry_point",
-        obs=obs, max_steps=4, contact_reward=True,
+        "scaffolding/ExtensionOfReach-v0",
+        num_envs=5,
+        vectorization_mode="vector_entry_point",
+        obs=obs,
+        max_steps=4,
+        contact_reward=True,
     )
     envs.reset(seed=3)
     rng = np.random.default_rng(5)
@@ -197,7 +217,12 @@ def test_pickle_round_trip_keeps_the_future(obs: str) -> None:
         assert same(results[0], results[1]) and same(results[0], results[2])
     assert same(envs.reset(), clone.reset())
     # A copy with copy=False still hands out its own preallocated arrays.
-    raw = gym.make_vec("scaffolding/SingleObject-v0", num_envs=2, vectorization_mode="vector_entry_point", copy=False)
+    raw = gym.make_vec(
+        "scaffolding/SingleObject-v0",
+        num_envs=2,
+        vectorization_mode="vector_entry_point",
+        copy=False,
+    )
     raw_copy = pickle.loads(pickle.dumps(raw))
     a, _ = raw_copy.reset(seed=0)
     assert same(a, raw.reset(seed=0)[0])
@@ -206,7 +231,9 @@ def test_pickle_round_trip_keeps_the_future(obs: str) -> None:
 
 
 def test_corrupt_pickled_batch_is_rejected() -> None:
-    envs = gym.make_vec("scaffolding/SingleObject-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    envs = gym.make_vec(
+        "scaffolding/SingleObject-v0", num_envs=2, vectorization_mode="vector_entry_point"
+    )
     constructor, (state,) = envs.unwrapped._batch.__reduce__()  # type: ignore[attr-defined]
     for bad in (state[:-3], b"", b"\x00" * 8):
         with pytest.raises(scaffolding.InvalidStateError):
@@ -214,7 +241,9 @@ def test_corrupt_pickled_batch_is_rejected() -> None:
 
 
 def test_vector_action_mask_is_the_single_envs() -> None:
-    envs = gym.make_vec("scaffolding/SingleObject-v0", num_envs=4, vectorization_mode="vector_entry_point")
+    envs = gym.make_vec(
+        "scaffolding/SingleObject-v0", num_envs=4, vectorization_mode="vector_entry_point"
+    )
     _, info = envs.reset(seed=0)
     assert info["action_mask"].shape == (4, 11) and info["action_mask"].dtype == np.bool_
     assert info["_action_mask"].all()

@@ -61,6 +61,7 @@ Choices made here (the thesis leaves them open):
   builds a fresh pool. ``set_num_threads`` before the first step chooses its size.
 """
 
+from scaffolding import infotheory, tactile
 from scaffolding._native import (
     AGENT_SIZE,
     DISTANCE_DIM,
@@ -88,7 +89,6 @@ from scaffolding._native import (
     num_threads,
     set_num_threads,
 )
-from scaffolding import infotheory, tactile
 from scaffolding._registration import ENV_IDS, register_envs
 
 __version__ = "0.1.0"

@@ -62,8 +62,7 @@ class EnvArguments(TypedDict, total=False):
     max_steps: Annotated[int, "≥ 1, episodes are truncated after this many steps."]
     normalize_image: Annotated[
         bool,
-        "images as float32 in [0, 1] (the thesis' normalised image, byte / 255) instead of "
-        "uint8.",
+        "images as float32 in [0, 1] (the thesis' normalised image, byte / 255) instead of uint8.",
     ]
 
 
@@ -97,7 +96,9 @@ def with_env_arguments(init: F) -> F:
     keyword = [p for p in parameters if p.kind is p.KEYWORD_ONLY]
     spelled = [
         inspect.Parameter(
-            name, inspect.Parameter.KEYWORD_ONLY, default=ENV_DEFAULTS[name],
+            name,
+            inspect.Parameter.KEYWORD_ONLY,
+            default=ENV_DEFAULTS[name],
             annotation=hint.__origin__,
         )
         for name, hint in _ARGUMENTS.items()

@@ -7,54 +7,54 @@ import numpy as np
 import numpy.typing as npt
 
 __all__ = [
-    "ScaffoldingError",
-    "UnknownNameError",
-    "InvalidActionError",
-    "InvalidTaskError",
-    "InvalidConfigError",
+    "AGENT_SIZE",
+    "DEFAULT_SCENARIO",
+    "DISTANCE_DIM",
+    "DOMAIN_HALF",
+    "ENV_DEFAULTS",
+    "ESTIMATORS",
+    "FRAMES",
+    "GOAL_RADIUS",
+    "MAX_ENVS",
+    "RANGE_RADIUS",
+    "RENDER_SIZE",
+    "SCENARIOS",
+    "UNITS",
+    "Batch",
     "BufferLengthError",
-    "NonFiniteStateError",
-    "InvalidStateError",
+    "CorruptRecordingError",
+    "CurriculumSampler",
+    "InvalidActionError",
+    "InvalidConfigError",
     "InvalidDataError",
-    "TooManyClustersError",
-    "NoEstimableCellsError",
-    "TransitionsFileError",
     "InvalidPoseError",
+    "InvalidStateError",
+    "InvalidTaskError",
+    "NoEstimableCellsError",
+    "NonFiniteStateError",
+    "PoseIndex",
     "RecordingError",
     "RecordingFileError",
-    "TruncatedRecordingError",
-    "CorruptRecordingError",
     "RecordingSchemaError",
-    "World",
-    "Batch",
+    "ScaffoldingError",
     "TactileSimulator",
-    "PoseIndex",
-    "CurriculumSampler",
-    "bench_batch",
-    "set_num_threads",
-    "num_threads",
-    "kmeans",
+    "TooManyClustersError",
+    "TransitionsFileError",
+    "TruncatedRecordingError",
+    "UnknownNameError",
+    "World",
     "assign",
+    "bench_batch",
+    "kmeans",
     "mutual_information",
+    "num_threads",
     "rank_actions",
     "rank_logged",
     "rank_logged_file",
-    "train_linear",
     "read_glances",
+    "set_num_threads",
+    "train_linear",
     "write_glances",
-    "ESTIMATORS",
-    "UNITS",
-    "MAX_ENVS",
-    "ENV_DEFAULTS",
-    "DEFAULT_SCENARIO",
-    "DISTANCE_DIM",
-    "AGENT_SIZE",
-    "RENDER_SIZE",
-    "DOMAIN_HALF",
-    "GOAL_RADIUS",
-    "RANGE_RADIUS",
-    "SCENARIOS",
-    "FRAMES",
 ]
 
 MAX_ENVS: int
@@ -78,7 +78,8 @@ class UnknownNameError(ScaffoldingError, ValueError):
     """A scenario, frame, estimator or unit name that does not exist."""
 
 class InvalidActionError(ScaffoldingError, ValueError):
-    """An action that is not an integer in the action space, or actions of the wrong shape or dtype."""
+    """An action that is not an integer in the action space, or actions of the wrong shape or
+    dtype."""
 
 class InvalidTaskError(ScaffoldingError, ValueError):
     """A start task that is malformed, non-finite, overlapping or outside the walls."""
@@ -96,7 +97,8 @@ class NonFiniteStateError(ScaffoldingError, RuntimeError):
     """The physics produced a non-finite state; the episode cannot continue, reset the world."""
 
 class InvalidDataError(ScaffoldingError, ValueError):
-    """Input data (points, centroids, transitions) of the wrong shape, dtype or length, with NaN or infinite values, or with ids out of range."""
+    """Input data (points, centroids, transitions) of the wrong shape, dtype or length, with NaN or
+    infinite values, or with ids out of range."""
 
 class TooManyClustersError(ScaffoldingError, ValueError):
     """More K-Means clusters requested than there are points."""
@@ -109,6 +111,7 @@ class TransitionsFileError(ScaffoldingError, OSError):
 
 class InvalidPoseError(ScaffoldingError, ValueError):
     """A tactile glance pose outside x ∈ [−1, 1], φ ∈ [−0.3π, 0.3π], or not finite."""
+
 class RecordingError(ScaffoldingError):
     """Base class of the errors reading or writing an MCAP recording."""
 
@@ -116,7 +119,8 @@ class RecordingFileError(RecordingError, OSError):
     """A recording that cannot be opened, read, written or renamed."""
 
 class TruncatedRecordingError(RecordingError, ValueError):
-    """A recording that ends before its footer (a killed writer or a cut copy); open it with recover=True to read its intact chunks."""
+    """A recording that ends before its footer (a killed writer or a cut copy); open it with
+    recover=True to read its intact chunks."""
 
 class CorruptRecordingError(RecordingError, ValueError):
     """A recording whose bytes are damaged: a bad magic, a failed CRC, a malformed record."""
@@ -136,9 +140,7 @@ def kmeans(
     seed: int,
     max_iterations: int,
     tolerance: float,
-) -> tuple[
-    npt.NDArray[np.float32], npt.NDArray[np.int64], npt.NDArray[np.float64], int, bool
-]: ...
+) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.int64], npt.NDArray[np.float64], int, bool]: ...
 def assign(
     points: npt.NDArray[np.float32], centroids: npt.NDArray[np.float32]
 ) -> npt.NDArray[np.int64]: ...
@@ -231,6 +233,7 @@ def train_linear(
     runs: int,
     seed: int,
 ) -> dict[str, Any]: ...
+
 @final
 class CurriculumSampler:
     def __new__(

@@ -13,7 +13,8 @@ and prints env steps per second (world steps, i.e. N per vector step) and the ra
 also measures the Python overhead of one single-environment step: the same actions from the
 same state, once through ``env.step`` in a Python loop and once in a Rust loop
 (``World.bench_steps``: step, read the sensors, reset at episode ends), overhead =
-(Python time − Rust time) / Rust time. Each figure is the best of ``--repeat`` interleaved runs (async: one run).
+(Python time − Rust time) / Rust time. Each figure is the best of ``--repeat`` interleaved runs
+(async: one run).
 """
 
 from __future__ import annotations
@@ -42,14 +43,14 @@ def _best(repeat: int, run: Callable[[], float]) -> float:
 
 
 def _time_loop(env_id: str, kwargs: dict[str, Any], actions: np.ndarray[Any, Any]) -> float:
-    steps, n = actions.shape
+    _steps, n = actions.shape
     envs = [gym.make(env_id, **kwargs) for _ in range(n)]
     for i, env in enumerate(envs):
         env.reset(seed=i)
     rows = actions.tolist()
     start = time.perf_counter()
     for row in rows:
-        for env, a in zip(envs, row):
+        for env, a in zip(envs, row, strict=True):
             _, _, terminated, truncated, _ = env.step(a)
             if terminated or truncated:
                 env.reset()
@@ -101,9 +102,7 @@ def measure(
                 actions,
             ),
             "native": lambda: _time_vector(
-                gym.make_vec(
-                    env_id, num_envs=n, vectorization_mode="vector_entry_point", **kwargs
-                ),
+                gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kwargs),
                 actions,
             ),
             "rust": lambda: _time_rust(scenario, kwargs, actions),
@@ -152,7 +151,9 @@ def single_step_overhead(
 
 
 def main(argv: Sequence[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="python -m scaffolding.bench", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m scaffolding.bench", description=__doc__.split("\n")[0]
+    )
     parser.add_argument("--env", default="scaffolding/ExtensionOfReach-v0")
     parser.add_argument("--sizes", type=int, nargs="+", default=[1, 16, 64])
     parser.add_argument("--steps", type=int, default=2000, help="vector steps per measurement")
@@ -161,7 +162,9 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument(
         "--obs", default=_native.ENV_DEFAULTS["obs"], choices=["distance", "image", "both"]
     )
-    parser.add_argument("--frame", default=_native.ENV_DEFAULTS["frame"], choices=scaffolding.FRAMES)
+    parser.add_argument(
+        "--frame", default=_native.ENV_DEFAULTS["frame"], choices=scaffolding.FRAMES
+    )
     parser.add_argument("--threads", type=int, default=None, help="rayon threads (default: all)")
     parser.add_argument("--single-steps", type=int, default=20_000)
     args = parser.parse_args(argv)
@@ -174,7 +177,8 @@ def main(argv: Sequence[str] | None = None) -> None:
         what = "gymnasium.make env" if wrapped else "bare env (.unwrapped)"
         print(
             f"single step, {what}: rust {rust * 1e6:.2f} µs, python {python * 1e6:.2f} µs, "
-            f"overhead {(python - rust) * 1e6:.2f} µs = {(python - rust) / rust:.1%} of the rust step"
+            f"overhead {(python - rust) * 1e6:.2f} µs = "
+            f"{(python - rust) / rust:.1%} of the rust step"
         )
 
     rates = measure(args.env, args.sizes, args.steps, args.kinds, args.repeat, **kwargs)
@@ -183,7 +187,17 @@ def main(argv: Sequence[str] | None = None) -> None:
     print(header)
     for n, row in rates.items():
         print(f"{n:>4} " + " ".join(f"{row[kind]:>10.0f}" for kind in args.kinds))
-    pairs = [(a, b) for a, b in [("native", "rust"), ("native", "sync"), ("native", "async"), ("native", "loop"), ("sync", "loop")] if a in args.kinds and b in args.kinds]
+    pairs = [
+        (a, b)
+        for a, b in [
+            ("native", "rust"),
+            ("native", "sync"),
+            ("native", "async"),
+            ("native", "loop"),
+            ("sync", "loop"),
+        ]
+        if a in args.kinds and b in args.kinds
+    ]
     if pairs:
         print("\nratios")
         print(f"{'N':>4} " + " ".join(f"{a + '/' + b:>14}" for a, b in pairs))

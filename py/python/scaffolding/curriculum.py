@@ -134,9 +134,7 @@ class SkillTransfer(
         }
         return obs, info
 
-    def step(
-        self, action: ActType
-    ) -> tuple[ObsType, SupportsFloat, bool, bool, dict[str, Any]]:
+    def step(self, action: ActType) -> tuple[ObsType, SupportsFloat, bool, bool, dict[str, Any]]:
         """A step of the wrapped environment; ``terminated`` marks the task solved."""
         obs, reward, terminated, truncated, info = self.env.step(action)
         self._solved = self._solved or bool(terminated)

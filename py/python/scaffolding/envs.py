@@ -87,9 +87,7 @@ class ScaffoldingEnv(gym.Env[Observation, np.int64]):
             return self._world.reset()
         return self._world.reset_to(task)
 
-    def step(
-        self, action: Any
-    ) -> tuple[Observation, SupportsFloat, bool, bool, dict[str, Any]]:
+    def step(self, action: Any) -> tuple[Observation, SupportsFloat, bool, bool, dict[str, Any]]:
         """One action (an integer in the action space; anything else raises
         :class:`scaffolding.InvalidActionError`).
 

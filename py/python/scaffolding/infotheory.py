@@ -166,9 +166,7 @@ def _real_rows(name: str, value: object, *, ndim: int = 2) -> npt.NDArray[np.flo
     if array.dtype.kind not in "fiu":
         raise InvalidDataError(f"{name} must have a float or integer dtype, got {array.dtype}")
     if array.ndim != ndim:
-        raise InvalidDataError(
-            f"{name} must be a {ndim}-D array, got shape {array.shape}"
-        )
+        raise InvalidDataError(f"{name} must be a {ndim}-D array, got shape {array.shape}")
     if ndim == 2 and array.shape[1] == 0:
         raise InvalidDataError(f"{name} must have at least one column, got shape {array.shape}")
     if array.dtype.kind == "f" and not np.isfinite(array).all():
@@ -337,8 +335,8 @@ def mutual_information(
     negative when the action has no effect); ``unit``: ``"bits"`` or ``"nats"``.
 
     Memory grows with ``n_states`` (about 60 bytes a state), so pass the number of cells,
-    not a generous bound. States with fewer than ``min_visits`` (≥ 1) transitions get NaN and are left out of the
-    mean (see :class:`MutualInformation`); when no state qualifies,
+    not a generous bound. States with fewer than ``min_visits`` (≥ 1) transitions get NaN and are
+    left out of the mean (see :class:`MutualInformation`); when no state qualifies,
     :class:`scaffolding.NoEstimableCellsError` is raised.
     """
     s, a, s2 = _ids("states", states), _ids("actions", actions), _ids("next_states", next_states)
@@ -347,7 +345,11 @@ def mutual_information(
             raise InvalidDataError(
                 f"{name} has length {len(array)}, expected {len(s)} (the length of states)"
             )
-    n_s = int(max(s.max(), s2.max())) + 1 if n_states is None else _count("n_states", n_states, 1, _U32)
+    n_s = (
+        int(max(s.max(), s2.max())) + 1
+        if n_states is None
+        else _count("n_states", n_states, 1, _U32)
+    )
     n_a = int(a.max()) + 1 if n_actions is None else _count("n_actions", n_actions, 1, _U32)
     mean, per_state, entropy, conditional, visits, visited, excluded, est, u = (
         _native.mutual_information(
@@ -459,8 +461,7 @@ def rank_logged(
     s, s2 = _states("state", state, n), _states("next_state", next_state, n)
     if s.dtype != s2.dtype or s.shape != s2.shape:
         raise InvalidDataError(
-            f"state and next_state must be alike, got {s.dtype} {s.shape} and "
-            f"{s2.dtype} {s2.shape}"
+            f"state and next_state must be alike, got {s.dtype} {s.shape} and {s2.dtype} {s2.shape}"
         )
     options = _logged_options(cells, repeats, estimator, unit, seed)
     return cast(Ranking, _native.rank_logged(s, a, s2, sets, **options))

@@ -85,7 +85,10 @@ def _learning_panels(
     goal = max((max(r["reward_mean"], default=0.0) for r in reports), default=0.0)
 
     def curves(mean: str, sem: str) -> list[Curve]:
-        return [Curve(label, r["eval_steps"], r[mean], r[sem]) for r, label in zip(reports, labels)]
+        return [
+            Curve(label, r["eval_steps"], r[mean], r[sem])
+            for r, label in zip(reports, labels, strict=True)
+        ]
 
     return [
         Panel(
@@ -266,12 +269,12 @@ def draw(figure: Figure) -> MplFigure:
     fig.suptitle(figure.title)
     styles = ["-", "--", "-.", ":"]
     markers = ["o", "s", "^", "D", "v", "P", "X", "*"]
-    for row_axes, row in zip(axes, figure.rows):
-        for ax, panel in zip(row_axes, row):
+    for row_axes, row in zip(axes, figure.rows, strict=True):
+        for ax, panel in zip(row_axes, row, strict=True):
             for k, c in enumerate(panel.curves):
                 colour = f"C{k % 10}"
-                lo = [m - s for m, s in zip(c.mean, c.sem)]
-                hi = [m + s for m, s in zip(c.mean, c.sem)]
+                lo = [m - s for m, s in zip(c.mean, c.sem, strict=True)]
+                hi = [m + s for m, s in zip(c.mean, c.sem, strict=True)]
                 ax.fill_between(c.steps, lo, hi, color=colour, alpha=0.2, linewidth=0)
                 ax.plot(
                     c.steps,

@@ -237,23 +237,20 @@ class ScaffoldingVectorEnv(VectorEnv[Any, np.ndarray[Any, Any], np.ndarray[Any, 
         elif isinstance(seed, (list, tuple)):
             if len(seed) != self.num_envs:
                 raise InvalidConfigError(
-                    f"a list of seeds must have num_envs={self.num_envs} entries, "
-                    f"got {len(seed)}"
+                    f"a list of seeds must have num_envs={self.num_envs} entries, got {len(seed)}"
                 )
             seeds = list(seed)
         else:
-            raise InvalidConfigError(
-                f"seed must be None, an int or a list of ints, got {seed!r}"
-            )
-        native = [
-            None if s is None else rust_seed(seeding.np_random(s)[0]) for s in seeds
-        ]
+            raise InvalidConfigError(f"seed must be None, an int or a list of ints, got {seed!r}")
+        native = [None if s is None else rust_seed(seeding.np_random(s)[0]) for s in seeds]
         self._batch.reset(native, tasks)
         return self._observation(), self._infos()
 
     def step(
         self, actions: Any
-    ) -> tuple[Any, np.ndarray[Any, Any], np.ndarray[Any, Any], np.ndarray[Any, Any], dict[str, Any]]:
+    ) -> tuple[
+        Any, np.ndarray[Any, Any], np.ndarray[Any, Any], np.ndarray[Any, Any], dict[str, Any]
+    ]:
         """Steps every world (a world whose episode ended in the previous step is reset
         instead, see the module docs)."""
         if type(actions) is not np.ndarray:
