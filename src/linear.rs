@@ -131,6 +131,8 @@ const TUNED: Params = Params {
     gamma: 0.99,
     lambda: 0.9,
     boyan_clock: linear_rl::BoyanClock::Updates,
+    trace: linear_rl::TraceMode::Watkins,
+    truncation: linear_rl::Truncation::Terminal,
 };
 
 /// The preset names `--preset` accepts besides a file path.

@@ -64,11 +64,30 @@ pub fn random_rollout(
     episodes: usize,
     seed: u64,
 ) -> Result<RolloutSummary, Error> {
+    rollout(config, episodes, seed, false)
+}
+
+/// [`random_rollout`] with actions drawn uniformly from the valid ones A(s)
+/// ([`World::action_mask`]; all of them in a dead end), as a learner explores.
+pub fn valid_random_rollout(
+    config: WorldConfig,
+    episodes: usize,
+    seed: u64,
+) -> Result<RolloutSummary, Error> {
+    rollout(config, episodes, seed, true)
+}
+
+fn rollout(
+    config: WorldConfig,
+    episodes: usize,
+    seed: u64,
+    valid_only: bool,
+) -> Result<RolloutSummary, Error> {
     config.validate()?;
     let start = Instant::now();
     let runs = (0..episodes as u64)
         .into_par_iter()
-        .map(|e| run_episode(config, seed, e, |_, _| Ok(())))
+        .map(|e| run_episode(config, seed, e, valid_only, |_, _| Ok(())))
         .collect::<Result<Vec<_>, _>>()?;
     Ok(summarise(&runs, start))
 }
@@ -90,7 +109,7 @@ pub fn record_rollout(
             .into_par_iter()
             .map(|e| {
                 let mut frames = Vec::new();
-                let run = run_episode(config, seed, e, |world, step| {
+                let run = run_episode(config, seed, e, false, |world, step| {
                     let mut image = vec![0u8; AGENT_SIZE * AGENT_SIZE];
                     world.render_agent(&mut image)?;
                     frames.push((world_step(e, world, step), image));
@@ -161,6 +180,7 @@ fn run_episode(
     config: WorldConfig,
     seed: u64,
     episode: u64,
+    valid_only: bool,
     mut observe: impl FnMut(&mut World, Option<(usize, &Step)>) -> Result<(), Error>,
 ) -> Result<Episode, Error> {
     let mut world = World::new(config, derive_seed(seed, 2 * episode))?;
@@ -175,7 +195,18 @@ fn run_episode(
     hash_obs(&mut hash, &world);
     observe(&mut world, None)?;
     loop {
-        let action = policy.random_range(0..config.n_actions());
+        let n = config.n_actions();
+        let valid: Vec<usize> = if valid_only {
+            let mask = world.action_mask();
+            (0..n).filter(|&a| mask[a]).collect()
+        } else {
+            Vec::new()
+        };
+        let action = if valid.is_empty() {
+            policy.random_range(0..n)
+        } else {
+            valid[policy.random_range(0..valid.len())]
+        };
         let step = world.step(action)?;
         hash_obs(&mut hash, &world);
         observe(&mut world, Some((action, &step)))?;

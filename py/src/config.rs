@@ -139,6 +139,7 @@ pub(crate) fn world_config(
         contact_reward: flag("contact_reward", contact_reward)?,
         action_noise: number("action_noise", action_noise)?,
         max_steps,
+        ..WorldConfig::default()
     };
     config.validate().map_err(from_world)?;
     Ok(config)

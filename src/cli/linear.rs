@@ -14,11 +14,12 @@ use scaffolding::linear::{
     self, Curve, LinearConfig, LinearError, PRESET_HELP, Table9Config, TrainReport,
 };
 use scaffolding::linear_rl::{
-    BoyanClock, FeatureConfig, Params, Protocol, Repr, SearchConfig, SearchSpace, Trial,
+    BoyanClock, FeatureConfig, Params, Protocol, Repr, SearchConfig, SearchSpace, TraceMode, Trial,
+    Truncation,
 };
 use scaffolding::ranking::RankingConfig;
 use scaffolding::skill_transfer::{self, Table10Config};
-use scaffolding::world2d::{Frame, Scenario, WorldConfig};
+use scaffolding::world2d::{Frame, NoiseActions, OUTSIDE_MAX, Scenario, WorldConfig};
 
 /// World, features, parameters and protocol: shared by `train-linear` and `tune-linear`.
 #[derive(Args)]
@@ -56,6 +57,12 @@ pub(crate) struct JobArgs {
     /// Reward the first tool–target contact of an episode with 0.1 · r_goal.
     #[arg(long)]
     contact_reward: bool,
+    /// What the action noise draws from: all (the whole action space) or valid (A(s)).
+    #[arg(long, default_value = "all")]
+    noise_actions: NoiseActions,
+    /// Extension-of-Reach targets start at most this far from O (at least 10.5).
+    #[arg(long, default_value_t = OUTSIDE_MAX)]
+    outside_max: f32,
 }
 
 impl JobArgs {
@@ -65,6 +72,8 @@ impl JobArgs {
                 scenario: self.scenario,
                 frame: self.frame,
                 contact_reward: self.contact_reward,
+                noise_actions: self.noise_actions,
+                outside_max: self.outside_max,
                 ..WorldConfig::default()
             },
             features: FeatureConfig::thesis(self.repr),
@@ -110,9 +119,18 @@ pub(crate) struct ParamArgs {
     /// Override the eligibility decay λ.
     #[arg(long)]
     lambda: Option<f64>,
-    /// Override what the Boyan decay's t counts: updates (§8.5.1) or episodes (RLPy).
+    /// Override what the Boyan decay's t counts: updates (§8.5.1), episodes, or rlpy
+    /// ((terminal episodes + 1)^1.1, RLPy's boyan mode).
     #[arg(long)]
     boyan_clock: Option<BoyanClock>,
+    /// Override the eligibility trace: watkins (cut on exploration, Alg. 4) or rlpy (never
+    /// cut, clipped at 1).
+    #[arg(long)]
+    trace: Option<TraceMode>,
+    /// Override the end of an episode cut by the step limit: terminal (Alg. 4) or bootstrap
+    /// (RLPy).
+    #[arg(long)]
+    truncation: Option<Truncation>,
 }
 
 impl ParamArgs {
@@ -129,6 +147,14 @@ impl ParamArgs {
         let mut changed = false;
         if let Some(clock) = self.boyan_clock {
             p.boyan_clock = clock;
+            changed = true;
+        }
+        if let Some(trace) = self.trace {
+            p.trace = trace;
+            changed = true;
+        }
+        if let Some(truncation) = self.truncation {
+            p.truncation = truncation;
             changed = true;
         }
         for (value, slot) in overrides {

@@ -8,9 +8,10 @@ use serde::Serialize;
 use super::{Failure, command_line, print_json, with_threads};
 use scaffolding::image::{Pixels, write_png};
 use scaffolding::recording::{ChunkLimits, Provenance, RecordingWriter};
-use scaffolding::rollout::{random_rollout, record_rollout};
+use scaffolding::rollout::{random_rollout, record_rollout, valid_random_rollout};
 use scaffolding::world2d::{
-    AGENT_SIZE, Frame, RENDER_SIZE, Scenario, World, WorldConfig, tool_points,
+    AGENT_SIZE, Frame, NoiseActions, OUTSIDE_MAX, RENDER_SIZE, Scenario, World, WorldConfig,
+    tool_points,
 };
 
 #[derive(Subcommand)]
@@ -62,6 +63,8 @@ pub(crate) struct RenderArgs {
 enum Policy {
     /// Uniformly random actions.
     Random,
+    /// Uniformly random valid actions A(s), as the learner explores.
+    RandomValid,
 }
 
 #[derive(Args)]
@@ -93,6 +96,12 @@ pub(crate) struct RolloutArgs {
     /// Episode step limit.
     #[arg(long, default_value_t = 100)]
     max_steps: u32,
+    /// What the action noise draws from: all (the whole action space) or valid (A(s)).
+    #[arg(long, default_value = "all")]
+    noise_actions: NoiseActions,
+    /// Extension-of-Reach targets start at most this far from O (at least 10.5).
+    #[arg(long, default_value_t = OUTSIDE_MAX)]
+    outside_max: f32,
     /// Record every step (poses, action, reward, agent image) into this MCAP file; it is
     /// written as FILE.partial and renamed when the run is complete.
     #[arg(long, value_name = "FILE")]
@@ -181,18 +190,25 @@ fn rollout(args: RolloutArgs) -> Result<(), Failure> {
         frame: args.frame,
         action_noise: args.action_noise,
         max_steps: args.max_steps,
+        noise_actions: args.noise_actions,
+        outside_max: args.outside_max,
         ..Default::default()
     };
     config
         .validate()
         .map_err(|e| Failure::Usage(e.to_string()))?;
-    let Policy::Random = args.policy;
-    let summary = match &args.record {
-        None => with_threads(args.threads, || {
-            random_rollout(config, args.episodes, args.seed)
+    let summary = match (&args.record, args.policy) {
+        (None, policy) => with_threads(args.threads, || match policy {
+            Policy::Random => random_rollout(config, args.episodes, args.seed),
+            Policy::RandomValid => valid_random_rollout(config, args.episodes, args.seed),
         })?
         .map_err(Failure::runtime)?,
-        Some(path) => {
+        (Some(_), Policy::RandomValid) => {
+            return Err(Failure::Usage(
+                "--record records the random policy only".into(),
+            ));
+        }
+        (Some(path), Policy::Random) => {
             let provenance = Provenance {
                 command: command_line(),
                 seed: args.seed,

@@ -17,8 +17,12 @@ pub enum BoyanClock {
     /// Weight updates (learning steps), as §8.5.1 writes.
     #[default]
     Updates,
-    /// Episodes started, as RLPy's Boyan mode counts.
+    /// Episodes started.
     Episodes,
+    /// RLPy's `boyan` mode: t = (n + 1)^1.1 with n the episodes that ended in a terminal
+    /// state (with [`Truncation::Bootstrap`] only those that reached the goal), so the rate
+    /// stays at α₀ until the learner first succeeds.
+    Rlpy,
 }
 
 impl std::str::FromStr for BoyanClock {
@@ -28,8 +32,64 @@ impl std::str::FromStr for BoyanClock {
         match s {
             "updates" => Ok(BoyanClock::Updates),
             "episodes" => Ok(BoyanClock::Episodes),
+            "rlpy" => Ok(BoyanClock::Rlpy),
             _ => Err(Error::InvalidProtocol(format!(
-                "unknown Boyan clock `{s}`; expected updates or episodes"
+                "unknown Boyan clock `{s}`; expected updates, episodes or rlpy"
+            ))),
+        }
+    }
+}
+
+/// How the eligibility trace treats exploration and repeated visits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "lowercase"))]
+pub enum TraceMode {
+    /// Watkins' Q(λ) as Alg. 4 writes it: an accumulating trace, cut on every exploratory
+    /// action.
+    #[default]
+    Watkins,
+    /// RLPy's `Q_Learning`: decayed by γλ on every step, never cut on exploration, and every
+    /// entry clipped at 1 after Φ(s, a) is added (a replacing trace for binary features).
+    Rlpy,
+}
+
+impl std::str::FromStr for TraceMode {
+    type Err = Error;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "watkins" => Ok(TraceMode::Watkins),
+            "rlpy" => Ok(TraceMode::Rlpy),
+            _ => Err(Error::InvalidProtocol(format!(
+                "unknown trace mode `{s}`; expected watkins or rlpy"
+            ))),
+        }
+    }
+}
+
+/// What the learner makes of an episode cut by the step limit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "lowercase"))]
+pub enum Truncation {
+    /// The last state counts as terminal, δ = r − Q(s, a), as Alg. 4's loop reads.
+    #[default]
+    Terminal,
+    /// The last step bootstraps from the state it reached, δ = r + γ max Q(s′, ·) − Q(s, a),
+    /// as RLPy's experiment loop does (only the domain's own terminal states are terminal).
+    Bootstrap,
+}
+
+impl std::str::FromStr for Truncation {
+    type Err = Error;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "terminal" => Ok(Truncation::Terminal),
+            "bootstrap" => Ok(Truncation::Bootstrap),
+            _ => Err(Error::InvalidProtocol(format!(
+                "unknown truncation `{s}`; expected terminal or bootstrap"
             ))),
         }
     }
@@ -53,6 +113,12 @@ pub struct Params {
     /// What t of the Boyan decay counts (not part of the thesis' search).
     #[cfg_attr(feature = "serde", serde(default))]
     pub boyan_clock: BoyanClock,
+    /// How the eligibility trace is kept (not part of the thesis' search).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub trace: TraceMode,
+    /// How an episode cut by the step limit ends (not part of the thesis' search).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub truncation: Truncation,
 }
 
 impl Default for Params {
@@ -68,6 +134,10 @@ impl Default for Params {
             lambda: 0.191,
             // §8.5.1: "decreasing with each training step t".
             boyan_clock: BoyanClock::Updates,
+            // Alg. 4: e ← 0 on exploration, e ← γλe + ∇Q otherwise.
+            trace: TraceMode::Watkins,
+            // Alg. 4 ends the episode at the step limit.
+            truncation: Truncation::Terminal,
         }
     }
 }
@@ -116,8 +186,8 @@ impl Params {
     /// The Boyan-decayed learning rate at clock `t` (counted from 1, so the first update
     /// uses α₀): α(t) = α₀ · (α_B + 1) / (α_B + t).
     #[must_use]
-    pub fn learning_rate(&self, t: u64) -> f64 {
-        self.alpha0 * (self.alpha_boyan + 1.0) / (self.alpha_boyan + t.max(1) as f64)
+    pub fn learning_rate(&self, t: f64) -> f64 {
+        self.alpha0 * (self.alpha_boyan + 1.0) / (self.alpha_boyan + t.max(1.0))
     }
 }
 
@@ -191,9 +261,11 @@ impl Trace {
         }
     }
 
-    /// e ← e + Φ(s, a) (an accumulating trace).
-    fn add(&mut self, action: usize, phi: &Phi) {
+    /// e ← e + Φ(s, a) (an accumulating trace); with `clip`, every entry of the sum is then
+    /// limited to 1 (only the entries just added can exceed it, since Φ ≥ 0 and decay ≤ 1).
+    fn add(&mut self, action: usize, phi: &Phi, clip: bool) {
         let inv = 1.0 / self.scale;
+        let limit = if clip { inv } else { f32::INFINITY };
         let start = action * self.block;
         if !phi.dense.is_empty() {
             self.dense_blocks[action] = true;
@@ -201,7 +273,7 @@ impl Trace {
                 .iter_mut()
                 .zip(&phi.dense)
             {
-                *e += v * inv;
+                *e = (*e + v * inv).min(limit);
             }
         }
         for &j in &phi.active {
@@ -210,7 +282,7 @@ impl Trace {
                 self.listed[i] = true;
                 self.sparse.push(i as u32);
             }
-            self.stored[i] += inv;
+            self.stored[i] = (self.stored[i] + inv).min(limit);
         }
     }
 
@@ -275,6 +347,8 @@ pub struct Agent {
     q_sa: f32,
     updates: u64,
     episodes: u64,
+    /// Episodes that ended in a terminal state (the clock of [`BoyanClock::Rlpy`]).
+    terminals: u64,
     skipped: u64,
     rng: Pcg64Mcg,
 }
@@ -318,6 +392,7 @@ impl Agent {
             q_sa: 0.0,
             updates: 0,
             episodes: 0,
+            terminals: 0,
             skipped: 0,
             rng: Pcg64Mcg::seed_from_u64(seed),
             map,
@@ -370,6 +445,34 @@ impl Agent {
         reward: f32,
         next: Option<(&[f32], &[bool])>,
     ) -> Result<Option<usize>, Error> {
+        self.learn(reward, next)?;
+        if next.is_none() {
+            self.terminals += 1;
+            self.action = None;
+            return Ok(None);
+        }
+        std::mem::swap(&mut self.phi, &mut self.next_phi);
+        for (a, (q, &d)) in self.q.iter_mut().zip(&self.dense_q).enumerate() {
+            *q = sparse_q(&self.weights, self.block, &self.phi, a, d);
+        }
+        self.q_ready = true;
+        let a = self.choose();
+        self.action = Some(a);
+        Ok(Some(a))
+    }
+
+    /// Learns from the last step of an episode cut by the step limit under
+    /// [`Truncation::Bootstrap`]: δ bootstraps from the state `obs` reached, as in
+    /// [`Agent::update`], but no next action is chosen; the next call is [`Agent::start`].
+    pub fn truncate(&mut self, reward: f32, obs: &[f32], mask: &[bool]) -> Result<(), Error> {
+        self.learn(reward, Some((obs, mask)))?;
+        self.action = None;
+        Ok(())
+    }
+
+    /// The weight update of [`Agent::update`]; leaves φ(s') in `next_phi` and, for the blocks
+    /// the update touched, its new dense Q-values in `dense_q`.
+    fn learn(&mut self, reward: f32, next: Option<(&[f32], &[bool])>) -> Result<(), Error> {
         self.action.ok_or(Error::OutOfOrder(
             "update called without a pending action; call start first",
         ))?;
@@ -384,8 +487,9 @@ impl Agent {
         };
         self.updates += 1;
         let clock = match self.params.boyan_clock {
-            BoyanClock::Updates => self.updates,
-            BoyanClock::Episodes => self.episodes,
+            BoyanClock::Updates => self.updates as f64,
+            BoyanClock::Episodes => self.episodes as f64,
+            BoyanClock::Rlpy => ((self.terminals + 1) as f64).powf(1.1),
         };
         let rate = self.params.learning_rate(clock) / f64::from(self.phi.l1.max(1.0));
         let step = rate as f32 * (target - self.q_sa);
@@ -401,18 +505,7 @@ impl Agent {
         } else {
             self.skipped += 1;
         }
-        if next.is_none() {
-            self.action = None;
-            return Ok(None);
-        }
-        std::mem::swap(&mut self.phi, &mut self.next_phi);
-        for (a, (q, &d)) in self.q.iter_mut().zip(&self.dense_q).enumerate() {
-            *q = sparse_q(&self.weights, self.block, &self.phi, a, d);
-        }
-        self.q_ready = true;
-        let a = self.choose();
-        self.action = Some(a);
-        Ok(Some(a))
+        Ok(())
     }
 
     /// The greedy action for `obs` among the valid ones (ties broken uniformly with `rng`);
@@ -456,13 +549,16 @@ impl Agent {
         Ok(())
     }
 
-    /// ε-greedy choice in `self.phi` under `self.mask`; cuts the trace on exploration, else
-    /// decays it by γλ; then adds Φ(s, a) and remembers Q(s, a).
+    /// ε-greedy choice in `self.phi` under `self.mask`; decays the trace by γλ (a Watkins
+    /// trace is cut instead on exploration); then adds Φ(s, a) and remembers Q(s, a).
     fn choose(&mut self) -> usize {
         let explore = self.rng.random::<f64>() < self.params.epsilon;
         let a = if explore {
             let a = random_valid(&self.mask, &mut self.candidates, &mut self.rng);
-            self.trace.cut();
+            match self.params.trace {
+                TraceMode::Watkins => self.trace.cut(),
+                TraceMode::Rlpy => self.trace.decay(self.gamma_lambda),
+            }
             self.q_sa = q_of(&self.weights, self.block, &self.phi, a);
             a
         } else {
@@ -482,7 +578,8 @@ impl Agent {
             a
         };
         self.q_ready = false;
-        self.trace.add(a, &self.phi);
+        self.trace
+            .add(a, &self.phi, self.params.trace == TraceMode::Rlpy);
         a
     }
 
@@ -722,7 +819,7 @@ mod tests {
             alpha_boyan: 1e12,
             gamma: 0.5,
             lambda,
-            boyan_clock: BoyanClock::Updates,
+            ..Params::default()
         }
     }
 
@@ -760,6 +857,63 @@ mod tests {
     }
 
     #[test]
+    fn an_rlpy_trace_survives_exploration_and_is_clipped_at_one() {
+        let p = Params {
+            trace: TraceMode::Rlpy,
+            ..params(1.0, 1.0)
+        };
+        let mut agent = Agent::new(1, &tabular(3), p, 1).unwrap();
+        let all = [true];
+        agent.start(&[0.5], &all).unwrap();
+        agent.update(0.0, Some((&[0.5], &all))).unwrap();
+        // γλ · 1 + 1 = 1.5, clipped to 1; every action explored (ε = 1) and nothing was cut.
+        assert_eq!(trace(&agent), vec![1.0, 0.0, 0.0]);
+        agent.update(0.0, Some((&[2.5], &all))).unwrap();
+        assert_eq!(trace(&agent), vec![0.5, 0.0, 1.0]);
+    }
+
+    #[test]
+    fn the_rlpy_clock_counts_terminal_episodes_to_the_power_1_1() {
+        let p = Params {
+            epsilon: 0.0,
+            alpha0: 1.0,
+            alpha_boyan: 1.0,
+            gamma: 0.0,
+            lambda: 0.0,
+            boyan_clock: BoyanClock::Rlpy,
+            ..Params::default()
+        };
+        let mut agent = Agent::new(1, &tabular(1), p, 1).unwrap();
+        let all = [true];
+        let w = |agent: &mut Agent| agent.q_values(&[0.5]).unwrap()[0];
+        // No terminal episode yet: t = 1, α = α₀; w = 0 + 1 · (1 − 0).
+        agent.start(&[0.5], &all).unwrap();
+        agent.update(1.0, None).unwrap();
+        assert_eq!(w(&mut agent), 1.0);
+        // One terminal episode: t = 2^1.1, α = 2 / (1 + 2^1.1); a truncated episode keeps it.
+        let rate = 2.0 / (1.0 + 2f32.powf(1.1));
+        agent.start(&[0.5], &all).unwrap();
+        agent.truncate(0.0, &[0.5], &all).unwrap();
+        assert!((w(&mut agent) - (1.0 - rate)).abs() < 1e-6);
+        agent.start(&[0.5], &all).unwrap();
+        agent.update(0.0, None).unwrap();
+        assert!((w(&mut agent) - (1.0 - rate) * (1.0 - rate)).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_truncated_step_bootstraps_from_the_state_it_reached() {
+        let mut agent = Agent::new(1, &tabular(2), params(0.0, 0.0), 1).unwrap();
+        let all = [true];
+        agent.start(&[1.5], &all).unwrap();
+        agent.update(2.0, None).unwrap();
+        // w(s₁) = 0.5 · 2 = 1; the truncated step from s₀ learns δ = 0 + γ · 1 = 0.5.
+        agent.start(&[0.5], &all).unwrap();
+        agent.truncate(0.0, &[1.5], &all).unwrap();
+        assert_eq!(agent.q_values(&[0.5]).unwrap(), vec![0.25]);
+        assert!(matches!(agent.update(0.0, None), Err(Error::OutOfOrder(_))));
+    }
+
+    #[test]
     fn choices_respect_the_mask_and_an_empty_mask_allows_all() {
         let mut scratch = Vec::new();
         let mut rng = Pcg64Mcg::seed_from_u64(3);
@@ -780,8 +934,8 @@ mod tests {
             alpha_boyan: 10.0,
             ..Params::default()
         };
-        assert_eq!(p.learning_rate(1), 0.8);
-        assert!((p.learning_rate(12) - 0.4).abs() < 1e-12);
+        assert_eq!(p.learning_rate(1.0), 0.8);
+        assert!((p.learning_rate(12.0) - 0.4).abs() < 1e-12);
     }
 
     #[test]
@@ -792,7 +946,7 @@ mod tests {
             l1: 1.0,
             ..Phi::default()
         };
-        t.add(0, &phi);
+        t.add(0, &phi, false);
         for _ in 0..30 {
             t.decay(0.1);
         }

@@ -52,7 +52,7 @@ mod presets;
 mod protocol;
 mod search;
 
-pub use agent::{Agent, BoyanClock, Params};
+pub use agent::{Agent, BoyanClock, Params, TraceMode, Truncation};
 pub use env::{Environment, Outcome};
 pub use error::Error;
 pub use features::{Dimension, FeatureConfig, FeatureMap, FsrConfig, RbfConfig, Repr};

@@ -1,6 +1,6 @@
 //! The thesis' tuned parameters for the Extension-of-Reach scenario (Tab. B.2–B.7).
 
-use crate::agent::{BoyanClock, Params};
+use crate::agent::{BoyanClock, Params, TraceMode, Truncation};
 use crate::error::Error;
 use crate::features::Repr;
 
@@ -12,6 +12,8 @@ const fn p(epsilon: f64, alpha0: f64, alpha_boyan: f64, gamma: f64, lambda: f64)
         gamma,
         lambda,
         boyan_clock: BoyanClock::Updates,
+        trace: TraceMode::Watkins,
+        truncation: Truncation::Terminal,
     }
 }
 

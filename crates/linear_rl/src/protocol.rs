@@ -7,7 +7,7 @@ use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use rayon::prelude::*;
 
-use crate::agent::{Agent, Params};
+use crate::agent::{Agent, Params, Truncation};
 use crate::env::Environment;
 use crate::error::Error;
 use crate::features::FeatureConfig;
@@ -266,14 +266,19 @@ where
             let outcome = env.step(action).map_err(Error::Environment)?;
             t += 1;
             source_steps += u64::from(source);
-            let next = if outcome.terminated || outcome.truncated {
-                None
+            let bootstrap = params.truncation == Truncation::Bootstrap;
+            let next_action = if outcome.terminated || (outcome.truncated && !bootstrap) {
+                agent.update(outcome.reward, None)?
             } else {
                 env.observe(&mut obs);
                 env.action_mask(&mut mask);
-                Some((obs.as_slice(), mask.as_slice()))
+                if outcome.truncated {
+                    agent.truncate(outcome.reward, &obs, &mask)?;
+                    None
+                } else {
+                    agent.update(outcome.reward, Some((&obs, &mask)))?
+                }
             };
-            let next_action = agent.update(outcome.reward, next)?;
             while eval_steps.get(reward.len()) == Some(&t) {
                 let (r, s) = evaluate(make_eval_env, &mut agent, protocol.eval_episodes, seed)?;
                 reward.push(r);

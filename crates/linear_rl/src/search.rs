@@ -75,6 +75,7 @@ impl SearchSpace {
             gamma: u(self.gamma),
             lambda: u(self.lambda),
             boyan_clock: self.boyan_clock,
+            ..Params::default()
         }
     }
 }

@@ -6,7 +6,10 @@ use rand_pcg::Pcg64Mcg;
 use crate::action::{Action, Location, action_count, decode};
 use crate::error::Error;
 use crate::frame::Frame;
-use crate::geometry::{GOAL_RADIUS, Pose, RANGE_RADIUS, tool_points};
+use crate::geometry::{
+    DOMAIN_HALF, GOAL_RADIUS, OUTSIDE_MAX, OUTSIDE_MIN, Pose, RANGE_RADIUS, TARGET_RADIUS,
+    tool_points,
+};
 use crate::math::Vec2;
 use crate::physics::{Body, Motion, execute};
 use crate::render;
@@ -53,6 +56,47 @@ pub struct WorldConfig {
     pub action_noise: f64,
     /// Episode length limit (the episode is truncated after this many steps).
     pub max_steps: u32,
+    /// Which actions the action noise draws from.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub noise_actions: NoiseActions,
+    /// Extension-of-Reach targets have their centre between
+    /// [`OUTSIDE_MIN`](crate::OUTSIDE_MIN) and this many units from O.
+    #[cfg_attr(feature = "serde", serde(default = "default_outside_max"))]
+    pub outside_max: f32,
+}
+
+#[cfg(feature = "serde")]
+fn default_outside_max() -> f32 {
+    OUTSIDE_MAX
+}
+
+/// The actions a noisy step executes instead of the chosen one (§8.4 says only "a random
+/// action").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "lowercase"))]
+pub enum NoiseActions {
+    /// Any of the action space's actions, including those outside A(s), which do nothing.
+    #[default]
+    All,
+    /// One of the valid actions A(s) of the current state (all of them in a dead end).
+    Valid,
+}
+
+impl std::str::FromStr for NoiseActions {
+    type Err = Error;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "all" => Ok(NoiseActions::All),
+            "valid" => Ok(NoiseActions::Valid),
+            _ => Err(Error::UnknownName {
+                kind: "noise actions",
+                name: s.to_owned(),
+                expected: "all, valid".into(),
+            }),
+        }
+    }
 }
 
 impl Default for WorldConfig {
@@ -70,6 +114,9 @@ impl Default for WorldConfig {
             action_noise: 0.1,
             // "the maximal number of steps per episode is set to 100" (§8.4).
             max_steps: 100,
+            noise_actions: NoiseActions::All,
+            // "slightly outside the agent's interaction range" (§8.4).
+            outside_max: OUTSIDE_MAX,
         }
     }
 }
@@ -88,6 +135,13 @@ impl WorldConfig {
         }
         if self.max_steps == 0 {
             return Err(Error::InvalidConfig("max_steps must be at least 1".into()));
+        }
+        let widest = DOMAIN_HALF - TARGET_RADIUS;
+        if !(self.outside_max > OUTSIDE_MIN && self.outside_max <= widest) {
+            return Err(Error::InvalidConfig(format!(
+                "outside_max must lie in ({OUTSIDE_MIN}, {widest}], got {}",
+                self.outside_max
+            )));
         }
         Ok(())
     }
@@ -139,7 +193,7 @@ impl World {
     pub fn new(config: WorldConfig, seed: u64) -> Result<Self, Error> {
         config.validate()?;
         let mut rng = Pcg64Mcg::seed_from_u64(seed);
-        let task = config.scenario.sample(&mut rng);
+        let task = config.scenario.sample_within(&mut rng, config.outside_max);
         Ok(Self {
             config,
             rng,
@@ -166,7 +220,10 @@ impl World {
 
     /// Starts a new episode from a start task drawn from the scenario.
     pub fn reset(&mut self) {
-        let task = self.config.scenario.sample(&mut self.rng);
+        let task = self
+            .config
+            .scenario
+            .sample_within(&mut self.rng, self.config.outside_max);
         self.start(task);
     }
 
@@ -270,7 +327,22 @@ impl World {
             });
         }
         let executed = if self.rng.random_bool(self.config.action_noise) {
-            self.rng.random_range(0..n_actions)
+            match self.config.noise_actions {
+                NoiseActions::All => self.rng.random_range(0..n_actions),
+                NoiseActions::Valid => {
+                    let mask = self.action_mask();
+                    let valid = mask[..n_actions].iter().filter(|&&m| m).count();
+                    if valid == 0 {
+                        self.rng.random_range(0..n_actions)
+                    } else {
+                        let k = self.rng.random_range(0..valid);
+                        (0..n_actions)
+                            .filter(|&i| mask[i])
+                            .nth(k)
+                            .expect("k < valid")
+                    }
+                }
+            }
         } else {
             action
         };

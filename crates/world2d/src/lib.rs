@@ -38,7 +38,7 @@ mod task;
 
 pub use action::{Action, Location, action_count, decode};
 pub use batch::{Batch, BatchBuffers, derive_seed};
-pub use env::{DISTANCE_DIM, MAX_ACTIONS, Step, World, WorldConfig, distance_sensor};
+pub use env::{DISTANCE_DIM, MAX_ACTIONS, NoiseActions, Step, World, WorldConfig, distance_sensor};
 pub use error::Error;
 pub use frame::Frame;
 pub use geometry::{

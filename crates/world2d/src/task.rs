@@ -55,10 +55,16 @@ impl Scenario {
     /// Draws a start task by rejection sampling: tool centroid uniform in the range with at
     /// least one picking location inside it, target in the scenario's region, no overlap.
     pub fn sample<R: Rng + ?Sized>(self, rng: &mut R) -> Task {
+        self.sample_within(rng, OUTSIDE_MAX)
+    }
+
+    /// [`Scenario::sample`] with Extension-of-Reach targets at most `outside_max` from O
+    /// (instead of [`OUTSIDE_MAX`]); `outside_max` must exceed [`OUTSIDE_MIN`].
+    pub fn sample_within<R: Rng + ?Sized>(self, rng: &mut R, outside_max: f32) -> Task {
         loop {
             let tool = sample_tool(rng);
             let (r_min, r_max) = match self {
-                Scenario::ExtensionOfReach => (OUTSIDE_MIN, OUTSIDE_MAX),
+                Scenario::ExtensionOfReach => (OUTSIDE_MIN, outside_max),
                 _ => (GOAL_RADIUS, RANGE_RADIUS - TARGET_RADIUS),
             };
             let target = Pose {

@@ -2,7 +2,8 @@
 //! the rope that keeps the selected location inside the range, rewards and episode ends.
 
 use world2d::{
-    Error, Frame, GOAL_RADIUS, Location, RANGE_RADIUS, Scenario, Task, World, WorldConfig,
+    Error, Frame, GOAL_RADIUS, Location, NoiseActions, RANGE_RADIUS, Scenario, Task, World,
+    WorldConfig,
 };
 
 const HOME: usize = 0;
@@ -201,4 +202,45 @@ fn the_action_mask_lists_the_actions_that_can_change_the_state() {
         ..Default::default()
     };
     assert!(!World::new(config, 0).unwrap().action_mask()[10]);
+}
+
+#[test]
+fn valid_action_noise_executes_only_actions_of_the_mask() {
+    let config = WorldConfig {
+        action_noise: 1.0,
+        noise_actions: NoiseActions::Valid,
+        ..Default::default()
+    };
+    let mut w = World::new(config, 9).unwrap();
+    for _ in 0..2000 {
+        let mask = w.action_mask();
+        let s = w.step(HOME).unwrap();
+        if mask.iter().any(|&m| m) {
+            assert!(mask[s.executed_action], "{} not in A(s)", s.executed_action);
+        }
+        if s.terminated || s.truncated {
+            w.reset();
+        }
+    }
+}
+
+#[test]
+fn outside_max_bounds_the_extension_of_reach_targets() {
+    let config = WorldConfig {
+        outside_max: 10.75,
+        ..Default::default()
+    };
+    let mut w = World::new(config, 3).unwrap();
+    for _ in 0..300 {
+        let r = w.target().position.length();
+        assert!((10.5..=10.75).contains(&r), "{r}");
+        w.reset();
+    }
+    for bad in [10.5, 14.6, f32::NAN] {
+        let config = WorldConfig {
+            outside_max: bad,
+            ..Default::default()
+        };
+        assert!(matches!(config.validate(), Err(Error::InvalidConfig(_))));
+    }
 }
