@@ -118,12 +118,15 @@ impl Environment for WorldEnv {
 }
 
 /// Our parameters for this world's geometry, one set for every frame and both
-/// representations. The thesis' presets do not transfer: their Boyan factors α_B ≈ 10–100
-/// (FSR) shrink α to under 1 % of α₀ within a few thousand updates, and on our geometry no
-/// Target-Tool-Goal FSR run with Tab. B.4 passes 3 % success in 500k steps. This set was found
-/// by hand and kept by `tune-linear` against 8 draws from Tab. B.1 (Target-Tool-Goal, FSR,
-/// 200k steps, 4 runs: R_global 50.2 ± 16.8 over 10 points vs at most 5.8 for the draws); see
-/// `docs/results/table-9.md`. It was not tuned per frame.
+/// representations. The thesis' presets do not learn Extension-of-Reach here under either
+/// reading of the learner (Alg. 4's, or RLPy's Boyan clock, trace and truncation): a random
+/// policy solves 0.1–0.3 % of our episodes, so with Tab. B.4's ε = 0.76 and α_B ≈ 60 a run
+/// has decayed or explored past the few goals it sees; see `docs/results/fidelity.md`. ε 0.1,
+/// α₀ 0.1, α_B 10⁵, γ 0.99, λ 0.9 were found by hand and kept by `tune-linear` against 8 draws
+/// from Tab. B.1 (`docs/results/table-9.md`). An episode cut by the step limit bootstraps
+/// (RLPy's reading): treating the cut as terminal taught the same state a return of 0 at
+/// random, and on the tuning seeds bootstrapping raised R_global from 162.8 ± 18.8 to
+/// 185.4 ± 12.0 and removed the runs that never learn. It was not tuned per frame.
 const TUNED: Params = Params {
     epsilon: 0.1,
     alpha0: 0.1,
@@ -132,7 +135,7 @@ const TUNED: Params = Params {
     lambda: 0.9,
     boyan_clock: linear_rl::BoyanClock::Updates,
     trace: linear_rl::TraceMode::Watkins,
-    truncation: linear_rl::Truncation::Terminal,
+    truncation: linear_rl::Truncation::Bootstrap,
 };
 
 /// The preset names `--preset` accepts besides a file path.
