@@ -15,12 +15,16 @@
 //!
 //! # Choices and their reasons
 //!
-//! - **Alg. 4 literally.** ε is the probability of a uniformly random action; an exploratory
+//! - **Alg. 4 by default, RLPy's semantics as options.** ε is the probability of a uniformly
+//!   random action (Alg. 4: "if random uniform ≤ ε then random action"); an exploratory
 //!   action cuts the trace (e ← 0) even if it happens to be greedy, a greedy one decays it by
 //!   γλ; then Φ(s, a) is added (accumulating). The end of an episode — goal *or* step limit —
-//!   is terminal: δ = r without bootstrapping, as Alg. 4 writes. The update uses the action
-//!   the agent chose; an environment that executes another one (the world's action noise) is,
-//!   to the learner, stochastic dynamics.
+//!   is terminal: δ = r without bootstrapping, as Alg. 4 writes. The thesis' names and search
+//!   ranges are RLPy's, so [`Params`] can also read its presets as RLPy ran them:
+//!   [`TraceMode::Rlpy`] (never cut, clipped at 1), [`Truncation::Bootstrap`] (a cut episode
+//!   bootstraps) and [`BoyanClock::Rlpy`] (t = (terminal episodes + 1)^1.1). The update uses
+//!   the action the agent chose; an environment that executes another one (the world's action
+//!   noise) is, to the learner, stochastic dynamics.
 //! - **Valid actions.** Greedy and random choices, and the max of the TD target, range over
 //!   the environment's mask A(s) ([`Environment::action_mask`], all actions by default); a
 //!   mask with no valid action counts as all valid. Greedy ties are broken uniformly at random
@@ -29,7 +33,7 @@
 //!   is divided by ‖φ(s)‖₁ (11 for the thesis FSR, 6 for its RBFs), as in RLPy, whose names
 //!   (FSR, Boyan decay) the thesis uses: without it the thesis' α₀ ≈ 0.9 on 11 active binary
 //!   features overshoots every target tenfold and diverges. t counts updates over the whole
-//!   run, as §8.5.1 says; [`BoyanClock::Episodes`] counts episodes instead, as RLPy does.
+//!   run, as §8.5.1 says; [`BoyanClock::Episodes`] counts episodes started instead.
 //! - **RBF grid.** The continuous components span a grid of centres (5 per tool–target and 3
 //!   per tool–origin distance: 5³ · 3³ = 3375 Gaussians) normalised to sum 1, plus 2 binary
 //!   features per binary component: 3385 features per action block, 37 235 weights for 11
