@@ -248,9 +248,16 @@ pub(crate) struct TuneArgs {
     /// Also evaluate this preset (name or file) as trial 0.
     #[arg(long)]
     start: Option<String>,
-    /// What the Boyan decay's t counts in every trial: updates (§8.5.1) or episodes (RLPy).
+    /// What the Boyan decay's t counts in every trial: updates (§8.5.1), episodes or rlpy.
     #[arg(long, default_value = "updates")]
     boyan_clock: BoyanClock,
+    /// The trace of every trial: watkins (Alg. 4) or rlpy.
+    #[arg(long, default_value = "watkins")]
+    trace: TraceMode,
+    /// The end of a cut episode in every trial: terminal (Alg. 4) or bootstrap (RLPy; the
+    /// tuned preset's).
+    #[arg(long, default_value = "terminal")]
+    truncation: Truncation,
     /// Write the search (best preset first) as JSON to this file; `--preset FILE` reads it.
     #[arg(long)]
     out: PathBuf,
@@ -470,6 +477,8 @@ pub(crate) fn tune(args: TuneArgs) -> Result<(), Failure> {
     let search = SearchConfig {
         space: SearchSpace {
             boyan_clock: args.boyan_clock,
+            trace: args.trace,
+            truncation: args.truncation,
             ..SearchSpace::default()
         },
         trials: args.trials,

@@ -3,7 +3,7 @@
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
-use crate::agent::{BoyanClock, Params};
+use crate::agent::{BoyanClock, Params, TraceMode, Truncation};
 use crate::env::Environment;
 use crate::error::Error;
 use crate::features::FeatureConfig;
@@ -25,6 +25,12 @@ pub struct SearchSpace {
     pub lambda: (f64, f64),
     /// The Boyan clock of every drawn parameter set (not searched).
     pub boyan_clock: BoyanClock,
+    /// The trace mode of every drawn parameter set (not searched).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub trace: TraceMode,
+    /// The truncation of every drawn parameter set (not searched).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub truncation: Truncation,
 }
 
 impl Default for SearchSpace {
@@ -42,6 +48,9 @@ impl Default for SearchSpace {
             lambda: (0.0, 1.0),
             // §8.5.1's training steps.
             boyan_clock: BoyanClock::Updates,
+            // Alg. 4.
+            trace: TraceMode::Watkins,
+            truncation: Truncation::Terminal,
         }
     }
 }
@@ -75,7 +84,8 @@ impl SearchSpace {
             gamma: u(self.gamma),
             lambda: u(self.lambda),
             boyan_clock: self.boyan_clock,
-            ..Params::default()
+            trace: self.trace,
+            truncation: self.truncation,
         }
     }
 }
@@ -187,4 +197,29 @@ where
         })
         .expect("at least one trial");
     Ok(SearchResult { trials: out, best })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn drawn_sets_lie_in_the_ranges_and_keep_the_fixed_semantics() {
+        let space = SearchSpace {
+            boyan_clock: BoyanClock::Rlpy,
+            trace: TraceMode::Rlpy,
+            truncation: Truncation::Bootstrap,
+            ..SearchSpace::default()
+        };
+        let mut rng = Pcg64Mcg::seed_from_u64(4);
+        for _ in 0..100 {
+            let p = space.sample(&mut rng);
+            p.validate().unwrap();
+            assert!((10.0..=1e5).contains(&p.alpha_boyan), "{}", p.alpha_boyan);
+            assert_eq!(
+                (p.boyan_clock, p.trace, p.truncation),
+                (BoyanClock::Rlpy, TraceMode::Rlpy, Truncation::Bootstrap)
+            );
+        }
+    }
 }
