@@ -8,7 +8,7 @@ use rand_pcg::Pcg64Mcg;
 use rayon::prelude::*;
 use seeding::derive_seed;
 
-use crate::agent::{Agent, Params};
+use crate::agent::{Agent, Params, Truncation};
 use crate::env::Environment;
 use crate::error::{Error, RunError};
 use crate::features::FeatureConfig;
@@ -264,14 +264,19 @@ where
             let outcome = env.step(action).map_err(RunError::Environment)?;
             t += 1;
             source_steps += u64::from(source);
-            let next = if outcome.terminated || outcome.truncated {
-                None
+            let bootstrap = params.truncation == Truncation::Bootstrap;
+            let next_action = if outcome.terminated || (outcome.truncated && !bootstrap) {
+                agent.update(outcome.reward, None)?
             } else {
                 env.observe(&mut obs);
                 env.action_mask(&mut mask);
-                Some((obs.as_slice(), mask.as_slice()))
+                if outcome.truncated {
+                    agent.truncate(outcome.reward, &obs, &mask)?;
+                    None
+                } else {
+                    agent.update(outcome.reward, Some((&obs, &mask)))?
+                }
             };
-            let next_action = agent.update(outcome.reward, next)?;
             while eval_steps.get(reward.len()) == Some(&t) {
                 let (r, s) = evaluate(make_eval_env, &mut agent, protocol.eval_episodes, seed)
                     .map_err(|err| match err {
