@@ -13,8 +13,17 @@ pub mod table10;
 pub mod table9;
 pub mod thesis;
 
+/// The closing lines of a table's report: the legend of R_global under `protocol`, `note`, the
+/// wall time and the command that produced the table.
+pub(crate) fn footer(protocol: &Protocol, note: &str, wall_seconds: f64, command: &str) -> String {
+    format!(
+        "{} {note} Wall time {wall_seconds:.0} s.\n\nProduced by:\n\n```\n{command}\n```\n",
+        r_global_legend(protocol)
+    )
+}
+
 /// What R_global and steps to 80 % mean under `p`, for the legends of Tables 9 and 10.
-pub(crate) fn r_global_legend(p: &Protocol) -> String {
+fn r_global_legend(p: &Protocol) -> String {
     format!(
         "R_global = Σ of ⟨R⟩ over {} evaluation points ({} greedy Extension-of-Reach episodes \
          each) during {} learning steps; mean ± standard error over {} runs; r_goal = 10, so at \

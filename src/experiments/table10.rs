@@ -11,7 +11,7 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use super::r_global_legend;
+use super::footer;
 use super::thesis::{self, Table10Row};
 use crate::linear::{self, LinearConfig, LinearError, TrainReport};
 use crate::linear_rl::{FeatureConfig, Protocol, Repr};
@@ -275,14 +275,14 @@ pub fn table10_markdown(table: &Table10, command: &str) -> String {
         .first()
         .map(|r| r.protocol)
         .unwrap_or_default();
-    write!(
-        out,
-        "\n{} Learning steps include those on source tasks; source steps: their mean per run. \
-         Bold: the fastest row. Wall time {:.0} s.\n\nProduced by:\n\n```\n{command}\n```\n",
-        r_global_legend(&p),
+    out.push('\n');
+    out.push_str(&footer(
+        &p,
+        "Learning steps include those on source tasks; source steps: their mean per run. Bold: \
+         the fastest row.",
         table.wall_seconds,
-    )
-    .unwrap();
+        command,
+    ));
     out
 }
 

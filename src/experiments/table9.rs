@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use super::{r_global_legend, thesis};
+use super::{footer, thesis};
 use crate::linear::{LinearConfig, LinearError, TrainReport, resolve_preset, train};
 use crate::linear_rl::{FeatureConfig, Protocol, Repr};
 use crate::ranking::{Ranking, RankingConfig, rank_action_sets};
@@ -199,15 +199,13 @@ pub fn table9_markdown(table: &Table9, command: &str) -> String {
         .first()
         .map(|r| r.protocol)
         .unwrap_or_default();
-    write!(
-        out,
-        "{} ⟨M⟩ in {} ({} estimator). Wall time {:.0} s.\n\nProduced by:\n\n```\n{command}\n```\n",
-        r_global_legend(&p),
-        table.ranking.as_ref().map_or("–", |r| r.unit.as_str()),
-        table.ranking.as_ref().map_or("–", |r| r.estimator.as_str()),
-        table.wall_seconds,
-    )
-    .unwrap();
+    let ranking = table.ranking.as_ref();
+    let note = format!(
+        "⟨M⟩ in {} ({} estimator).",
+        ranking.map_or("–", |r| r.unit.as_str()),
+        ranking.map_or("–", |r| r.estimator.as_str()),
+    );
+    out.push_str(&footer(&p, &note, table.wall_seconds, command));
     out
 }
 
