@@ -9,11 +9,12 @@ use crate::render::AGENT_SIZE;
 use crate::task::Task;
 
 /// Worlds one rayon task steps at least. Handing work to another thread costs microseconds
-/// (waking it, stealing, joining), about what stepping a few dozen worlds costs, so smaller
-/// batches step inline on the calling thread and larger ones are split into runs of at least
-/// this many worlds. Where the splits fall changes no result: each world only touches its own
-/// state and rows.
-const MIN_WORLDS_PER_TASK: usize = 32;
+/// (waking it, stealing, joining), about what stepping dozens of worlds costs: with runs of 32,
+/// 64 worlds stepped slower on 2 threads than on 1 (`cargo bench --bench world -- batch`). So
+/// batches below twice this step inline on the calling thread and larger ones are split into
+/// runs of at least this many worlds. Where the splits fall changes no result: each world only
+/// touches its own state and rows.
+const MIN_WORLDS_PER_TASK: usize = 64;
 
 /// Output buffers of a batch call, one row per world, written in place.
 pub struct BatchBuffers<'a> {

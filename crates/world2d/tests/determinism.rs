@@ -62,8 +62,8 @@ fn batch_run(threads: usize) -> Vec<u32> {
         .build()
         .unwrap();
     pool.install(|| {
-        // Enough worlds that a two-thread pool splits the batch into several runs.
-        let n = 100;
+        // Enough worlds that a two-thread pool splits the batch into runs (at least 64 each).
+        let n = 200;
         let mut batch = Batch::new(config(), n, 99).unwrap();
         let mut distances = vec![0.0; n * DISTANCE_DIM];
         let mut images = vec![0u8; n * 84 * 84];
