@@ -28,6 +28,14 @@ pub enum LinearError {
     /// The learner, protocol or search rejected its input or failed.
     #[error(transparent)]
     Learner(#[from] linear_rl::Error),
+    /// The environment handed the learner a NaN or infinite observation or reward.
+    #[error("at learning step {step}: {source}")]
+    NonFiniteInput {
+        /// Environment steps of the run when the value arrived.
+        step: u64,
+        /// Which input and its value.
+        source: linear_rl::Error,
+    },
     /// The world rejected its configuration.
     #[error(transparent)]
     World(#[from] world2d::Error),
@@ -61,6 +69,7 @@ impl From<RunError<world2d::Error>> for LinearError {
     fn from(err: RunError<world2d::Error>) -> Self {
         match err {
             RunError::Learner(err) => Self::Learner(err),
+            RunError::NonFiniteInput { step, source } => Self::NonFiniteInput { step, source },
             RunError::Environment(err) => Self::World(err),
         }
     }
@@ -71,6 +80,7 @@ impl From<RunError<EnvError>> for LinearError {
     fn from(err: RunError<EnvError>) -> Self {
         match err {
             RunError::Learner(err) => Self::Learner(err),
+            RunError::NonFiniteInput { step, source } => Self::NonFiniteInput { step, source },
             RunError::Environment(err) => err.into(),
         }
     }

@@ -15,12 +15,12 @@
 //! Continuous states (float, `(N, D)`) are tessellated as in the thesis: K-Means over all
 //! `state` and `next_state` rows for every requested K, each repeat with another seed. Integer
 //! states `(N,)` are cells already: K and the repeats are then irrelevant and the report has
-//! one value per action set, with K = the number of distinct state ids (max + 1).
+//! one value per action set, with K = the number of distinct state ids.
 //!
 //! Each action set is named by its id (`"0"`, `"1"`, …) in the report.
 
 use std::fs::File;
-use std::io::{self, BufReader};
+use std::io::{self, BufReader, Read, Seek};
 use std::path::Path;
 
 use npyz::npz::NpzArchive;
@@ -76,7 +76,7 @@ struct Array {
 }
 
 fn read_array(
-    archive: &mut NpzArchive<BufReader<File>>,
+    archive: &mut NpzArchive<impl Read + Seek>,
     path: &str,
     name: &'static str,
 ) -> Result<Array, LoggedError> {
@@ -210,47 +210,16 @@ pub fn rank_logged(
     seed: u64,
 ) -> Result<Ranking, LoggedError> {
     let shown = path.display().to_string();
-    let mut archive = NpzArchive::open(path).map_err(|source| LoggedError::Io {
+    let file = File::open(path).map_err(|source| LoggedError::Io {
         path: shown.clone(),
         source,
     })?;
-    let action = ids(
-        read_array(&mut archive, &shown, "action")?,
-        None,
-        &shown,
-        "action",
-    )?;
-    let n = action.len() as u64;
-    if n == 0 {
-        return Err(LoggedError::Invalid {
-            path: shown,
-            name: "action",
-            problem: "no transitions".into(),
-        });
-    }
-    let action_set = ids(
-        read_array(&mut archive, &shown, "action_set")?,
-        Some(n),
-        &shown,
-        "action_set",
-    )?;
-    let state = states(
-        read_array(&mut archive, &shown, "state")?,
-        n,
-        &shown,
-        "state",
-    )?;
-    let next = states(
-        read_array(&mut archive, &shown, "next_state")?,
-        n,
-        &shown,
-        "next_state",
-    )?;
+    let transitions = read_transitions(BufReader::new(file), &shown)?;
     rank_transitions(
-        &state,
-        &action,
-        &next,
-        &action_set,
+        &transitions.state,
+        &transitions.action,
+        &transitions.next_state,
+        &transitions.action_set,
         cells,
         repeats,
         mi,
@@ -266,6 +235,60 @@ pub fn rank_logged(
     })
 }
 
+/// The four arrays of a transitions archive (see the module docs), each checked on its own
+/// and against the number of actions.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Transitions {
+    /// The states before the actions.
+    pub state: States,
+    /// The actions executed.
+    pub action: Vec<u32>,
+    /// The states after them.
+    pub next_state: States,
+    /// The action set of each transition.
+    pub action_set: Vec<u32>,
+}
+
+/// Reads the transitions of an `.npz` archive from `reader`; `path` names it in errors.
+pub fn read_transitions(reader: impl Read + Seek, path: &str) -> Result<Transitions, LoggedError> {
+    let mut archive = NpzArchive::new(reader).map_err(|source| LoggedError::Io {
+        path: path.to_owned(),
+        source,
+    })?;
+    let action = ids(
+        read_array(&mut archive, path, "action")?,
+        None,
+        path,
+        "action",
+    )?;
+    let n = action.len() as u64;
+    if n == 0 {
+        return Err(LoggedError::Invalid {
+            path: path.to_owned(),
+            name: "action",
+            problem: "no transitions".into(),
+        });
+    }
+    let action_set = ids(
+        read_array(&mut archive, path, "action_set")?,
+        Some(n),
+        path,
+        "action_set",
+    )?;
+    let state = states(read_array(&mut archive, path, "state")?, n, path, "state")?;
+    let next_state = states(
+        read_array(&mut archive, path, "next_state")?,
+        n,
+        path,
+        "next_state",
+    )?;
+    Ok(Transitions {
+        state,
+        action,
+        next_state,
+        action_set,
+    })
+}
 /// Ranks the action sets of logged transitions in memory, row `i` being the transition
 /// `(state[i], action[i], next_state[i])` logged with action set `action_set[i]` (what
 /// [`rank_logged`] does with a file's arrays). Errors about the arrays give `transitions` as
@@ -300,15 +323,23 @@ pub fn rank_transitions(
         }
     }
     let n_actions = action.iter().max().map_or(1, |&m| m as usize + 1);
-    let n_sets = action_set.iter().max().map_or(1, |&m| m as usize + 1);
+    // The ids that occur, not 0..=max: a file with one id near 2^32 must not make us loop
+    // over (or allocate for) ids that never occur.
+    let sets = distinct(action_set);
 
     // per K: (K, values[set][repeat])
     let per_k: Vec<(usize, Vec<Vec<f64>>)> = match (state, next_state) {
         (States::Discrete(s), States::Discrete(s2)) => {
-            let k = s.iter().chain(s2).max().map_or(1, |&m| m as usize + 1);
+            let ids = distinct(s.iter().chain(s2));
+            let cell = |v: &[u32]| -> Vec<u32> {
+                v.iter()
+                    .map(|id| ids.binary_search(id).expect("a listed id") as u32)
+                    .collect()
+            };
+            let (s, s2, k) = (cell(s), cell(s2), ids.len());
             vec![(
                 k,
-                per_set(s, action, s2, action_set, n_sets, k, n_actions, mi)?
+                per_set(&s, action, &s2, action_set, &sets, k, n_actions, mi)?
                     .into_iter()
                     .map(|v| vec![v])
                     .collect(),
@@ -326,7 +357,7 @@ pub fn rank_transitions(
                 .iter()
                 .enumerate()
                 .map(|(i, &k)| {
-                    let mut values = vec![Vec::with_capacity(repeats); n_sets];
+                    let mut values = vec![Vec::with_capacity(repeats); sets.len()];
                     for r in 0..repeats as u64 {
                         let config = KMeansConfig {
                             k,
@@ -337,7 +368,7 @@ pub fn rank_transitions(
                         let s = voronoi.assign(rows)?;
                         let s2 = voronoi.assign(rows2)?;
                         for (set, m) in
-                            per_set(&s, action, &s2, action_set, n_sets, k, n_actions, mi)?
+                            per_set(&s, action, &s2, action_set, &sets, k, n_actions, mi)?
                                 .into_iter()
                                 .enumerate()
                         {
@@ -357,30 +388,36 @@ pub fn rank_transitions(
     };
     let mut ranking = Ranking::new(mi);
     for (k, values) in per_k {
-        let named = values
-            .into_iter()
-            .enumerate()
-            .map(|(i, v)| (i.to_string(), v))
+        let named = sets
+            .iter()
+            .zip(values)
+            .map(|(id, v)| (id.to_string(), v))
             .collect();
         ranking.add(k, named)?;
     }
     Ok(ranking)
 }
 
-/// ⟨M⟩ of every action set's transitions.
+/// The distinct values of `values`, ascending.
+fn distinct<'a>(values: impl IntoIterator<Item = &'a u32>) -> Vec<u32> {
+    let set: std::collections::BTreeSet<u32> = values.into_iter().copied().collect();
+    set.into_iter().collect()
+}
+
+/// ⟨M⟩ of the transitions of each action set in `ids`.
 #[allow(clippy::too_many_arguments)]
 fn per_set(
     s: &[u32],
     a: &[u32],
     s2: &[u32],
     sets: &[u32],
-    n_sets: usize,
+    ids: &[u32],
     k: usize,
     n_actions: usize,
     mi: &MiConfig,
 ) -> Result<Vec<f64>, LoggedError> {
-    (0..n_sets as u32)
-        .map(|set| {
+    ids.iter()
+        .map(|&set| {
             let pick = |v: &[u32]| -> Vec<u32> {
                 v.iter()
                     .zip(sets)

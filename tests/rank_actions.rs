@@ -180,6 +180,34 @@ fn logged_discrete_transitions_rank_the_controlling_action_set_first() {
     assert!(corrected.results[1].mean.abs() < ranking.results[1].mean);
 }
 
+/// Found by fuzzing (`fuzz/`, target `npz_transitions`): ids near 2^32 made the ranking
+/// allocate per state id up to the largest one and loop over every action set id below the
+/// largest. The ids that occur are what counts: the same transitions with spread-out ids
+/// rank exactly as with dense ones.
+#[test]
+fn logged_ids_near_the_top_of_their_range_rank_like_dense_ones() {
+    let dir = std::env::temp_dir().join(format!("scaffolding-logged-ids-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (s, a, s2, set) = controlled_and_uncontrolled(1000);
+    let dense = dir.join("dense.npz");
+    write_npz(&dense, &s, 0, &a, &s2, &set);
+    let spread = dir.join("spread.npz");
+    let far = |v: &[f32]| {
+        v.iter()
+            .map(|&x| 4_000_000_000.0 - 1000.0 * x)
+            .collect::<Vec<_>>()
+    };
+    let far_sets: Vec<i64> = set.iter().map(|&k| 4_000_000_000 * k + 7).collect();
+    write_npz(&spread, &far(&s), 0, &a, &far(&s2), &far_sets);
+    let ranking = |path| rank_logged(path, &[100], 1, &MiConfig::default(), 0).unwrap();
+    let (dense, spread) = (ranking(&dense), ranking(&spread));
+    let names: Vec<&str> = spread.results.iter().map(|r| r.frame.as_str()).collect();
+    assert_eq!(names, ["7", "4000000007"]);
+    for (d, s) in dense.results.iter().zip(&spread.results) {
+        assert_eq!((d.cells, d.mean), (s.cells, s.mean));
+    }
+}
+
 #[test]
 fn logged_continuous_transitions_are_tessellated() {
     let dir = std::env::temp_dir().join(format!("scaffolding-logged-c-{}", std::process::id()));

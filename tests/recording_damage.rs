@@ -133,6 +133,26 @@ fn a_flipped_byte_anywhere_is_an_error() {
     }
 }
 
+/// Found by fuzzing (`fuzz/`, target `mcap`): a chunk whose uncompressed size is damaged to
+/// 512 MiB made the reader allocate it before decompressing. It is rejected by its length.
+#[test]
+fn a_chunk_claiming_a_huge_uncompressed_size_is_rejected_before_it_is_allocated() {
+    let mut damaged = file().to_vec();
+    // The records after the 8-byte magic: opcode, u64 length, body. A chunk (0x06) starts with
+    // message start and end times, then its uncompressed size.
+    let mut at = 8;
+    while damaged[at] != 0x06 {
+        at += 9 + u64::from_le_bytes(damaged[at + 1..at + 9].try_into().unwrap()) as usize;
+    }
+    damaged[at + 25..at + 33].copy_from_slice(&(512u64 << 20).to_le_bytes());
+    match Recording::from_bytes(&damaged) {
+        Err(RecordingError::Corrupt { reason, .. }) => {
+            assert!(reason.contains("exceeds limit"), "{reason}");
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(512))]
 

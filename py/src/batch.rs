@@ -16,6 +16,7 @@ use numpy::{
 use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyType};
+use world2d::state::Restore;
 use world2d::{AGENT_SIZE, Batch, BatchBuffers, DISTANCE_DIM, RENDER_SIZE, Task};
 
 use crate::config::{Encoding, EnvSpec, count};
@@ -26,11 +27,11 @@ use crate::world::task_from;
 /// Version of the pickled batch layout; bump when `State` changes.
 const STATE_VERSION: u32 = 1;
 
-/// What a pickled batch holds: the worlds, the encoding, which worlds reset at the next step,
-/// and the last step's outputs that are not observations (those are observed again).
+/// What a pickled batch holds (after the version, see [`world2d::state`]): the worlds, the
+/// encoding, which worlds reset at the next step, and the last step's outputs that are not
+/// observations (those are observed again).
 #[derive(serde::Serialize, serde::Deserialize)]
 struct State {
-    version: u32,
     batch: Batch,
     encoding: Encoding,
     pending: Vec<bool>,
@@ -40,6 +41,33 @@ struct State {
     executed: Vec<i64>,
     stepped: Vec<bool>,
     first_contact: Vec<bool>,
+}
+
+impl world2d::state::Restore for State {
+    fn check(&self) -> Result<(), world2d::Error> {
+        self.batch.check()?;
+        let n = self.batch.len();
+        if n > MAX_ENVS {
+            return Err(world2d::Error::InvalidState(format!(
+                "a batch of {n} worlds, more than {MAX_ENVS}"
+            )));
+        }
+        let lengths = [
+            self.pending.len(),
+            self.rewards.len(),
+            self.terminated.len(),
+            self.truncated.len(),
+            self.executed.len(),
+            self.stepped.len(),
+            self.first_contact.len(),
+        ];
+        if lengths.iter().any(|&len| len != n) {
+            return Err(world2d::Error::InvalidState(format!(
+                "a batch of {n} worlds has buffers of lengths {lengths:?}"
+            )));
+        }
+        Ok(())
+    }
 }
 
 const PIXELS: usize = AGENT_SIZE * AGENT_SIZE;
@@ -556,7 +584,6 @@ impl PyBatch {
         let mut borrowed = this.out.borrow(py)?;
         let out = borrowed.slices()?;
         let state = State {
-            version: STATE_VERSION,
             batch: this.batch.clone(),
             encoding: this.encoding,
             pending: this.pending.clone(),
@@ -567,8 +594,7 @@ impl PyBatch {
             stepped: out.stepped.to_vec(),
             first_contact: out.first_contact.to_vec(),
         };
-        let bytes = postcard::to_allocvec(&state)
-            .map_err(|e| error(Kind::InvalidState, format!("cannot encode the batch: {e}")))?;
+        let bytes = world2d::state::encode(&state, STATE_VERSION).map_err(from_world)?;
         let constructor = slf.get_type().getattr(intern!(py, "_from_state"))?;
         Ok((constructor, (PyBytes::new(py, &bytes),)))
     }
@@ -577,40 +603,8 @@ impl PyBatch {
     #[classmethod]
     fn _from_state(cls: &Bound<'_, PyType>, state: &[u8]) -> PyResult<Self> {
         let py = cls.py();
-        let invalid = |why: String| error(Kind::InvalidState, why);
-        let state: State = postcard::from_bytes(state)
-            .map_err(|e| invalid(format!("cannot decode a batch: {e}")))?;
-        if state.version != STATE_VERSION {
-            return Err(invalid(format!(
-                "batch state version {} is not supported (expected {STATE_VERSION})",
-                state.version
-            )));
-        }
-        let n = state.batch.len();
-        if !(1..=MAX_ENVS).contains(&n) {
-            return Err(invalid(format!("a pickled batch has {n} worlds")));
-        }
-        let config = *state.batch.worlds()[0].config();
-        config.validate().map_err(from_world)?;
-        if state.batch.worlds().iter().any(|w| *w.config() != config) {
-            return Err(invalid(
-                "the worlds of a pickled batch differ in configuration".into(),
-            ));
-        }
-        let lengths = [
-            state.pending.len(),
-            state.rewards.len(),
-            state.terminated.len(),
-            state.truncated.len(),
-            state.executed.len(),
-            state.stepped.len(),
-            state.first_contact.len(),
-        ];
-        if lengths.iter().any(|&len| len != n) {
-            return Err(invalid(format!(
-                "a pickled batch of {n} worlds has buffers of lengths {lengths:?}"
-            )));
-        }
+        let state: State =
+            world2d::state::decode(state, STATE_VERSION, "batch").map_err(from_world)?;
         let mut this = Self::with_batch(py, state.batch, state.encoding);
         this.pending = state.pending;
         {

@@ -65,6 +65,11 @@ exceptions! {
     NonFinite: "NonFiniteStateError"(Parent::Ours(Kind::Base), Parent::RuntimeError);
     /// A pickled state that cannot be decoded.
     InvalidState: "InvalidStateError"(Parent::Ours(Kind::Base), Parent::ValueError);
+    /// A NaN or infinite observation or reward handed to a learner, reported at the step
+    /// where it entered.
+    NonFiniteInput: "NonFiniteInputError"(Parent::Ours(Kind::Base), Parent::ValueError);
+    /// A training checkpoint that cannot be read: truncated, corrupted or not a checkpoint.
+    Checkpoint: "CheckpointError"(Parent::Ours(Kind::Base), Parent::ValueError);
     /// Input data (points, centroids, transitions) of the wrong shape, dtype or length, with
     /// NaN or infinite values, or with ids out of range.
     InvalidData: "InvalidDataError"(Parent::Ours(Kind::Base), Parent::ValueError);
@@ -111,6 +116,7 @@ pub(crate) fn from_world(err: world2d::Error) -> PyErr {
         world2d::Error::InvalidTask(_) => Kind::InvalidTask,
         world2d::Error::InvalidConfig(_) => Kind::InvalidConfig,
         world2d::Error::BufferLength { .. } => Kind::BufferLength,
+        world2d::Error::InvalidState(_) => Kind::InvalidState,
         world2d::Error::NonFinite => Kind::NonFinite,
     };
     error(kind, err.to_string())
@@ -209,6 +215,7 @@ pub(crate) fn from_linear(err: scaffolding::linear::LinearError) -> PyErr {
     use scaffolding::linear::LinearError as E;
     match err {
         E::Learner(err) => from_learner(err),
+        E::NonFiniteInput { .. } => error(Kind::NonFiniteInput, err.to_string()),
         E::Preset { .. } => error(Kind::UnknownName, err.to_string()),
         E::Curriculum(err) => from_curriculum(err),
         E::World(err) => from_world(err),

@@ -11,6 +11,7 @@ use numpy::{PyArray1, PyArray3, PyArrayMethods, PyReadonlyArray1};
 use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyBytes, PyDict, PyType};
+use world2d::state::Restore;
 use world2d::{AGENT_SIZE, RENDER_SIZE, World};
 
 use crate::config::{Encoding, EnvSpec, Obs, repr};
@@ -19,18 +20,17 @@ use crate::errors::{Kind, error, from_world};
 /// Version of the pickled state layout; bump when `State` changes.
 const STATE_VERSION: u32 = 1;
 
-#[derive(serde::Serialize)]
-struct StateRef<'a> {
-    version: u32,
-    world: &'a World,
+/// What a pickled world holds (after the version, see [`world2d::state`]).
+#[derive(serde::Serialize, serde::Deserialize)]
+struct State {
+    world: World,
     encoding: Encoding,
 }
 
-#[derive(serde::Deserialize)]
-struct State {
-    version: u32,
-    world: World,
-    encoding: Encoding,
+impl world2d::state::Restore for State {
+    fn check(&self) -> Result<(), world2d::Error> {
+        self.world.check()
+    }
 }
 
 /// A single world with its observation encoding.
@@ -83,17 +83,10 @@ pub(crate) fn task_from(task: &Bound<'_, PyAny>) -> PyResult<world2d::Task> {
     let values: Vec<f64> = task
         .extract()
         .map_err(|_| invalid("not a sequence of reals"))?;
-    let values: [f64; 6] = values
-        .try_into()
-        .map_err(|_| invalid("wrong number of values"))?;
-    let mut t = [0.0f32; 6];
-    for (dst, v) in t.iter_mut().zip(values) {
-        *dst = v as f32;
-        if v.is_finite() && !dst.is_finite() {
-            return Err(invalid("a value does not fit in a 32-bit float"));
-        }
-    }
-    Ok(world2d::Task::from_array(t))
+    world2d::Task::from_reals(&values).map_err(|e| match e {
+        world2d::Error::InvalidTask(why) => invalid(&why),
+        e => from_world(e),
+    })
 }
 
 impl PyWorld {
@@ -362,12 +355,11 @@ impl PyWorld {
     ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyBytes>,))> {
         let py = slf.py();
         let this = slf.borrow();
-        let bytes = postcard::to_allocvec(&StateRef {
-            version: STATE_VERSION,
-            world: &this.world,
+        let state = State {
+            world: this.world.clone(),
             encoding: this.encoding,
-        })
-        .map_err(|e| error(Kind::InvalidState, format!("cannot encode the world: {e}")))?;
+        };
+        let bytes = world2d::state::encode(&state, STATE_VERSION).map_err(from_world)?;
         let constructor = slf.get_type().getattr(intern!(py, "_from_state"))?;
         Ok((constructor, (PyBytes::new(py, &bytes),)))
     }
@@ -375,18 +367,8 @@ impl PyWorld {
     /// Rebuilds a world from `__reduce__`'s bytes.
     #[classmethod]
     fn _from_state(_cls: &Bound<'_, PyType>, state: &[u8]) -> PyResult<Self> {
-        let state: State = postcard::from_bytes(state)
-            .map_err(|e| error(Kind::InvalidState, format!("cannot decode a world: {e}")))?;
-        if state.version != STATE_VERSION {
-            return Err(error(
-                Kind::InvalidState,
-                format!(
-                    "world state version {} is not supported (expected {STATE_VERSION})",
-                    state.version
-                ),
-            ));
-        }
-        state.world.config().validate().map_err(from_world)?;
+        let state: State =
+            world2d::state::decode(state, STATE_VERSION, "world").map_err(from_world)?;
         Ok(Self {
             world: state.world,
             encoding: state.encoding,

@@ -29,8 +29,10 @@ use super::schema::{
 
 /// The longest record or chunk (compressed or not) the reader accepts. Our chunks hold about
 /// 1 MiB ([`ChunkLimits`](super::ChunkLimits)); the bound keeps a damaged length field from
-/// making the reader allocate without limit.
-const RECORD_LIMIT: usize = 1 << 30;
+/// making the reader allocate without limit. The reader allocates a chunk's uncompressed size
+/// before it decompresses, so the bound is what a few damaged bytes can cost: with 1 GiB a
+/// flipped bit in a 6 kB file made it allocate and zero 512 MiB (found by `fuzz/`).
+const RECORD_LIMIT: usize = 64 << 20;
 
 /// The most bytes taken from the source at once, so a damaged length asks for no more memory
 /// than the file has.

@@ -22,7 +22,8 @@ use crate::atomic;
 pub struct ChunkLimits {
     /// Messages per chunk at most.
     pub messages: usize,
-    /// Uncompressed message bytes after which a chunk is finished.
+    /// Uncompressed message bytes after which a chunk is finished; far below the 64 MiB that
+    /// the reader accepts in one chunk.
     pub bytes: usize,
 }
 

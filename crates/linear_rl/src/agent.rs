@@ -476,6 +476,9 @@ impl Agent {
         self.action.ok_or(Error::OutOfOrder(
             "update called without a pending action; call start first",
         ))?;
+        if !reward.is_finite() {
+            return Err(Error::NonFiniteReward { value: reward });
+        }
         let target = match next {
             None => reward,
             Some((obs, mask)) => {

@@ -40,6 +40,12 @@ pub enum Error {
         /// The value.
         value: f32,
     },
+    /// A reward that is NaN or infinite.
+    #[error("the reward is not finite ({value})")]
+    NonFiniteReward {
+        /// The value.
+        value: f32,
+    },
     /// An action index outside the action space.
     #[error("action {action} is outside the action space of {n_actions} actions")]
     InvalidAction {
@@ -68,7 +74,30 @@ pub enum RunError<E> {
     /// The learner, protocol or search rejected its input or failed.
     #[error(transparent)]
     Learner(#[from] Error),
+    /// The environment handed the learner a NaN or infinite observation component or
+    /// reward ([`Error::NonFiniteObservation`], [`Error::NonFiniteReward`]).
+    #[error("at learning step {step}: {source}")]
+    NonFiniteInput {
+        /// Environment steps of the run when the value arrived: the reward and the next
+        /// observation of step `t` arrive at `t`, an episode's first observation at the steps
+        /// taken before it.
+        step: u64,
+        /// Which input and its value.
+        source: Error,
+    },
     /// The environment failed to be built or to step.
     #[error("environment: {0}")]
     Environment(E),
+}
+
+impl<E> RunError<E> {
+    /// A learner error at learning step `step`: non-finite inputs say where they entered.
+    pub(crate) fn at_step(step: u64) -> impl Fn(Error) -> Self {
+        move |source| match source {
+            Error::NonFiniteObservation { .. } | Error::NonFiniteReward { .. } => {
+                Self::NonFiniteInput { step, source }
+            }
+            source => Self::Learner(source),
+        }
+    }
 }

@@ -259,28 +259,35 @@ where
         source_episodes += u64::from(source);
         env.observe(&mut obs);
         env.action_mask(&mut mask);
-        let mut action = agent.start(&obs, &mask)?;
+        let mut action = agent.start(&obs, &mask).map_err(RunError::at_step(t))?;
         loop {
             let outcome = env.step(action).map_err(RunError::Environment)?;
             t += 1;
             source_steps += u64::from(source);
             let bootstrap = params.truncation == Truncation::Bootstrap;
+            let at_t = RunError::at_step(t);
             let next_action = if outcome.terminated || (outcome.truncated && !bootstrap) {
-                agent.update(outcome.reward, None)?
+                agent.update(outcome.reward, None).map_err(at_t)?
             } else {
                 env.observe(&mut obs);
                 env.action_mask(&mut mask);
                 if outcome.truncated {
-                    agent.truncate(outcome.reward, &obs, &mask)?;
+                    agent.truncate(outcome.reward, &obs, &mask).map_err(at_t)?;
                     None
                 } else {
-                    agent.update(outcome.reward, Some((&obs, &mask)))?
+                    agent
+                        .update(outcome.reward, Some((&obs, &mask)))
+                        .map_err(at_t)?
                 }
             };
             while eval_steps.get(reward.len()) == Some(&t) {
                 let (r, s) = evaluate(make_eval_env, &mut agent, protocol.eval_episodes, seed)
                     .map_err(|err| match err {
-                        RunError::Learner(err) => RunError::Learner(err),
+                        // An evaluation observation enters at the learning step it ran at.
+                        RunError::Learner(err) => RunError::at_step(t)(err),
+                        RunError::NonFiniteInput { step, source } => {
+                            RunError::NonFiniteInput { step, source }
+                        }
                         RunError::Environment(err) => RunError::Environment(err.into()),
                     })?;
                 reward.push(r);

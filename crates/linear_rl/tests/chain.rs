@@ -5,8 +5,8 @@
 //! Q*(s, left) = γ · Q*(max(s − 1, 0), right).
 
 use linear_rl::{
-    Agent, Dimension, Environment, FeatureConfig, FsrConfig, Outcome, Params, Protocol, RunError,
-    SearchConfig, random_search, train,
+    Agent, Dimension, Environment, Error, FeatureConfig, FsrConfig, Outcome, Params, Protocol,
+    RunError, SearchConfig, random_search, run, train,
 };
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
@@ -237,6 +237,82 @@ fn an_environment_error_reaches_the_caller_as_the_environments_own() {
     )
     .unwrap_err();
     assert_eq!(err, RunError::Environment(ChainError::Broken { step: 0 }));
+}
+
+/// The chain with a non-finite value injected from its `at`-th step on, into the reward or
+/// into the observation after the step.
+struct Poisoned {
+    chain: Chain,
+    taken: u64,
+    at: u64,
+    value: f32,
+    into_reward: bool,
+}
+
+impl Environment for Poisoned {
+    type Error = ChainError;
+
+    fn n_actions(&self) -> usize {
+        self.chain.n_actions()
+    }
+    fn observation_len(&self) -> usize {
+        self.chain.observation_len()
+    }
+    fn reset(&mut self) {
+        self.chain.reset();
+    }
+    fn observe(&self, out: &mut [f32]) {
+        self.chain.observe(out);
+        if !self.into_reward && self.taken >= self.at {
+            out[0] = self.value;
+        }
+    }
+    fn action_mask(&self, mask: &mut [bool]) {
+        self.chain.action_mask(mask);
+    }
+    fn step(&mut self, action: usize) -> Result<Outcome, ChainError> {
+        let mut outcome = self.chain.step(action)?;
+        self.taken += 1;
+        if self.into_reward && self.taken >= self.at {
+            outcome.reward = self.value;
+        }
+        Ok(outcome)
+    }
+}
+
+#[test]
+fn a_non_finite_reward_or_observation_is_reported_at_the_step_it_enters() {
+    for value in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+        for into_reward in [true, false] {
+            let make = |seed| {
+                Ok(Poisoned {
+                    chain: Chain::new(seed, true, 1000),
+                    taken: 0,
+                    at: 37,
+                    value,
+                    into_reward,
+                })
+            };
+            let p = protocol(1);
+            let params = constant_rate(0.5, 0.5);
+            let err = run(&make, &tabular(), &params, &p, 3, &|| ()).unwrap_err();
+            let RunError::NonFiniteInput { step, source } = &err else {
+                panic!("{value} into the reward: {into_reward}: {err:?}");
+            };
+            assert_eq!(*step, 37, "{err}");
+            let found = match source {
+                Error::NonFiniteReward { value } => (true, *value),
+                Error::NonFiniteObservation { index: 0, value } => (false, *value),
+                other => panic!("{other:?}"),
+            };
+            assert_eq!(found.0, into_reward, "{err}");
+            assert!(found.1.is_nan() == value.is_nan() && (value.is_nan() || found.1 == value));
+            assert!(
+                err.to_string().starts_with("at learning step 37: "),
+                "{err}"
+            );
+        }
+    }
 }
 
 #[test]

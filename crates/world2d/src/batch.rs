@@ -66,6 +66,22 @@ impl Batch {
         })
     }
 
+    /// What a decoded batch must uphold (see [`crate::state`]): at least one world, every
+    /// one restorable and configured alike, and one pending-reset flag per world.
+    #[cfg(feature = "serde")]
+    pub(crate) fn check_restored(&self) -> Result<(), Error> {
+        let Some(first) = self.worlds.first() else {
+            return Err(Error::InvalidState("a batch without worlds".into()));
+        };
+        check("pending resets", self.pending_reset.len(), self.len())?;
+        if self.worlds.iter().any(|w| w.config() != first.config()) {
+            return Err(Error::InvalidState(
+                "the worlds of a batch differ in configuration".into(),
+            ));
+        }
+        self.worlds.iter().try_for_each(World::check_restored)
+    }
+
     /// Number of worlds.
     #[must_use]
     pub fn len(&self) -> usize {

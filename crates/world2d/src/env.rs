@@ -8,7 +8,7 @@ use crate::error::Error;
 use crate::frame::Frame;
 use crate::geometry::{
     DOMAIN_HALF, GOAL_RADIUS, OUTSIDE_MAX, OUTSIDE_MIN, Pose, RANGE_RADIUS, TARGET_RADIUS,
-    tool_points,
+    TOOL_POINTS, tool_corners, tool_points,
 };
 use crate::math::Vec2;
 use crate::physics::{Body, Motion, execute};
@@ -205,6 +205,37 @@ impl World {
             contacted: false,
             canvas: Vec::new(),
         })
+    }
+
+    /// What a decoded world must uphold to step like one built here (see [`crate::state`]):
+    /// a valid configuration and start task, finite poses no farther out than the walls let
+    /// anything get, a picking location that exists in the scenario and a step count within
+    /// the episode limit.
+    #[cfg(feature = "serde")]
+    pub(crate) fn check_restored(&self) -> Result<(), Error> {
+        let invalid = |why: &str| Err(Error::InvalidState(why.into()));
+        self.config.validate()?;
+        self.task.validate()?;
+        let far = 2.0 * DOMAIN_HALF;
+        let inside = |p: Vec2| p.is_finite() && p.abs().max_element() <= far;
+        if !(self.target.is_finite() && self.tool.is_finite())
+            || !inside(self.target.position)
+            || !tool_corners(&self.tool).into_iter().all(inside)
+        {
+            return invalid("the objects are not finite poses inside the domain");
+        }
+        let exists = match self.selected {
+            Location::Home => true,
+            Location::Target => self.config.scenario.target_pickable(),
+            Location::Tool(i) => usize::from(i) < TOOL_POINTS.len(),
+        };
+        if !exists {
+            return invalid("the selected picking location does not exist in this scenario");
+        }
+        if self.steps > self.config.max_steps {
+            return invalid("more steps taken than the episode limit allows");
+        }
+        Ok(())
     }
 
     /// The configuration.

@@ -37,6 +37,9 @@ pub enum Error {
         /// The length required.
         expected: usize,
     },
+    /// Decoded state bytes (a pickled world or batch) that are damaged or inconsistent.
+    #[error("invalid state: {0}")]
+    InvalidState(String),
     /// The physics produced a non-finite state; the episode cannot continue.
     #[error("the physics produced a non-finite state; reset the world")]
     NonFinite,

@@ -34,6 +34,8 @@ mod geometry;
 mod math;
 mod physics;
 mod render;
+#[cfg(feature = "serde")]
+pub mod state;
 mod task;
 
 pub use action::{Action, Location, action_count, decode};

@@ -120,6 +120,26 @@ impl Task {
         }
     }
 
+    /// A task from six reals as a caller hands them over (a reset option from Python): the
+    /// right count, and each value representable as the `f32` the world computes in. The task
+    /// is not yet checked for physical validity ([`validate`](Self::validate)).
+    pub fn from_reals(values: &[f64]) -> Result<Self, Error> {
+        let values: [f64; 6] = values
+            .try_into()
+            .map_err(|_| Error::InvalidTask(format!("{} values, not 6", values.len())))?;
+        let narrowed = values.map(|v| v as f32);
+        if values
+            .iter()
+            .zip(&narrowed)
+            .any(|(v, n)| v.is_finite() && !n.is_finite())
+        {
+            return Err(Error::InvalidTask(
+                "a value does not fit in a 32-bit float".into(),
+            ));
+        }
+        Ok(Self::from_array(narrowed))
+    }
+
     /// The six numbers of the task.
     #[must_use]
     pub fn to_array(&self) -> [f32; 6] {
@@ -238,6 +258,20 @@ mod tests {
         assert!(nan.validate().is_err());
         let fine = Task::from_array([6.0, -6.0, 0.0, 0.0, 5.0, 0.0]);
         fine.validate().unwrap();
+    }
+
+    #[test]
+    fn tasks_from_reals_need_six_values_that_fit_a_float() {
+        let fine = [6.0, -6.0, 0.0, 0.0, 5.0, 0.0];
+        let task = Task::from_reals(&fine).unwrap();
+        assert_eq!(task.to_array(), fine.map(|v| v as f32));
+        assert!(Task::from_reals(&fine[..5]).is_err());
+        assert!(Task::from_reals(&[fine.as_slice(), &[1.0]].concat()).is_err());
+        let err = Task::from_reals(&[1e300, 0.0, 0.0, 0.0, 5.0, 0.0]).unwrap_err();
+        assert!(err.to_string().contains("32-bit"), "{err}");
+        // Non-finite values pass here and are rejected by `validate`.
+        let nan = Task::from_reals(&[f64::NAN, 0.0, 0.0, 0.0, 5.0, 0.0]).unwrap();
+        assert!(nan.validate().is_err());
     }
 
     #[test]

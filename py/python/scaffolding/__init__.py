@@ -32,7 +32,9 @@ invalid values raise subclasses that are also :class:`ValueError` (``InvalidActi
 ``InvalidTaskError``, ``InvalidConfigError``, ``UnknownNameError``, ``BufferLengthError``,
 ``InvalidStateError``, and for :mod:`scaffolding.infotheory` ``InvalidDataError``,
 ``TooManyClustersError``, ``NoEstimableCellsError``; for :mod:`scaffolding.tactile`
-``InvalidPoseError``), a broken physics state raises
+``InvalidPoseError``; a learner's NaN or infinite observation or reward
+``NonFiniteInputError``; an unreadable training checkpoint ``CheckpointError``), a broken
+physics state raises
 ``NonFiniteStateError`` (also a :class:`RuntimeError`), an unreadable transitions file
 ``TransitionsFileError`` (also an :class:`OSError`); MCAP recordings raise subclasses of
 ``RecordingError`` (see :mod:`scaffolding.tactile`). Bad reset seeds raise Gymnasium's own
@@ -69,6 +71,7 @@ from scaffolding._native import (
     RENDER_SIZE,
     SCENARIOS,
     BufferLengthError,
+    CheckpointError,
     CorruptRecordingError,
     InvalidActionError,
     InvalidConfigError,
@@ -77,6 +80,7 @@ from scaffolding._native import (
     InvalidStateError,
     InvalidTaskError,
     NoEstimableCellsError,
+    NonFiniteInputError,
     NonFiniteStateError,
     RecordingError,
     RecordingFileError,
@@ -101,6 +105,7 @@ __all__ = [
     "RENDER_SIZE",
     "SCENARIOS",
     "BufferLengthError",
+    "CheckpointError",
     "CorruptRecordingError",
     "InvalidActionError",
     "InvalidConfigError",
@@ -109,6 +114,7 @@ __all__ = [
     "InvalidStateError",
     "InvalidTaskError",
     "NoEstimableCellsError",
+    "NonFiniteInputError",
     "NonFiniteStateError",
     "RecordingError",
     "RecordingFileError",

@@ -22,6 +22,7 @@ __all__ = [
     "UNITS",
     "Batch",
     "BufferLengthError",
+    "CheckpointError",
     "CorruptRecordingError",
     "CurriculumSampler",
     "InvalidActionError",
@@ -31,6 +32,7 @@ __all__ = [
     "InvalidStateError",
     "InvalidTaskError",
     "NoEstimableCellsError",
+    "NonFiniteInputError",
     "NonFiniteStateError",
     "PoseIndex",
     "RecordingError",
@@ -92,6 +94,13 @@ class BufferLengthError(ScaffoldingError, ValueError):
 
 class InvalidStateError(ScaffoldingError, ValueError):
     """A pickled state that cannot be decoded."""
+
+class NonFiniteInputError(ScaffoldingError, ValueError):
+    """A NaN or infinite observation or reward handed to a learner, reported at the step where it
+    entered."""
+
+class CheckpointError(ScaffoldingError, ValueError):
+    """A training checkpoint that cannot be read: truncated, corrupted or not a checkpoint."""
 
 class NonFiniteStateError(ScaffoldingError, RuntimeError):
     """The physics produced a non-finite state; the episode cannot continue, reset the world."""

@@ -28,8 +28,10 @@ ablation π_rloc of Tab. C.1 (every glance uniformly random; the location networ
 profiles of :class:`scaffolding.agents.glances.SyntheticSource` on a 41 × 41 grid). The run
 writes TensorBoard scalars (``loss/*``, ``train/*``, ``eval/accuracy_glance_<s>``) when
 ``tensorboard`` is installed, a checkpoint ``DIR/checkpoint.pt`` (written atomically, with
-the optimiser's and every random stream's state: ``--resume`` continues bit for bit), and
-prints one JSON object, also saved as ``DIR/result.json``.
+the optimiser's and every random stream's state: ``--resume`` continues bit for bit, also
+after a SIGKILL; a damaged checkpoint is a :class:`scaffolding.CheckpointError`, exit status 2),
+and prints one JSON object, also saved as ``DIR/result.json``. A NaN or infinite glance image
+is a :class:`scaffolding.NonFiniteInputError` at the step it enters.
 """
 
 from __future__ import annotations
@@ -60,6 +62,9 @@ import torch.nn.functional as F
 from torch import nn
 
 from scaffolding._common import atomic_write
+from scaffolding._native import CheckpointError, NonFiniteInputError
+from scaffolding.agents.checkpoints import load_checkpoint, save_checkpoint
+from scaffolding.agents.finite import check_finite
 from scaffolding.agents.glances import (
     PHI_MAX,
     TAXELS,
@@ -131,6 +136,19 @@ class Args:
     progress: bool = True
     """show a progress bar on standard error"""
 
+
+#: What a checkpoint holds (:meth:`Run.state`).
+_CHECKPOINT_KEYS = (
+    "args",
+    "step",
+    "curve",
+    "model",
+    "optimizer",
+    "numpy",
+    "generator",
+    "torch",
+    "python",
+)
 
 #: Fields that may differ between a checkpointed run and its resumption.
 _RESUMABLE = {"steps", "resume", "live_eval", "live_batches", "threads", "progress", "logdir"}
@@ -327,9 +345,12 @@ def rollout(
     glances: int,
     generator: torch.Generator,
     random_locations: bool,
+    step: int = 0,
 ) -> Rollout:
     """Runs ``glances`` glances onto the objects ``labels``: the first at a random pose, the
-    others where the location network (or, ``random_locations``, chance) sends them."""
+    others where the location network (or, ``random_locations``, chance) sends them. A glance
+    image with a NaN or infinity raises :class:`scaffolding.NonFiniteInputError` naming the
+    training ``step``."""
     batch = len(labels)
     location = uniform_location(batch, generator)
     state = model.memory.initial(batch)
@@ -337,6 +358,7 @@ def rollout(
     for s in range(glances):
         out.locations.append(location)
         images = source.glance(labels, sensor_pose(location))
+        check_finite(images, f"the pressure images of glance {s + 1}", step)
         h, state = model.memory(model.tactile(pressure_input(images), location), state)
         out.logits.append(model.classifier(h))
         out.baselines.append(model.baseline(h.detach()).squeeze(1))
@@ -419,13 +441,6 @@ def evaluate(
 # Checkpoints
 
 
-def save_checkpoint(state: dict[str, Any], path: Path) -> None:
-    """``torch.save`` through :func:`scaffolding._common.atomic_write`: a crash at any point
-    leaves either the old or the new checkpoint, whole."""
-    with atomic_write(path) as f:
-        torch.save(state, f)
-
-
 @dataclass
 class Run:
     """Everything that evolves during training, as a checkpoint holds it."""
@@ -453,8 +468,10 @@ class Run:
             "python": random.getstate(),
         }
 
-    def restore(self, state: dict[str, Any], args: Args) -> None:
-        """Continues from a checkpoint of a run with the same arguments."""
+    def restore(self, path: Path, args: Args) -> None:
+        """Continues from the checkpoint ``path`` of a run with the same arguments; raises
+        :class:`CheckpointError` for one that is unreadable, damaged or of other arguments."""
+        state = load_checkpoint(path, keys=_CHECKPOINT_KEYS)
         saved = state["args"]
         changed = [
             k
@@ -462,22 +479,18 @@ class Run:
             if k not in _RESUMABLE and saved.get(k) != v
         ]
         if changed:
-            raise ValueError(f"the checkpoint was made with other arguments: {changed}")
-        self.model.load_state_dict(state["model"])
-        self.optimizer.load_state_dict(state["optimizer"])
-        self.rng.bit_generator.state = state["numpy"]
-        self.generator.set_state(state["generator"])
-        torch.set_rng_state(state["torch"])
-        random.setstate(state["python"])
-        self.step = int(state["step"])
-        self.curve = list(state["curve"])
-
-
-def load_checkpoint(path: Path) -> dict[str, Any]:
-    """Reads a checkpoint written by :func:`save_checkpoint` (tensors and plain Python values
-    only: ``weights_only`` loading runs no pickled code)."""
-    state: dict[str, Any] = torch.load(path, weights_only=True)
-    return state
+            raise CheckpointError(f"{path}: made with other arguments: {changed}")
+        try:
+            self.model.load_state_dict(state["model"])
+            self.optimizer.load_state_dict(state["optimizer"])
+            self.rng.bit_generator.state = state["numpy"]
+            self.generator.set_state(state["generator"])
+            torch.set_rng_state(state["torch"])
+            random.setstate(state["python"])
+            self.step = int(state["step"])
+            self.curve = list(state["curve"])
+        except (KeyError, TypeError, ValueError, RuntimeError) as err:
+            raise CheckpointError(f"{path}: a damaged checkpoint ({err})") from err
 
 
 # ---------------------------------------------------------------------------------------------
@@ -543,7 +556,7 @@ def train(
     if logdir is not None:
         logdir.mkdir(parents=True, exist_ok=True)
         if args.resume and (logdir / CHECKPOINT).exists():
-            run.restore(load_checkpoint(logdir / CHECKPOINT), args)
+            run.restore(logdir / CHECKPOINT, args)
     writer = _writer(args.logdir)
     progress = tqdm(
         total=args.steps, initial=run.step, desc="ham", disable=not args.progress, file=sys.stderr
@@ -554,7 +567,9 @@ def train(
             for group in run.optimizer.param_groups:
                 group["lr"] = lr
             labels = rng.integers(len(source.objects), size=args.batch_size)
-            out = rollout(model, source, labels, args.glances, generator, args.random_locations)
+            out = rollout(
+                model, source, labels, args.glances, generator, args.random_locations, run.step
+            )
             losses = hybrid_loss(out, torch.from_numpy(labels), args.beta)
             total = losses.total()
             if not bool(torch.isfinite(total)):
@@ -628,8 +643,13 @@ def _record(run: Run, writer: Any, accuracy: list[float]) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> None:
-    """The CLI: trains, prints the result as one JSON line."""
-    result = train(parse_args(argv))
+    """The CLI: trains, prints the result as one JSON line. An unusable checkpoint or a
+    non-finite glance is reported on standard error with exit status 2."""
+    try:
+        result = train(parse_args(argv))
+    except (CheckpointError, NonFiniteInputError) as err:
+        print(f"python -m scaffolding.agents.ham: error: {err}", file=sys.stderr)
+        raise SystemExit(2) from err
     print(json.dumps(result))
 
 
