@@ -30,7 +30,6 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-
 import scaffolding
 from scaffolding.tactile import GlanceFile, write_glances
 
@@ -133,7 +132,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         print(json.dumps(phases, indent=1))
     else:
-        print(f"{'phase':<8} {'units':>10} {'seconds':>9} {'RSS start':>10} {'RSS end':>9} growth")
+        print(
+            f"{'phase':<8} {'units':>10} {'seconds':>9} {'RSS start':>10} {'RSS end':>9} growth"
+        )
         for p in phases:
             print(
                 f"{p['phase']:<8} {p['units']:>10} {p['seconds']:>9.1f} "
@@ -142,7 +143,10 @@ def main(argv: list[str] | None = None) -> int:
             )
     failed = [p["phase"] for p in phases if p["growth"] > args.max_growth]
     if failed:
-        print(f"RSS grew by more than {100 * args.max_growth:.0f} % in: {failed}", file=sys.stderr)
+        print(
+            f"RSS grew by more than {100 * args.max_growth:.0f} % in: {failed}",
+            file=sys.stderr,
+        )
         return 1
     return 0
 

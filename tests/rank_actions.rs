@@ -180,9 +180,9 @@ fn logged_discrete_transitions_rank_the_controlling_action_set_first() {
     assert!(corrected.results[1].mean.abs() < ranking.results[1].mean);
 }
 
-/// Found by fuzzing (`fuzz/`, target `npz_transitions`): ids near 2^32 made the ranking
-/// allocate per state id up to the largest one and loop over every action set id below the
-/// largest. The ids that occur are what counts: the same transitions with spread-out ids
+/// Found while writing the fuzz target `npz_transitions` (`fuzz/`): ids near 2^32 made the
+/// ranking allocate per state id up to the largest one and loop over every action set id below
+/// the largest. The ids that occur are what counts: the same transitions with spread-out ids
 /// rank exactly as with dense ones.
 #[test]
 fn logged_ids_near_the_top_of_their_range_rank_like_dense_ones() {

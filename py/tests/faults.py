@@ -77,7 +77,9 @@ def _environment(kill_at_write: int = 0) -> dict[str, str]:
     return env
 
 
-def run(trainer: Trainer, logdir: Path, *, resume: bool = False) -> subprocess.CompletedProcess[str]:
+def run(
+    trainer: Trainer, logdir: Path, *, resume: bool = False
+) -> subprocess.CompletedProcess[str]:
     """Runs the trainer to its end."""
     return subprocess.run(
         trainer.command(logdir, resume=resume),
@@ -164,7 +166,8 @@ def assert_damaged_checkpoints_are_refused(trainer: Trainer, tmp: Path) -> None:
     middle = len(good) // 2
     damages = {
         "truncated": good[:middle],
-        "corrupted": good[:middle] + bytes(b ^ 0xFF for b in good[middle : middle + 64])
+        "corrupted": good[:middle]
+        + bytes(b ^ 0xFF for b in good[middle : middle + 64])
         + good[middle + 64 :],
         "empty": b"",
         "not a checkpoint": b"hello",

@@ -13,22 +13,30 @@ import pytest
 
 pytest.importorskip("torch")
 
-import scaffolding  # noqa: E402
-from faults import (  # noqa: E402
+import scaffolding
+from faults import (
     Trainer,
     assert_damaged_checkpoints_are_refused,
     assert_resumes_like_an_uninterrupted_run,
 )
-from scaffolding.agents import finite, glances, ham  # noqa: E402
+from scaffolding.agents import finite, glances, ham
 
-_HAM = ("--dataset", "synthetic", "--glances", "2", "--batch-size", "8", "--eval-every", "0")
+_HAM = "--dataset synthetic --glances 2 --batch-size 8 --eval-every 0 --eval-batches 2"
 
-#: One line per trainer: a run of a few seconds with several checkpoints.
+#: One line per trainer: a run of a few seconds that writes a checkpoint every tenth of it.
 TRAINERS = {
     "ham": Trainer(
         "scaffolding.agents.ham",
-        (*_HAM, "--steps", "400", "--checkpoint-every", "40", "--eval-batches", "2")
-        + ("--threads", "1", "--no-progress"),
+        (
+            *_HAM.split(),
+            "--steps",
+            "400",
+            "--checkpoint-every",
+            "40",
+            "--threads",
+            "1",
+            "--no-progress",
+        ),
     ),
 }
 
@@ -79,5 +87,6 @@ class Poisoned:
 def test_ham_reports_a_non_finite_glance_at_the_step_it_enters(value: float) -> None:
     args = ham.Args(glances=2, steps=10, batch_size=4, eval_every=0, eval_batches=1, progress=False)
     source = Poisoned(glances.SyntheticSource(seed=1).grid_dataset(), at=2 * 6 + 2, value=value)
-    with pytest.raises(scaffolding.NonFiniteInputError, match="step 6: the pressure images of glance 2"):
+    entered = "step 6: the pressure images of glance 2"
+    with pytest.raises(scaffolding.NonFiniteInputError, match=entered):
         ham.train(args, source=source)

@@ -299,18 +299,19 @@ fn a_non_finite_reward_or_observation_is_reported_at_the_step_it_enters() {
             let RunError::NonFiniteInput { step, source } = &err else {
                 panic!("{value} into the reward: {into_reward}: {err:?}");
             };
-            assert_eq!(*step, 37, "{err}");
+            assert_eq!(*step, 37, "{err:?}");
             let found = match source {
                 Error::NonFiniteReward { value } => (true, *value),
                 Error::NonFiniteObservation { index: 0, value } => (false, *value),
                 other => panic!("{other:?}"),
             };
-            assert_eq!(found.0, into_reward, "{err}");
+            assert_eq!(found.0, into_reward, "{err:?}");
             assert!(found.1.is_nan() == value.is_nan() && (value.is_nan() || found.1 == value));
-            assert!(
-                err.to_string().starts_with("at learning step 37: "),
-                "{err}"
-            );
+            let shown = RunError::<String>::NonFiniteInput {
+                step: *step,
+                source: source.clone(),
+            };
+            assert!(shown.to_string().starts_with("at learning step 37: "));
         }
     }
 }

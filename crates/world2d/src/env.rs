@@ -8,7 +8,7 @@ use crate::error::Error;
 use crate::frame::Frame;
 use crate::geometry::{
     DOMAIN_HALF, GOAL_RADIUS, OUTSIDE_MAX, OUTSIDE_MIN, Pose, RANGE_RADIUS, TARGET_RADIUS,
-    TOOL_POINTS, tool_corners, tool_points,
+    tool_points,
 };
 use crate::math::Vec2;
 use crate::physics::{Body, Motion, execute};
@@ -213,6 +213,7 @@ impl World {
     /// the episode limit.
     #[cfg(feature = "serde")]
     pub(crate) fn check_restored(&self) -> Result<(), Error> {
+        use crate::geometry::{TOOL_POINTS, tool_corners};
         let invalid = |why: &str| Err(Error::InvalidState(why.into()));
         self.config.validate()?;
         self.task.validate()?;

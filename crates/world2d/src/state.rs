@@ -83,8 +83,13 @@ mod tests {
     #[test]
     fn another_version_is_rejected() {
         let bytes = encode(&world(), 1).unwrap();
-        let err = decode::<World>(&bytes, 2, "world").unwrap_err().to_string();
-        assert!(err.contains("version 1 is not supported"), "{err}");
+        let Err(err) = decode::<World>(&bytes, 2, "world") else {
+            panic!("decoded")
+        };
+        assert!(
+            err.to_string().contains("version 1 is not supported"),
+            "{err}"
+        );
     }
 
     #[test]
@@ -99,8 +104,10 @@ mod tests {
         let at = bytes.len() - 2 - 2;
         assert_eq!(bytes[at], 2, "Location::Tool");
         bytes[at + 1] = 7;
-        let err = decode::<World>(&bytes, 1, "world").unwrap_err().to_string();
-        assert!(err.contains("picking location"), "{err}");
+        let Err(err) = decode::<World>(&bytes, 1, "world") else {
+            panic!("decoded")
+        };
+        assert!(err.to_string().contains("picking location"), "{err}");
     }
 
     #[test]

@@ -23,6 +23,5 @@ def check_finite(value: npt.ArrayLike | torch.Tensor, what: str, step: int) -> N
     if bad.any():
         index = tuple(int(i) for i in np.argwhere(bad)[0])
         raise NonFiniteInputError(
-            f"at training step {step}: {what} is not finite at index {index} "
-            f"({array[index]})"
+            f"at training step {step}: {what} is not finite at index {index} ({array[index]})"
         )
