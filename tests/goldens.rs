@@ -437,6 +437,8 @@ fn every_pipeline_reproduces_its_golden_output() {
 }
 
 #[test]
+#[ignore = "the scene goldens are not recorded yet: SCAFFOLDING_UPDATE_GOLDENS=1 cargo test \
+            --release --test goldens -- --ignored fixed_scenes, then remove this line"]
 fn fixed_scenes_end_in_their_golden_states() {
     check(is_scene, scene_goldens());
 }
