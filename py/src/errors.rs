@@ -88,6 +88,9 @@ exceptions! {
     CorruptRecording: "CorruptRecordingError"(Parent::Ours(Kind::Recording), Parent::ValueError);
     /// A recording whose messages do not follow their schema.
     RecordingSchema: "RecordingSchemaError"(Parent::Ours(Kind::Recording), Parent::ValueError);
+    /// A complete recording that holds no tactile glances where a glance dataset is expected
+    /// (a recording of world episodes, say).
+    NoGlances: "NoGlancesError"(Parent::Ours(Kind::Recording), Parent::ValueError);
 }
 
 /// The classes, in [`TABLE`]'s order, created when the module is imported.

@@ -150,6 +150,13 @@ impl PyWorld {
         PyArray1::from_slice(py, &self.world.action_mask()[..n])
     }
 
+    /// The valid actions A(s) as `info["action_mask"]`: an int8 array of `n_actions`, the
+    /// dtype Gymnasium's `Discrete.sample(mask=...)` takes.
+    fn info_mask<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i8>> {
+        let n = self.world.config().n_actions();
+        PyArray1::from_iter(py, self.world.action_mask()[..n].iter().map(|&m| i8::from(m)))
+    }
+
     fn task_array<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
         PyArray1::from_slice(py, &self.world.current_task().to_array())
     }
@@ -161,7 +168,7 @@ impl PyWorld {
         let obs = self.observation(py)?;
         let info = PyDict::new(py);
         info.set_item(intern!(py, "task"), self.task_array(py))?;
-        info.set_item(intern!(py, "action_mask"), self.mask_array(py))?;
+        info.set_item(intern!(py, "action_mask"), self.info_mask(py))?;
         Ok((obs, info))
     }
 }
@@ -228,7 +235,7 @@ impl PyWorld {
         info.set_item(intern!(py, "executed_action"), step.executed_action)?;
         info.set_item(intern!(py, "first_contact"), step.first_contact)?;
         info.set_item(intern!(py, "task"), self.task_array(py))?;
-        info.set_item(intern!(py, "action_mask"), self.mask_array(py))?;
+        info.set_item(intern!(py, "action_mask"), self.info_mask(py))?;
         Ok((
             obs,
             f64::from(step.reward),

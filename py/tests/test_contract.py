@@ -109,7 +109,8 @@ def test_spaces_and_infos(env_id: str) -> None:
     obs, info = env.reset(seed=0)
     assert set(info) == {"task", "action_mask"}
     assert info["task"].dtype == np.float32 and info["task"].shape == (6,)
-    assert info["action_mask"].dtype == np.bool_ and info["action_mask"].shape == (n,)
+    # int8, what Gymnasium's Discrete.sample(mask=...) takes; action_masks() stays bool.
+    assert info["action_mask"].dtype == np.int8 and info["action_mask"].shape == (n,)
     # Home selected: only selections can change the state.
     assert not info["action_mask"][0] and not info["action_mask"][5:].any()
     assert obs["distance"][6:].tolist() == [1, 0, 0, 0, 0]  # home selected
@@ -118,6 +119,7 @@ def test_spaces_and_infos(env_id: str) -> None:
     obs, reward, terminated, truncated, info = env.step(0)
     assert set(info) == {"executed_action", "first_contact", "task", "action_mask"}
     assert np.array_equal(info["action_mask"], env.unwrapped.action_masks())  # type: ignore[attr-defined]
+    assert info["action_mask"].dtype == np.int8
     assert type(info["executed_action"]) is int and 0 <= info["executed_action"] < n
     assert type(info["first_contact"]) is bool
     assert type(reward) is float and type(terminated) is bool and type(truncated) is bool
@@ -142,7 +144,7 @@ def test_masked_out_actions_do_not_change_the_state(env_id: str) -> None:
             assert same(probe.world.current_task[poses], before[0][poses])  # type: ignore[attr-defined]
             assert probe.world.selected == before[1]  # type: ignore[attr-defined]
             assert same(obs, before[2]) and reward == 0.0 and not terminated
-            assert same(info["action_mask"], mask)
+            assert same(info["action_mask"], mask.astype(np.int8))
             masked += 1
         valid = np.flatnonzero(mask)
         if len(valid) == 0:  # a dead end: nothing can change any more
@@ -162,6 +164,24 @@ def test_action_masks_reach_sb3_through_the_wrappers() -> None:
     (mask,) = vec.env_method("action_masks")
     # Home selected at the start: only selecting the target or a tool location does anything.
     assert mask.dtype == np.bool_ and mask[1] and not mask[0] and not mask[5:].any()
+
+
+def test_the_action_space_samples_with_the_info_mask(env_id: str) -> None:
+    env = gym.make(env_id, action_noise=0.0)
+    env.action_space.seed(0)
+    _, info = env.reset(seed=3)
+    sampled = 0
+    for _ in range(40):
+        mask = info["action_mask"]
+        if not mask.any():  # a dead end: Gymnasium samples the no-op start action then
+            break
+        action = env.action_space.sample(mask=mask)
+        assert mask[action] == 1
+        sampled += 1
+        *_, terminated, truncated, info = env.step(action)
+        if terminated or truncated:
+            _, info = env.reset()
+    assert sampled > 10
 
 
 def test_action_noise_shows_in_executed_action() -> None:

@@ -1,4 +1,5 @@
-"""The HAM tables: repeated runs give the same numbers however many run at once."""
+"""The HAM tables: repeated runs give the same numbers however many run at once; the thesis'
+numbers stand only beside runs of its setup; one run has no standard error."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import pytest
 
 pytest.importorskip("torch")
 
-from scaffolding.experiments import _runs, table_c1
+from scaffolding.experiments import _runs, table_12_1, table_c1, thesis
 
 
 def test_table_flags_take_comma_separated_glance_counts() -> None:
@@ -49,10 +50,55 @@ def test_table_results_do_not_depend_on_jobs(tmp_path: Path) -> None:
                 str(out),
             ]
         )
-        runs = json.loads((out / "results.json").read_text())["runs"]["2"]
-        assert (out / "table.md").read_text().startswith("| glances |")
+        results = json.loads((out / "results.json").read_text())
+        runs = results["runs"]["2"]
+        table = (out / "table.md").read_text()
+        assert table.startswith("| glances | n | π_LSTM | π_rloc |\n")
+        assert "| 2 | 2 | " in table and "(thesis)" not in table
+        # 20 steps of the toy profiles are not the thesis' setup, and the note says where.
+        assert results["thesis_differences"] == [
+            "--steps 20 (thesis: 10000)",
+            "--eval-batches 2 (thesis: 100)",
+            "--dataset synthetic sensor, 6724 glances (thesis: floating sensor, 161604 glances)",
+        ]
+        assert "No thesis column: this run differs from the setup of the thesis' Tab. C.1" in table
         return [r["accuracy"] for policy in ("learned", "random") for r in runs[policy]]
 
     sequential = accuracies(1)
     assert len(sequential) == 4
     assert accuracies(2) == sequential
+
+
+def test_the_thesis_columns_stand_only_beside_its_setup() -> None:
+    ours = {"--steps": 10_000, "--eval-batches": 100, "--dataset": "arm sensor, 6724 glances"}
+    assert _runs.setup_differences(thesis.TABLE_12_1_SETUP, ours) == []
+    columns = [_runs.Column("dataset", [[0.8, 0.9], [0.95]], thesis.TABLE_12_1_DATASET)]
+    same = _runs.results_table("glances", [1, 4], columns, [], "Tab. 12.1")
+    assert same.splitlines() == [
+        "| glances | n | dataset (ours) | dataset (thesis) |",
+        "|---|---|---|---|",
+        "| 1 | 2 | 0.850 ± 0.050 | 0.849 ± 0.001 |",
+        "| 4 | 1 | 0.950 | — |",
+    ]
+    shorter = _runs.setup_differences(thesis.TABLE_12_1_SETUP, {**ours, "--steps": 500})
+    assert shorter == ["--steps 500 (thesis: 10000)"]
+    other = _runs.results_table("glances", [1, 4], columns, shorter, "Tab. 12.1")
+    assert other.splitlines()[0] == "| glances | n | dataset |"
+    assert "0.849" not in other
+    assert other.splitlines()[-1] == (
+        "No thesis column: this run differs from the setup of the thesis' Tab. 12.1 in "
+        "--steps 500 (thesis: 10000)."
+    )
+
+
+def test_one_repeat_shows_n_and_no_standard_error(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    argv = ["--dataset", "synthetic", "--steps", "10", "--repeats", "1", "--glances", "1"]
+    argv += ["--eval-batches", "2", "--threads", "1", "--no-progress", "--out", str(tmp_path)]
+    table_12_1.main(argv)
+    rows = (tmp_path / "table.md").read_text().splitlines()
+    assert rows[0] == "| glances | n | dataset | simulation |"
+    assert rows[2].startswith("| 1 | 1 | ") and "±" not in rows[2]
+    assert _runs.mean_sem([0.5]) == (0.5, None)
+    capsys.readouterr()

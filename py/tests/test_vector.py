@@ -245,13 +245,18 @@ def test_vector_action_mask_is_the_single_envs() -> None:
         "scaffolding/SingleObject-v0", num_envs=4, vectorization_mode="vector_entry_point"
     )
     _, info = envs.reset(seed=0)
-    assert info["action_mask"].shape == (4, 11) and info["action_mask"].dtype == np.bool_
+    assert info["action_mask"].shape == (4, 11) and info["action_mask"].dtype == np.int8
     assert info["_action_mask"].all()
     _, *_, info = envs.step(np.array([1, 2, 3, 0]))
     single = gym.make("scaffolding/SingleObject-v0")
     single.reset(seed=2)
     _, *_, single_info = single.step(3)
     assert same(info["action_mask"][2], single_info["action_mask"])
+    # Each row is a mask Discrete.sample takes.
+    space = envs.single_action_space
+    for row in info["action_mask"]:
+        if row.any():
+            assert row[space.sample(mask=row)] == 1
 
 
 @pytest.mark.parametrize("num_envs", [0, -1, 2**20 + 1, 2**70, 2.0, True, "4", None])

@@ -26,8 +26,9 @@ from scaffolding._native import (
     InvalidConfigError,
 )
 
-#: Metadata of every environment; the vector environments add ``autoreset_mode``.
-METADATA: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 4}
+#: Metadata of the single environments; the vector environments render ``rgb_array`` only
+#: and add ``autoreset_mode``.
+METADATA: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 4}
 
 
 class EnvArguments(TypedDict, total=False):
@@ -136,11 +137,13 @@ def observation_space(arguments: dict[str, Any]) -> spaces.Space[Any]:
     return spaces.Dict({"distance": distance_space(), "image": image_space(normalize_image)})
 
 
-def check_render_mode(render_mode: object) -> str | None:
-    """``None`` or ``"rgb_array"``."""
-    if render_mode is None or (isinstance(render_mode, str) and render_mode == "rgb_array"):
+def check_render_mode(render_mode: object, modes: list[str]) -> str | None:
+    """``None`` or one of ``modes`` (the environment's ``metadata["render_modes"]``)."""
+    if render_mode is None or (isinstance(render_mode, str) and render_mode in modes):
         return render_mode
-    raise InvalidConfigError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+    raise InvalidConfigError(
+        f"render_mode must be None or one of {', '.join(map(repr, modes))}, got {render_mode!r}"
+    )
 
 
 def rust_seed(rng: np.random.Generator) -> int:

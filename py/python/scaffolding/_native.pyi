@@ -128,6 +128,10 @@ class CorruptRecordingError(RecordingError, ValueError):
 class RecordingSchemaError(RecordingError, ValueError):
     """A recording whose messages do not follow their schema."""
 
+class NoGlancesError(RecordingError, ValueError):
+    """A complete recording that holds no tactile glances where a glance dataset is expected (a
+    recording of world episodes, say)."""
+
 def set_num_threads(n: int | None = None) -> None: ...
 def num_threads() -> int: ...
 def bench_batch(

@@ -29,7 +29,7 @@ import gymnasium as gym
 import numpy as np
 
 import scaffolding
-from scaffolding import _native
+from scaffolding import _cli, _native
 
 KINDS = ("loop", "sync", "async", "native", "rust")
 
@@ -152,22 +152,43 @@ def single_step_overhead(
 
 def main(argv: Sequence[str] | None = None) -> None:
     parser = argparse.ArgumentParser(
-        prog="python -m scaffolding.bench", description=__doc__.split("\n")[0]
+        prog="python -m scaffolding.bench",
+        description=_cli.description(__doc__),
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
-    parser.add_argument("--env", default="scaffolding/ExtensionOfReach-v0")
-    parser.add_argument("--sizes", type=int, nargs="+", default=[1, 16, 64])
+    parser.add_argument("--env", default="scaffolding/ExtensionOfReach-v0", help="environment id")
+    parser.add_argument(
+        "--sizes", type=int, nargs="+", default=[1, 16, 64], help="numbers of worlds N"
+    )
     parser.add_argument("--steps", type=int, default=2000, help="vector steps per measurement")
     parser.add_argument("--repeat", type=int, default=5, help="best of this many runs")
-    parser.add_argument("--kinds", nargs="+", default=list(KINDS), choices=KINDS)
     parser.add_argument(
-        "--obs", default=_native.ENV_DEFAULTS["obs"], choices=["distance", "image", "both"]
+        "--kinds", nargs="+", default=list(KINDS), choices=KINDS, help="ways to run the world"
     )
     parser.add_argument(
-        "--frame", default=_native.ENV_DEFAULTS["frame"], choices=scaffolding.FRAMES
+        "--obs",
+        default=_native.ENV_DEFAULTS["obs"],
+        choices=["distance", "image", "both"],
+        help="observation mode",
     )
-    parser.add_argument("--threads", type=int, default=None, help="rayon threads (default: all)")
-    parser.add_argument("--single-steps", type=int, default=20_000)
+    parser.add_argument(
+        "--frame",
+        default=_native.ENV_DEFAULTS["frame"],
+        choices=scaffolding.FRAMES,
+        help="action set",
+    )
+    parser.add_argument("--threads", type=int, default=None, help="rayon threads (None: all)")
+    parser.add_argument(
+        "--single-steps", type=int, default=20_000, help="steps of the single-step overhead"
+    )
     args = parser.parse_args(argv)
+    _cli.at_least_one(
+        steps=args.steps,
+        repeat=args.repeat,
+        single_steps=args.single_steps,
+        sizes=min(args.sizes),
+        threads=1 if args.threads is None else args.threads,
+    )
     scaffolding.set_num_threads(args.threads)
     kwargs = {"obs": args.obs, "frame": args.frame}
     print(f"{args.env}, obs={args.obs}, frame={args.frame}, {scaffolding.num_threads()} threads")
@@ -206,4 +227,4 @@ def main(argv: Sequence[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    _cli.run(main)

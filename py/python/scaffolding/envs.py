@@ -23,7 +23,8 @@ from scaffolding._common import (
     rust_seed,
     with_env_arguments,
 )
-from scaffolding._native import World
+from scaffolding._native import RENDER_SIZE, World
+from scaffolding._window import Window
 
 if TYPE_CHECKING:
     from typing_extensions import Unpack
@@ -40,8 +41,10 @@ class ScaffoldingEnv(gym.Env[Observation, np.int64]):
     ## Arguments
 
 {arguments_doc()}
-    * ``render_mode`` (``None`` or ``"rgb_array"``): ``render()`` returns the 300 × 300 × 3
-      view for people.
+    * ``render_mode`` (``None``, ``"human"`` or ``"rgb_array"``): the 300 × 300 × 3 view for
+      people, returned by ``render()`` or, ``"human"``, shown in a pygame window after every
+      reset and step at ``metadata["render_fps"]`` frames per second (as Gymnasium's Box2D
+      environments do; ``pip install "scaffolding[human]"``).
 
     Every argument is keyword-only. Invalid arguments raise
     :class:`scaffolding.InvalidConfigError` (unknown frame names
@@ -55,7 +58,8 @@ class ScaffoldingEnv(gym.Env[Observation, np.int64]):
     def __init__(
         self, *, render_mode: str | None = None, **arguments: Unpack[EnvArguments]
     ) -> None:
-        self.render_mode = check_render_mode(render_mode)
+        self.render_mode = check_render_mode(render_mode, self.metadata["render_modes"])
+        self._window: Window | None = None
         self._world = World(
             scenario=self.scenario,
             # Until the first seeded reset, the world follows an unseeded `np_random`.
@@ -83,9 +87,10 @@ class ScaffoldingEnv(gym.Env[Observation, np.int64]):
         task = check_options(options)
         if seed is not None:
             self._world.reseed(rust_seed(self.np_random))
-        if task is None:
-            return self._world.reset()
-        return self._world.reset_to(task)
+        result = self._world.reset() if task is None else self._world.reset_to(task)
+        if self.render_mode == "human":
+            self.render()
+        return result
 
     def step(self, action: Any) -> tuple[Observation, SupportsFloat, bool, bool, dict[str, Any]]:
         """One action (an integer in the action space; anything else raises
@@ -96,7 +101,10 @@ class ScaffoldingEnv(gym.Env[Observation, np.int64]):
         episode), ``"task"`` (float32 array of six, the current poses) and ``"action_mask"``
         (see :meth:`action_masks`).
         """
-        return self._world.step(action)
+        result = self._world.step(action)
+        if self.render_mode == "human":
+            self.render()
+        return result
 
     def action_masks(self) -> np.ndarray[Any, np.dtype[np.bool_]]:
         """The valid actions now, the thesis' A(s) ⊆ A (§8.3.1): a bool array of
@@ -104,20 +112,34 @@ class ScaffoldingEnv(gym.Env[Observation, np.int64]):
         reachable location other than the selected one, and moving or rotating the selected
         object (not while home is selected; the target, a disc, does not rotate). The other
         actions are allowed but leave the state as it is. All false in a dead end (home
-        selected and nothing within reach). The same array is ``info["action_mask"]``; the
-        name is the one ``sb3_contrib.MaskablePPO`` looks for.
+        selected and nothing within reach). ``info["action_mask"]`` holds the same values as
+        int8, the dtype of Gymnasium's ``Discrete.sample(mask=...)``; this method's name is
+        the one ``sb3_contrib.MaskablePPO`` looks for (it takes either dtype).
         """
         return self._world.action_mask
 
     def render(self) -> np.ndarray[Any, np.dtype[np.uint8]] | None:
-        """The 300 × 300 × 3 RGB view (with ``render_mode="rgb_array"``)."""
+        """The 300 × 300 × 3 RGB view (with ``render_mode="rgb_array"``); with
+        ``render_mode="human"`` it is drawn into the window (opened on the first call)."""
         if self.render_mode == "rgb_array":
             return self._world.render_rgb()
+        if self.render_mode == "human":
+            if self._window is None:
+                title = self.spec.id if self.spec is not None else type(self).__name__
+                self._window = Window(RENDER_SIZE, self.metadata["render_fps"], title)
+            self._window.show(self._world.render_rgb())
+            return None
         gym.logger.warn(
             "You are calling render method without specifying any render mode. "
-            'Pass render_mode="rgb_array" when making the environment.'
+            'Pass render_mode="rgb_array" or "human" when making the environment.'
         )
         return None
+
+    def close(self) -> None:
+        """Closes the window of ``render_mode="human"``, if one is open."""
+        if self._window is not None:
+            self._window.close()
+            self._window = None
 
     @property
     def world(self) -> World:

@@ -14,7 +14,8 @@ What a file holds is read from its content:
   the fastest Strategy 1 row and the fastest row overall, as the thesis selects them, or every
   row (``--rows all``);
 * a HAM ``results.json`` (``python -m scaffolding.experiments.table_12_1`` or ``table_c1``;
-  Fig. 12.5): accuracy per glance count (and policy) beside the thesis' final accuracy.
+  Fig. 12.5): accuracy per glance count (and policy) beside the thesis' final accuracy, when
+  the runs had the thesis' setup (the file's ``thesis_differences`` is empty).
 
 A linear learner's figure has two panels over learning steps: ⟨R⟩ and the success rate with
 the protocol's threshold (80 %), mean ± standard error over runs. Importing this module does
@@ -33,8 +34,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from scaffolding import _cli
 from scaffolding._common import atomic_write
 from scaffolding.experiments import thesis
+
+#: The image formats ``--out`` takes, by suffix.
+FORMATS = (".png", ".svg", ".pdf")
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure as MplFigure
@@ -198,8 +203,9 @@ def _accuracy_curve(label: str, runs: Sequence[dict[str, Any]], reference: float
 
 def ham_figure(results: dict[str, Any]) -> Figure:
     """Fig. 12.5 (Tab. 12.1) or the Tab. C.1 setup: accuracy during training per glance count,
-    with the thesis' final accuracy as a dashed line."""
+    with the thesis' final accuracy as a dashed line where the runs had the thesis' setup."""
     dataset = Path(str(results["dataset"])).name
+    differences = results.get("thesis_differences") or []
     curves = []
     c1 = False
     for g, cell in results["runs"].items():
@@ -216,19 +222,25 @@ def ham_figure(results: dict[str, Any]) -> Figure:
                     _accuracy_curve(
                         f"{glances}, {policy} locations",
                         cell[policy],
-                        None if ref is None else ref[0],
+                        None if ref is None or differences else ref[0],
                     )
                 )
         else:
             ref = thesis.TABLE_12_1_DATASET.get(n)
-            curves.append(_accuracy_curve(glances, cell, None if ref is None else ref[0]))
+            reference = None if ref is None or differences else ref[0]
+            curves.append(_accuracy_curve(glances, cell, reference))
     title = (
         "HAM accuracy during training (Tab. C.1 setup)"
         if c1
         else "HAM accuracy during training (Fig. 12.5)"
     )
+    note = (
+        "no thesis line: not the thesis' setup"
+        if differences
+        else "dashed: the thesis' final accuracy"
+    )
     panel = Panel(
-        f"dataset: {dataset}; dashed: the thesis' final accuracy",
+        f"dataset: {dataset}; {note}",
         "training steps (batches)",
         "accuracy (fraction classified correctly)",
         curves,
@@ -324,12 +336,15 @@ def save(figure: Figure, path: Path) -> None:
 def main(argv: Sequence[str] | None = None) -> None:
     """Draws the figure of a JSON file."""
     parser = argparse.ArgumentParser(
-        prog="python -m scaffolding.plots", description=(__doc__ or "").split("\n\n")[0]
+        prog="python -m scaffolding.plots",
+        description=_cli.description(__doc__),
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
     parser.add_argument("file", type=Path, help="the figure's data (JSON)")
     parser.add_argument(
-        "--out", type=Path, required=True, help="the image to write (.png, .svg, .pdf)"
+        "--out", type=Path, required=True, help=f"the image to write ({', '.join(FORMATS)})"
     )
+    parser.add_argument("--force", action="store_true", help="replace an existing --out")
     parser.add_argument(
         "--repr",
         choices=["fsr", "rbf"],
@@ -343,13 +358,14 @@ def main(argv: Sequence[str] | None = None) -> None:
         help="table-10-*.json: the thesis' selection of rows, or every row",
     )
     options = parser.parse_args(argv)
+    _cli.check_output(options.out, FORMATS, force=options.force)
+    text = options.file.read_text()
     try:
-        doc = json.loads(options.file.read_text())
-        figure = figure_from(doc, repr=options.repr, rows=options.rows)
-    except (OSError, ValueError, KeyError, TypeError, IndexError) as e:
-        parser.error(f"{options.file}: {e}")
+        figure = figure_from(json.loads(text), repr=options.repr, rows=options.rows)
+    except (ValueError, KeyError, TypeError, IndexError) as e:
+        raise _cli.UsageError(f"{options.file}: {e}") from e
     save(figure, options.out)
 
 
 if __name__ == "__main__":
-    main()
+    _cli.run(main)

@@ -20,8 +20,9 @@ moved after first contact; pressure per taxel in units of the sensor's full scal
 Errors: a file that cannot be read raises :class:`scaffolding.RecordingFileError` (an
 ``OSError``); one that ends before its footer :class:`scaffolding.TruncatedRecordingError`,
 damaged bytes :class:`scaffolding.CorruptRecordingError`, messages that do not follow the
-schema :class:`scaffolding.RecordingSchemaError` (all three ``ValueError``). Every one derives
-from :class:`scaffolding.RecordingError`. ``GlanceFile(path, recover=True)`` reads a damaged or
+schema :class:`scaffolding.RecordingSchemaError`, a complete file without glances (a
+recording of world episodes, say) :class:`scaffolding.NoGlancesError` (all four
+``ValueError``). Every one derives from :class:`scaffolding.RecordingError`. ``GlanceFile(path, recover=True)`` reads a damaged or
 unfinished file (e.g. the ``.partial`` of a killed recording) up to its last intact chunk.
 
 >>> import numpy as np, tempfile, pathlib
@@ -48,7 +49,7 @@ import numpy.typing as npt
 
 from scaffolding import _native
 from scaffolding._common import atomic_write
-from scaffolding._native import InvalidConfigError, InvalidPoseError
+from scaffolding._native import InvalidConfigError, InvalidPoseError, NoGlancesError
 from scaffolding.infotheory import _name, _seed
 
 __all__ = ["PHI_MAX", "GlanceFile", "PoseIndex", "Simulator", "normalised_pose", "write_glances"]
@@ -127,6 +128,16 @@ def normalised_pose(poses: npt.ArrayLike) -> npt.NDArray[np.float64]:
 PoseIndex = _native.PoseIndex
 
 
+def _no_glances(path: str | os.PathLike[str], schemas: Sequence[str]) -> str:
+    """Why a complete recording without glances is no glance dataset."""
+    if "scaffolding.WorldStep" in schemas:
+        return (
+            f"{os.fspath(path)} is a recording of world episodes, not a tactile glance dataset "
+            "(record one with `scaffolding tactile record`)"
+        )
+    return f"{os.fspath(path)} holds no tactile glances (its schemas: {', '.join(schemas)})"
+
+
 class GlanceFile:
     """The glances of an MCAP dataset file, as arrays.
 
@@ -165,6 +176,8 @@ class GlanceFile:
             self.schemas,
             self.damage,
         ) = _native.read_glances(os.fspath(path), recover=recover)
+        if not self.object_names and not recover:
+            raise NoGlancesError(_no_glances(path, self.schemas))
         self.objects = sorted(set(self.object_names))
         index = {name: i for i, name in enumerate(self.objects)}
         self.labels = np.array([index[n] for n in self.object_names], dtype=np.int64)
@@ -186,7 +199,7 @@ class GlanceFile:
     def to_numpy(self) -> dict[str, npt.NDArray[np.generic]]:
         """The dataset as plain arrays (strings as fixed-width unicode, no pickling needed):
         ``pressure``, ``poses``, ``depths``, ``labels``, ``objects``, ``events`` and, when the
-        file names it, the contact ``model``."""
+        file names them, the contact ``model`` and the ``sensor``."""
         arrays: dict[str, npt.NDArray[np.generic]] = {
             "pressure": self.pressure,
             "poses": self.poses,
@@ -195,8 +208,9 @@ class GlanceFile:
             "objects": np.array(self.objects, dtype=np.str_),
             "events": np.array(self.events, dtype=np.str_),
         }
-        if "model" in self.metadata:
-            arrays["model"] = np.array(self.metadata["model"], dtype=np.str_)
+        for key in ("model", "sensor"):
+            if key in self.metadata:
+                arrays[key] = np.array(self.metadata[key], dtype=np.str_)
         return arrays
 
     def save_npz(self, path: str | os.PathLike[str]) -> None:

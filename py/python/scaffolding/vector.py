@@ -17,8 +17,9 @@ same observations, rewards, flags and infos, step for step, resets included:
   ``gymnasium.utils.seeding.np_random(s + i)`` as the single environment does from its
   ``np_random``;
 * infos are Gymnasium's vector infos: ``"executed_action"`` (int64), ``"first_contact"``
-  (bool), ``"task"`` (float32, ``(N, 6)``) and ``"action_mask"`` (bool, ``(N, n_actions)``,
-  the valid actions A(s) of every world), each with its ``"_key"`` mask;
+  (bool), ``"task"`` (float32, ``(N, 6)``) and ``"action_mask"`` (int8, ``(N, n_actions)``,
+  the valid actions A(s) of every world, the dtype ``Discrete.sample(mask=...)`` takes),
+  each with its ``"_key"`` mask;
 * pickling (and ``copy.deepcopy``) keeps the whole future: the copy steps exactly as the
   original does.
 
@@ -100,6 +101,7 @@ class ScaffoldingVectorEnv(VectorEnv[Any, np.ndarray[Any, Any], np.ndarray[Any, 
 
     metadata: dict[str, Any] = {  # noqa: RUF012 (Gymnasium's convention)
         **METADATA,
+        "render_modes": ["rgb_array"],
         "autoreset_mode": AutoresetMode.NEXT_STEP,
     }
     scenario: ClassVar[str] = ""
@@ -115,7 +117,7 @@ class ScaffoldingVectorEnv(VectorEnv[Any, np.ndarray[Any, Any], np.ndarray[Any, 
     ) -> None:
         if not isinstance(copy, (bool, np.bool_)):
             raise InvalidConfigError(f"copy must be a bool, got {copy!r}")
-        self.render_mode = check_render_mode(render_mode)
+        self.render_mode = check_render_mode(render_mode, self.metadata["render_modes"])
         self.copy = bool(copy)
         self._batch = Batch(
             n=num_envs, scenario=self.scenario, seed=rust_seed(self.np_random), **arguments
@@ -169,7 +171,7 @@ class ScaffoldingVectorEnv(VectorEnv[Any, np.ndarray[Any, Any], np.ndarray[Any, 
         return {
             "task": self._task.copy(),
             "_task": self._all.copy(),
-            "action_mask": self._mask.copy(),
+            "action_mask": self._mask.astype(np.int8),
             "_action_mask": self._all.copy(),
         }
 

@@ -28,12 +28,14 @@ returns the pressure images ``(B, 16, 16)`` float32. Three sources:
 from __future__ import annotations
 
 import os
+import zipfile
 from collections.abc import Sequence
 from typing import Any, ClassVar, Protocol
 
 import numpy as np
 import numpy.typing as npt
 
+from scaffolding._native import InvalidDataError
 from scaffolding.tactile import PHI_MAX, GlanceFile, PoseIndex, normalised_pose
 
 __all__ = [
@@ -67,11 +69,11 @@ class GlanceSource(Protocol):
 
 def _check_batch(labels: npt.NDArray[Any], poses: npt.NDArray[Any], n_objects: int) -> None:
     if labels.ndim != 1 or poses.shape != (labels.shape[0], 2):
-        raise ValueError(
+        raise InvalidDataError(
             f"labels must be (B,) and poses (B, 2), got {labels.shape} and {poses.shape}"
         )
     if labels.size and (labels.min() < 0 or labels.max() >= n_objects):
-        raise ValueError(
+        raise InvalidDataError(
             f"labels must index {n_objects} objects, got {labels.min()}..{labels.max()}"
         )
 
@@ -82,7 +84,9 @@ class RecordedSource:
     ``pressure`` is ``(N, 16, 16)``, ``poses`` ``(N, 2)`` ``[x, phi]``, ``labels`` ``(N,)``
     indices into ``objects``. Distances are Euclidean in the normalised pose
     ``(x, phi / 0.3π)``; ties go to the first recorded glance (the lookup is
-    :class:`scaffolding.tactile.PoseIndex`).
+    :class:`scaffolding.tactile.PoseIndex`). ``model`` and ``sensor`` say what recorded the
+    glances (a recording's metadata). Arrays that do not fit raise
+    :class:`scaffolding.InvalidDataError`.
     """
 
     def __init__(
@@ -93,22 +97,25 @@ class RecordedSource:
         objects: Sequence[str],
         *,
         model: str = "patch",
+        sensor: str = "unknown",
     ) -> None:
         pressure_a = np.ascontiguousarray(pressure, dtype=np.float32)
         poses_a = np.asarray(poses, dtype=np.float64)
         labels_a = np.asarray(labels, dtype=np.int64)
         n = labels_a.shape[0] if labels_a.ndim == 1 else -1
         if pressure_a.shape != (n, TAXELS, TAXELS) or poses_a.shape != (n, 2):
-            raise ValueError(
+            raise InvalidDataError(
                 "pressure must be (N, 16, 16), poses (N, 2) and labels (N,), got "
                 f"{pressure_a.shape}, {poses_a.shape} and {labels_a.shape}"
             )
         if not (np.isfinite(pressure_a).all() and np.isfinite(poses_a).all()):
-            raise ValueError("pressure and poses must be finite")
+            raise InvalidDataError("pressure and poses must be finite")
+        if n == 0:
+            raise InvalidDataError("the dataset holds no glances")
         self._objects = list(objects)
         missing = sorted(set(range(len(self._objects))) - set(np.unique(labels_a).tolist()))
         if missing or (labels_a.size and labels_a.max() >= len(self._objects)):
-            raise ValueError(
+            raise InvalidDataError(
                 f"every object needs recorded glances and labels must index {len(self._objects)} "
                 f"objects (objects without glances: {[self._objects[i] for i in missing]})"
             )
@@ -116,6 +123,8 @@ class RecordedSource:
         self._index = PoseIndex(poses_a, labels_a, len(self._objects))
         self.model = model
         """the contact model that recorded the glances (``patch`` or ``point``)"""
+        self.sensor = sensor
+        """the sensor that recorded them (``arm``, ``floating``, ``synthetic``)"""
 
     @property
     def objects(self) -> list[str]:
@@ -129,18 +138,30 @@ class RecordedSource:
     def from_mcap(cls, path: str | os.PathLike[str]) -> RecordedSource:
         """Opens an MCAP glance file with :class:`scaffolding.tactile.GlanceFile`."""
         data = GlanceFile(path)
-        model = data.metadata.get("model", "patch")
-        return cls(data.pressure, data.poses, data.labels, data.objects, model=model)
+        return cls(
+            data.pressure,
+            data.poses,
+            data.labels,
+            data.objects,
+            model=data.metadata.get("model", "patch"),
+            sensor=data.metadata.get("sensor", "unknown"),
+        )
 
     @classmethod
     def from_npz(cls, path: str | os.PathLike[str]) -> RecordedSource:
         """Opens an ``.npz`` with arrays ``pressure``, ``poses``, ``labels``, ``objects`` and
-        optionally ``model`` (as written by ``scaffolding.tactile.GlanceFile.save_npz``)."""
-        with np.load(path) as f:
-            model = str(f["model"]) if "model" in f else "patch"
-            return cls(
-                f["pressure"], f["poses"], f["labels"], [str(o) for o in f["objects"]], model=model
-            )
+        optionally ``model`` and ``sensor`` (as written by
+        ``scaffolding.tactile.GlanceFile.save_npz``). A file that is no such archive raises
+        :class:`scaffolding.InvalidDataError`, one that cannot be read ``OSError``."""
+        try:
+            with np.load(path) as f:
+                arrays = [f[name] for name in ("pressure", "poses", "labels", "objects")]
+                model = str(f["model"]) if "model" in f else "patch"
+                sensor = str(f["sensor"]) if "sensor" in f else "unknown"
+        except (KeyError, ValueError, zipfile.BadZipFile, EOFError) as e:
+            raise InvalidDataError(f"{os.fspath(path)} is not a glance dataset .npz: {e}") from e
+        pressure, poses, labels, objects = arrays
+        return cls(pressure, poses, labels, [str(o) for o in objects], model=model, sensor=sensor)
 
     def nearest(
         self, labels: npt.NDArray[np.int64], poses: npt.NDArray[Any]
@@ -172,7 +193,7 @@ class LiveSource:
         self._objects = names if objects is None else list(objects)
         unknown = sorted(set(self._objects) - set(names))
         if unknown:
-            raise ValueError(f"the simulator has no objects {unknown}; it has {names}")
+            raise InvalidDataError(f"the simulator has no objects {unknown}; it has {names}")
         self.events: list[str] = []
 
     @property
@@ -262,4 +283,6 @@ class SyntheticSource:
         n = len(self.OBJECTS)
         labels = np.repeat(np.arange(n, dtype=np.int64), len(grid))
         poses = np.tile(grid, (n, 1))
-        return RecordedSource(self.glance(labels, poses), poses, labels, self.objects)
+        return RecordedSource(
+            self.glance(labels, poses), poses, labels, self.objects, sensor="synthetic"
+        )

@@ -38,8 +38,8 @@ import dataclasses
 import json
 import math
 import os
+import pickle
 import random
-import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -49,7 +49,6 @@ from typing import Any, Literal
 import numpy as np
 import numpy.typing as npt
 import tyro
-from tqdm import tqdm
 
 # OpenMP threads that spin while they wait starve each other on a busy machine (300 steps on
 # 2 threads took over 8 minutes instead of 40 s); set before torch loads OpenMP.
@@ -59,7 +58,9 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from scaffolding import _cli
 from scaffolding._common import atomic_write
+from scaffolding._native import InvalidConfigError, InvalidStateError
 from scaffolding.agents.glances import (
     PHI_MAX,
     TAXELS,
@@ -126,6 +127,8 @@ class Args:
     """steps between checkpoints (one is always written at the end)"""
     resume: bool = False
     """continue from ``logdir``'s checkpoint if there is one"""
+    force: bool = False
+    """start afresh in a ``logdir`` that holds an earlier run's checkpoint and result"""
     threads: int = 0
     """torch intra-op threads (0: leave torch's default)"""
     progress: bool = True
@@ -133,20 +136,32 @@ class Args:
 
 
 #: Fields that may differ between a checkpointed run and its resumption.
-_RESUMABLE = {"steps", "resume", "live_eval", "live_batches", "threads", "progress", "logdir"}
+_RESUMABLE = {
+    "steps",
+    "resume",
+    "force",
+    "live_eval",
+    "live_batches",
+    "threads",
+    "progress",
+    "logdir",
+}
 
 
 def parse_args(argv: Sequence[str] | None = None) -> Args:
     """Command-line flags from :class:`Args` (``--batch-size 32``, ``--random-locations``),
-    parsed by tyro; ``--help`` shows each field's docstring and default."""
+    parsed by tyro; ``--help`` shows each field's docstring and default. A bad value or
+    combination raises :class:`scaffolding._cli.UsageError`, and so does a ``--logdir`` that
+    cannot take the run (see :func:`scaffolding._cli.check_logdir`)."""
     prog = "python -m scaffolding.agents.ham"
-    description = (__doc__ or "").split("\n\n")[0]
-    args = tyro.cli(Args, args=argv, prog=prog, description=description)
+    args = tyro.cli(Args, args=argv, prog=prog, description=_cli.description(__doc__))
     problem = check_args(args)
     if problem:
-        # argparse's convention for a bad combination of flags: usage error, exit status 2.
-        print(f"{prog}: error: {problem}", file=sys.stderr)
-        raise SystemExit(2)
+        raise _cli.UsageError(problem)
+    if args.logdir is not None:
+        _cli.check_logdir(
+            Path(args.logdir), (CHECKPOINT, RESULT), force=args.force, resume=args.resume
+        )
     return args
 
 
@@ -462,7 +477,7 @@ class Run:
             if k not in _RESUMABLE and saved.get(k) != v
         ]
         if changed:
-            raise ValueError(f"the checkpoint was made with other arguments: {changed}")
+            raise InvalidConfigError(f"the checkpoint was made with other arguments: {changed}")
         self.model.load_state_dict(state["model"])
         self.optimizer.load_state_dict(state["optimizer"])
         self.rng.bit_generator.state = state["numpy"]
@@ -475,8 +490,12 @@ class Run:
 
 def load_checkpoint(path: Path) -> dict[str, Any]:
     """Reads a checkpoint written by :func:`save_checkpoint` (tensors and plain Python values
-    only: ``weights_only`` loading runs no pickled code)."""
-    state: dict[str, Any] = torch.load(path, weights_only=True)
+    only: ``weights_only`` loading runs no pickled code); one it cannot decode raises
+    :class:`scaffolding.InvalidStateError`."""
+    try:
+        state: dict[str, Any] = torch.load(path, weights_only=True)
+    except (RuntimeError, EOFError, ValueError, pickle.UnpicklingError) as e:
+        raise InvalidStateError(f"{path} is not a readable HAM checkpoint: {e}") from e
     return state
 
 
@@ -502,6 +521,14 @@ def open_sources(args: Args) -> tuple[GlanceSource, Callable[[], GlanceSource]]:
     return data, live
 
 
+def dataset_setup(source: GlanceSource) -> str:
+    """What a run trained on, as the thesis' table setups name their datasets: ``arm sensor,
+    6724 glances`` for a recording (its sensor and size), else the source's class."""
+    if isinstance(source, RecordedSource):
+        return f"{source.sensor} sensor, {len(source)} glances"
+    return type(source).__name__
+
+
 def _writer(logdir: str | None) -> Any:
     """A TensorBoard writer, or ``None`` without a logdir or without tensorboard."""
     if logdir is None:
@@ -522,7 +549,7 @@ def train(
     replace the glance sources that ``args.dataset`` would open."""
     problem = check_args(args)
     if problem:
-        raise ValueError(problem)
+        raise InvalidConfigError(problem)
     if source is None:
         source, opened_live = open_sources(args)
         live = live or opened_live
@@ -545,9 +572,7 @@ def train(
         if args.resume and (logdir / CHECKPOINT).exists():
             run.restore(load_checkpoint(logdir / CHECKPOINT), args)
     writer = _writer(args.logdir)
-    progress = tqdm(
-        total=args.steps, initial=run.step, desc="ham", disable=not args.progress, file=sys.stderr
-    )
+    progress = _cli.progress(args.steps, "ham", enabled=args.progress, initial=run.step)
     try:
         while run.step < args.steps:
             lr = learning_rate(args, run.step)
@@ -593,7 +618,7 @@ def train(
     accuracy_live: float | None = None
     if args.live_eval:
         if live is None:
-            raise ValueError("--live-eval needs a live glance source")
+            raise InvalidConfigError("--live-eval needs a live glance source")
         live_accuracy = evaluate(model, live(), args, args.live_batches, (args.seed, args.steps, 1))
         accuracy_live = live_accuracy[-1]
         if writer is not None:
@@ -605,6 +630,7 @@ def train(
         "steps": run.step,
         "seed": args.seed,
         "dataset": args.dataset,
+        "dataset_setup": dataset_setup(source),
         "core": args.core,
         "random_locations": args.random_locations,
         "accuracy": final[-1],
@@ -634,4 +660,4 @@ def main(argv: Sequence[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    _cli.run(main)

@@ -1,4 +1,12 @@
-"""What the HAM tables share: repeated runs, mean ± SEM, Markdown, the accuracy plot."""
+"""What the experiment tables share: their flags and output checks, repeated runs, the
+comparison with the thesis' setup, mean ± SEM, Markdown, the accuracy plot.
+
+A table prints the thesis' numbers only beside runs of the thesis' setup: each table names its
+settings in a ``*_SETUP`` of :mod:`scaffolding.experiments.thesis`, :func:`setup_differences`
+lists where a run departs from them, and :func:`results_table` then leaves the thesis' columns
+out and says why. A cell of one run shows its value alone (``n`` is a column of every table),
+never a standard error of 0.
+"""
 
 from __future__ import annotations
 
@@ -6,7 +14,7 @@ import json
 import math
 import multiprocessing
 import sys
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -15,8 +23,12 @@ from typing import Annotated, Any
 import tyro
 from tqdm import tqdm
 
+from scaffolding import _cli
 from scaffolding._common import atomic_write
 from scaffolding.agents import ham
+
+#: What a table writes into ``--out``.
+OUTPUTS = ("table.md", "results.json", "accuracy.png")
 
 
 def _glance_counts(args: list[str]) -> tuple[int, ...]:
@@ -51,6 +63,8 @@ class TableArgs:
     """glance data: an MCAP file, an ``.npz`` of its arrays, or ``synthetic``"""
     out: Path | None = None
     """directory for the runs, ``table.md``, ``results.json`` and the plot"""
+    force: bool = False
+    """replace the results of an earlier table in ``--out``"""
     steps: int = 10_000
     """training steps per run"""
     seed: int = 1
@@ -70,10 +84,24 @@ class TableArgs:
 def parse_table_args(
     argv: Sequence[str] | None, prog: str, doc: str | None, glances: Sequence[int]
 ) -> TableArgs:
-    """The flags of a table's CLI, parsed by tyro; ``glances`` is the table's default rows."""
-    description = (doc or "").split("\n\n")[0]
+    """The flags of a table's CLI, parsed by tyro; ``glances`` is the table's default rows.
+    Counts below 1 and an ``--out`` that cannot take the results raise
+    :class:`scaffolding._cli.UsageError`."""
     default = TableArgs(glances=tuple(glances))
-    return tyro.cli(TableArgs, args=argv, prog=prog, description=description, default=default)
+    options = tyro.cli(
+        TableArgs, args=argv, prog=prog, description=_cli.description(doc), default=default
+    )
+    _cli.at_least_one(
+        repeats=options.repeats,
+        steps=options.steps,
+        jobs=options.jobs,
+        eval_batches=options.eval_batches,
+    )
+    if options.eval_every < 0 or options.threads < 0:
+        raise _cli.UsageError("--eval-every and --threads must not be negative")
+    if options.out is not None:
+        _cli.check_output_dir(options.out, OUTPUTS, force=options.force)
+    return options
 
 
 @dataclass(frozen=True)
@@ -107,8 +135,7 @@ def run_cells(options: TableArgs, cells: Sequence[Cell]) -> list[list[dict[str, 
     labels = [
         f"{c.tag}: {c.glances} glances, repeat {r}" for c in cells for r in range(options.repeats)
     ]
-    bar = tqdm(total=len(plan), desc="runs", disable=not options.progress, file=sys.stderr)
-    with bar:
+    with _cli.progress(len(plan), "runs", enabled=options.progress) as bar:
         if options.jobs > 1:
             # Fresh interpreters: a forked torch can deadlock on its thread pools.
             context = multiprocessing.get_context("spawn")
@@ -140,31 +167,91 @@ def _report(bar: tqdm[Any], label: str, result: dict[str, Any]) -> dict[str, Any
     return result
 
 
-def mean_sem(values: Sequence[float]) -> tuple[float, float]:
-    """Mean and standard error of the mean (0 for a single value)."""
+def mean_sem(values: Sequence[float]) -> tuple[float, float | None]:
+    """Mean and standard error of the mean (``None`` for a single value: it has none)."""
     n = len(values)
     mean = sum(values) / n
     if n < 2:
-        return mean, 0.0
+        return mean, None
     var = sum((v - mean) ** 2 for v in values) / (n - 1)
     return mean, math.sqrt(var / n)
 
 
-def cell(values: Sequence[float | None]) -> str:
-    """``mean ± sem`` of the values, ``—`` if there are none."""
+def cell(values: Sequence[float | None], digits: int = 3) -> str:
+    """``mean ± sem`` of the values, the value alone for one, ``—`` if there are none."""
     present = [v for v in values if v is not None]
     if not present:
         return "—"
     m, s = mean_sem(present)
-    return f"{m:.3f} ± {s:.3f}"
+    return f"{m:.{digits}f}" if s is None else f"{m:.{digits}f} ± {s:.{digits}f}"
 
 
-def thesis_cell(table: dict[int, tuple[float, float]], glances: int) -> str:
+def thesis_cell(table: Mapping[int, tuple[float, float]], key: int, digits: int = 3) -> str:
     """The thesis' entry, ``—`` where it has none."""
-    if glances not in table:
+    if key not in table:
         return "—"
-    m, s = table[glances]
-    return f"{m:.3f} ± {s:.3f}"
+    m, s = table[key]
+    return f"{m:.{digits}f} ± {s:.{digits}f}"
+
+
+def setup_differences(thesis: Mapping[str, object], ours: Mapping[str, object]) -> list[str]:
+    """Where a run's setup departs from the thesis' (a table's ``*_SETUP``), one entry per
+    setting: ``--steps 30 (thesis: 10000)``. Empty when the thesis' numbers compare."""
+    return [
+        f"{name} {ours.get(name)} (thesis: {value})"
+        for name, value in thesis.items()
+        if ours.get(name) != value
+    ]
+
+
+def trained_on(runs: Sequence[Mapping[str, Any]]) -> str:
+    """The dataset the HAM runs trained on, as the thesis' setups name theirs (``arm sensor,
+    6724 glances``; see :func:`scaffolding.agents.ham.dataset_setup`)."""
+    return " / ".join(sorted({str(r["dataset_setup"]) for r in runs}))
+
+
+@dataclass(frozen=True)
+class Column:
+    """A measured column of a results table: the runs' values of each row and, where the
+    thesis has the column, its (mean, SEM) per row key."""
+
+    label: str
+    values: Sequence[Sequence[float | None]]
+    thesis: Mapping[int, tuple[float, float]] | None = None
+
+
+def results_table(
+    key: str,
+    keys: Sequence[int],
+    columns: Sequence[Column],
+    differences: Sequence[str],
+    table_name: str,
+) -> str:
+    """The Markdown table: the row key, ``n`` (runs per row), then each column as ours and,
+    when the setup is the thesis' (``differences`` empty), the thesis'. Otherwise the thesis'
+    columns are left out and a note below the table says which settings differ."""
+    compare = not differences
+    header = [key, "n"]
+    for c in columns:
+        if compare and c.thesis is not None:
+            header += [f"{c.label} (ours)", f"{c.label} (thesis)"]
+        else:
+            header.append(c.label)
+    rows = []
+    for i, k in enumerate(keys):
+        row = [str(k), str(len(columns[0].values[i]))]
+        for c in columns:
+            row.append(cell(c.values[i]))
+            if compare and c.thesis is not None:
+                row.append(thesis_cell(c.thesis, k))
+        rows.append(row)
+    table = markdown(header, rows)
+    if differences:
+        table += (
+            f"\nNo thesis column: this run differs from the setup of the thesis' {table_name} "
+            f"in {'; '.join(differences)}.\n"
+        )
+    return table
 
 
 def markdown(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:

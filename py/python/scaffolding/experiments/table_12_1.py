@@ -5,7 +5,10 @@ dataset, evaluated on it and on the live simulator, next to the thesis' numbers.
 
 Each cell is the mean ± SEM over ``--repeats`` runs of ``--steps`` steps; the simulation
 column evaluates every run's final model on the live simulator (the thesis evaluated its
-best model in 4 trials). With ``--dataset synthetic`` both columns use the toy profiles.
+best model in 4 trials). With ``--dataset synthetic`` both columns use the toy profiles. The
+thesis' columns are printed only for its setup (``thesis.TABLE_12_1_SETUP``: 10⁴ steps, 100
+evaluation batches, the arm sensor's 41 × 41 grid); otherwise a note says which setting
+differs.
 """
 
 from __future__ import annotations
@@ -13,8 +16,8 @@ from __future__ import annotations
 import importlib.util
 import sys
 from collections.abc import Sequence
-from typing import Any
 
+from scaffolding import _cli
 from scaffolding.experiments import _runs, thesis
 
 GLANCES = (1, 2, 3, 6, 8, 10)
@@ -39,34 +42,35 @@ def main(argv: Sequence[str] | None = None) -> None:
     live = live_available(options.dataset)
     if not live:
         print("scaffolding.tactile.Simulator is missing: no simulation column", file=sys.stderr)
-    rows: list[list[str]] = []
-    results: dict[str, Any] = {}
     cells = [_runs.Cell(g, "table12.1", {"live_eval": live}) for g in options.glances]
-    for g, runs in zip(options.glances, _runs.run_cells(options, cells), strict=True):
-        results[str(g)] = runs
-        rows.append(
-            [
-                str(g),
-                _runs.cell([r["accuracy"] for r in runs]),
-                _runs.thesis_cell(thesis.TABLE_12_1_DATASET, g),
-                _runs.cell([r["accuracy_live"] for r in runs]),
-                _runs.thesis_cell(thesis.TABLE_12_1_SIMULATION, g),
-            ]
-        )
-    table = _runs.markdown(
-        [
-            "glances",
-            "dataset (ours)",
-            "dataset (thesis)",
-            "simulation (ours)",
-            "simulation (thesis)",
-        ],
-        rows,
+    runs = _runs.run_cells(options, cells)
+    differences = _runs.setup_differences(
+        thesis.TABLE_12_1_SETUP,
+        {
+            "--steps": options.steps,
+            "--eval-batches": options.eval_batches,
+            "--dataset": _runs.trained_on([r for cell in runs for r in cell]),
+        },
     )
-    summary = {"dataset": options.dataset, "runs": results}
+    columns = [
+        _runs.Column(
+            "dataset", [[r["accuracy"] for r in cell] for cell in runs], thesis.TABLE_12_1_DATASET
+        ),
+        _runs.Column(
+            "simulation",
+            [[r["accuracy_live"] for r in cell] for cell in runs],
+            thesis.TABLE_12_1_SIMULATION,
+        ),
+    ]
+    table = _runs.results_table("glances", options.glances, columns, differences, "Tab. 12.1")
+    summary = {
+        "dataset": options.dataset,
+        "thesis_differences": differences,
+        "runs": {str(g): cell for g, cell in zip(options.glances, runs, strict=True)},
+    }
     _runs.write_outputs(options.out, table, summary)
     _runs.plot(options.out, summary)
 
 
 if __name__ == "__main__":
-    main()
+    _cli.run(main)

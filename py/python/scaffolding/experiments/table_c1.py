@@ -4,14 +4,16 @@
     python -m scaffolding.experiments.table_c1 --dataset floating.mcap --repeats 3 --out DIR
 
 Each cell is the mean ± SEM over ``--repeats`` runs of ``--steps`` steps, evaluated on 100
-fresh batches of the dataset.
+fresh batches of the dataset. The thesis' columns are printed only for its setup
+(``thesis.TABLE_C1_SETUP``: 10⁴ steps, 100 evaluation batches, the floating sensor's
+dataset); otherwise a note says which setting differs.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
 
+from scaffolding import _cli
 from scaffolding.experiments import _runs, thesis
 
 GLANCES = (1, 2, 3, 4, 6, 8, 10)
@@ -22,8 +24,6 @@ def main(argv: Sequence[str] | None = None) -> None:
     options = _runs.parse_table_args(
         argv, "python -m scaffolding.experiments.table_c1", __doc__, GLANCES
     )
-    rows: list[list[str]] = []
-    results: dict[str, Any] = {}
     cells = [
         cell
         for g in options.glances
@@ -33,24 +33,35 @@ def main(argv: Sequence[str] | None = None) -> None:
         )
     ]
     runs = _runs.run_cells(options, cells)
-    for g, learned, rand in zip(options.glances, runs[::2], runs[1::2], strict=True):
-        results[str(g)] = {"learned": learned, "random": rand}
-        rows.append(
-            [
-                str(g),
-                _runs.cell([r["accuracy"] for r in learned]),
-                _runs.thesis_cell(thesis.TABLE_C1_LEARNED, g),
-                _runs.cell([r["accuracy"] for r in rand]),
-                _runs.thesis_cell(thesis.TABLE_C1_RANDOM, g),
-            ]
-        )
-    table = _runs.markdown(
-        ["glances", "π_LSTM (ours)", "π_LSTM (thesis)", "π_rloc (ours)", "π_rloc (thesis)"], rows
+    learned, random = runs[::2], runs[1::2]
+    differences = _runs.setup_differences(
+        thesis.TABLE_C1_SETUP,
+        {
+            "--steps": options.steps,
+            "--eval-batches": options.eval_batches,
+            "--dataset": _runs.trained_on([r for cell in runs for r in cell]),
+        },
     )
-    summary = {"dataset": options.dataset, "runs": results}
+    columns = [
+        _runs.Column(
+            "π_LSTM", [[r["accuracy"] for r in cell] for cell in learned], thesis.TABLE_C1_LEARNED
+        ),
+        _runs.Column(
+            "π_rloc", [[r["accuracy"] for r in cell] for cell in random], thesis.TABLE_C1_RANDOM
+        ),
+    ]
+    table = _runs.results_table("glances", options.glances, columns, differences, "Tab. C.1")
+    summary = {
+        "dataset": options.dataset,
+        "thesis_differences": differences,
+        "runs": {
+            str(g): {"learned": a, "random": b}
+            for g, a, b in zip(options.glances, learned, random, strict=True)
+        },
+    }
     _runs.write_outputs(options.out, table, summary)
     _runs.plot(options.out, summary)
 
 
 if __name__ == "__main__":
-    main()
+    _cli.run(main)

@@ -1,6 +1,20 @@
-"""The thesis' published HAM numbers: accuracy as (mean, standard error of the mean)."""
+"""The thesis' published HAM numbers, accuracy as (mean, standard error of the mean), and the
+setup each table was measured with.
+
+A table prints the thesis' numbers only beside runs of the same setup (see
+:func:`scaffolding.experiments._runs.setup_differences`): every entry of a ``*_SETUP`` is a
+setting as the table's command line names it and the thesis' value.
+"""
 
 from __future__ import annotations
+
+#: Tab. 12.1's setup (§12.3): 10⁴ training steps, accuracy on 100 fresh batches, glances
+#: recorded by the arm's sensor on the 41 × 41 pose grid of §12.1.4 (4 objects × 41²).
+TABLE_12_1_SETUP: dict[str, object] = {
+    "--steps": 10_000,
+    "--eval-batches": 100,
+    "--dataset": "arm sensor, 6724 glances",
+}
 
 #: Tab. 12.1: glances → accuracy on the recorded grid dataset (10 repeats of 10⁴ steps).
 TABLE_12_1_DATASET: dict[int, tuple[float, float]] = {
@@ -21,6 +35,14 @@ TABLE_12_1_SIMULATION: dict[int, tuple[float, float]] = {
     6: (0.978, 0.018),
     8: (0.997, 0.005),
     10: (0.978, 0.018),
+}
+
+#: Tab. C.1's setup (App. C, §12.1.4): 10⁴ training steps, 100 fresh batches, the floating
+#: sensor's dataset of 161·10³ glances (``tactile record --floating`` records 4 × 201²).
+TABLE_C1_SETUP: dict[str, object] = {
+    "--steps": 10_000,
+    "--eval-batches": 100,
+    "--dataset": "floating sensor, 161604 glances",
 }
 
 #: Tab. C.1: glances → accuracy on the floating-sensor dataset after 10⁴ steps, with learned
