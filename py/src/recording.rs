@@ -14,6 +14,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use scaffolding::recording::{
     ChunkLimits, Glance, Provenance, Recording, RecordingWriter, TACTILE_SIDE, TACTILE_TAXELS,
+    WORLD_STEP_SCHEMA,
 };
 
 use crate::errors::{Kind, error, from_recording};
@@ -32,7 +33,22 @@ type GlanceArrays<'py> = (
     Option<String>,
 );
 
-/// Reads the glances of an MCAP file, strictly or (with `recover`) up to its last intact chunk.
+/// Why a complete recording without glances is no glance dataset.
+fn no_glances(path: &std::path::Path, schemas: &[String]) -> PyErr {
+    let path = path.display();
+    let message = if schemas.iter().any(|s| s == WORLD_STEP_SCHEMA) {
+        format!(
+            "{path} is a recording of world episodes, not a tactile glance dataset \
+             (record one with `scaffolding tactile record`)"
+        )
+    } else {
+        format!("{path} holds no tactile glances (its schemas: {})", schemas.join(", "))
+    };
+    error(Kind::NoGlances, message)
+}
+
+/// Reads the glances of an MCAP file, strictly or (with `recover`) up to its last intact chunk;
+/// a complete file without glances raises `NoGlancesError`.
 #[pyfunction]
 #[pyo3(signature = (path, *, recover = false))]
 pub(crate) fn read_glances(
@@ -52,6 +68,9 @@ pub(crate) fn read_glances(
             Ok((recording, glances, damage))
         })
         .map_err(from_recording)?;
+    if glances.is_empty() && !recover {
+        return Err(no_glances(&path, &recording.schemas()));
+    }
     let n = glances.len();
     let pressure: Vec<f32> = glances.iter().flat_map(|g| g.pressure).collect();
     let poses: Vec<f32> = glances.iter().flat_map(|g| [g.x, g.phi]).collect();

@@ -3,12 +3,18 @@ Stable-Baselines3 DQN."""
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
 import numpy as np
 import pytest
 
 import scaffolding
+
+# Windows of render_mode="human" opened in this process (Gymnasium's check_env opens one for
+# every declared render mode) go to SDL's headless driver; test_human_render.py opens a real
+# one on Xvfb in a child process.
+os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 
 ENV_IDS = sorted(scaffolding.ENV_IDS.values())
 OBS_MODES = ["distance", "image", "both"]

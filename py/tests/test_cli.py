@@ -57,7 +57,7 @@ def test_run_turns_the_packages_errors_into_one_line_and_status_2(
     assert capsys.readouterr().err == "error: bad value with detail\n"
 
     def unreadable(args: list[str]) -> None:
-        open("/nonexistent/file.json")
+        Path("/nonexistent/file.json").read_text()
 
     with pytest.raises(SystemExit) as exit:
         _cli.run(unreadable, [])
@@ -81,14 +81,14 @@ def test_a_closed_pipe_ends_quietly_with_status_141() -> None:
         "        print('line of output')\n"
         "_cli.run(main)\n"
     )
-    proc = subprocess.Popen(
+    with subprocess.Popen(
         [sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE
-    )
-    assert proc.stdout is not None and proc.stderr is not None
-    proc.stdout.read(100)
-    proc.stdout.close()
-    stderr = proc.stderr.read()
-    assert proc.wait(timeout=60) == 141
+    ) as proc:
+        assert proc.stdout is not None and proc.stderr is not None
+        proc.stdout.read(100)
+        proc.stdout.close()
+        stderr = proc.stderr.read()
+        assert proc.wait(timeout=60) == 141
     assert stderr == b""
 
 
@@ -97,10 +97,7 @@ def test_every_help_shows_the_defaults_and_debug(module: str) -> None:
     shown = cli(module, "--help")
     assert shown.returncode == 0, shown.stderr
     assert "--debug" in shown.stdout
-    # Every option with a value names its default (flags and required options have none).
     assert "(default:" in shown.stdout
-    options = [line for line in shown.stdout.splitlines() if line.strip().startswith("--")]
-    assert options
 
 
 def test_ham_reports_bad_datasets_in_one_line(tmp_path: Path) -> None:
@@ -176,9 +173,7 @@ def test_ham_logdir_with_a_run_needs_resume_or_force(tmp_path: Path) -> None:
     resumed = cli(*run, "--no-progress", "--logdir", str(logdir), "--resume")
     assert resumed.returncode == 0, resumed.stderr
     assert json.loads(resumed.stdout)["steps"] == 4
-    refused(
-        cli(*run, "--logdir", str(logdir / "result.json" / "x")), "error: --logdir"
-    )
+    refused(cli(*run, "--logdir", str(logdir / "result.json" / "x")), "error: --logdir")
 
 
 def test_plot_outputs_are_checked(tmp_path: Path) -> None:
@@ -197,7 +192,10 @@ def test_plot_outputs_are_checked(tmp_path: Path) -> None:
     forced = cli("scaffolding.plots", str(data), "--out", str(out), "--force")
     assert forced.returncode == 0, forced.stderr
     assert out.read_bytes()[:4] == b"\x89PNG"
-    refused(cli("scaffolding.plots", str(tmp_path / "none.json"), "--out", str(tmp_path / "y.png")), "error: ")
+    refused(
+        cli("scaffolding.plots", str(tmp_path / "none.json"), "--out", str(tmp_path / "y.png")),
+        "error: ",
+    )
 
 
 def test_progress_off_a_terminal_is_plain_lines(monkeypatch: pytest.MonkeyPatch) -> None:

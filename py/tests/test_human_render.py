@@ -78,7 +78,7 @@ def test_render_modes_are_the_metadata() -> None:
         "rgb_array",
     ]
     with pytest.raises(scaffolding.InvalidConfigError, match="'human', 'rgb_array'"):
-        gym.make("scaffolding/SingleObject-v0", render_mode="ansi")
+        scaffolding.envs.SingleObjectEnv(render_mode="ansi")
     vector = scaffolding.vector.SingleObjectVectorEnv
     with pytest.raises(scaffolding.InvalidConfigError):
         vector(num_envs=2, render_mode="human")

@@ -126,7 +126,7 @@ def test_the_command_writes_a_png_and_rejects_other_json(tmp_path: Path) -> None
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     data.write_text("{}")
     bad = subprocess.run(
-        [sys.executable, "-m", "scaffolding.plots", str(data), "--out", str(out)],
+        [sys.executable, "-m", "scaffolding.plots", str(data), "--out", str(tmp_path / "x.png")],
         check=False,
         capture_output=True,
         text=True,

@@ -128,9 +128,7 @@ def check_output(path: Path, suffixes: Iterable[str], *, force: bool, flag: str 
     (without ``force``)."""
     allowed = tuple(suffixes)
     if path.suffix.lower() not in allowed:
-        raise UsageError(
-            f"{flag} {str(path)!r}: the file name must end in {' or '.join(allowed)}"
-        )
+        raise UsageError(f"{flag} {str(path)!r}: the file name must end in {' or '.join(allowed)}")
     _writable_directory(path.parent, f"{flag} {str(path)!r}")
     if path.is_dir():
         raise UsageError(f"{flag} {str(path)!r} is a directory")

@@ -216,7 +216,9 @@ class SingleObjectEnv(ScaffoldingEnv):
     >>> sorted(info)
     ['action_mask', 'executed_action', 'first_contact', 'task']
     >>> info["action_mask"]  # target selected: select home or a tool location, move it
-    array([ True, False,  True,  True,  True, False, False,  True,  True,  True,  True])
+    array([1, 0, 1, 1, 1, 0, 0, 1, 1, 1, 1], dtype=int8)
+    >>> int(env.action_space.sample(mask=info["action_mask"])) in (0, 2, 3, 4, 7, 8, 9, 10)
+    True
     """
 
     scenario: ClassVar[str] = "single-object"

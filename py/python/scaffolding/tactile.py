@@ -22,8 +22,9 @@ Errors: a file that cannot be read raises :class:`scaffolding.RecordingFileError
 damaged bytes :class:`scaffolding.CorruptRecordingError`, messages that do not follow the
 schema :class:`scaffolding.RecordingSchemaError`, a complete file without glances (a
 recording of world episodes, say) :class:`scaffolding.NoGlancesError` (all four
-``ValueError``). Every one derives from :class:`scaffolding.RecordingError`. ``GlanceFile(path, recover=True)`` reads a damaged or
-unfinished file (e.g. the ``.partial`` of a killed recording) up to its last intact chunk.
+``ValueError``). Every one derives from :class:`scaffolding.RecordingError`.
+``GlanceFile(path, recover=True)`` reads a damaged or unfinished file (e.g. the ``.partial``
+of a killed recording) up to its last intact chunk.
 
 >>> import numpy as np, tempfile, pathlib
 >>> from scaffolding import tactile
@@ -49,7 +50,7 @@ import numpy.typing as npt
 
 from scaffolding import _native
 from scaffolding._common import atomic_write
-from scaffolding._native import InvalidConfigError, InvalidPoseError, NoGlancesError
+from scaffolding._native import InvalidConfigError, InvalidPoseError
 from scaffolding.infotheory import _name, _seed
 
 __all__ = ["PHI_MAX", "GlanceFile", "PoseIndex", "Simulator", "normalised_pose", "write_glances"]
@@ -128,16 +129,6 @@ def normalised_pose(poses: npt.ArrayLike) -> npt.NDArray[np.float64]:
 PoseIndex = _native.PoseIndex
 
 
-def _no_glances(path: str | os.PathLike[str], schemas: Sequence[str]) -> str:
-    """Why a complete recording without glances is no glance dataset."""
-    if "scaffolding.WorldStep" in schemas:
-        return (
-            f"{os.fspath(path)} is a recording of world episodes, not a tactile glance dataset "
-            "(record one with `scaffolding tactile record`)"
-        )
-    return f"{os.fspath(path)} holds no tactile glances (its schemas: {', '.join(schemas)})"
-
-
 class GlanceFile:
     """The glances of an MCAP dataset file, as arrays.
 
@@ -176,8 +167,6 @@ class GlanceFile:
             self.schemas,
             self.damage,
         ) = _native.read_glances(os.fspath(path), recover=recover)
-        if not self.object_names and not recover:
-            raise NoGlancesError(_no_glances(path, self.schemas))
         self.objects = sorted(set(self.object_names))
         index = {name: i for i, name in enumerate(self.objects)}
         self.labels = np.array([index[n] for n in self.object_names], dtype=np.int64)
