@@ -42,7 +42,10 @@ fn no_glances(path: &std::path::Path, schemas: &[String]) -> PyErr {
              (record one with `scaffolding tactile record`)"
         )
     } else {
-        format!("{path} holds no tactile glances (its schemas: {})", schemas.join(", "))
+        format!(
+            "{path} holds no tactile glances (its schemas: {})",
+            schemas.join(", ")
+        )
     };
     error(Kind::NoGlances, message)
 }

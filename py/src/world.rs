@@ -154,7 +154,10 @@ impl PyWorld {
     /// dtype Gymnasium's `Discrete.sample(mask=...)` takes.
     fn info_mask<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i8>> {
         let n = self.world.config().n_actions();
-        PyArray1::from_iter(py, self.world.action_mask()[..n].iter().map(|&m| i8::from(m)))
+        PyArray1::from_iter(
+            py,
+            self.world.action_mask()[..n].iter().map(|&m| i8::from(m)),
+        )
     }
 
     fn task_array<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
