@@ -20,9 +20,11 @@ moved after first contact; pressure per taxel in units of the sensor's full scal
 Errors: a file that cannot be read raises :class:`scaffolding.RecordingFileError` (an
 ``OSError``); one that ends before its footer :class:`scaffolding.TruncatedRecordingError`,
 damaged bytes :class:`scaffolding.CorruptRecordingError`, messages that do not follow the
-schema :class:`scaffolding.RecordingSchemaError` (all three ``ValueError``). Every one derives
-from :class:`scaffolding.RecordingError`. ``GlanceFile(path, recover=True)`` reads a damaged or
-unfinished file (e.g. the ``.partial`` of a killed recording) up to its last intact chunk.
+schema :class:`scaffolding.RecordingSchemaError`, a complete file without glances (a
+recording of world episodes, say) :class:`scaffolding.NoGlancesError` (all four
+``ValueError``). Every one derives from :class:`scaffolding.RecordingError`.
+``GlanceFile(path, recover=True)`` reads a damaged or unfinished file (e.g. the ``.partial``
+of a killed recording) up to its last intact chunk.
 
 >>> import numpy as np, tempfile, pathlib
 >>> from scaffolding import tactile
@@ -186,7 +188,7 @@ class GlanceFile:
     def to_numpy(self) -> dict[str, npt.NDArray[np.generic]]:
         """The dataset as plain arrays (strings as fixed-width unicode, no pickling needed):
         ``pressure``, ``poses``, ``depths``, ``labels``, ``objects``, ``events`` and, when the
-        file names it, the contact ``model``."""
+        file names them, the contact ``model`` and the ``sensor``."""
         arrays: dict[str, npt.NDArray[np.generic]] = {
             "pressure": self.pressure,
             "poses": self.poses,
@@ -195,8 +197,9 @@ class GlanceFile:
             "objects": np.array(self.objects, dtype=np.str_),
             "events": np.array(self.events, dtype=np.str_),
         }
-        if "model" in self.metadata:
-            arrays["model"] = np.array(self.metadata["model"], dtype=np.str_)
+        for key in ("model", "sensor"):
+            if key in self.metadata:
+                arrays[key] = np.array(self.metadata[key], dtype=np.str_)
         return arrays
 
     def save_npz(self, path: str | os.PathLike[str]) -> None:

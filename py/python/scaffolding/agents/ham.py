@@ -41,7 +41,6 @@ import json
 import math
 import os
 import random
-import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -51,7 +50,6 @@ from typing import Any, Literal
 import numpy as np
 import numpy.typing as npt
 import tyro
-from tqdm import tqdm
 
 # OpenMP threads that spin while they wait starve each other on a busy machine (300 steps on
 # 2 threads took over 8 minutes instead of 40 s); set before torch loads OpenMP.
@@ -61,8 +59,9 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from scaffolding import _cli
 from scaffolding._common import atomic_write
-from scaffolding._native import CheckpointError, NonFiniteInputError
+from scaffolding._native import CheckpointError, InvalidConfigError
 from scaffolding.agents.checkpoints import load_checkpoint, save_checkpoint
 from scaffolding.agents.finite import check_finite
 from scaffolding.agents.glances import (
@@ -131,6 +130,8 @@ class Args:
     """steps between checkpoints (one is always written at the end)"""
     resume: bool = False
     """continue from ``logdir``'s checkpoint if there is one"""
+    force: bool = False
+    """start afresh in a ``logdir`` that holds an earlier run's checkpoint and result"""
     threads: int = 0
     """torch intra-op threads (0: leave torch's default)"""
     progress: bool = True
@@ -151,20 +152,32 @@ _CHECKPOINT_KEYS = (
 )
 
 #: Fields that may differ between a checkpointed run and its resumption.
-_RESUMABLE = {"steps", "resume", "live_eval", "live_batches", "threads", "progress", "logdir"}
+_RESUMABLE = {
+    "steps",
+    "resume",
+    "force",
+    "live_eval",
+    "live_batches",
+    "threads",
+    "progress",
+    "logdir",
+}
 
 
 def parse_args(argv: Sequence[str] | None = None) -> Args:
     """Command-line flags from :class:`Args` (``--batch-size 32``, ``--random-locations``),
-    parsed by tyro; ``--help`` shows each field's docstring and default."""
+    parsed by tyro; ``--help`` shows each field's docstring and default. A bad value or
+    combination raises :class:`scaffolding._cli.UsageError`, and so does a ``--logdir`` that
+    cannot take the run (see :func:`scaffolding._cli.check_logdir`)."""
     prog = "python -m scaffolding.agents.ham"
-    description = (__doc__ or "").split("\n\n")[0]
-    args = tyro.cli(Args, args=argv, prog=prog, description=description)
+    args = tyro.cli(Args, args=argv, prog=prog, description=_cli.description(__doc__))
     problem = check_args(args)
     if problem:
-        # argparse's convention for a bad combination of flags: usage error, exit status 2.
-        print(f"{prog}: error: {problem}", file=sys.stderr)
-        raise SystemExit(2)
+        raise _cli.UsageError(problem)
+    if args.logdir is not None:
+        _cli.check_logdir(
+            Path(args.logdir), (CHECKPOINT, RESULT), force=args.force, resume=args.resume
+        )
     return args
 
 
@@ -515,6 +528,14 @@ def open_sources(args: Args) -> tuple[GlanceSource, Callable[[], GlanceSource]]:
     return data, live
 
 
+def dataset_setup(source: GlanceSource) -> str:
+    """What a run trained on, as the thesis' table setups name their datasets: ``arm sensor,
+    6724 glances`` for a recording (its sensor and size), else the source's class."""
+    if isinstance(source, RecordedSource):
+        return f"{source.sensor} sensor, {len(source)} glances"
+    return type(source).__name__
+
+
 def _writer(logdir: str | None) -> Any:
     """A TensorBoard writer, or ``None`` without a logdir or without tensorboard."""
     if logdir is None:
@@ -535,7 +556,7 @@ def train(
     replace the glance sources that ``args.dataset`` would open."""
     problem = check_args(args)
     if problem:
-        raise ValueError(problem)
+        raise InvalidConfigError(problem)
     if source is None:
         source, opened_live = open_sources(args)
         live = live or opened_live
@@ -558,9 +579,7 @@ def train(
         if args.resume and (logdir / CHECKPOINT).exists():
             run.restore(logdir / CHECKPOINT, args)
     writer = _writer(args.logdir)
-    progress = tqdm(
-        total=args.steps, initial=run.step, desc="ham", disable=not args.progress, file=sys.stderr
-    )
+    progress = _cli.progress(args.steps, "ham", enabled=args.progress, initial=run.step)
     try:
         while run.step < args.steps:
             lr = learning_rate(args, run.step)
@@ -608,7 +627,7 @@ def train(
     accuracy_live: float | None = None
     if args.live_eval:
         if live is None:
-            raise ValueError("--live-eval needs a live glance source")
+            raise InvalidConfigError("--live-eval needs a live glance source")
         live_accuracy = evaluate(model, live(), args, args.live_batches, (args.seed, args.steps, 1))
         accuracy_live = live_accuracy[-1]
         if writer is not None:
@@ -620,6 +639,7 @@ def train(
         "steps": run.step,
         "seed": args.seed,
         "dataset": args.dataset,
+        "dataset_setup": dataset_setup(source),
         "core": args.core,
         "random_locations": args.random_locations,
         "accuracy": final[-1],
@@ -643,15 +663,10 @@ def _record(run: Run, writer: Any, accuracy: list[float]) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> None:
-    """The CLI: trains, prints the result as one JSON line. An unusable checkpoint or a
-    non-finite glance is reported on standard error with exit status 2."""
-    try:
-        result = train(parse_args(argv))
-    except (CheckpointError, NonFiniteInputError) as err:
-        print(f"python -m scaffolding.agents.ham: error: {err}", file=sys.stderr)
-        raise SystemExit(2) from err
-    print(json.dumps(result))
+    """The CLI: trains, prints the result as one JSON line (errors: see :mod:`scaffolding._cli`,
+    e.g. an unusable checkpoint or a non-finite glance is one line and exit status 2)."""
+    print(json.dumps(train(parse_args(argv))))
 
 
 if __name__ == "__main__":
-    main()
+    _cli.run(main)
