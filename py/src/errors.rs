@@ -180,7 +180,7 @@ pub(crate) fn from_tactile(err: scaffolding::tactile::Error) -> PyErr {
         E::UnknownObject { .. } | E::UnknownModel(_) => Kind::UnknownName,
         E::PoseOutOfRange { .. } => Kind::InvalidPose,
         E::ObjectIndex { .. } | E::InvalidConfig(_) => Kind::InvalidConfig,
-        E::DatasetMismatch(_) | E::NoGlances { .. } => Kind::InvalidData,
+        E::NoGlances { .. } => Kind::InvalidData,
         // `tactile::Error` is non-exhaustive: a later variant is at least a ScaffoldingError.
         _ => Kind::Base,
     };

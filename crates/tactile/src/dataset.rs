@@ -1,11 +1,10 @@
-//! Glance datasets over (x, φ) grids, their nearest-pose lookup and the pose-aware accuracy.
+//! Glance datasets over (x, φ) grids and their nearest-pose lookup.
 
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::glance::{Event, PHI_MAX, SensorPose, Simulator};
 use crate::pose_index::PoseIndex;
-use crate::sensor::SensorConfig;
 use crate::stimulus::STIMULI;
 
 /// A regular grid of poses: `nx` positions over x ∈ [−1, 1] and `nphi` tilts over
@@ -128,23 +127,6 @@ impl Simulator {
     }
 }
 
-impl Simulator {
-    /// The one-glance accuracy of [`GridDataset::pose_aware_accuracy`] for `objects` over `grid`:
-    /// readings from this simulator (noise stream `seed`), templates from the same simulator
-    /// without noise or quantisation.
-    pub fn one_glance_accuracy(&self, grid: Grid, objects: &[usize], seed: u64) -> Result<f64> {
-        let noiseless = SensorConfig {
-            noise: 0.0,
-            quantise: false,
-            ..self.sensor().clone()
-        };
-        let templates =
-            Simulator::new(noiseless, self.controller().clone())?.dataset(grid, objects, seed)?;
-        self.dataset(grid, objects, seed)?
-            .pose_aware_accuracy(&templates)
-    }
-}
-
 impl GridDataset {
     /// Number of glances.
     pub fn len(&self) -> usize {
@@ -171,57 +153,6 @@ impl GridDataset {
             glances.map(|(&o, p)| (o, f64::from(p.x), f64::from(p.phi))),
         )
     }
-
-    /// Accuracy of the best classifier of one glance that knows the pose: it compares the
-    /// reading with every object's noise-free imprint at that pose (`templates`, a dataset of
-    /// the same grid and objects) and picks the nearest in squared Euclidean distance, which
-    /// is the maximum-likelihood choice under Gaussian reading noise and equal priors. Ties
-    /// are split evenly: a glance whose object is among `t` equally near templates scores
-    /// `1/t`. The mean over all glances is returned.
-    pub fn pose_aware_accuracy(&self, templates: &GridDataset) -> Result<f64> {
-        if self.grid != templates.grid
-            || self.objects != templates.objects
-            || self.taxel_count != templates.taxel_count
-            || templates.len() != templates.grid.len() * templates.objects.len()
-            || self.len() != templates.len()
-        {
-            return Err(Error::DatasetMismatch(
-                "observations and templates need the same grid, objects and taxels".into(),
-            ));
-        }
-        if self.is_empty() {
-            return Err(Error::DatasetMismatch("no glances".into()));
-        }
-        let poses = self.grid.len();
-        let objects = self.objects.len();
-        let score: f64 = (0..self.len())
-            .into_par_iter()
-            .map(|i| {
-                let (truth, pose) = (i / poses, i % poses);
-                let reading = self.pressure_of(i);
-                let distances: Vec<f64> = (0..objects)
-                    .map(|o| {
-                        let t = templates.pressure_of(o * poses + pose);
-                        reading
-                            .iter()
-                            .zip(t)
-                            .map(|(&a, &b)| (f64::from(a) - f64::from(b)).powi(2))
-                            .sum()
-                    })
-                    .collect();
-                let best = distances.iter().copied().fold(f64::INFINITY, f64::min);
-                let tied = distances.iter().filter(|&&d| d == best).count();
-                if distances[truth] == best {
-                    1.0 / tied as f64
-                } else {
-                    0.0
-                }
-            })
-            .collect::<Vec<f64>>()
-            .iter()
-            .sum();
-        Ok(score / self.len() as f64)
-    }
 }
 
 #[cfg(test)]
@@ -241,50 +172,6 @@ mod tests {
             depth: vec![0.0; 8],
             pressure: images.concat(),
         }
-    }
-
-    #[test]
-    fn accuracy_splits_ties_and_counts_nearest_templates() {
-        // Pose 0: both objects image alike (a tie, 1/2 each). Pose 1: distinct. Pose 2: object
-        // 1's reading lies nearer object 0's template (a miss). Pose 3: distinct.
-        let templates = toy([
-            [0.0, 0.0],
-            [1.0, 0.0],
-            [0.0, 0.0],
-            [0.5, 0.5],
-            [0.0, 0.0],
-            [0.0, 1.0],
-            [1.0, 1.0],
-            [0.0, 0.5],
-        ]);
-        let observed = toy([
-            [0.0, 0.0],
-            [0.9, 0.1],
-            [0.1, 0.0],
-            [0.5, 0.4],
-            [0.0, 0.0],
-            [0.0, 0.8],
-            [0.2, 0.2],
-            [0.0, 0.6],
-        ]);
-        let accuracy = observed.pose_aware_accuracy(&templates).unwrap();
-        // Object 0 scores 1/2 + 1 + 1 + 1, object 1 scores 1/2 + 1 + 0 + 1.
-        assert_eq!(accuracy, 6.0 / 8.0);
-        assert_eq!(
-            templates.pose_aware_accuracy(&templates).unwrap(),
-            7.0 / 8.0
-        );
-    }
-
-    #[test]
-    fn accuracy_needs_matching_datasets() {
-        let a = toy([[0.0; 2]; 8]);
-        let mut b = a.clone();
-        b.objects = vec![0, 2];
-        assert!(matches!(
-            a.pose_aware_accuracy(&b),
-            Err(Error::DatasetMismatch(_))
-        ));
     }
 
     #[test]

@@ -44,9 +44,6 @@ pub enum Error {
     /// A model name that is not `patch` or `point`.
     #[error("unknown contact model {0:?}; expected patch or point")]
     UnknownModel(String),
-    /// Two datasets that should describe the same poses and objects do not.
-    #[error("datasets do not match: {0}")]
-    DatasetMismatch(String),
 }
 
 /// The crate's result type.

@@ -274,14 +274,21 @@ impl Simulator {
         seed: u64,
         stream: u64,
     ) -> Result<Glance> {
+        let mut glance = self.imprint(object, pose)?;
+        self.sensor
+            .read(&mut glance.pressure, &mut noise_stream(seed, stream));
+        Ok(glance)
+    }
+
+    /// The glance without reading noise or quantisation: the noise-free pressure image the
+    /// controller stopped at.
+    pub(crate) fn imprint(&self, object: usize, pose: SensorPose) -> Result<Glance> {
         let stimulus = self.stimuli.get(object).ok_or(Error::ObjectIndex {
             index: object,
             count: self.stimuli.len(),
         })?;
         let pose = SensorPose::new(pose.x, pose.phi)?;
-        let (event, depth, mut pressure) = self.run_controller(stimulus, pose);
-        let mut rng = rand_pcg::Pcg64::new(u128::from(seed), u128::from(stream));
-        self.sensor.read(&mut pressure, &mut rng);
+        let (event, depth, pressure) = self.run_controller(stimulus, pose);
         Ok(Glance {
             object,
             pose,
@@ -527,6 +534,12 @@ impl Simulator {
             }
         }
     }
+}
+
+/// Stream `stream` of the PCG generator seeded by `seed`: every glance of a dataset draws its
+/// noise from its own stream.
+pub(crate) fn noise_stream(seed: u64, stream: u64) -> rand_pcg::Pcg64 {
+    rand_pcg::Pcg64::new(u128::from(seed), u128::from(stream))
 }
 
 impl Contact {

@@ -7,8 +7,8 @@
 //! contact depth. [`Simulator::dataset`] records glances over pose grids in parallel, the
 //! thesis' 41 × 41 grid per object and the 161 604-glance floating-sensor grid ([`Grid`]);
 //! [`PoseIndex`] finds the recorded glance nearest to a pose (for any recorded poses, the grid's
-//! via [`GridDataset::pose_index`]) and [`GridDataset::pose_aware_accuracy`] scores how
-//! distinguishable the objects are from one glance. Geometry comes from parry3d.
+//! via [`GridDataset::pose_index`]) and [`Simulator::one_glance_separability`] scores how
+//! distinguishable the objects are from one noisy glance. Geometry comes from parry3d.
 //!
 //! The crate does not store datasets in files and knows nothing of learning.
 //!
@@ -37,9 +37,10 @@
 //! - **Stimuli** ([`STIMULI`]): a plane, a 12° roof edge, a convex and a concave cylinder
 //!   (radius 100 mm), all through the zone's centre line and within ±8.5 mm over the zone, so
 //!   they differ by surface shape, not height. A tilted 80 mm pad often meets each of them
-//!   with its lowest row only, which makes them distinguishable but not trivially: the best
-//!   pose-aware one-glance classifier ([`Simulator::one_glance_accuracy`]) scores 0.86 with
-//!   the patch model and 0.92 with the point model on the 41 × 41 grid (thesis: about 0.85).
+//!   with its lowest row only: the best pose-aware classifier of one noisy glance
+//!   ([`Simulator::one_glance_separability`]) scores 0.87 with the patch model and 0.93 with
+//!   the point model, but most of that rests on differences below what a learner picks up
+//!   (the HAM reaches 0.43 and 0.69 with one glance; thesis 0.85).
 //! - **Sensing at taxel centres.** The patch model samples the foam at the taxel centres;
 //!   half a pitch of foam around the array is not sampled, so at steep tilts (beyond about
 //!   atan(2 · foam thickness / pitch) on a plane) the housing's edge touches first and the
@@ -57,6 +58,7 @@ mod error;
 mod glance;
 mod pose_index;
 mod sensor;
+mod separability;
 mod stimulus;
 
 pub use dataset::{Grid, GridDataset};
@@ -64,4 +66,5 @@ pub use error::{Error, Result};
 pub use glance::{ControllerConfig, Event, Glance, PHI_MAX, SensorPose, Simulator};
 pub use pose_index::PoseIndex;
 pub use sensor::{LEVELS, Model, SensorConfig};
+pub use separability::Separability;
 pub use stimulus::{Profile, STIMULI, ZONE_HALF_WIDTH, object_index};

@@ -1,5 +1,5 @@
 //! Datasets: identical for the same seed whatever the thread count, nearest-pose lookup that
-//! agrees with brute force, and the one-glance accuracy of the thesis' grid in range.
+//! agrees with brute force, and one glance separates the objects often but not always.
 
 use tactile::{ControllerConfig, Grid, GridDataset, Model, SensorConfig, Simulator};
 
@@ -71,20 +71,79 @@ fn nearest_pose_lookup_agrees_with_brute_force() {
     }
 }
 
-/// The best one-glance classifier that knows the pose scores between 0.6 and 0.95 on the
-/// thesis' 41 × 41 grid: the objects are distinguishable, not trivially.
+/// The best one-glance classifier that knows the pose and the noise model scores between 0.85
+/// and 0.97 on fresh noisy glances at random poses, with either contact model: one glance
+/// mostly tells the objects apart, but not always. Print the figures with
+/// `cargo test --release -p tactile --test dataset separability -- --nocapture`.
 #[test]
-fn one_glance_accuracy_of_the_thesis_grid_is_in_range() {
+fn one_glance_separability_is_in_range() {
     for model in Model::ALL {
         let sensor = SensorConfig {
             model,
             ..SensorConfig::default()
         };
         let sim = Simulator::new(sensor, ControllerConfig::default()).unwrap();
-        let accuracy = sim
-            .one_glance_accuracy(Grid::THESIS, &[0, 1, 2, 3], 0)
-            .unwrap();
-        eprintln!("{}: one-glance accuracy {accuracy:.4}", model.name());
-        assert!((0.6..=0.95).contains(&accuracy), "{model:?}: {accuracy}");
+        let s = sim.one_glance_separability(&[0, 1, 2, 3], 4096, 0).unwrap();
+        eprintln!(
+            "{}: one-glance separability {:.4} ± {:.4} ({} glances; all four imprints identical at {:.3} of the poses)",
+            model.name(),
+            s.accuracy,
+            s.sem,
+            s.glances,
+            s.identical_poses
+        );
+        assert!((0.85..=0.97).contains(&s.accuracy), "{model:?}: {s:?}");
+    }
+}
+
+/// The fast design loop for stimuli: the share of (pose, object) on the 41 × 41 grid whose
+/// peak-normalised noise-free imprint (what the HAM sees) differs from every other object's at
+/// that pose by at least 0.6 in Euclidean norm, a tie among `t` such objects scoring `1/t`.
+/// Unlike the separability above it ignores differences too fine for a learner to pick up, and
+/// it tracked the HAM's one-glance accuracy on the current stimuli (0.40 / 0.69 against
+/// 0.43 / 0.69). Run with
+/// `cargo test --release -p tactile --test dataset coarse -- --ignored --nocapture`.
+#[test]
+#[ignore = "a design figure, printed, not asserted"]
+fn coarse_one_glance_separability() {
+    const TOLERANCE: f32 = 0.6;
+    for model in Model::ALL {
+        let sensor = SensorConfig {
+            model,
+            noise: 0.0,
+            quantise: false,
+            ..SensorConfig::default()
+        };
+        let sim = Simulator::new(sensor, ControllerConfig::default()).unwrap();
+        let d = sim.dataset(Grid::THESIS, &[0, 1, 2, 3], 0).unwrap();
+        let normalised = |i: usize| {
+            let p = d.pressure_of(i);
+            let peak = p.iter().copied().fold(1e-6, f32::max);
+            p.iter().map(|v| v / peak).collect::<Vec<f32>>()
+        };
+        let n = Grid::THESIS.len();
+        let mut per_object = [0.0; 4];
+        for (o, score) in per_object.iter_mut().enumerate() {
+            for k in 0..n {
+                let a = normalised(o * n + k);
+                let alike = (0..4)
+                    .filter(|&b| b != o)
+                    .filter(|&b| {
+                        let distance: f32 = a
+                            .iter()
+                            .zip(normalised(b * n + k))
+                            .map(|(x, y)| (x - y).powi(2))
+                            .sum();
+                        distance.sqrt() < TOLERANCE
+                    })
+                    .count();
+                *score += 1.0 / (1 + alike) as f64 / n as f64;
+            }
+        }
+        eprintln!(
+            "{}: coarse one-glance separability {:.3} (per object {per_object:.3?})",
+            model.name(),
+            per_object.iter().sum::<f64>() / 4.0
+        );
     }
 }
