@@ -40,7 +40,7 @@ impl Simulator {
         poses: usize,
         seed: u64,
     ) -> Result<Separability> {
-        if !(self.sensor().noise > 0.0) {
+        if self.sensor().noise == 0.0 {
             return Err(Error::InvalidConfig(
                 "the one-glance separability needs reading noise".into(),
             ));
