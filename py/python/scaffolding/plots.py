@@ -14,7 +14,9 @@ What a file holds is read from its content:
   the fastest Strategy 1 row and the fastest row overall, as the thesis selects them, or every
   row (``--rows all``);
 * a HAM ``results.json`` (``python -m scaffolding.experiments.table_12_1`` or ``table_c1``;
-  Fig. 12.5): accuracy per glance count (and policy) beside the thesis' final accuracy.
+  Fig. 12.5): accuracy per glance count (and policy) beside the thesis' final accuracy;
+* an RAA3C ``results.json`` (``python -m scaffolding.experiments.table_11_1``, ``fig_11_5``,
+  ``fig_11_6``; Fig. 11.3–11.6): ⟨R⟩ over the training episodes per cell.
 
 A linear learner's figure has two panels over learning steps: ⟨R⟩ and the success rate with
 the protocol's threshold (80 %), mean ± standard error over runs. Importing this module does
@@ -236,6 +238,42 @@ def ham_figure(results: dict[str, Any]) -> Figure:
     return Figure(title, [[panel]])
 
 
+def _reward_curve(label: str, runs: Sequence[dict[str, Any]], reference: float | None) -> Curve:
+    """Mean ± SEM of the evaluated ⟨R⟩ over the runs of one cell (SEM 0 for a single run)."""
+    episodes = [p["episode"] for p in runs[0]["curve"]]
+    r = np.array([[p["mean_reward"] for p in run["curve"]] for run in runs], dtype=np.float64)
+    sem = r.std(axis=0, ddof=1) / math.sqrt(len(runs)) if len(runs) > 1 else 0.0 * r[0]
+    return Curve(label, episodes, r.mean(axis=0).tolist(), sem.tolist(), reference)
+
+
+def _raa3c_reference(tag: str) -> float | None:
+    """Tab. 11.1's best ⟨R⟩ of a ``learned-gN`` or ``random-gN`` cell."""
+    policy, _, glimpses = tag.partition("-g")
+    table = {"learned": thesis.TABLE_11_1_LEARNED, "random": thesis.TABLE_11_1_RANDOM}
+    if policy not in table or not glimpses.isdigit():
+        return None
+    ref = table[policy].get(int(glimpses))
+    return None if ref is None else ref[0]
+
+
+def raa3c_figure(results: dict[str, Any]) -> Figure:
+    """Fig. 11.3–11.6: ⟨R⟩ over the training episodes, one panel per figure of the
+    experiment, with Tab. 11.1's best ⟨R⟩ as a dashed line where it has one."""
+    panels = [
+        Panel(
+            panel["title"],
+            "training episodes",
+            "⟨R⟩ (mean return of an episode of the policy)",
+            [
+                _reward_curve(tag, results["runs"][tag], _raa3c_reference(tag))
+                for tag in panel["tags"]
+            ],
+        )
+        for panel in results["panels"]
+    ]
+    return Figure(f"RAA3C on Tool-Centered ({results['raa3c']})", [panels])
+
+
 def figure_from(doc: dict[str, Any], *, repr: str | None = None, rows: str = "fastest") -> Figure:
     """The figure of a JSON document, recognised by its content."""
     if "eval_steps" in doc:
@@ -246,9 +284,11 @@ def figure_from(doc: dict[str, Any], *, repr: str | None = None, rows: str = "fa
         return table9_figure(doc, repr)
     if "runs" in doc and "dataset" in doc:
         return ham_figure(doc)
+    if "raa3c" in doc:
+        return raa3c_figure(doc)
     raise ValueError(
         "not a figure's data: expected a train-linear --json report, table-9.json, "
-        "table-10-*.json or a HAM results.json"
+        "table-10-*.json, a HAM or an RAA3C results.json"
     )
 
 

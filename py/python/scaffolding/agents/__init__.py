@@ -4,6 +4,8 @@
   (nearest recorded pose), a live simulator, or analytic toy shapes. numpy only.
 * :mod:`scaffolding.agents.ham` — the haptic attention model (§6.2, §12.2 of the thesis),
   ``python -m scaffolding.agents.ham --help``.
+* :mod:`scaffolding.agents.raa3c` — the recurrent attention asynchronous advantage
+  actor-critic (§5.1, §11), ``python -m scaffolding.agents.raa3c --help``.
 
 Importing this package imports neither torch nor the submodules.
 """

@@ -4,6 +4,9 @@
   grid dataset and on the live simulator (Tab. 12.1, Fig. 12.5).
 * ``python -m scaffolding.experiments.table_c1`` — HAM on the floating-sensor dataset,
   learned vs random locations (Tab. C.1).
+* ``python -m scaffolding.experiments.table_11_1`` — RAA3C's best ⟨R⟩ for 3–10 glimpses,
+  learned vs random locations (Tab. 11.1, Fig. 11.3/11.4); ``fig_11_5`` (context image size)
+  and ``fig_11_6`` (the LSTM the context starts).
 
 The thesis' numbers live in :mod:`scaffolding.experiments.thesis`. These modules need the
 ``torch`` extra.

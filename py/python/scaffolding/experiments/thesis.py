@@ -1,4 +1,5 @@
-"""The thesis' published HAM numbers: accuracy as (mean, standard error of the mean)."""
+"""The thesis' published numbers: HAM accuracy and RAA3C ⟨R⟩ as (mean, standard error of the
+mean), and what §11.2 reads off its figures."""
 
 from __future__ import annotations
 
@@ -44,4 +45,33 @@ TABLE_C1_RANDOM: dict[int, tuple[float, float]] = {
     6: (0.971, 0.001),
     8: (0.990, 0.000),
     10: (0.995, 0.000),
+}
+
+#: Tab. 11.1: glimpses → highest ⟨R⟩ of RAA3C with the learned location policy π_loc (mean ±
+#: SEM over four runs of 8000 episodes, 6 glimpses with a 40 × 40 context image).
+TABLE_11_1_LEARNED: dict[int, tuple[float, float]] = {
+    3: (0.24, 0.078),
+    6: (0.788, 0.063),
+    8: (0.465, 0.154),
+    10: (0.168, 0.011),
+}
+
+#: Tab. 11.1: the same with random glimpse locations π_rloc.
+TABLE_11_1_RANDOM: dict[int, tuple[float, float]] = {
+    3: (0.194, 0.028),
+    6: (0.383, 0.116),
+    8: (0.480, 0.156),
+    10: (0.243, 0.069),
+}
+
+#: Fig. 11.5 (6 glimpses): context image → the ⟨R⟩ the text of §11.2 reads off the figure
+#: ("≈"; no errors given).
+FIG_11_5: dict[str, str] = {"none": "≈ 0.18", "10": "≈ 0.3", "20": "≈ 0.5", "40": "≈ 0.8"}
+
+#: Fig. 11.6 (6 glimpses, 40 × 40 context): the LSTM the context starts → the thesis' words
+#: ("a performance drop of about 25 % and more" for LSTM 1 and 2).
+FIG_11_6: dict[str, str] = {
+    "lstm1": "≈ 25 % or more below LSTM 3",
+    "lstm2": "≈ 25 % or more below LSTM 3",
+    "lstm3": "≈ 0.8",
 }

@@ -1,0 +1,125 @@
+"""What the RAA3C tables and figures share (§11): their arguments, the runs of their cells
+through the shared executor, the best-⟨R⟩ cells and the report files."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import tyro
+
+from scaffolding.agents import raa3c
+from scaffolding.experiments import _runs
+
+
+@dataclass
+class Raa3cTableArgs:
+    """The arguments every RAA3C table takes (defaults: §11.1)."""
+
+    repeats: int = 4
+    """runs per cell (thesis: 4)"""
+    episodes: int = 8000
+    """training episodes per run"""
+    workers: int = 8
+    """asynchronous workers per run"""
+    seed: int = 1
+    """seed of the first repeat (repeat ``r`` uses ``seed + r``)"""
+    out: Path | None = None
+    """directory for the runs, ``table.md``, ``results.json`` and the figure"""
+    jobs: int = 1
+    """runs at once, each in its own process (each run has ``--workers`` more)"""
+    eval_every: int = 800
+    """episodes between two evaluations of ⟨R⟩ (thesis: 11 points of 8000)"""
+    eval_episodes: int = 100
+    """episodes per evaluation (thesis: 100)"""
+    progress: bool = True
+    """show a progress bar over the runs on standard error"""
+
+
+def parse(argv: Sequence[str] | None, prog: str, doc: str | None) -> Raa3cTableArgs:
+    """The flags of a table's CLI, parsed by tyro; bad values exit with status 2."""
+    description = (doc or "").split("\n\n")[0]
+    options = tyro.cli(Raa3cTableArgs, args=argv, prog=prog, description=description)
+    counts = ("repeats", "episodes", "workers", "jobs", "eval_every", "eval_episodes")
+    for name in counts:
+        if getattr(options, name) < 1:
+            print(f"{prog}: error: --{name.replace('_', '-')} must be at least 1", file=sys.stderr)
+            raise SystemExit(2)
+    return options
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One cell: ``--repeats`` runs with the given :class:`raa3c.Args` fields."""
+
+    tag: str
+    label: str
+    overrides: dict[str, Any] = field(default_factory=dict)
+
+
+def run(options: Raa3cTableArgs, cells: Sequence[Cell]) -> dict[str, list[dict[str, Any]]]:
+    """The runs of every cell, by tag, through :func:`_runs.execute`."""
+    plan = [
+        raa3c.Args(
+            episodes=options.episodes,
+            seed=options.seed + r,
+            workers=options.workers,
+            logdir=None if options.out is None else str(options.out / f"{c.tag}-r{r}"),
+            eval_every=options.eval_every,
+            eval_episodes=options.eval_episodes,
+            progress=False,
+            **c.overrides,
+        )
+        for c in cells
+        for r in range(options.repeats)
+    ]
+    labels = [f"{c.label}, repeat {r}" for c in cells for r in range(options.repeats)]
+    results = _runs.execute(raa3c.train, plan, labels, options.jobs, options.progress, _best)
+    n = options.repeats
+    return {c.tag: results[i * n : (i + 1) * n] for i, c in enumerate(cells)}
+
+
+def _best(result: dict[str, Any]) -> str:
+    return (
+        f"best ⟨R⟩ {result['best_mean_reward']:.3f} at episode {result['best_episode']}, "
+        f"{result['env_steps_per_second']:.0f} env steps/s"
+    )
+
+
+def best_cell(runs: Sequence[dict[str, Any]]) -> str:
+    """Best ⟨R⟩ as ``mean ± SEM (min–max)`` over the runs of a cell."""
+    best = [float(r["best_mean_reward"]) for r in runs]
+    mean, sem = _runs.mean_sem(best)
+    return f"{mean:.3f} ± {sem:.3f} ({min(best):.2f}–{max(best):.2f})"
+
+
+def report(
+    options: Raa3cTableArgs,
+    name: str,
+    header: Sequence[str],
+    rows: Sequence[Sequence[str]],
+    runs: dict[str, list[dict[str, Any]]],
+    panels: Sequence[tuple[str, Sequence[str]]],
+) -> None:
+    """Prints the table; with ``--out`` writes ``table.md``, ``results.json`` (the runs and
+    the figure's panels: a title and the tags of its curves each) and ``curves.png``."""
+    table = _runs.markdown(header, rows)
+    results = {
+        "raa3c": name,
+        "episodes": options.episodes,
+        "repeats": options.repeats,
+        "runs": runs,
+        "panels": [{"title": t, "tags": list(tags)} for t, tags in panels],
+    }
+    _runs.write_outputs(options.out, table, results)
+    if options.out is None:
+        return
+    from scaffolding import plots
+
+    try:
+        plots.save(plots.raa3c_figure(results), options.out / "curves.png")
+    except ImportError as e:
+        print(f"{e}: no plot", file=sys.stderr)

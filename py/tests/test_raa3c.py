@@ -1,0 +1,380 @@
+"""The RAA3C agent (§5.1, §11): glimpses, the location distribution, the hybrid loss, the shared
+Adam, the spawned workers, checkpoints, the exported policy and the video."""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+
+from scaffolding.agents import raa3c  # noqa: E402
+
+IMAGE = raa3c.IMAGE
+
+
+def numbered_image() -> Any:
+    """An 84 × 84 image whose every pixel is distinct: 1 + row·84 + col."""
+    return (torch.arange(IMAGE * IMAGE, dtype=torch.float32) + 1).reshape(1, IMAGE, IMAGE)
+
+
+def reference_patch(image: np.ndarray[Any, Any], col: float, row: float, size: int) -> Any:
+    """The documented patch, cut from the image padded with zeros on every side."""
+    pad = 200
+    padded = np.pad(image, pad)
+    c0, r0 = round(col - size / 2) + pad, round(row - size / 2) + pad
+    return padded[r0 : r0 + size, c0 : c0 + size]
+
+
+@pytest.mark.parametrize(
+    ("u", "v", "centre"),
+    [
+        (0.0, 0.0, (42.0, 42.0)),  # the centre
+        (-1.0, 1.0, (0.0, 0.0)),  # the top-left corner (v points up)
+        (1.0, -0.5, (84.0, 63.0)),  # the right border
+        (3.0, 0.0, (168.0, 42.0)),  # wholly outside: all zero
+        (-0.93, -1.4, (2.94, 100.8)),  # partly outside, off the pixel grid
+    ],
+)
+def test_glimpse_pixels(u: float, v: float, centre: tuple[float, float]) -> None:
+    image = numbered_image()
+    location = torch.tensor([[u, v]])
+    col, row = raa3c.glimpse_centres(location, eta=1.0)[0].tolist()
+    assert (col, row) == pytest.approx(centre)
+    g = raa3c.glimpse(image, location, eta=1.0)
+    assert g.shape == (1, 200)
+    fine, coarse = g[0, :100].reshape(10, 10), g[0, 100:].reshape(10, 10)
+    expected_fine = reference_patch(image[0].numpy(), col, row, 10)
+    big = reference_patch(image[0].numpy(), col, row, 20)
+    expected_coarse = big.reshape(10, 2, 10, 2).mean(axis=(1, 3))
+    np.testing.assert_array_equal(fine.numpy(), expected_fine)
+    np.testing.assert_allclose(coarse.numpy(), expected_coarse, rtol=1e-6)
+    if u == 0.0 and v == 0.0:  # the centre patch is rows and columns 37..46
+        np.testing.assert_array_equal(fine.numpy(), image[0, 37:47, 37:47].numpy())
+    if u == 3.0:
+        assert not g.any()
+
+
+def test_eta_shrinks_the_range() -> None:
+    col, row = raa3c.glimpse_centres(torch.tensor([[1.0, 1.0]]), eta=0.5)[0].tolist()
+    assert (col, row) == pytest.approx((63.0, 21.0))
+
+
+@pytest.mark.parametrize(("mu", "sigma"), [(0.7, 0.5), (-0.2, 0.15), (0.95, 1.5)])
+def test_location_log_prob_is_that_of_the_sampled_distribution(mu: float, sigma: float) -> None:
+    m, s = torch.tensor([mu], dtype=torch.float64), torch.tensor([sigma], dtype=torch.float64)
+    # A density on [-1, 1]: it integrates to 1 (the truncated normal, not N(μ, σ²)).
+    grid = torch.linspace(-1, 1, 20001, dtype=torch.float64)
+    density = raa3c.location_log_prob(grid, m.expand_as(grid), s.expand_as(grid)).exp()
+    assert float(torch.trapezoid(density, grid)) == pytest.approx(1.0, abs=1e-6)
+    # The sampler draws from that density: bin frequencies within 5 standard errors.
+    n, bins = 200_000, 20
+    generator = torch.Generator().manual_seed(0)
+    x = raa3c.sample_location(m.expand(n), s.expand(n), generator)
+    assert float(x.min()) >= -1.0 and float(x.max()) <= 1.0
+    counts = torch.histc(x, bins=bins, min=-1, max=1)
+    edges = torch.linspace(-1, 1, bins + 1, dtype=torch.float64)
+    for i in range(bins):
+        inside = (grid >= edges[i]) & (grid <= edges[i + 1])
+        p = float(torch.trapezoid(density[inside], grid[inside]))
+        se = math.sqrt(n * p * (1 - p))
+        assert abs(float(counts[i]) - n * p) < 5 * se + 1, (i, float(counts[i]), n * p)
+
+
+def small_model(**changes: Any) -> Any:
+    shape = dict(
+        n_actions=10,
+        glimpses=3,
+        eta=0.8,
+        context_size=10,
+        context_init=3,
+        random_locations=False,
+        sigma_min=0.01,
+    )
+    shape.update(changes)
+    torch.manual_seed(0)
+    return raa3c.RAA3C(raa3c.Shape(**shape))
+
+
+def test_replay_at_the_stored_locations_reproduces_the_acting_pass() -> None:
+    model = small_model()
+    images = torch.rand(4, IMAGE, IMAGE)
+    masks = torch.ones(4, 10, dtype=torch.bool)
+    masks[:, 3] = False
+    with torch.no_grad():
+        acted = model(images, masks, torch.Generator().manual_seed(1))
+    replay = model(images, masks, torch.Generator().manual_seed(99), acted.locations)
+    torch.testing.assert_close(replay.logits, acted.logits)
+    torch.testing.assert_close(replay.location_log_prob, acted.location_log_prob)
+    assert acted.locations.shape == (4, 3, 2)
+    assert torch.isinf(acted.logits[:, 3]).all()  # not allowed
+    # The log-probability is that of the truncated normal at the drawn locations.
+    assert bool((acted.location_log_prob != 0).all())
+
+
+def test_only_the_location_loss_reaches_lstm3_and_the_context() -> None:
+    model = small_model()
+    images = torch.rand(2, IMAGE, IMAGE)
+    masks = torch.ones(2, 10, dtype=torch.bool)
+    out = model(images, masks, torch.Generator().manual_seed(1))
+    (out.logits.log_softmax(1)[:, 0].sum() + out.value.sum()).backward()
+    assert model.lstm3.weight_ih.grad is None and model.context.weight.grad is None
+    assert model.lstm1.weight_ih.grad is not None
+    model.zero_grad(set_to_none=True)
+    out = model(images, masks, torch.Generator().manual_seed(1))
+    out.location_log_prob.sum().backward()
+    assert model.lstm3.weight_ih.grad is not None and model.context.weight.grad is not None
+    assert model.lstm2.weight_ih.grad is None and model.glimpse.patch.weight.grad is None
+
+
+def test_reinforce_moves_the_location_mean_to_the_rewarded_place() -> None:
+    """A one-step toy: reward 1 when the second glimpse lands within 0.3 of (0.5, −0.4)."""
+    torch.manual_seed(0)
+    net = raa3c.LocationNetwork(sigma_min=0.01)
+    h = torch.zeros(64, 64)
+    target = torch.tensor([0.5, -0.4])
+    optimizer = torch.optim.Adam(net.parameters(), lr=3e-3)
+    generator = torch.Generator().manual_seed(0)
+    args = raa3c.Args(gamma=0.0, gae_lambda=0.0, beta=1.0)
+    start = float((net(h)[0][0] - target).norm())
+    for _ in range(300):
+        mu, sigma = net(h)
+        x = raa3c.sample_location(mu.detach(), sigma.detach(), generator)
+        rewards = ((x - target).norm(dim=1) < 0.3).float()
+        out = raa3c.Forward(
+            logits=torch.zeros(64, 10),
+            value=torch.full((64,), float(rewards.mean())),
+            locations=x[:, None],
+            location_log_prob=raa3c.location_log_prob(x, mu, sigma).sum(1),
+            sigma=sigma.mean(1),
+        )
+        losses = raa3c.hybrid_loss(out, torch.zeros(64, dtype=torch.int64), rewards, 0.0, args)
+        optimizer.zero_grad()
+        losses.location.backward()
+        optimizer.step()
+    end = float((net(h)[0][0] - target).norm())
+    assert end < 0.1 < start
+
+
+def test_advantages_and_returns() -> None:
+    rewards = torch.tensor([0.0, 0.1, 1.0])
+    values = torch.tensor([0.5, 0.4, 0.3])
+    adv, ret = raa3c.advantages_and_returns(rewards, values, bootstrap=2.0, gamma=0.9, lam=1.0)
+    expected_ret = [0.0 + 0.9 * 0.1 + 0.81 * 1.0 + 0.729 * 2.0, 0.1 + 0.9 + 0.81 * 2.0, 2.8]
+    torch.testing.assert_close(ret, torch.tensor(expected_ret))
+    torch.testing.assert_close(adv, ret - values)  # λ = 1: A = R − V
+    adv0, _ = raa3c.advantages_and_returns(rewards, values, bootstrap=2.0, gamma=0.9, lam=0.0)
+    torch.testing.assert_close(adv0, torch.tensor([0.0 + 0.36 - 0.5, 0.1 + 0.27 - 0.4, 2.5]))
+
+
+def test_learning_rate_schedule() -> None:
+    args = raa3c.Args()
+    assert raa3c.learning_rate(args, 0) == 1e-5
+    assert raa3c.learning_rate(args, 9) == pytest.approx(1e-5 * 0.99)
+    assert raa3c.learning_rate(args, 8000) == 1e-8
+
+
+def adam_steps(model: Any, optimizer: Any, lock: Any, steps: int) -> None:
+    """A worker's updates: ``steps`` Adam steps with gradient 1 on every parameter."""
+    for _ in range(steps):
+        with lock:
+            for p in model.parameters():
+                p.grad = torch.ones_like(p)
+            optimizer.step()
+
+
+def test_shared_adam_is_one_state_for_every_worker() -> None:
+    context = torch.multiprocessing.get_context("spawn")
+    model = torch.nn.Linear(3, 2)
+    model.share_memory()
+    reference = torch.nn.Linear(3, 2)
+    reference.load_state_dict(model.state_dict())
+    optimizer = raa3c.SharedAdam(model.parameters(), lr=0.1)
+    lock = context.Lock()
+    workers = [
+        context.Process(target=adam_steps, args=(model, optimizer, lock, 3)) for _ in range(2)
+    ]
+    for w in workers:
+        w.start()
+    for w in workers:
+        w.join(120)
+        assert w.exitcode == 0
+    for p in model.parameters():
+        state = optimizer.state[p]
+        assert float(state["step"]) == 6.0
+        assert all(t.is_shared() for t in state.values())
+    # The same as six steps of one plain Adam (the gradients are all equal).
+    plain = torch.optim.Adam(reference.parameters(), lr=0.1, foreach=False)
+    for _ in range(6):
+        for p in reference.parameters():
+            p.grad = torch.ones_like(p)
+        plain.step()
+    for ours, theirs in zip(model.parameters(), reference.parameters(), strict=True):
+        assert torch.equal(ours.detach(), theirs.detach())
+
+
+def tiny(logdir: Path, **changes: Any) -> Any:
+    args = raa3c.Args(
+        episodes=3,
+        glimpses=2,
+        workers=2,
+        logdir=str(logdir),
+        eval_every=1000,
+        eval_episodes=1,
+        checkpoint_every=1,
+        window=2,
+        progress=False,
+    )
+    return dataclasses.replace(args, **changes)
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, Any]]:
+    """A 2-worker run, started after the native extension's thread pool ran here."""
+    envs = gym.make_vec(
+        "scaffolding/ToolCentered-v0", num_envs=64, vectorization_mode="vector_entry_point"
+    )
+    envs.reset(seed=0)
+    for _ in range(5):
+        envs.step(np.zeros(64, dtype=np.int64))
+    logdir = tmp_path_factory.mktemp("raa3c")
+    result = raa3c.train(tiny(logdir))
+    envs.step(np.zeros(64, dtype=np.int64))  # and the pool still works here
+    envs.close()
+    return logdir, result
+
+
+def test_two_spawned_workers_complete_after_the_native_pool_ran(
+    run_dir: tuple[Path, dict[str, Any]],
+) -> None:
+    logdir, result = run_dir
+    assert result["episodes"] == 3 and result["env_steps"] >= 3
+    assert [p["episode"] for p in result["curve"]] == [0, 3]
+    assert json.loads((logdir / "result.json").read_text()) == result
+    for key in ("glimpses", "best_mean_reward", "wall_seconds", "env_steps_per_second"):
+        assert key in result
+    card = json.loads((logdir / "policy" / "card.json").read_text())
+    assert (card["format"], card["version"], card["architecture"]) == (
+        "scaffolding-policy",
+        1,
+        "raa3c",
+    )
+    assert card["glimpses"] == 2 and card["n_actions"] == 10
+    assert card["env"]["arguments"]["frame"] == "target-tool-goal"
+    # The exported weights are the master model's, and rebuild the network.
+    state = raa3c.load_checkpoint(logdir / "checkpoint.pt")
+    policy = raa3c.load_policy(logdir)
+    assert set(card["tensors"]) == set(state["model"])
+    for name, tensor in policy.state_dict().items():
+        assert torch.equal(tensor, state["model"][name]), name
+        assert list(tensor.shape) == card["tensors"][name]
+
+
+def test_resume_restores_the_master_model_and_adam_exactly(
+    run_dir: tuple[Path, dict[str, Any]],
+) -> None:
+    logdir, _ = run_dir
+    saved = raa3c.load_checkpoint(logdir / "checkpoint.pt")
+    args = tiny(logdir, resume=True)
+    model = raa3c.RAA3C(raa3c.Shape.of(args, 10))
+    model.share_memory()
+    optimizer = raa3c.SharedAdam(model.parameters(), args.learning_rate)
+    done = raa3c.restore(saved, args, model, optimizer, raa3c.Progress())
+    assert done == 3
+    for name, tensor in model.state_dict().items():
+        assert torch.equal(tensor, saved["model"][name]) and tensor.is_shared(), name
+    for index, p in enumerate(model.parameters()):
+        for key, tensor in optimizer.state[p].items():
+            assert torch.equal(tensor, saved["optimizer"]["state"][index][key])
+            assert tensor.is_shared()
+    steps = {float(optimizer.state[p]["step"]) for p in model.lstm1.parameters()}
+    assert steps == {float(saved["optimizer"]["state"][0]["step"])} and steps != {0.0}
+    # Resuming a finished run trains nothing and writes the same model back.
+    result = raa3c.train(args)
+    assert result["episodes"] == 3 and result["env_steps"] == 0
+    again = raa3c.load_checkpoint(logdir / "checkpoint.pt")
+    for name, tensor in saved["model"].items():
+        assert torch.equal(tensor, again["model"][name]), name
+    with pytest.raises(ValueError, match="other arguments"):
+        raa3c.restore(saved, tiny(logdir, glimpses=3), model, optimizer, raa3c.Progress())
+
+
+def test_video_and_strip(run_dir: tuple[Path, dict[str, Any]], tmp_path: Path) -> None:
+    imageio = pytest.importorskip("imageio.v2")
+    logdir, _ = run_dir
+    model = raa3c.load_policy(logdir / "policy")
+    frames = list(itertools.islice(raa3c.play_frames(model, episodes=1, seed=3), 4))
+    assert [len(f.centres) for f in frames] == [1, 2, 1, 2]  # the eye's path within a step
+    pictures = [raa3c.draw_frame(f) for f in frames]
+    assert pictures[0].shape == (320, 760, 3) and pictures[0].dtype == np.uint8
+    for suffix in (".mp4", ".gif"):
+        video = tmp_path / f"out{suffix}"
+        raa3c.write_video(pictures, video, glimpses=2)
+        assert len(list(imageio.get_reader(video))) == 4
+        strip = imageio.imread(video.with_suffix(".png"))
+        assert strip.shape == (320, 2 * 760, 3)
+
+
+def test_bad_arguments_exit_with_status_2(tmp_path: Path) -> None:
+    for argv in (["--glimpses", "0"], ["--eta", "1.5"], ["--video", "x.mp4"]):
+        with pytest.raises(SystemExit) as e:
+            raa3c.main(argv)
+        assert e.value.code == 2
+    with pytest.raises(SystemExit) as e:
+        raa3c.main(["--play", str(tmp_path / "missing")])
+    assert e.value.code == 2
+
+
+@pytest.mark.parametrize(
+    ("module", "cells"),
+    [("table_11_1", 8), ("fig_11_5", 4), ("fig_11_6", 3)],
+)
+def test_tables_run_their_cells_through_the_executor(
+    module: str, cells: int, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The commands' plumbing, with a stand-in for training (the agent is tested above)."""
+    import importlib
+
+    from scaffolding import plots
+
+    planned: list[Any] = []
+
+    def fake_train(args: Any) -> dict[str, Any]:
+        planned.append(args)
+        best = 0.1 * args.glimpses + (0.0 if args.random_locations else 0.05) + 0.01 * args.seed
+        curve = [{"episode": e, "mean_reward": best * e / 4} for e in (0, 2, 4)]
+        return {
+            "best_mean_reward": best,
+            "best_episode": 4,
+            "curve": curve,
+            "env_steps_per_second": 1.0,
+            "wall_seconds": 0.0,
+        }
+
+    monkeypatch.setattr(raa3c, "train", fake_train)
+    main = importlib.import_module(f"scaffolding.experiments.{module}").main
+    main(["--repeats", "2", "--episodes", "4", "--out", str(tmp_path), "--no-progress"])
+    assert len(planned) == 2 * cells
+    assert {a.seed for a in planned} == {1, 2} and {a.episodes for a in planned} == {4}
+    table = (tmp_path / "table.md").read_text()
+    results = json.loads((tmp_path / "results.json").read_text())
+    assert len(results["runs"]) == cells and all(len(r) == 2 for r in results["runs"].values())
+    if module == "table_11_1":
+        assert "| 6 | 0.665 ± 0.005 (0.66–0.67) | 0.788 ± 0.063 |" in table
+        assert {(a.glimpses, a.random_locations) for a in planned} == {
+            (g, r) for g in (3, 6, 8, 10) for r in (False, True)
+        }
+    else:
+        assert {a.glimpses for a in planned} == {6}
+    figure = plots.figure_from(results)
+    assert sum(len(p.curves) for p in figure.rows[0]) >= cells
+    if importlib.util.find_spec("matplotlib") is not None:
+        assert (tmp_path / "curves.png").stat().st_size > 0
