@@ -7,6 +7,7 @@ import dataclasses
 import itertools
 import json
 import math
+import multiprocessing
 from pathlib import Path
 from typing import Any
 
@@ -144,7 +145,7 @@ def test_reinforce_moves_the_location_mean_to_the_rewarded_place() -> None:
     optimizer = torch.optim.Adam(net.parameters(), lr=3e-3)
     generator = torch.Generator().manual_seed(0)
     args = raa3c.Args(gamma=0.0, gae_lambda=0.0, beta=1.0)
-    start = float((net(h)[0][0] - target).norm())
+    start = float((net(h)[0][0].detach() - target).norm())
     for _ in range(300):
         mu, sigma = net(h)
         x = raa3c.sample_location(mu.detach(), sigma.detach(), generator)
@@ -160,7 +161,7 @@ def test_reinforce_moves_the_location_mean_to_the_rewarded_place() -> None:
         optimizer.zero_grad()
         losses.location.backward()
         optimizer.step()
-    end = float((net(h)[0][0] - target).norm())
+    end = float((net(h)[0][0].detach() - target).norm())
     assert end < 0.1 < start
 
 
@@ -192,7 +193,7 @@ def adam_steps(model: Any, optimizer: Any, lock: Any, steps: int) -> None:
 
 
 def test_shared_adam_is_one_state_for_every_worker() -> None:
-    context = torch.multiprocessing.get_context("spawn")
+    context = multiprocessing.get_context("spawn")
     model = torch.nn.Linear(3, 2)
     model.share_memory()
     reference = torch.nn.Linear(3, 2)

@@ -93,9 +93,9 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import multiprocessing
 import os
 import queue
-import random
 import sys
 import time
 import traceback
@@ -451,9 +451,7 @@ class RAA3C(nn.Module):
         locations are drawn (the first uniformly) unless ``locations`` ``(B, S, 2)`` gives
         them; their log-probabilities are those of the distribution they are drawn from."""
         batch = images.shape[0]
-        states = [
-            (torch.zeros(batch, units), torch.zeros(batch, units)) for units in LSTM_UNITS
-        ]
+        states = [(torch.zeros(batch, units), torch.zeros(batch, units)) for units in LSTM_UNITS]
         if self.context is not None:
             small = F.adaptive_avg_pool2d(images[:, None], self.shape.context_size)
             start = F.relu(self.context(small.flatten(1)))
@@ -728,9 +726,7 @@ def _episode(
             with torch.no_grad():
                 bootstrap = float(local(image_tensor(obs), mask_tensor(info), generator).value)
         replay = local(torch.cat(images), torch.cat(masks), generator, torch.cat(locations))
-        losses = hybrid_loss(
-            replay, torch.tensor(actions), torch.tensor(rewards), bootstrap, args
-        )
+        losses = hybrid_loss(replay, torch.tensor(actions), torch.tensor(rewards), bootstrap, args)
         local.zero_grad(set_to_none=True)
         losses.total(args.entropy).backward()  # type: ignore[no-untyped-call, unused-ignore]
         with shared.lock:
@@ -875,9 +871,7 @@ def train(args: Args) -> dict[str, Any]:
         raise ValueError(problem)
     torch.set_num_threads(1)
     started = time.monotonic()
-    random.seed(args.seed)
-    np.random.seed(args.seed % 2**32)
-    torch.manual_seed(args.seed)
+    torch.manual_seed(args.seed)  # the initial weights
 
     env = make_env()
     n_actions = int(env.action_space.n)  # type: ignore[attr-defined]
@@ -892,7 +886,8 @@ def train(args: Args) -> dict[str, Any]:
         logdir.mkdir(parents=True, exist_ok=True)
         if args.resume and (logdir / CHECKPOINT).exists():
             done = restore(load_checkpoint(logdir / CHECKPOINT), args, model, optimizer, progress)
-    context = torch.multiprocessing.get_context("spawn")
+    # Fresh interpreters; torch's reductions share the tensors' memory with them.
+    context = multiprocessing.get_context("spawn")
     shared = Shared(
         model,
         optimizer,
@@ -908,12 +903,13 @@ def train(args: Args) -> dict[str, Any]:
     )
     next_eval = done if not progress.curve else (done // args.eval_every + 1) * args.eval_every
     next_checkpoint = done + args.checkpoint_every
-    training_started = time.monotonic()
     workers = []
     with bar:
         if next_eval <= done < args.episodes:
             _evaluate(model, args, done, progress, writer)
             next_eval = done + args.eval_every
+        # Training time: from the workers' start (their start-up included) to their end.
+        training_started = time.monotonic()
         if done < args.episodes:
             workers = [
                 context.Process(target=_worker, args=(rank, args, shared, done), daemon=True)
@@ -1002,7 +998,8 @@ def _snapshot(shared: Shared) -> RAA3C:
 
 def _state(args: Args, shared: Shared, progress: Progress) -> dict[str, Any]:
     """The checkpoint: arguments, counters, curves, the master model and the shared Adam
-    state (with its step counts), read under the lock, and the coordinator's streams."""
+    state (with its step counts), read under the lock. No random stream is in it: the
+    coordinator's evaluations seed their own, the workers' derive from (seed, episodes)."""
     with shared.lock:
         state = {
             "args": dataclasses.asdict(args),
@@ -1013,11 +1010,6 @@ def _state(args: Args, shared: Shared, progress: Progress) -> dict[str, Any]:
             "model": {k: v.clone() for k, v in shared.model.state_dict().items()},
             "optimizer": _clone(shared.optimizer.state_dict()),
         }
-    state.update(
-        numpy=np.random.get_state(legacy=False),
-        torch=torch.get_rng_state(),
-        python=random.getstate(),
-    )
     return state
 
 
@@ -1048,9 +1040,6 @@ def restore(
     progress.curve = list(state["curve"])
     progress.windows = list(state["windows"])
     progress.pending = list(state["pending"])
-    np.random.set_state(state["numpy"])
-    torch.set_rng_state(state["torch"])
-    random.setstate(state["python"])
     return int(state["episodes"])
 
 
@@ -1058,9 +1047,7 @@ def _evaluate(model: RAA3C, args: Args, episode: int, progress: Progress, writer
     returns, successes, lengths = evaluate(model, args.eval_episodes, (args.seed, 2))
     n = len(returns)
     mean = sum(returns) / n
-    sem = (
-        math.sqrt(sum((r - mean) ** 2 for r in returns) / (n - 1) / n) if n > 1 else 0.0
-    )
+    sem = math.sqrt(sum((r - mean) ** 2 for r in returns) / (n - 1) / n) if n > 1 else 0.0
     point = {
         "episode": episode,
         "mean_reward": mean,
@@ -1074,9 +1061,7 @@ def _evaluate(model: RAA3C, args: Args, episode: int, progress: Progress, writer
             writer.add_scalar(f"eval/{key}", point[key], episode)
 
 
-def _record_episode(
-    stats: dict[str, Any], args: Args, progress: Progress, writer: Any
-) -> None:
+def _record_episode(stats: dict[str, Any], args: Args, progress: Progress, writer: Any) -> None:
     episode = int(stats["episode"])
     progress.pending.append(float(stats["reward"]))
     if len(progress.pending) >= args.window:

@@ -147,9 +147,7 @@ def execute(
         context = multiprocessing.get_context("spawn")
         with ProcessPoolExecutor(jobs, mp_context=context) as pool:
             futures = [pool.submit(train, args) for args in plan]
-            return [
-                report(label, f.result()) for label, f in zip(labels, futures, strict=True)
-            ]
+            return [report(label, f.result()) for label, f in zip(labels, futures, strict=True)]
 
 
 def mean_sem(values: Sequence[float]) -> tuple[float, float]:

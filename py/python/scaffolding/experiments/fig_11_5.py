@@ -22,9 +22,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         for s in SIZES
     ]
     runs = _raa3c.run(options, cells)
-    rows = [
-        [s, _raa3c.best_cell(runs[f"context-{s}"]), thesis.FIG_11_5[s]] for s in SIZES
-    ]
+    rows = [[s, _raa3c.best_cell(runs[f"context-{s}"]), thesis.FIG_11_5[s]] for s in SIZES]
     header = ["context image", "best ⟨R⟩ (ours)", "⟨R⟩ (thesis, read off Fig. 11.5)"]
     panels = [("Fig. 11.5: context image size, 6 glimpses", [f"context-{s}" for s in SIZES])]
     _raa3c.report(options, "fig-11-5", header, rows, runs, panels)

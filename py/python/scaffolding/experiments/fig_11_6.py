@@ -23,7 +23,9 @@ def main(argv: Sequence[str] | None = None) -> None:
     runs = _raa3c.run(options, cells)
     rows = [[k, _raa3c.best_cell(runs[f"context-{k}"]), thesis.FIG_11_6[k]] for k in LSTMS]
     header = ["context starts", "best ⟨R⟩ (ours)", "thesis (§11.2)"]
-    panels = [("Fig. 11.6: the LSTM the context starts, 6 glimpses", [f"context-{k}" for k in LSTMS])]
+    panels = [
+        ("Fig. 11.6: the LSTM the context starts, 6 glimpses", [f"context-{k}" for k in LSTMS])
+    ]
     _raa3c.report(options, "fig-11-6", header, rows, runs, panels)
 
 

@@ -41,7 +41,10 @@ def main(argv: Sequence[str] | None = None) -> None:
     header = ["glimpses", "π_loc (ours)", "π_loc (thesis)", "π_rloc (ours)", "π_rloc (thesis)"]
     panels = [
         ("Fig. 11.3: learned locations", [f"learned-g{g}" for g in GLIMPSES]),
-        ("Fig. 11.4: learned vs random", [f"{p}-g{g}" for g in (6, 8) for p in ("learned", "random")]),
+        (
+            "Fig. 11.4: learned vs random",
+            [f"{p}-g{g}" for g in (6, 8) for p in ("learned", "random")],
+        ),
     ]
     _raa3c.report(options, "table-11-1", header, rows, runs, panels)
 
