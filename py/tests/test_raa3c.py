@@ -308,10 +308,11 @@ def test_resume_restores_the_master_model_and_adam_exactly(
         raa3c.restore(saved, tiny(logdir, glimpses=3), model, optimizer, raa3c.Progress())
 
 
-def test_video_and_strip(run_dir: tuple[Path, dict[str, Any]], tmp_path: Path) -> None:
+def test_video_and_strip(tmp_path: Path) -> None:
     imageio = pytest.importorskip("imageio.v2")
-    logdir, _ = run_dir
-    model = raa3c.load_policy(logdir / "policy")
+    raa3c.export_policy(small_model(glimpses=2), tmp_path / "policy")
+    model = raa3c.load_policy(tmp_path)
+    assert torch.equal(model.lstm1.weight_ih, small_model(glimpses=2).lstm1.weight_ih)
     frames = list(itertools.islice(raa3c.play_frames(model, episodes=1, seed=3), 4))
     assert [len(f.centres) for f in frames] == [1, 2, 1, 2]  # the eye's path within a step
     pictures = [raa3c.draw_frame(f) for f in frames]
@@ -319,7 +320,12 @@ def test_video_and_strip(run_dir: tuple[Path, dict[str, Any]], tmp_path: Path) -
     for suffix in (".mp4", ".gif"):
         video = tmp_path / f"out{suffix}"
         raa3c.write_video(pictures, video, glimpses=2)
-        assert len(list(imageio.get_reader(video))) == 4
+        if suffix == ".mp4":
+            import imageio_ffmpeg
+
+            assert imageio_ffmpeg.count_frames_and_secs(str(video))[0] == 4
+        else:
+            assert len(imageio.mimread(video)) == 4
         strip = imageio.imread(video.with_suffix(".png"))
         assert strip.shape == (320, 2 * 760, 3)
 

@@ -316,7 +316,8 @@ def sample_location(
     function (exactly what redrawing until inside gives)."""
     low, high = _interval(mu, sigma)
     p = low + torch.rand(mu.shape, generator=generator) * (high - low)
-    return (mu + sigma * torch.special.ndtri(p)).clamp(-1.0, 1.0)
+    x: torch.Tensor = (mu + sigma * torch.special.ndtri(p)).clamp(-1.0, 1.0)
+    return x
 
 
 def location_log_prob(x: torch.Tensor, mu: torch.Tensor, sigma: torch.Tensor) -> torch.Tensor:
@@ -565,11 +566,14 @@ class SharedAdam(torch.optim.Adam):
         super().__init__(params, lr=lr, foreach=False)
         for group in self.param_groups:
             for p in group["params"]:
-                self.state[p] = {
-                    "step": torch.zeros((), dtype=torch.float32).share_memory_(),
-                    "exp_avg": torch.zeros_like(p).share_memory_(),
-                    "exp_avg_sq": torch.zeros_like(p).share_memory_(),
+                state = {
+                    "step": torch.zeros((), dtype=torch.float32),
+                    "exp_avg": torch.zeros_like(p),
+                    "exp_avg_sq": torch.zeros_like(p),
                 }
+                for tensor in state.values():
+                    tensor.share_memory_()  # type: ignore[no-untyped-call, unused-ignore]
+                self.state[p] = state
 
     def restore(self, saved: dict[str, Any]) -> None:
         """Copies a ``state_dict()`` into the shared state in place."""
@@ -1105,8 +1109,7 @@ def play_frames(model: RAA3C, episodes: int, seed: int) -> Iterator[Frame]:
         for episode in range(episodes):
             total, step, terminated, truncated = 0.0, 0, False, False
             while not (terminated or truncated):
-                world = env.render()
-                assert world is not None
+                world = np.asarray(env.render(), dtype=np.uint8)
                 image = image_tensor(obs)
                 with torch.no_grad():
                     out = model(image, mask_tensor(info), generator)
@@ -1170,11 +1173,16 @@ def write_video(pictures: Sequence[npt.NDArray[np.uint8]], video: Path, glimpses
         Image.fromarray(strip).save(f, format="PNG")
     # The encoders write to a named file: a temporary one beside, renamed when complete.
     tmp = video.with_name(f".{video.stem}.tmp{video.suffix}")
-    extra = {"macro_block_size": 8} if video.suffix == ".mp4" else {}
+    # 4 frames a second: ffmpeg takes a rate, Pillow a duration per frame (ms).
+    timing: dict[str, Any] = (
+        {"fps": 4, "macro_block_size": 8}
+        if video.suffix == ".mp4"
+        else {"duration": 250, "loop": 0}
+    )
     try:
-        with imageio.get_writer(tmp, fps=4, **extra) as out:  # type: ignore[arg-type, unused-ignore]
+        with imageio.get_writer(tmp, **timing) as out:  # type: ignore[arg-type, unused-ignore]
             for picture in pictures:
-                out.append_data(picture)
+                out.append_data(picture)  # type: ignore[attr-defined, unused-ignore]
         os.replace(tmp, video)
     finally:
         tmp.unlink(missing_ok=True)
