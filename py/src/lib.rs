@@ -50,6 +50,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(info::rank_logged, m)?)?;
     m.add_function(wrap_pyfunction!(info::rank_logged_file, m)?)?;
     m.add_function(wrap_pyfunction!(linear::train_linear, m)?)?;
+    m.add_function(wrap_pyfunction!(linear::eval_steps, m)?)?;
+    m.add_function(wrap_pyfunction!(linear::score_curve, m)?)?;
     m.add_function(wrap_pyfunction!(recording::read_glances, m)?)?;
     m.add_function(wrap_pyfunction!(recording::write_glances, m)?)?;
     m.add(

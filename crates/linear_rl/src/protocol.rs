@@ -78,6 +78,22 @@ impl Protocol {
         let n = self.eval_points as u64;
         (1..=n).map(|k| k * self.steps / n).collect()
     }
+
+    /// The learning steps of the first evaluation point whose success rate reaches
+    /// `success_threshold` ("time to threshold", §10.1.1), `None` if none does.
+    #[must_use]
+    pub fn steps_to_threshold(&self, success: &[f64]) -> Option<u64> {
+        success
+            .iter()
+            .position(|&s| s >= self.success_threshold)
+            .map(|k| self.eval_steps()[k])
+    }
+}
+
+/// R_global = Σᵢ ⟨Rᵢ⟩ (eq. 9.1): the sum of the mean evaluation rewards over the points.
+#[must_use]
+pub fn r_global(reward: &[f64]) -> f64 {
+    reward.iter().sum()
 }
 
 /// One learning run.
@@ -296,15 +312,11 @@ where
             }
         }
     }
-    let steps_to_threshold = success
-        .iter()
-        .position(|&s| s >= protocol.success_threshold)
-        .map(|k| eval_steps[k]);
     Ok(RunResult {
-        r_global: reward.iter().sum(),
+        r_global: r_global(&reward),
+        steps_to_threshold: protocol.steps_to_threshold(&success),
         reward,
         success,
-        steps_to_threshold,
         episodes,
         source_steps,
         source_episodes,
@@ -373,10 +385,7 @@ fn summarise(protocol: &Protocol, runs: Vec<RunResult>) -> Summary {
     let (success_mean, success_sem) = curve(|r| &r.success);
     let (r_global_mean, r_global_sem) =
         mean_sem(&runs.iter().map(|r| r.r_global).collect::<Vec<_>>());
-    let steps_to_threshold = success_mean
-        .iter()
-        .position(|&s| s >= protocol.success_threshold)
-        .map(|k| eval_steps[k]);
+    let steps_to_threshold = protocol.steps_to_threshold(&success_mean);
     Summary {
         final_success_rate: *success_mean.last().expect("at least one evaluation point"),
         runs_reaching_threshold: runs

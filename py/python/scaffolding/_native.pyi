@@ -45,6 +45,7 @@ __all__ = [
     "World",
     "assign",
     "bench_batch",
+    "eval_steps",
     "kmeans",
     "mutual_information",
     "num_threads",
@@ -52,6 +53,7 @@ __all__ = [
     "rank_logged",
     "rank_logged_file",
     "read_glances",
+    "score_curve",
     "set_num_threads",
     "train_linear",
     "write_glances",
@@ -233,6 +235,15 @@ def train_linear(
     runs: int,
     seed: int,
 ) -> dict[str, Any]: ...
+def eval_steps(*, steps: int, eval_points: int) -> list[int]: ...
+def score_curve(
+    *,
+    steps: int,
+    eval_points: int,
+    reward: list[float],
+    success: list[float],
+    success_threshold: float,
+) -> tuple[float, int | None]: ...
 
 @final
 class CurriculumSampler:

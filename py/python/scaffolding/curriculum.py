@@ -65,7 +65,8 @@ class SkillTransfer(
     ``reset(seed=s)`` also restarts the curriculum, from a seed drawn from ``s``, so that a
     seeded reset is reproducible; ``reset()`` continues it. ``info`` of ``reset`` and
     ``step`` has ``"source_task"`` (whether the episode is a source task) and ``reset``'s
-    also ``"source_remaining"`` (source tasks still to solve).
+    also ``"source_remaining"`` (source tasks still to solve). Pickling (and
+    ``copy.deepcopy``) keeps the whole future: the copy continues exactly as the original.
     """
 
     def __init__(
@@ -93,10 +94,15 @@ class SkillTransfer(
             "n_source": _count("n_source", n_source, 0),
             "cluster_samples": _count("cluster_samples", cluster_samples, 1),
         }
-        self._sampler = _native.CurriculumSampler(**self._settings, seed=_seed(seed))
+        self._curriculum_seed = _seed(seed)
+        self._sampler = _native.CurriculumSampler(**self._settings, seed=self._curriculum_seed)
         self._source = False
         self._solved = False
         self._source_episodes = 0
+        # The outcomes of the finished source episodes since the sampler was built: they and
+        # its seed are its whole state (target episodes leave it as it is), which is how a
+        # pickled copy rebuilds it.
+        self._outcomes: list[bool] = []
 
     @property
     def sampler(self) -> _native.CurriculumSampler:
@@ -115,11 +121,16 @@ class SkillTransfer(
         (other ``options`` are passed on; a ``"task"`` of the curriculum replaces the
         caller's)."""
         if seed is not None:
-            curriculum_seed = int(np.random.default_rng(seed).integers(2**64, dtype=np.uint64))
-            self._sampler = _native.CurriculumSampler(**self._settings, seed=curriculum_seed)
+            self._curriculum_seed = int(
+                np.random.default_rng(seed).integers(2**64, dtype=np.uint64)
+            )
+            self._sampler = _native.CurriculumSampler(**self._settings, seed=self._curriculum_seed)
             self._source_episodes = 0
+            self._outcomes = []
         else:
             self._sampler.report(self._solved)
+            if self._source:
+                self._outcomes.append(self._solved)
         self._solved = False
         task = self._sampler.next_task()
         self._source = task is not None
@@ -133,6 +144,19 @@ class SkillTransfer(
             "source_remaining": self._sampler.remaining,
         }
         return obs, info
+
+    def __getstate__(self) -> dict[str, Any]:
+        # The native sampler does not pickle; its seed and the outcomes rebuild it.
+        return {k: v for k, v in self.__dict__.items() if k != "_sampler"}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._sampler = _native.CurriculumSampler(**self._settings, seed=self._curriculum_seed)
+        for solved in self._outcomes:
+            self._sampler.next_task()
+            self._sampler.report(solved)
+        if self._source:
+            self._sampler.next_task()
 
     def step(self, action: ActType) -> tuple[ObsType, SupportsFloat, bool, bool, dict[str, Any]]:
         """A step of the wrapped environment; ``terminated`` marks the task solved."""

@@ -10,9 +10,10 @@ What a file holds is read from its content:
 * a ``scaffolding train-linear --json`` report: its learning curves;
 * ``table-9.json`` (``scaffolding experiment table-9``; Fig. 9.2/9.3): one curve per frame,
   one row of panels per representation (``--repr`` keeps one);
-* ``table-10-*.json`` (``scaffolding experiment table-10``; Fig. 10.3/10.4): regular learning,
-  the fastest Strategy 1 row and the fastest row overall, as the thesis selects them, or every
-  row (``--rows all``);
+* ``table-10-*.json`` (``scaffolding experiment table-10``; Fig. 10.3/10.4) and the DQN's
+  ``results.json`` (``python -m scaffolding.experiments.table_10_3``; Fig. 10.5): regular
+  learning, the fastest Strategy 1 row and the fastest row overall, as the thesis selects them,
+  or every row (``--rows all``);
 * a HAM ``results.json`` (``python -m scaffolding.experiments.table_12_1`` or ``table_c1``;
   Fig. 12.5): accuracy per glance count (and policy) beside the thesis' final accuracy.
 
@@ -160,7 +161,7 @@ def _fastest(reports: Sequence[tuple[int, dict[str, Any]]]) -> int | None:
 
 
 def table10_figure(table: dict[str, Any], rows: str = "fastest") -> Figure:
-    """Fig. 10.3/10.4: regular learning, the fastest Strategy 1 row and the fastest row
+    """Fig. 10.3/10.4/10.5: regular learning, the fastest Strategy 1 row and the fastest row
     overall (``rows="fastest"``), or every row (``rows="all"``)."""
     results = table["results"]
     indexed = list(enumerate(results))
@@ -181,9 +182,9 @@ def table10_figure(table: dict[str, Any], rows: str = "fastest") -> Figure:
         raise ValueError(f"rows must be 'fastest' or 'all', got {rows!r}")
     reports = [results[i] for i in chosen]
     repr = table["repr"]
-    number = "10.2" if repr == "rbf" else "10.1"
+    number, figure = {"fsr": ("10.1", "10.3"), "rbf": ("10.2", "10.4")}.get(repr, ("10.3", "10.5"))
     return Figure(
-        f"Skill transfer, {repr.upper()} learner (Tab. {number}, Fig. 10.3/10.4)",
+        f"Skill transfer, {repr.upper()} learner (Tab. {number}, Fig. {figure})",
         [_learning_panels(reports, [_scheme_label(r) for r in reports], repr.upper())],
     )
 

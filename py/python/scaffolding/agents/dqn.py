@@ -175,7 +175,8 @@ class Args:
 
 
 #: Fields that may differ between a checkpointed run and its resumption.
-_RESUMABLE = {"steps", "resume", "threads", "progress", "logdir", "checkpoint_every"}
+#: ``steps`` is not among them: the evaluation points depend on it.
+_RESUMABLE = {"resume", "threads", "progress", "logdir", "checkpoint_every"}
 
 
 def parse_args(argv: Sequence[str] | None = None) -> Args:
@@ -281,6 +282,27 @@ def td_target(
     return reward + gamma * (~terminated).to(reward.dtype) * masked_max(next_q, next_mask)
 
 
+def learn(
+    network: QNetwork,
+    target: QNetwork,
+    optimizer: torch.optim.Optimizer,
+    batch: Sequence[torch.Tensor],
+    gamma: float,
+    huber: bool = True,
+) -> torch.Tensor:
+    """One gradient step on a minibatch (obs, action, reward, next_obs, terminated,
+    next_mask) towards the target network's TD targets; returns the loss."""
+    obs, action, reward, next_obs, terminated, next_mask = batch
+    with torch.no_grad():
+        y = td_target(reward, terminated, target(next_obs), next_mask, gamma)
+    q = network(obs).gather(1, action.unsqueeze(1)).squeeze(1)
+    loss = F.smooth_l1_loss(q, y) if huber else F.mse_loss(q, y)
+    optimizer.zero_grad(set_to_none=True)
+    loss.backward()  # type: ignore[no-untyped-call, unused-ignore]
+    optimizer.step()
+    return loss
+
+
 def export_policy(
     directory: str | os.PathLike[str],
     network: QNetwork,
@@ -342,3 +364,380 @@ def load_policy(directory: str | os.PathLike[str]) -> tuple[QNetwork, dict[str, 
     except (KeyError, TypeError, ValueError, RuntimeError) as e:
         raise PolicyError(f"{path}: the weights do not match the card: {e}") from e
     return network, card
+
+
+# ---------------------------------------------------------------------------------------------
+# Experience replay
+
+
+class ReplayBuffer:
+    """The last ``capacity`` transitions in preallocated arrays (a ring)."""
+
+    def __init__(self, capacity: int, obs_size: int, n_actions: int) -> None:
+        self.obs = np.zeros((capacity, obs_size), dtype=np.float32)
+        self.next_obs = np.zeros((capacity, obs_size), dtype=np.float32)
+        self.action = np.zeros(capacity, dtype=np.int64)
+        self.reward = np.zeros(capacity, dtype=np.float32)
+        self.terminated = np.zeros(capacity, dtype=np.bool_)
+        self.next_mask = np.zeros((capacity, n_actions), dtype=np.bool_)
+        self.capacity = capacity
+        self.size = 0
+        self.position = 0
+
+    _ARRAYS = ("obs", "action", "reward", "next_obs", "terminated", "next_mask")
+
+    def add(
+        self,
+        obs: npt.NDArray[np.float32],
+        action: int,
+        reward: float,
+        next_obs: npt.NDArray[np.float32],
+        terminated: bool,
+        next_mask: npt.NDArray[np.bool_],
+    ) -> None:
+        """Stores one transition, over the oldest once full."""
+        i = self.position
+        self.obs[i] = obs
+        self.action[i] = action
+        self.reward[i] = reward
+        self.next_obs[i] = next_obs
+        self.terminated[i] = terminated
+        self.next_mask[i] = next_mask
+        self.position = (i + 1) % self.capacity
+        self.size = min(self.size + 1, self.capacity)
+
+    def sample(self, rng: np.random.Generator, batch: int) -> tuple[torch.Tensor, ...]:
+        """``batch`` transitions drawn uniformly with replacement, as tensors (obs, action,
+        reward, next_obs, terminated, next_mask)."""
+        i = rng.integers(self.size, size=batch)
+        return tuple(torch.from_numpy(getattr(self, name)[i]) for name in self._ARRAYS)
+
+    def state(self) -> dict[str, Any]:
+        """The contents, for a checkpoint."""
+        arrays = {name: torch.from_numpy(getattr(self, name)) for name in self._ARRAYS}
+        return {**arrays, "size": self.size, "position": self.position}
+
+    def restore(self, state: dict[str, Any]) -> None:
+        """Refills the buffer from :meth:`state`."""
+        for name in self._ARRAYS:
+            getattr(self, name)[...] = state[name].numpy()
+        self.size = int(state["size"])
+        self.position = int(state["position"])
+
+
+# ---------------------------------------------------------------------------------------------
+# Environments and evaluation
+
+
+def make_env(args: Args) -> ExtensionOfReachEnv | SkillTransfer[Any, Any]:
+    """The learning environment: Extension-of-Reach, through the curriculum if there is one.
+    Not made with ``gym.make``: its checker wrappers would cost time on every step."""
+    env = ExtensionOfReachEnv(frame=args.frame)
+    if args.curriculum == "none":
+        return env
+    return SkillTransfer(
+        env,
+        strategy=args.curriculum,
+        metric=args.metric,
+        n_source=args.n_source,
+        cluster_samples=args.cluster_samples,
+    )
+
+
+def evaluate(
+    network: QNetwork, env: ExtensionOfReachVectorEnv, seed: int
+) -> tuple[float, float]:
+    """Mean return and success rate of one greedy episode in each world of ``env``, started
+    from the seed ``seed``: one forward pass per step for all worlds."""
+    obs, info = env.reset(seed=seed)
+    mask = np.asarray(info["action_mask"], dtype=bool)
+    active = np.ones(env.num_envs, dtype=bool)
+    returns = np.zeros(env.num_envs)
+    solved = np.zeros(env.num_envs, dtype=bool)
+    with torch.no_grad():
+        while active.any():
+            actions = masked_argmax(network(torch.from_numpy(obs)), torch.from_numpy(mask))
+            obs, reward, terminated, truncated, info = env.step(actions.numpy())
+            # A world whose episode ended is reset by its next step: count its first only.
+            returns += np.where(active, reward, 0.0)
+            solved |= active & terminated
+            active &= ~(terminated | truncated)
+            mask = np.asarray(info["action_mask"], dtype=bool)
+    return float(returns.mean()), float(solved.mean())
+
+
+def epsilon(args: Args, step: int) -> float:
+    """ε at learning step ``step`` (0-based): linear from ``epsilon_start`` to
+    ``epsilon_end`` over ``epsilon_decay_steps``, then constant."""
+    fraction = min(1.0, step / args.epsilon_decay_steps)
+    return args.epsilon_start + fraction * (args.epsilon_end - args.epsilon_start)
+
+
+# ---------------------------------------------------------------------------------------------
+# Checkpoints
+
+
+def save_checkpoint(state: dict[str, Any], path: Path) -> None:
+    """``torch.save`` through :func:`scaffolding._common.atomic_write`: a crash at any point
+    leaves either the old or the new checkpoint, whole."""
+    with atomic_write(path) as f:
+        torch.save(state, f)
+
+
+def load_checkpoint(path: Path) -> dict[str, Any]:
+    """Reads a checkpoint written by :func:`save_checkpoint`."""
+    state: dict[str, Any] = torch.load(path, weights_only=True)
+    return state
+
+
+@dataclass
+class Run:
+    """Everything that evolves during training, as a checkpoint holds it."""
+
+    network: QNetwork
+    target: QNetwork
+    optimizer: torch.optim.Adam
+    buffer: ReplayBuffer
+    env: ExtensionOfReachEnv | SkillTransfer[Any, Any]
+    rng: np.random.Generator
+    """draws the exploratory actions and the minibatches"""
+    obs: npt.NDArray[np.float32]
+    mask: npt.NDArray[np.bool_]
+    step: int = 0
+    episodes: int = 0
+    episode_return: float = 0.0
+    source: bool = False
+    """whether the current episode is a source task"""
+    source_steps: int = 0
+    source_episodes: int = 0
+    curve: list[dict[str, Any]] = field(default_factory=list)
+
+    def state(self, args: Args) -> dict[str, Any]:
+        """The checkpoint contents."""
+        env = pickle.dumps(self.env)
+        return {
+            "args": dataclasses.asdict(args),
+            "step": self.step,
+            "episodes": self.episodes,
+            "episode_return": self.episode_return,
+            "source": self.source,
+            "source_steps": self.source_steps,
+            "source_episodes": self.source_episodes,
+            "curve": self.curve,
+            "network": self.network.state_dict(),
+            "target": self.target.state_dict(),
+            "optimizer": self.optimizer.state_dict(),
+            "buffer": self.buffer.state(),
+            "env": torch.frombuffer(bytearray(env), dtype=torch.uint8),
+            "obs": torch.from_numpy(self.obs.copy()),
+            "mask": torch.from_numpy(self.mask.copy()),
+            "numpy": self.rng.bit_generator.state,
+            "torch": torch.get_rng_state(),
+            "python": random.getstate(),
+        }
+
+    def restore(self, state: dict[str, Any], args: Args) -> None:
+        """Continues from a checkpoint of a run with the same arguments."""
+        saved = state["args"]
+        changed = [
+            k
+            for k, v in dataclasses.asdict(args).items()
+            if k not in _RESUMABLE and saved.get(k) != (list(v) if isinstance(v, tuple) else v)
+        ]
+        if changed:
+            raise ValueError(f"the checkpoint was made with other arguments: {changed}")
+        self.network.load_state_dict(state["network"])
+        self.target.load_state_dict(state["target"])
+        self.optimizer.load_state_dict(state["optimizer"])
+        self.buffer.restore(state["buffer"])
+        self.env = pickle.loads(state["env"].numpy().tobytes())
+        self.obs = state["obs"].numpy().copy()
+        self.mask = state["mask"].numpy().copy()
+        self.rng.bit_generator.state = state["numpy"]
+        torch.set_rng_state(state["torch"])
+        random.setstate(state["python"])
+        for name in ("step", "episodes", "source_steps", "source_episodes"):
+            setattr(self, name, int(state[name]))
+        self.episode_return = float(state["episode_return"])
+        self.source = bool(state["source"])
+        self.curve = list(state["curve"])
+
+
+# ---------------------------------------------------------------------------------------------
+# The training loop
+
+
+def _writer(logdir: str | None) -> Any:
+    """A TensorBoard writer, or ``None`` without a logdir or without tensorboard."""
+    if logdir is None:
+        return None
+    try:
+        from torch.utils.tensorboard import SummaryWriter
+    except ImportError:
+        return None
+    return SummaryWriter(logdir)
+
+
+def _seed_of(seed: int, stream: int) -> int:
+    """A 63-bit seed for ``stream`` of the run ``seed``."""
+    return int(np.random.SeedSequence([seed, stream]).generate_state(1, np.uint64)[0] >> 1)
+
+
+#: Streams of a run's seed.
+_LEARN_ENV, _EVAL_ENV = 0, 1
+
+#: Steps between two scalars of the training loss and between two progress-bar updates.
+_LOG_EVERY = 1000
+
+
+def train(args: Args) -> dict[str, Any]:
+    """Trains one DQN and returns the result (what the CLI prints)."""
+    problem = check_args(args)
+    if problem:
+        raise ValueError(problem)
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    started = time.monotonic()
+
+    # Seeding: every random stream of the run, in one place.
+    random.seed(args.seed)
+    np.random.seed(args.seed % 2**32)
+    torch.manual_seed(args.seed)
+    rng = np.random.default_rng(args.seed)
+
+    env = make_env(args)
+    obs, info = env.reset(seed=_seed_of(args.seed, _LEARN_ENV))
+    eval_env = ExtensionOfReachVectorEnv(
+        num_envs=args.eval_episodes, frame=args.frame, copy=False
+    )
+    env_arguments = dict(env.unwrapped.world.arguments)  # type: ignore[attr-defined]
+    n_actions = int(env.action_space.n)  # type: ignore[attr-defined]
+    network = QNetwork(n_actions, args.hidden)
+    target = copy.deepcopy(network)
+    optimizer = torch.optim.Adam(network.parameters(), lr=args.learning_rate)
+    buffer = ReplayBuffer(args.buffer_size, len(obs), n_actions)
+    run = Run(
+        network,
+        target,
+        optimizer,
+        buffer,
+        env,
+        rng,
+        obs,
+        np.asarray(info["action_mask"], dtype=bool),
+        source=bool(info.get("source_task", False)),
+        episodes=1,
+        source_episodes=int(info.get("source_task", False)),
+    )
+    logdir = Path(args.logdir) if args.logdir is not None else None
+    if logdir is not None:
+        logdir.mkdir(parents=True, exist_ok=True)
+        if args.resume and (logdir / CHECKPOINT).exists():
+            run.restore(load_checkpoint(logdir / CHECKPOINT), args)
+    first_step = run.step
+    eval_steps = _native.eval_steps(steps=args.steps, eval_points=args.eval_points)
+    eval_seed = _seed_of(args.seed, _EVAL_ENV)
+    writer = _writer(args.logdir)
+    huber = args.loss == "huber"
+    progress = tqdm(
+        total=args.steps, initial=run.step, desc="dqn", disable=not args.progress, file=sys.stderr
+    )
+    try:
+        while run.step < args.steps:
+            t = run.step
+            obs, mask = run.obs, run.mask
+            eps = epsilon(args, t)
+            if rng.random() < eps:
+                allowed = np.flatnonzero(mask)
+                pool = allowed if len(allowed) else np.arange(n_actions)
+                action = int(pool[rng.integers(len(pool))])
+            else:
+                with torch.no_grad():
+                    q = network(torch.from_numpy(obs).unsqueeze(0))
+                    action = int(masked_argmax(q, torch.from_numpy(mask).unsqueeze(0)))
+            next_obs, reward, terminated, truncated, info = run.env.step(action)
+            next_mask = np.asarray(info["action_mask"], dtype=bool)
+            buffer.add(obs, action, float(reward), next_obs, terminated, next_mask)
+            run.step = t = t + 1
+            run.episode_return += float(reward)
+            run.source_steps += run.source
+
+            if t > args.learning_starts:
+                batch = buffer.sample(rng, args.batch_size)
+                loss = learn(network, target, optimizer, batch, args.gamma, huber)
+                if writer is not None and t % _LOG_EVERY == 0:
+                    writer.add_scalar("train/loss", float(loss), t)
+            if t % args.target_update == 0:
+                target.load_state_dict(network.state_dict())
+
+            if terminated or truncated:
+                if writer is not None:
+                    writer.add_scalar("train/episode_return", run.episode_return, t)
+                run.obs, info = run.env.reset()
+                run.mask = np.asarray(info["action_mask"], dtype=bool)
+                run.source = bool(info.get("source_task", False))
+                run.source_episodes += run.source
+                run.episodes += 1
+                run.episode_return = 0.0
+            else:
+                run.obs, run.mask = next_obs, next_mask
+
+            if len(run.curve) < len(eval_steps) and t == eval_steps[len(run.curve)]:
+                mean_return, success = evaluate(network, eval_env, eval_seed)
+                run.curve.append({"step": t, "reward": mean_return, "success": success})
+                if writer is not None:
+                    writer.add_scalar("eval/mean_return", mean_return, t)
+                    writer.add_scalar("eval/success_rate", success, t)
+                progress.set_postfix(R=f"{mean_return:.2f}", success=f"{success:.2f}")
+            if t % _LOG_EVERY == 0 or t == args.steps:
+                progress.update(t - progress.n)
+                if writer is not None:
+                    writer.add_scalar("train/epsilon", eps, t)
+            if logdir is not None and t % args.checkpoint_every == 0 and t < args.steps:
+                save_checkpoint(run.state(args), logdir / CHECKPOINT)
+    finally:
+        progress.close()
+    if logdir is not None:
+        save_checkpoint(run.state(args), logdir / CHECKPOINT)
+        export_policy(logdir / POLICY, network, frame=args.frame, env=env_arguments)
+    if writer is not None:
+        writer.close()
+    wall = time.monotonic() - started
+    r_global, steps_to_threshold = _native.score_curve(
+        steps=args.steps,
+        eval_points=args.eval_points,
+        reward=[p["reward"] for p in run.curve],
+        success=[p["success"] for p in run.curve],
+        success_threshold=args.success_threshold,
+    )
+    result = {
+        "steps": run.step,
+        "seed": args.seed,
+        "frame": args.frame,
+        "curriculum": args.curriculum,
+        "metric": args.metric if args.curriculum in ("strategy-3", "strategy-4") else None,
+        "n_source": args.n_source if args.curriculum != "none" else 0,
+        "r_global": r_global,
+        "steps_to_threshold": steps_to_threshold,
+        "final_success_rate": run.curve[-1]["success"],
+        "curve": run.curve,
+        "episodes": run.episodes,
+        "source_steps": run.source_steps,
+        "source_episodes": run.source_episodes,
+        "wall_seconds": wall,
+        "steps_per_second": (run.step - first_step) / wall,
+    }
+    if logdir is not None:
+        with atomic_write(logdir / RESULT, "w") as f:
+            f.write(json.dumps(result, indent=1) + "\n")
+    return result
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """The CLI: trains, prints the result as one JSON line."""
+    result = train(parse_args(argv))
+    print(json.dumps(result))
+
+
+if __name__ == "__main__":
+    main()

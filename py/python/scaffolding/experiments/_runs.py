@@ -1,4 +1,5 @@
-"""What the HAM tables share: repeated runs, mean ± SEM, Markdown, the accuracy plot."""
+"""What the experiments share: the executor of independent runs, mean ± SEM, Markdown; and
+the HAM tables' arguments and accuracy plot."""
 
 from __future__ import annotations
 
@@ -6,11 +7,11 @@ import json
 import math
 import multiprocessing
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, TypeVar
 
 import tyro
 from tqdm import tqdm
@@ -107,37 +108,50 @@ def run_cells(options: TableArgs, cells: Sequence[Cell]) -> list[list[dict[str, 
     labels = [
         f"{c.tag}: {c.glances} glances, repeat {r}" for c in cells for r in range(options.repeats)
     ]
-    bar = tqdm(total=len(plan), desc="runs", disable=not options.progress, file=sys.stderr)
-    with bar:
-        if options.jobs > 1:
-            # Fresh interpreters: a forked torch can deadlock on its thread pools.
-            context = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(options.jobs, mp_context=context) as pool:
-                futures = [pool.submit(ham.train, args) for args in plan]
-                results = [
-                    _report(bar, label, f.result())
-                    for label, f in zip(labels, futures, strict=True)
-                ]
-        else:
-            results = [
-                _report(bar, label, ham.train(args))
-                for label, args in zip(labels, plan, strict=True)
-            ]
+    results = execute(
+        ham.train, plan, labels, jobs=options.jobs, progress=options.progress, describe=_accuracy
+    )
     n = options.repeats
     return [results[i * n : (i + 1) * n] for i in range(len(cells))]
 
 
-def _report(bar: tqdm[Any], label: str, result: dict[str, Any]) -> dict[str, Any]:
-    """Prints one run's accuracy above the progress bar (also without one) and advances it."""
+def _accuracy(result: dict[str, Any]) -> str:
     live = result["accuracy_live"]
-    bar.write(
-        f"{label}: accuracy {result['accuracy']:.3f}"
-        + ("" if live is None else f", live {live:.3f}")
-        + f" ({result['wall_seconds']:.0f} s)",
-        file=sys.stderr,
-    )
-    bar.update()
-    return result
+    return f"accuracy {result['accuracy']:.3f}" + ("" if live is None else f", live {live:.3f}")
+
+
+Args = TypeVar("Args")
+
+
+def execute(
+    train: Callable[[Args], dict[str, Any]],
+    plan: Sequence[Args],
+    labels: Sequence[str],
+    *,
+    jobs: int,
+    progress: bool,
+    describe: Callable[[dict[str, Any]], str],
+) -> list[dict[str, Any]]:
+    """``train(args)`` for every ``args`` of the plan, in plan order, ``jobs`` at a time, each
+    in its own process when ``jobs > 1`` (every run seeds its own streams, so the results do
+    not depend on ``jobs``). Each finished run is reported on standard error as ``label:
+    describe(result) (wall time)``."""
+    bar = tqdm(total=len(plan), desc="runs", disable=not progress, file=sys.stderr)
+
+    def report(label: str, result: dict[str, Any]) -> dict[str, Any]:
+        # Above the progress bar, also without one.
+        bar.write(f"{label}: {describe(result)} ({result['wall_seconds']:.0f} s)", file=sys.stderr)
+        bar.update()
+        return result
+
+    with bar:
+        if jobs <= 1:
+            return [report(label, train(args)) for label, args in zip(labels, plan, strict=True)]
+        # Fresh interpreters: a forked torch can deadlock on its thread pools.
+        context = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(jobs, mp_context=context) as pool:
+            futures = [pool.submit(train, args) for args in plan]
+            return [report(label, f.result()) for label, f in zip(labels, futures, strict=True)]
 
 
 def mean_sem(values: Sequence[float]) -> tuple[float, float]:

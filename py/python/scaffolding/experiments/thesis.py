@@ -1,4 +1,5 @@
-"""The thesis' published HAM numbers: accuracy as (mean, standard error of the mean)."""
+"""The thesis' published numbers of the Python experiments: HAM accuracy as (mean, standard
+error of the mean), and the deep Q-learner's Tab. 10.3."""
 
 from __future__ import annotations
 
@@ -44,4 +45,47 @@ TABLE_C1_RANDOM: dict[int, tuple[float, float]] = {
     6: (0.971, 0.001),
     8: (0.990, 0.000),
     10: (0.995, 0.000),
+}
+
+#: Tab. 10.3 (the deep Q-learner, 500·10³ steps, 20 runs): (strategy, metric, N_source) →
+#: (R_global mean, its standard error, steps to 80 % success in 10³ steps or ``None`` where
+#: the threshold was not reached). Regular learning is ``("none", None, 0)``.
+TABLE_10_3: dict[tuple[str, str | None, int], tuple[float, float, int | None]] = {
+    ("none", None, 0): (73.61, 17.47, None),
+    ("strategy-1", None, 1): (43.54, 15.44, None),
+    ("strategy-1", None, 15): (100.73, 17.88, None),
+    ("strategy-1", None, 25): (122.87, 15.62, 400),
+    ("strategy-1", None, 50): (139.33, 12.23, 330),
+    ("strategy-1", None, 100): (125.165, 12.2, 300),
+    ("strategy-1", None, 5000): (14.375, 7.38, None),
+    ("strategy-2", None, 1): (56.43, 17.07, None),
+    ("strategy-2", None, 15): (117.81, 17.11, None),
+    ("strategy-2", None, 25): (114.97, 15.35, 420),
+    ("strategy-2", None, 50): (120.82, 13.09, 350),
+    ("strategy-2", None, 100): (130.15, 14.08, 370),
+    ("strategy-2", None, 5000): (18.07, 8.06, None),
+    ("strategy-3", "cos", 1): (91.77, 19.26, None),
+    ("strategy-3", "cos", 15): (122.62, 18.09, None),
+    ("strategy-3", "cos", 25): (139.685, 13.36, 280),
+    ("strategy-3", "cos", 50): (142.07, 13.90, None),
+    ("strategy-3", "cos", 100): (151.75, 8.90, 220),
+    ("strategy-3", "cos", 5000): (33.81, 10.26, None),
+    ("strategy-3", "pearson", 1): (84.665, 20.27, None),
+    ("strategy-3", "pearson", 15): (124.02, 16.98, 360),
+    ("strategy-3", "pearson", 25): (133.76, 16.99, 400),
+    ("strategy-3", "pearson", 50): (116.42, 15.95, 360),
+    ("strategy-3", "pearson", 100): (153.75, 8.39, 250),
+    ("strategy-3", "pearson", 5000): (38.46, 12.34, None),
+    ("strategy-4", "cos", 1): (58.28, 18.18, None),
+    ("strategy-4", "cos", 15): (115.34, 17.78, None),
+    ("strategy-4", "cos", 25): (129.93, 16.25, 280),
+    ("strategy-4", "cos", 50): (144.1, 14.19, 300),
+    ("strategy-4", "cos", 100): (152.59, 10.40, 260),
+    ("strategy-4", "cos", 5000): (47.31, 16.77, None),
+    ("strategy-4", "pearson", 1): (75.75, 19.36, None),
+    ("strategy-4", "pearson", 15): (137.05, 16.50, 340),
+    ("strategy-4", "pearson", 25): (147.745, 14.92, 280),
+    ("strategy-4", "pearson", 50): (127.36, 16.43, 360),
+    ("strategy-4", "pearson", 100): (133.19, 15.22, 340),
+    ("strategy-4", "pearson", 5000): (47.84, 14.746, None),
 }

@@ -1,0 +1,327 @@
+"""The deep Q-learner: masked choices and targets, learning on a chain, the network's layout,
+batched evaluation, checkpoints and resumption, the exported policy, the CLI and the table."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+pytest.importorskip("safetensors")
+# The machines that run these tests are small and shared: one thread is faster there.
+torch.set_num_threads(1)
+
+from safetensors.torch import load_file  # noqa: E402
+
+from scaffolding.agents import dqn  # noqa: E402
+from scaffolding.envs import ExtensionOfReachEnv  # noqa: E402
+from scaffolding.experiments import table_10_3  # noqa: E402
+from scaffolding.vector import ExtensionOfReachVectorEnv  # noqa: E402
+
+#: A run small enough for a test: 1500 steps, learning from step 200 on, 2 evaluation points.
+SMALL = [
+    "--steps",
+    "1500",
+    "--learning-starts",
+    "200",
+    "--buffer-size",
+    "1000",
+    "--epsilon-decay-steps",
+    "1000",
+    "--hidden",
+    "32",
+    "32",
+    "32",
+    "--eval-points",
+    "2",
+    "--eval-episodes",
+    "4",
+    "--threads",
+    "1",
+    "--no-progress",
+]
+
+
+def cli(*argv: str, module: str = "scaffolding.agents.dqn") -> subprocess.CompletedProcess[str]:
+    """Runs a CLI in a new process."""
+    return subprocess.run(
+        [sys.executable, "-m", module, *argv], capture_output=True, text=True, timeout=300
+    )
+
+
+def result_of(done: subprocess.CompletedProcess[str]) -> dict[str, object]:
+    assert done.returncode == 0, done.stderr
+    result: dict[str, object] = json.loads(done.stdout.strip().splitlines()[-1])
+    return result
+
+
+def test_masked_greedy_choice_takes_the_best_allowed_action() -> None:
+    q = torch.tensor([[1.0, 5.0, 3.0, 3.0], [2.0, 2.0, 1.0, 0.0], [0.0, 4.0, 9.0, 1.0]])
+    mask = torch.tensor(
+        [[True, False, True, True], [True, True, True, True], [False, False, False, False]]
+    )
+    # Row 0: 5 is masked, 3 ties between 2 and 3 (the lowest wins); row 1: a tie of all
+    # allowed; row 2: a dead end, the unmasked best.
+    assert dqn.masked_argmax(q, mask).tolist() == [2, 0, 2]
+    assert dqn.masked_max(q, mask).tolist() == [3.0, 2.0, 9.0]
+
+
+def test_masked_td_target_maximises_over_the_next_allowed_actions() -> None:
+    next_q = torch.tensor([[10.0, 1.0, 2.0], [10.0, 1.0, 2.0], [10.0, 1.0, 2.0]])
+    next_mask = torch.tensor([[False, True, True], [False, True, True], [False, False, False]])
+    reward = torch.tensor([1.0, 1.0, 0.0])
+    terminated = torch.tensor([False, True, False])
+    y = dqn.td_target(reward, terminated, next_q, next_mask, gamma=0.5)
+    # 1 + 0.5·2 (10 is not allowed); terminated: no bootstrap; dead end: the max of all.
+    assert y.tolist() == [2.0, 1.0, 5.0]
+
+
+def _chain_obs(state: int) -> np.ndarray:
+    obs = np.zeros(11, dtype=np.float32)
+    obs[state] = 1.0  # the state as a one-hot among the distances
+    obs[6] = 1.0  # home selected
+    return obs
+
+
+def test_learned_q_converges_to_the_chain_values() -> None:
+    """States 0 → 1 → 2 → goal: action 0 moves right (reward 1 on reaching the goal), action 1
+    stays, action 2 is never allowed. Q*(s, right) = γ^(2−s), Q*(s, stay) = γ·Q*(s, right)."""
+    torch.manual_seed(0)
+    gamma = 0.9
+    network = dqn.QNetwork(3, hidden=(64, 64))
+    with torch.no_grad():
+        # The never-allowed action looks best: a target over all actions would chase it.
+        network.head.bias[2] = 5.0
+    target = dqn.QNetwork(3, hidden=(64, 64))
+    target.load_state_dict(network.state_dict())
+    optimizer = torch.optim.Adam(network.parameters(), lr=1e-3)
+    buffer = dqn.ReplayBuffer(64, 11, 3)
+    allowed = np.array([True, True, False])
+    for s in range(3):
+        for a in (0, 1):
+            s_next = s + 1 if a == 0 else s
+            goal = s_next == 3
+            buffer.add(_chain_obs(s), a, float(goal), _chain_obs(min(s_next, 2)), goal, allowed)
+    rng = np.random.default_rng(0)
+    for step in range(1, 4001):
+        dqn.learn(network, target, optimizer, buffer.sample(rng, 32), gamma)
+        if step % 100 == 0:
+            target.load_state_dict(network.state_dict())
+    with torch.no_grad():
+        q = network(torch.from_numpy(np.stack([_chain_obs(s) for s in range(3)])))
+    right = torch.tensor([gamma**2, gamma, 1.0])
+    expected = torch.stack([right, gamma * right], dim=1)
+    assert torch.allclose(q[:, :2], expected, atol=0.03), q
+
+
+def test_network_layout_and_the_one_hot_enters_after_the_last_hidden_layer() -> None:
+    network = dqn.QNetwork(11)
+    shapes = {k: tuple(v.shape) for k, v in network.state_dict().items()}
+    assert shapes == {
+        "hidden.0.weight": (256, 6),
+        "hidden.0.bias": (256,),
+        "hidden.1.weight": (256, 256),
+        "hidden.1.bias": (256,),
+        "hidden.2.weight": (256, 256),
+        "hidden.2.bias": (256,),
+        "head.weight": (11, 261),
+        "head.bias": (11,),
+    }
+    x = torch.rand(4, 11)
+    home, target = x.clone(), x.clone()
+    home[:, 6:], target[:, 6:] = torch.eye(5)[0], torch.eye(5)[1]
+    with torch.no_grad():
+        # The one-hot's effect is the head's column alone: it passes no hidden layer.
+        difference = network(target) - network(home)
+        w = network.head.weight
+        assert torch.allclose(difference, (w[:, 257] - w[:, 256]).expand(4, -1), atol=1e-5)
+        # He initialisation: weight variance ≈ 2 / fan_in, zero biases.
+        assert math.isclose(float(network.hidden[1].weight.var()), 2 / 256, rel_tol=0.05)
+        assert all(float(p.abs().sum()) == 0 for n, p in network.named_parameters() if "bias" in n)
+
+
+def test_batched_evaluation_equals_one_world_at_a_time() -> None:
+    torch.manual_seed(3)
+    network = dqn.QNetwork(11, hidden=(16, 16, 16))
+    vector = ExtensionOfReachVectorEnv(num_envs=6, copy=False)
+    mean_return, success = dqn.evaluate(network, vector, seed=11)
+    returns, solved = [], []
+    for i in range(6):
+        env = ExtensionOfReachEnv()
+        obs, info = env.reset(seed=11 + i)
+        total, done, reached = 0.0, False, False
+        while not done:
+            with torch.no_grad():
+                q = network(torch.from_numpy(obs).unsqueeze(0))
+            mask = torch.from_numpy(np.asarray(info["action_mask"], dtype=bool)).unsqueeze(0)
+            obs, reward, terminated, truncated, info = env.step(int(dqn.masked_argmax(q, mask)))
+            total += float(reward)
+            done, reached = terminated or truncated, terminated
+        returns.append(total)
+        solved.append(reached)
+    assert mean_return == pytest.approx(np.mean(returns), abs=1e-12)
+    assert success == np.mean(solved)
+
+
+def test_exported_policy_reloads_into_the_same_q_values(tmp_path: Path) -> None:
+    network = dqn.QNetwork(11)
+    env = {"frame": "world", "max_steps": 100}
+    dqn.export_policy(tmp_path / "policy", network, frame="world", env=env)
+    loaded, card = dqn.load_policy(tmp_path / "policy")
+    x = torch.rand(7, 11)
+    with torch.no_grad():
+        assert torch.equal(network(x), loaded(x))
+    tensors = load_file(tmp_path / "policy" / "model.safetensors")
+    assert all(t.dtype == torch.float32 for t in tensors.values())
+    assert set(tensors) == set(network.state_dict())
+    assert card == {
+        "format": "scaffolding-policy",
+        "version": 1,
+        "architecture": "dqn",
+        "scenario": "extension-of-reach",
+        "frame": "world",
+        "env": env,
+        "observation": {"kind": "distance", "size": 11, "continuous": 6, "one_hot": 5},
+        "hidden": [256, 256, 256],
+        "n_actions": 11,
+        "actions": list(dqn.ACTIONS),
+    }
+
+
+def test_a_foreign_directory_is_not_a_policy(tmp_path: Path) -> None:
+    with pytest.raises(dqn.PolicyError, match="not a readable policy"):
+        dqn.load_policy(tmp_path)
+    dqn.export_policy(tmp_path, dqn.QNetwork(11), frame="world", env={})
+    card = json.loads((tmp_path / "card.json").read_text())
+    (tmp_path / "card.json").write_text(json.dumps({**card, "hidden": [128, 128, 128]}))
+    with pytest.raises(dqn.PolicyError, match="do not match"):
+        dqn.load_policy(tmp_path)
+
+
+def test_a_short_run_writes_its_result_checkpoint_and_policy(tmp_path: Path) -> None:
+    result = result_of(cli(*SMALL, "--seed", "5", "--logdir", str(tmp_path)))
+    assert [p["step"] for p in result["curve"]] == [750, 1500]  # type: ignore[index]
+    for key in ("r_global", "steps_to_threshold", "final_success_rate", "steps_per_second"):
+        assert key in result
+    assert result["r_global"] == pytest.approx(sum(p["reward"] for p in result["curve"]))  # type: ignore[attr-defined]
+    assert json.loads((tmp_path / dqn.RESULT).read_text()) == result
+    assert dqn.load_checkpoint(tmp_path / dqn.CHECKPOINT)["step"] == 1500
+    network, card = dqn.load_policy(tmp_path / dqn.POLICY)
+    assert card["hidden"] == [32, 32, 32] and card["frame"] == "target-tool-goal"
+    assert card["env"]["goal_reward"] == 10.0
+    if importlib.util.find_spec("tensorboard") is not None:
+        assert list(tmp_path.glob("events.out.tfevents.*")), "no TensorBoard scalars"
+
+
+def test_source_steps_are_steps_of_the_run() -> None:
+    args = dqn.parse_args([*SMALL, "--curriculum", "strategy-1", "--n-source", "3"])
+    result = dqn.train(args)
+    assert result["steps"] == 1500
+    assert 0 < result["source_steps"] < 1500 and result["source_episodes"] >= 3
+
+
+def test_resumed_run_is_bitwise_identical(tmp_path: Path) -> None:
+    common = [*SMALL, "--steps", "3000", "--checkpoint-every", "400", "--seed", "2"]
+    common += ["--curriculum", "strategy-4", "--n-source", "5", "--cluster-samples", "200"]
+    whole = result_of(cli(*common, "--logdir", str(tmp_path / "whole")))
+    split = tmp_path / "split"
+    command = [sys.executable, "-m", "scaffolding.agents.dqn", *common, "--logdir", str(split)]
+    with subprocess.Popen(command, stdout=subprocess.DEVNULL) as proc:
+        try:
+            while not (split / dqn.CHECKPOINT).exists() and proc.poll() is None:
+                time.sleep(0.01)
+        finally:
+            proc.send_signal(signal.SIGKILL)
+            proc.wait()
+    interrupted = dqn.load_checkpoint(split / dqn.CHECKPOINT)["step"]
+    assert interrupted < 3000 and not (split / dqn.RESULT).exists()
+    resumed = result_of(cli(*common, "--resume", "--logdir", str(split)))
+    a = dqn.load_checkpoint(tmp_path / "whole" / dqn.CHECKPOINT)
+    b = dqn.load_checkpoint(split / dqn.CHECKPOINT)
+    for part in ("network", "target"):
+        for name, tensor in a[part].items():
+            assert tensor.numpy().tobytes() == b[part][name].numpy().tobytes(), name
+    assert a["buffer"]["obs"].numpy().tobytes() == b["buffer"]["obs"].numpy().tobytes()
+    timing = ("wall_seconds", "steps_per_second")
+    assert {k: v for k, v in whole.items() if k not in timing} == {
+        k: v for k, v in resumed.items() if k not in timing
+    }
+
+
+def test_resuming_with_other_arguments_is_refused(tmp_path: Path) -> None:
+    result_of(cli(*SMALL, "--steps", "300", "--logdir", str(tmp_path)))
+    done = cli(*SMALL, "--steps", "600", "--resume", "--logdir", str(tmp_path))
+    assert done.returncode != 0 and "other arguments: ['steps']" in done.stderr
+
+
+def test_failed_save_leaves_the_previous_checkpoint(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    path = tmp_path / dqn.CHECKPOINT
+    dqn.save_checkpoint({"step": 1, "w": torch.ones(3)}, path)
+
+    def interrupted(state: object, f: object) -> None:
+        f.write(b"half a checkpoint")  # type: ignore[attr-defined]
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(torch, "save", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        dqn.save_checkpoint({"step": 2}, path)
+    monkeypatch.undo()
+    assert dqn.load_checkpoint(path)["step"] == 1
+    assert [p.name for p in tmp_path.iterdir()] == [dqn.CHECKPOINT]
+
+
+@pytest.mark.parametrize(
+    ("flags", "message"),
+    [
+        (["--curriculum", "strategy-9"], "--curriculum must be"),
+        (["--metric", "euclid"], "--metric must be"),
+        (["--steps", "0"], "--steps must be at least 1"),
+        (["--gamma", "1.5"], "must lie in [0, 1]"),
+        (["--resume"], "--resume needs --logdir"),
+        (["--n-source", "500", "--cluster-samples", "100"], "--cluster-samples"),
+    ],
+)
+def test_bad_flags_exit_with_status_2(flags: list[str], message: str) -> None:
+    done = cli(*flags)
+    assert done.returncode == 2 and message in done.stderr and "Traceback" not in done.stderr
+
+
+def test_table_rows_parse_and_bad_rows_exit_with_status_2() -> None:
+    assert table_10_3.parse_rows("regular,strategy-3/cos/100,strategy-1/50") == [
+        ("none", None, 0),
+        ("strategy-3", "cos", 100),
+        ("strategy-1", None, 50),
+    ]
+    assert len(table_10_3.parse_rows("all")) == 37
+    assert all(table_10_3.parse_row(table_10_3.row_name(r)) == r for r in table_10_3.parse_rows("all"))
+    done = cli("--rows", "strategy-3/50", module="scaffolding.experiments.table_10_3")
+    assert done.returncode == 2 and "unknown row 'strategy-3/50'" in done.stderr
+
+
+def test_table_runs_and_writes_its_outputs(tmp_path: Path) -> None:
+    rows = "regular,strategy-2/2"
+    flags = ["--rows", rows, "--runs", "2", "--steps", "300", "--eval-points", "2"]
+    flags += ["--eval-episodes", "3", "--no-progress", "--out", str(tmp_path)]
+    done = cli(*flags, module="scaffolding.experiments.table_10_3")
+    assert done.returncode == 0, done.stderr
+    doc = json.loads((tmp_path / "results.json").read_text())
+    assert [r["row"] for r in doc["results"]] == ["regular", "strategy-2/2"]
+    regular = doc["results"][0]
+    seeds = [r["seed"] for r in regular["runs"]]
+    assert seeds == [9001, 9002]
+    assert regular["r_global_mean"] == pytest.approx(
+        np.mean([r["r_global"] for r in regular["runs"]])
+    )
+    table = (tmp_path / "table.md").read_text()
+    assert "| regular learning |  | 0 |" in table and "73.61 ± 17.47" in table
