@@ -215,7 +215,7 @@ def test_a_short_run_writes_its_result_checkpoint_and_policy(tmp_path: Path) -> 
     assert result["r_global"] == pytest.approx(sum(p["reward"] for p in result["curve"]))  # type: ignore[attr-defined]
     assert json.loads((tmp_path / dqn.RESULT).read_text()) == result
     assert dqn.load_checkpoint(tmp_path / dqn.CHECKPOINT)["step"] == 1500
-    network, card = dqn.load_policy(tmp_path / dqn.POLICY)
+    _, card = dqn.load_policy(tmp_path / dqn.POLICY)
     assert card["hidden"] == [32, 32, 32] and card["frame"] == "target-tool-goal"
     assert card["env"]["goal_reward"] == 10.0
     if importlib.util.find_spec("tensorboard") is not None:
@@ -260,7 +260,8 @@ def test_resumed_run_is_bitwise_identical(tmp_path: Path) -> None:
 def test_resuming_with_other_arguments_is_refused(tmp_path: Path) -> None:
     result_of(cli(*SMALL, "--steps", "300", "--logdir", str(tmp_path)))
     done = cli(*SMALL, "--steps", "600", "--resume", "--logdir", str(tmp_path))
-    assert done.returncode != 0 and "other arguments: ['steps']" in done.stderr
+    assert done.returncode == 2 and "other arguments: ['steps']" in done.stderr
+    assert "Traceback" not in done.stderr
 
 
 def test_failed_save_leaves_the_previous_checkpoint(
@@ -304,7 +305,9 @@ def test_table_rows_parse_and_bad_rows_exit_with_status_2() -> None:
         ("strategy-1", None, 50),
     ]
     assert len(table_10_3.parse_rows("all")) == 37
-    assert all(table_10_3.parse_row(table_10_3.row_name(r)) == r for r in table_10_3.parse_rows("all"))
+    assert all(
+        table_10_3.parse_row(table_10_3.row_name(r)) == r for r in table_10_3.parse_rows("all")
+    )
     done = cli("--rows", "strategy-3/50", module="scaffolding.experiments.table_10_3")
     assert done.returncode == 2 and "unknown row 'strategy-3/50'" in done.stderr
 

@@ -57,6 +57,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import itertools
 import json
 import math
 import os
@@ -238,7 +239,7 @@ class QNetwork(nn.Module):
     def __init__(self, n_actions: int, hidden: Sequence[int] = (256, 256, 256)) -> None:
         super().__init__()
         widths = [CONTINUOUS, *hidden]
-        self.hidden = nn.ModuleList(nn.Linear(a, b) for a, b in zip(widths, widths[1:]))
+        self.hidden = nn.ModuleList(nn.Linear(a, b) for a, b in itertools.pairwise(widths))
         self.head = nn.Linear(widths[-1] + ONE_HOT, n_actions)
         for name, p in self.named_parameters():
             if name.endswith("bias"):
@@ -314,7 +315,9 @@ def export_policy(
     module docs), each atomically; returns ``directory``."""
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
-    tensors = {k: v.detach().to(torch.float32).contiguous() for k, v in network.state_dict().items()}
+    tensors = {
+        k: v.detach().to(torch.float32).contiguous() for k, v in network.state_dict().items()
+    }
     n_actions = network.head.out_features
     card = {
         "format": POLICY_FORMAT,
@@ -444,9 +447,7 @@ def make_env(args: Args) -> ExtensionOfReachEnv | SkillTransfer[Any, Any]:
     )
 
 
-def evaluate(
-    network: QNetwork, env: ExtensionOfReachVectorEnv, seed: int
-) -> tuple[float, float]:
+def evaluate(network: QNetwork, env: ExtensionOfReachVectorEnv, seed: int) -> tuple[float, float]:
     """Mean return and success rate of one greedy episode in each world of ``env``, started
     from the seed ``seed``: one forward pass per step for all worlds."""
     obs, info = env.reset(seed=seed)
@@ -488,6 +489,15 @@ def load_checkpoint(path: Path) -> dict[str, Any]:
     """Reads a checkpoint written by :func:`save_checkpoint`."""
     state: dict[str, Any] = torch.load(path, weights_only=True)
     return state
+
+
+class CheckpointError(ValueError):
+    """A checkpoint that the run cannot continue from."""
+
+
+def _plain(value: object) -> object:
+    """Tuples as lists: a checkpoint may hold either for a tuple argument."""
+    return list(value) if isinstance(value, tuple) else value
 
 
 @dataclass
@@ -542,10 +552,10 @@ class Run:
         changed = [
             k
             for k, v in dataclasses.asdict(args).items()
-            if k not in _RESUMABLE and saved.get(k) != (list(v) if isinstance(v, tuple) else v)
+            if k not in _RESUMABLE and _plain(saved.get(k)) != _plain(v)
         ]
         if changed:
-            raise ValueError(f"the checkpoint was made with other arguments: {changed}")
+            raise CheckpointError(f"the checkpoint was made with other arguments: {changed}")
         self.network.load_state_dict(state["network"])
         self.target.load_state_dict(state["target"])
         self.optimizer.load_state_dict(state["optimizer"])
@@ -607,11 +617,11 @@ def train(args: Args) -> dict[str, Any]:
 
     env = make_env(args)
     obs, info = env.reset(seed=_seed_of(args.seed, _LEARN_ENV))
-    eval_env = ExtensionOfReachVectorEnv(
-        num_envs=args.eval_episodes, frame=args.frame, copy=False
-    )
-    env_arguments = dict(env.unwrapped.world.arguments)  # type: ignore[attr-defined]
-    n_actions = int(env.action_space.n)  # type: ignore[attr-defined]
+    eval_env = ExtensionOfReachVectorEnv(num_envs=args.eval_episodes, frame=args.frame, copy=False)
+    world = env.unwrapped
+    assert isinstance(world, ExtensionOfReachEnv)
+    env_arguments = dict(world.world.arguments)
+    n_actions = world.world.n_actions
     network = QNetwork(n_actions, args.hidden)
     target = copy.deepcopy(network)
     optimizer = torch.optim.Adam(network.parameters(), lr=args.learning_rate)
@@ -735,7 +745,12 @@ def train(args: Args) -> dict[str, Any]:
 
 def main(argv: Sequence[str] | None = None) -> None:
     """The CLI: trains, prints the result as one JSON line."""
-    result = train(parse_args(argv))
+    args = parse_args(argv)
+    try:
+        result = train(args)
+    except CheckpointError as e:
+        print(f"python -m scaffolding.agents.dqn: error: {e}", file=sys.stderr)
+        raise SystemExit(2) from None
     print(json.dumps(result))
 
 

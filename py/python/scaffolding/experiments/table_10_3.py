@@ -198,7 +198,9 @@ def markdown(summaries: Sequence[dict[str, Any]], options: TableArgs, wall: floa
     rows = []
     for s in summaries:
         c = s["curriculum"]
-        key: Row = ("none", None, 0) if c is None else (c["strategy"], c["similarity"], c["n_source"])
+        key: Row = (
+            ("none", None, 0) if c is None else (c["strategy"], c["similarity"], c["n_source"])
+        )
         ours = f"{s['r_global_mean']:.2f} ± {s['r_global_sem']:.2f}"
         ref = thesis.TABLE_10_3.get(key)
         rows.append(
@@ -263,8 +265,9 @@ def main(argv: Sequence[str] | None = None) -> None:
         labels,
         jobs=options.jobs,
         progress=options.progress,
-        describe=lambda r: f"R_global {r['r_global']:.2f}, final success "
-        f"{r['final_success_rate']:.2f}",
+        describe=lambda r: (
+            f"R_global {r['r_global']:.2f}, final success {r['final_success_rate']:.2f}"
+        ),
     )
     n = options.runs
     summaries = [
