@@ -47,6 +47,7 @@ __all__ = [
     "World",
     "assign",
     "bench_batch",
+    "eval_steps",
     "kmeans",
     "mutual_information",
     "num_threads",
@@ -54,6 +55,7 @@ __all__ = [
     "rank_logged",
     "rank_logged_file",
     "read_glances",
+    "score_curve",
     "set_num_threads",
     "train_linear",
     "write_glances",
@@ -246,6 +248,15 @@ def train_linear(
     runs: int,
     seed: int,
 ) -> dict[str, Any]: ...
+def eval_steps(*, steps: int, eval_points: int) -> list[int]: ...
+def score_curve(
+    *,
+    steps: int,
+    eval_points: int,
+    reward: list[float],
+    success: list[float],
+    success_threshold: float,
+) -> tuple[float, int | None]: ...
 
 @final
 class CurriculumSampler:

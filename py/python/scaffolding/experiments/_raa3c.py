@@ -77,7 +77,9 @@ def run(options: Raa3cTableArgs, cells: Sequence[Cell]) -> dict[str, list[dict[s
         for r in range(options.repeats)
     ]
     labels = [f"{c.label}, repeat {r}" for c in cells for r in range(options.repeats)]
-    results = _runs.execute(raa3c.train, plan, labels, options.jobs, options.progress, _best)
+    results = _runs.execute(
+        raa3c.train, plan, labels, jobs=options.jobs, progress=options.progress, describe=_best
+    )
     n = options.repeats
     return {c.tag: results[i * n : (i + 1) * n] for i, c in enumerate(cells)}
 

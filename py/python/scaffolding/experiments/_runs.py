@@ -136,7 +136,9 @@ def run_cells(options: TableArgs, cells: Sequence[Cell]) -> list[list[dict[str, 
     labels = [
         f"{c.tag}: {c.glances} glances, repeat {r}" for c in cells for r in range(options.repeats)
     ]
-    results = execute(ham.train, plan, labels, options.jobs, options.progress, _accuracy)
+    results = execute(
+        ham.train, plan, labels, jobs=options.jobs, progress=options.progress, describe=_accuracy
+    )
     n = options.repeats
     return [results[i * n : (i + 1) * n] for i in range(len(cells))]
 
@@ -150,19 +152,21 @@ def execute(
     train: Callable[[A], dict[str, Any]],
     plan: Sequence[A],
     labels: Sequence[str],
+    *,
     jobs: int,
     progress: bool,
-    summary: Callable[[dict[str, Any]], str],
+    describe: Callable[[dict[str, Any]], str],
 ) -> list[dict[str, Any]]:
     """The shared executor of the tables: ``train(args)`` for every ``args`` of ``plan``, in
-    order, ``jobs`` at a time each in its own fresh process (or all in this one), with a
-    progress bar over the runs and one line per finished run (its label, ``summary`` and wall
-    time) on standard error."""
+    plan order, ``jobs`` at a time, each in its own fresh process when ``jobs > 1`` (every run
+    seeds its own streams, so the results do not depend on ``jobs``), with a progress bar over
+    the runs and one line per finished run on standard error: ``label: describe(result) (wall
+    time)``."""
     bar = _cli.progress(len(plan), "runs", enabled=progress)
 
     def report(label: str, result: dict[str, Any]) -> dict[str, Any]:
         # Printed above the progress bar, also without one.
-        bar.write(f"{label}: {summary(result)} ({result['wall_seconds']:.0f} s)", file=sys.stderr)
+        bar.write(f"{label}: {describe(result)} ({result['wall_seconds']:.0f} s)", file=sys.stderr)
         bar.update()
         return result
 

@@ -1,0 +1,758 @@
+"""The deep Q-learner of §8.5.2 (Fig. 8.8, Tab. B.9 of the thesis), one file in cleanrl's manner.
+
+The network of Fig. 8.8 splits s_dist (eq. 8.1) into its continuous part (the six distances)
+and its binary part (the one-hot picking location): the six distances go through three fully
+connected layers of 256 rectified units, the five one-hot entries are concatenated with the
+last layer's features, and a linear head gives one Q-value per action. He-normal weights,
+zero biases. Learning is DQN's: experience replay (E = 10⁵ transitions, learning from
+E_start = 5·10³ on, one minibatch of 32 per step), a target network copied every τ = 200
+steps, Adam with the constant α = 2.5·10⁻⁴, γ = 0.95, ε-greedy exploration with ε decaying
+linearly from 1 to 0.1 over 5·10⁵ steps (the defaults are Tab. B.9's). The TD error enters a
+Huber loss (``--loss mse`` for the squared error). Episodes cut short by the step limit
+bootstrap from their last state; only reaching the goal ends a return.
+
+The action masks A(s) (``info["action_mask"]``) are honoured everywhere: exploration draws
+among the allowed actions, greedy choices take the best allowed action (ties to the lowest
+index), and the TD target maximises over the next state's allowed actions only. In a dead end
+(no action allowed) every action counts as allowed.
+
+Evaluation follows the linear learners' protocol (§9.1, §10.1.1; crate ``linear_rl``): at
+``--eval-points`` evenly spaced points the greedy policy plays ``--eval-episodes`` episodes
+from fresh Extension-of-Reach starts (the same starts at every point), all at once on the
+native vector environment with one forward pass per step; R_global (eq. 9.1) and the steps to
+the 80 % success threshold are computed by the same Rust code as the linear learners'. With
+``--curriculum strategy-1..4`` the run learns through :class:`scaffolding.curriculum.
+SkillTransfer` (§7, Tab. 10.3): its source-task steps are steps of the run.
+
+    python -m scaffolding.agents.dqn --steps 500000 --seed 1 --logdir runs/dqn
+    python -m scaffolding.agents.dqn --steps 500000 --seed 1 --logdir runs/s3 \\
+        --curriculum strategy-3 --metric cos --n-source 100
+
+The run writes TensorBoard scalars (``train/loss``, ``train/epsilon``,
+``train/episode_return``, ``eval/mean_return``, ``eval/success_rate``) when ``tensorboard`` is
+installed, a checkpoint ``DIR/checkpoint.pt`` (written atomically, with the replay buffer, the
+optimiser, the environment and every random stream: ``--resume`` continues bit for bit; it
+holds the pickled environment, so open only checkpoints you trust), the greedy policy
+``DIR/policy/``, and prints one JSON object, also saved as ``DIR/result.json``.
+
+The exported policy (format ``scaffolding-policy``, version 1), read by the Rust policy
+runtime and by :func:`load_policy`:
+
+* ``policy/model.safetensors``: float32 tensors ``hidden.0.weight`` [256, 6],
+  ``hidden.0.bias`` [256], ``hidden.1.weight`` [256, 256], ``hidden.1.bias``,
+  ``hidden.2.weight`` [256, 256], ``hidden.2.bias``, ``head.weight`` [n_actions, 256 + 5],
+  ``head.bias`` [n_actions];
+* ``policy/card.json``: ``{"format": "scaffolding-policy", "version": 1, "architecture":
+  "dqn", "scenario": "extension-of-reach", "frame": FRAME, "env": {the environment's
+  arguments}, "observation": {"kind": "distance", "size": 11, "continuous": 6, "one_hot": 5},
+  "hidden": [256, 256, 256], "n_actions": 11, "actions": [action names, index order]}``.
+
+The forward pass for observations x of shape [B, 11]: h = relu(hidden.0(x[:, :6])),
+h = relu(hidden.1(h)), h = relu(hidden.2(h)), q = head(cat([h, x[:, 6:11]], dim=1)). The greedy
+action is the argmax of q over the allowed actions (the others set to -inf), ties to the lowest
+index; in a dead end, the argmax of the unmasked q.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import itertools
+import json
+import math
+import os
+import pickle
+import random
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import numpy.typing as npt
+import tyro
+from tqdm import tqdm
+
+# OpenMP threads that spin while they wait starve each other on a busy machine; set before
+# torch loads OpenMP.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+import torch
+import torch.nn.functional as F
+from safetensors.torch import load_file, save
+from torch import nn
+
+from scaffolding import _native
+from scaffolding._common import atomic_write
+from scaffolding.curriculum import METRICS, STRATEGIES, SkillTransfer
+from scaffolding.envs import ExtensionOfReachEnv
+from scaffolding.vector import ExtensionOfReachVectorEnv
+
+CHECKPOINT = "checkpoint.pt"
+RESULT = "result.json"
+POLICY = "policy"
+POLICY_FORMAT = "scaffolding-policy"
+POLICY_VERSION = 1
+SCENARIO = "extension-of-reach"
+
+#: s_dist (eq. 8.1): six distances, then the one-hot picking location.
+CONTINUOUS = 6
+ONE_HOT = 5
+
+#: The actions of Extension-of-Reach in index order (§8.3.1).
+ACTIONS = (
+    "select-home",
+    "select-target",
+    "select-m1",
+    "select-m2",
+    "select-m3",
+    "rotate-negative",
+    "rotate-positive",
+    "move-axis1-positive",
+    "move-axis1-negative",
+    "move-axis2-positive",
+    "move-axis2-negative",
+)
+
+
+@dataclass
+class Args:
+    """The arguments of one DQN run (defaults: Tab. B.9 and the protocol of §10.1.1)."""
+
+    steps: int = 500_000
+    """learning steps (environment steps, source tasks included)"""
+    seed: int = 1
+    """seed of every random stream (weights, exploration, replay, environments)"""
+    logdir: str | None = None
+    """directory for TensorBoard scalars, the checkpoint, the policy and ``result.json``"""
+    frame: str = "target-tool-goal"
+    """the action set (coordinate frame of the move actions)"""
+    curriculum: str = "none"
+    """skill-transfer strategy: ``none`` or ``strategy-1`` … ``strategy-4`` (§7.1)"""
+    metric: str = "cos"
+    """similarity of strategies 3 and 4: ``cos`` (eq. 7.1) or ``pearson`` (eq. 7.2)"""
+    n_source: int = 100
+    """source tasks to solve before the target task (N_source)"""
+    cluster_samples: int = 10_000
+    """source tasks sampled for the clustering of strategies 3 and 4"""
+    buffer_size: int = 100_000
+    """transitions the replay buffer holds (E)"""
+    learning_starts: int = 5_000
+    """transitions stored before learning starts (E_start)"""
+    batch_size: int = 32
+    """transitions per minibatch"""
+    target_update: int = 200
+    """steps between two copies of the network into the target network (τ)"""
+    learning_rate: float = 2.5e-4
+    """Adam's constant learning rate α"""
+    gamma: float = 0.95
+    """discount factor γ"""
+    epsilon_start: float = 1.0
+    """exploration rate ε at the first step"""
+    epsilon_end: float = 0.1
+    """exploration rate ε from ``epsilon_decay_steps`` on"""
+    epsilon_decay_steps: int = 500_000
+    """steps over which ε decays linearly (ε-decay stop)"""
+    hidden: tuple[int, ...] = (256, 256, 256)
+    """units of the fully connected layers on the distances"""
+    loss: Literal["huber", "mse"] = "huber"
+    """loss of the TD error: Huber (smooth L1) or squared"""
+    eval_points: int = 25
+    """evaluation points, evenly spaced over the run"""
+    eval_episodes: int = 100
+    """greedy episodes per evaluation point, played at once"""
+    success_threshold: float = 0.8
+    """success rate of the steps-to-threshold figure"""
+    checkpoint_every: int = 50_000
+    """steps between checkpoints (one is always written at the end)"""
+    resume: bool = False
+    """continue from ``logdir``'s checkpoint if there is one"""
+    threads: int = 1
+    """torch intra-op threads (0: leave torch's default)"""
+    progress: bool = True
+    """show a progress bar on standard error"""
+
+
+#: Fields that may differ between a checkpointed run and its resumption.
+#: ``steps`` is not among them: the evaluation points depend on it.
+_RESUMABLE = {"resume", "threads", "progress", "logdir", "checkpoint_every"}
+
+
+def parse_args(argv: Sequence[str] | None = None) -> Args:
+    """Command-line flags from :class:`Args` (``--batch-size 32``, ``--curriculum
+    strategy-3``), parsed by tyro; ``--help`` shows each field's docstring and default."""
+    prog = "python -m scaffolding.agents.dqn"
+    description = (__doc__ or "").split("\n\n")[0]
+    args = tyro.cli(Args, args=argv, prog=prog, description=description)
+    problem = check_args(args)
+    if problem:
+        # argparse's convention for a bad combination of flags: usage error, exit status 2.
+        print(f"{prog}: error: {problem}", file=sys.stderr)
+        raise SystemExit(2)
+    return args
+
+
+def check_args(args: Args) -> str | None:
+    """What is wrong with ``args``, or ``None``."""
+    counts = ("steps", "buffer_size", "batch_size", "target_update", "eval_points")
+    for name in (*counts, "eval_episodes", "checkpoint_every", "epsilon_decay_steps"):
+        if getattr(args, name) < 1:
+            return f"--{name.replace('_', '-')} must be at least 1"
+    if args.learning_starts < 0 or args.threads < 0 or args.n_source < 0:
+        return "--learning-starts, --threads and --n-source must not be negative"
+    if args.cluster_samples < max(1, args.n_source):
+        return "--cluster-samples must be at least 1 and at least --n-source"
+    if args.steps < args.eval_points:
+        return "--steps must be at least --eval-points"
+    if args.eval_episodes > _native.MAX_ENVS:
+        return f"--eval-episodes must be at most {_native.MAX_ENVS}"
+    if not args.hidden or min(args.hidden) < 1:
+        return "--hidden needs at least one layer of at least 1 unit"
+    if args.curriculum != "none" and args.curriculum not in STRATEGIES:
+        return f"--curriculum must be none or one of {', '.join(STRATEGIES)}"
+    if args.metric not in METRICS:
+        return f"--metric must be one of {', '.join(METRICS)}"
+    if args.frame not in _native.FRAMES:
+        return f"--frame must be one of {', '.join(_native.FRAMES)}"
+    if args.loss not in ("huber", "mse"):
+        return f"--loss must be huber or mse, got {args.loss!r}"
+    if not (math.isfinite(args.learning_rate) and args.learning_rate > 0):
+        return "--learning-rate must be finite and positive"
+    unit = ("gamma", "epsilon_start", "epsilon_end", "success_threshold")
+    if not all(0 <= getattr(args, n) <= 1 for n in unit):
+        return f"{', '.join('--' + n.replace('_', '-') for n in unit)} must lie in [0, 1]"
+    if args.resume and args.logdir is None:
+        return "--resume needs --logdir"
+    return None
+
+
+# ---------------------------------------------------------------------------------------------
+# The network, greedy choices and the exported policy
+
+
+class QNetwork(nn.Module):
+    """Fig. 8.8: the distances through rectified layers, the one-hot location joined to the
+    last layer's features, a linear head with one Q-value per action."""
+
+    def __init__(self, n_actions: int, hidden: Sequence[int] = (256, 256, 256)) -> None:
+        super().__init__()
+        widths = [CONTINUOUS, *hidden]
+        self.hidden = nn.ModuleList(nn.Linear(a, b) for a, b in itertools.pairwise(widths))
+        self.head = nn.Linear(widths[-1] + ONE_HOT, n_actions)
+        for name, p in self.named_parameters():
+            if name.endswith("bias"):
+                nn.init.zeros_(p)
+            else:
+                nn.init.kaiming_normal_(p, nonlinearity="relu")
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        """Q-values ``(B, n_actions)`` of observations s_dist ``(B, 11)``."""
+        h = obs[:, :CONTINUOUS]
+        for layer in self.hidden:
+            h = F.relu(layer(h))
+        q: torch.Tensor = self.head(torch.cat([h, obs[:, CONTINUOUS:]], dim=1))
+        return q
+
+
+def _allowed(mask: torch.Tensor) -> torch.Tensor:
+    """The mask with every action allowed in the rows that allow none (dead ends)."""
+    return mask | ~mask.any(dim=1, keepdim=True)
+
+
+def masked_argmax(q: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    """The greedy actions ``(B,)``: the best allowed action of each row, ties to the lowest
+    index; in a dead end the best of all."""
+    return q.masked_fill(~_allowed(mask), -math.inf).argmax(dim=1)
+
+
+def masked_max(q: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    """max over the allowed actions of each row ``(B,)`` (over all in a dead end)."""
+    return q.masked_fill(~_allowed(mask), -math.inf).amax(dim=1)
+
+
+def td_target(
+    reward: torch.Tensor,
+    terminated: torch.Tensor,
+    next_q: torch.Tensor,
+    next_mask: torch.Tensor,
+    gamma: float,
+) -> torch.Tensor:
+    """r + γ·max_{a′ ∈ A(s′)} Q⁻(s′, a′), without the bootstrap where the episode terminated."""
+    return reward + gamma * (~terminated).to(reward.dtype) * masked_max(next_q, next_mask)
+
+
+def learn(
+    network: QNetwork,
+    target: QNetwork,
+    optimizer: torch.optim.Optimizer,
+    batch: Sequence[torch.Tensor],
+    gamma: float,
+    huber: bool = True,
+) -> torch.Tensor:
+    """One gradient step on a minibatch (obs, action, reward, next_obs, terminated,
+    next_mask) towards the target network's TD targets; returns the loss."""
+    obs, action, reward, next_obs, terminated, next_mask = batch
+    with torch.no_grad():
+        y = td_target(reward, terminated, target(next_obs), next_mask, gamma)
+    q = network(obs).gather(1, action.unsqueeze(1)).squeeze(1)
+    loss = F.smooth_l1_loss(q, y) if huber else F.mse_loss(q, y)
+    optimizer.zero_grad(set_to_none=True)
+    loss.backward()  # type: ignore[no-untyped-call, unused-ignore]
+    optimizer.step()
+    return loss
+
+
+def export_policy(
+    directory: str | os.PathLike[str],
+    network: QNetwork,
+    *,
+    frame: str,
+    env: dict[str, Any],
+) -> Path:
+    """Writes ``directory/model.safetensors`` and ``directory/card.json`` (the format of the
+    module docs), each atomically; returns ``directory``."""
+    out = Path(directory)
+    out.mkdir(parents=True, exist_ok=True)
+    tensors = {
+        k: v.detach().to(torch.float32).contiguous() for k, v in network.state_dict().items()
+    }
+    n_actions = network.head.out_features
+    card = {
+        "format": POLICY_FORMAT,
+        "version": POLICY_VERSION,
+        "architecture": "dqn",
+        "scenario": SCENARIO,
+        "frame": frame,
+        "env": env,
+        "observation": {
+            "kind": "distance",
+            "size": CONTINUOUS + ONE_HOT,
+            "continuous": CONTINUOUS,
+            "one_hot": ONE_HOT,
+        },
+        "hidden": [layer.out_features for layer in network.hidden],
+        "n_actions": n_actions,
+        "actions": list(ACTIONS[:n_actions]),
+    }
+    with atomic_write(out / "model.safetensors") as f:
+        f.write(save(tensors))
+    with atomic_write(out / "card.json", "w") as f:
+        f.write(json.dumps(card, indent=1) + "\n")
+    return out
+
+
+class PolicyError(ValueError):
+    """A policy directory that is not one :func:`export_policy` writes."""
+
+
+def load_policy(directory: str | os.PathLike[str]) -> tuple[QNetwork, dict[str, Any]]:
+    """The network and card of a policy written by :func:`export_policy`."""
+    path = Path(directory)
+    try:
+        card: dict[str, Any] = json.loads((path / "card.json").read_text(encoding="utf-8"))
+        tensors = load_file(path / "model.safetensors")
+    except (OSError, ValueError) as e:
+        raise PolicyError(f"{path} is not a readable policy directory: {e}") from e
+    if (card.get("format"), card.get("version"), card.get("architecture")) != (
+        POLICY_FORMAT,
+        POLICY_VERSION,
+        "dqn",
+    ):
+        raise PolicyError(f"{path}: not a {POLICY_FORMAT} version {POLICY_VERSION} dqn card")
+    try:
+        network = QNetwork(int(card["n_actions"]), [int(h) for h in card["hidden"]])
+        network.load_state_dict(tensors)
+    except (KeyError, TypeError, ValueError, RuntimeError) as e:
+        raise PolicyError(f"{path}: the weights do not match the card: {e}") from e
+    return network, card
+
+
+# ---------------------------------------------------------------------------------------------
+# Experience replay
+
+
+class ReplayBuffer:
+    """The last ``capacity`` transitions in preallocated arrays (a ring)."""
+
+    def __init__(self, capacity: int, obs_size: int, n_actions: int) -> None:
+        self.obs = np.zeros((capacity, obs_size), dtype=np.float32)
+        self.next_obs = np.zeros((capacity, obs_size), dtype=np.float32)
+        self.action = np.zeros(capacity, dtype=np.int64)
+        self.reward = np.zeros(capacity, dtype=np.float32)
+        self.terminated = np.zeros(capacity, dtype=np.bool_)
+        self.next_mask = np.zeros((capacity, n_actions), dtype=np.bool_)
+        self.capacity = capacity
+        self.size = 0
+        self.position = 0
+
+    _ARRAYS = ("obs", "action", "reward", "next_obs", "terminated", "next_mask")
+
+    def add(
+        self,
+        obs: npt.NDArray[np.float32],
+        action: int,
+        reward: float,
+        next_obs: npt.NDArray[np.float32],
+        terminated: bool,
+        next_mask: npt.NDArray[np.bool_],
+    ) -> None:
+        """Stores one transition, over the oldest once full."""
+        i = self.position
+        self.obs[i] = obs
+        self.action[i] = action
+        self.reward[i] = reward
+        self.next_obs[i] = next_obs
+        self.terminated[i] = terminated
+        self.next_mask[i] = next_mask
+        self.position = (i + 1) % self.capacity
+        self.size = min(self.size + 1, self.capacity)
+
+    def sample(self, rng: np.random.Generator, batch: int) -> tuple[torch.Tensor, ...]:
+        """``batch`` transitions drawn uniformly with replacement, as tensors (obs, action,
+        reward, next_obs, terminated, next_mask)."""
+        i = rng.integers(self.size, size=batch)
+        return tuple(torch.from_numpy(getattr(self, name)[i]) for name in self._ARRAYS)
+
+    def state(self) -> dict[str, Any]:
+        """The contents, for a checkpoint."""
+        arrays = {name: torch.from_numpy(getattr(self, name)) for name in self._ARRAYS}
+        return {**arrays, "size": self.size, "position": self.position}
+
+    def restore(self, state: dict[str, Any]) -> None:
+        """Refills the buffer from :meth:`state`."""
+        for name in self._ARRAYS:
+            getattr(self, name)[...] = state[name].numpy()
+        self.size = int(state["size"])
+        self.position = int(state["position"])
+
+
+# ---------------------------------------------------------------------------------------------
+# Environments and evaluation
+
+
+def make_env(args: Args) -> ExtensionOfReachEnv | SkillTransfer[Any, Any]:
+    """The learning environment: Extension-of-Reach, through the curriculum if there is one.
+    Not made with ``gym.make``: its checker wrappers would cost time on every step."""
+    env = ExtensionOfReachEnv(frame=args.frame)
+    if args.curriculum == "none":
+        return env
+    return SkillTransfer(
+        env,
+        strategy=args.curriculum,
+        metric=args.metric,
+        n_source=args.n_source,
+        cluster_samples=args.cluster_samples,
+    )
+
+
+def evaluate(network: QNetwork, env: ExtensionOfReachVectorEnv, seed: int) -> tuple[float, float]:
+    """Mean return and success rate of one greedy episode in each world of ``env``, started
+    from the seed ``seed``: one forward pass per step for all worlds."""
+    obs, info = env.reset(seed=seed)
+    mask = np.asarray(info["action_mask"], dtype=bool)
+    active = np.ones(env.num_envs, dtype=bool)
+    returns = np.zeros(env.num_envs)
+    solved = np.zeros(env.num_envs, dtype=bool)
+    with torch.no_grad():
+        while active.any():
+            actions = masked_argmax(network(torch.from_numpy(obs)), torch.from_numpy(mask))
+            obs, reward, terminated, truncated, info = env.step(actions.numpy())
+            # A world whose episode ended is reset by its next step: count its first only.
+            returns += np.where(active, reward, 0.0)
+            solved |= active & terminated
+            active &= ~(terminated | truncated)
+            mask = np.asarray(info["action_mask"], dtype=bool)
+    return float(returns.mean()), float(solved.mean())
+
+
+def epsilon(args: Args, step: int) -> float:
+    """ε at learning step ``step`` (0-based): linear from ``epsilon_start`` to
+    ``epsilon_end`` over ``epsilon_decay_steps``, then constant."""
+    fraction = min(1.0, step / args.epsilon_decay_steps)
+    return args.epsilon_start + fraction * (args.epsilon_end - args.epsilon_start)
+
+
+# ---------------------------------------------------------------------------------------------
+# Checkpoints
+
+
+def save_checkpoint(state: dict[str, Any], path: Path) -> None:
+    """``torch.save`` through :func:`scaffolding._common.atomic_write`: a crash at any point
+    leaves either the old or the new checkpoint, whole."""
+    with atomic_write(path) as f:
+        torch.save(state, f)
+
+
+def load_checkpoint(path: Path) -> dict[str, Any]:
+    """Reads a checkpoint written by :func:`save_checkpoint`."""
+    state: dict[str, Any] = torch.load(path, weights_only=True)
+    return state
+
+
+class CheckpointError(ValueError):
+    """A checkpoint that the run cannot continue from."""
+
+
+def _plain(value: object) -> object:
+    """Tuples as lists: a checkpoint may hold either for a tuple argument."""
+    return list(value) if isinstance(value, tuple) else value
+
+
+@dataclass
+class Run:
+    """Everything that evolves during training, as a checkpoint holds it."""
+
+    network: QNetwork
+    target: QNetwork
+    optimizer: torch.optim.Adam
+    buffer: ReplayBuffer
+    env: ExtensionOfReachEnv | SkillTransfer[Any, Any]
+    rng: np.random.Generator
+    """draws the exploratory actions and the minibatches"""
+    obs: npt.NDArray[np.float32]
+    mask: npt.NDArray[np.bool_]
+    step: int = 0
+    episodes: int = 0
+    episode_return: float = 0.0
+    source: bool = False
+    """whether the current episode is a source task"""
+    source_steps: int = 0
+    source_episodes: int = 0
+    curve: list[dict[str, Any]] = field(default_factory=list)
+
+    def state(self, args: Args) -> dict[str, Any]:
+        """The checkpoint contents."""
+        env = pickle.dumps(self.env)
+        return {
+            "args": dataclasses.asdict(args),
+            "step": self.step,
+            "episodes": self.episodes,
+            "episode_return": self.episode_return,
+            "source": self.source,
+            "source_steps": self.source_steps,
+            "source_episodes": self.source_episodes,
+            "curve": self.curve,
+            "network": self.network.state_dict(),
+            "target": self.target.state_dict(),
+            "optimizer": self.optimizer.state_dict(),
+            "buffer": self.buffer.state(),
+            "env": torch.frombuffer(bytearray(env), dtype=torch.uint8),
+            "obs": torch.from_numpy(self.obs.copy()),
+            "mask": torch.from_numpy(self.mask.copy()),
+            "numpy": self.rng.bit_generator.state,
+            "torch": torch.get_rng_state(),
+            "python": random.getstate(),
+        }
+
+    def restore(self, state: dict[str, Any], args: Args) -> None:
+        """Continues from a checkpoint of a run with the same arguments."""
+        saved = state["args"]
+        changed = [
+            k
+            for k, v in dataclasses.asdict(args).items()
+            if k not in _RESUMABLE and _plain(saved.get(k)) != _plain(v)
+        ]
+        if changed:
+            raise CheckpointError(f"the checkpoint was made with other arguments: {changed}")
+        self.network.load_state_dict(state["network"])
+        self.target.load_state_dict(state["target"])
+        self.optimizer.load_state_dict(state["optimizer"])
+        self.buffer.restore(state["buffer"])
+        self.env = pickle.loads(state["env"].numpy().tobytes())
+        self.obs = state["obs"].numpy().copy()
+        self.mask = state["mask"].numpy().copy()
+        self.rng.bit_generator.state = state["numpy"]
+        torch.set_rng_state(state["torch"])
+        random.setstate(state["python"])
+        for name in ("step", "episodes", "source_steps", "source_episodes"):
+            setattr(self, name, int(state[name]))
+        self.episode_return = float(state["episode_return"])
+        self.source = bool(state["source"])
+        self.curve = list(state["curve"])
+
+
+# ---------------------------------------------------------------------------------------------
+# The training loop
+
+
+def _writer(logdir: str | None) -> Any:
+    """A TensorBoard writer, or ``None`` without a logdir or without tensorboard."""
+    if logdir is None:
+        return None
+    try:
+        from torch.utils.tensorboard import SummaryWriter
+    except ImportError:
+        return None
+    return SummaryWriter(logdir)
+
+
+def _seed_of(seed: int, stream: int) -> int:
+    """A 63-bit seed for ``stream`` of the run ``seed``."""
+    return int(np.random.SeedSequence([seed, stream]).generate_state(1, np.uint64)[0] >> 1)
+
+
+#: Streams of a run's seed.
+_LEARN_ENV, _EVAL_ENV = 0, 1
+
+#: Steps between two scalars of the training loss and between two progress-bar updates.
+_LOG_EVERY = 1000
+
+
+def train(args: Args) -> dict[str, Any]:
+    """Trains one DQN and returns the result (what the CLI prints)."""
+    problem = check_args(args)
+    if problem:
+        raise ValueError(problem)
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    started = time.monotonic()
+
+    # Seeding: every random stream of the run, in one place.
+    random.seed(args.seed)
+    np.random.seed(args.seed % 2**32)
+    torch.manual_seed(args.seed)
+    rng = np.random.default_rng(args.seed)
+
+    env = make_env(args)
+    obs, info = env.reset(seed=_seed_of(args.seed, _LEARN_ENV))
+    eval_env = ExtensionOfReachVectorEnv(num_envs=args.eval_episodes, frame=args.frame, copy=False)
+    world = env.unwrapped
+    assert isinstance(world, ExtensionOfReachEnv)
+    env_arguments = dict(world.world.arguments)
+    n_actions = world.world.n_actions
+    network = QNetwork(n_actions, args.hidden)
+    target = copy.deepcopy(network)
+    optimizer = torch.optim.Adam(network.parameters(), lr=args.learning_rate)
+    buffer = ReplayBuffer(args.buffer_size, len(obs), n_actions)
+    run = Run(
+        network,
+        target,
+        optimizer,
+        buffer,
+        env,
+        rng,
+        obs,
+        np.asarray(info["action_mask"], dtype=bool),
+        source=bool(info.get("source_task", False)),
+        episodes=1,
+        source_episodes=int(info.get("source_task", False)),
+    )
+    logdir = Path(args.logdir) if args.logdir is not None else None
+    if logdir is not None:
+        logdir.mkdir(parents=True, exist_ok=True)
+        if args.resume and (logdir / CHECKPOINT).exists():
+            run.restore(load_checkpoint(logdir / CHECKPOINT), args)
+    first_step = run.step
+    eval_steps = _native.eval_steps(steps=args.steps, eval_points=args.eval_points)
+    eval_seed = _seed_of(args.seed, _EVAL_ENV)
+    writer = _writer(args.logdir)
+    huber = args.loss == "huber"
+    progress = tqdm(
+        total=args.steps, initial=run.step, desc="dqn", disable=not args.progress, file=sys.stderr
+    )
+    try:
+        while run.step < args.steps:
+            t = run.step
+            obs, mask = run.obs, run.mask
+            eps = epsilon(args, t)
+            if rng.random() < eps:
+                allowed = np.flatnonzero(mask)
+                pool = allowed if len(allowed) else np.arange(n_actions)
+                action = int(pool[rng.integers(len(pool))])
+            else:
+                with torch.no_grad():
+                    q = network(torch.from_numpy(obs).unsqueeze(0))
+                    action = int(masked_argmax(q, torch.from_numpy(mask).unsqueeze(0)))
+            next_obs, reward, terminated, truncated, info = run.env.step(action)
+            next_mask = np.asarray(info["action_mask"], dtype=bool)
+            buffer.add(obs, action, float(reward), next_obs, terminated, next_mask)
+            run.step = t = t + 1
+            run.episode_return += float(reward)
+            run.source_steps += run.source
+
+            if t > args.learning_starts:
+                batch = buffer.sample(rng, args.batch_size)
+                loss = learn(network, target, optimizer, batch, args.gamma, huber)
+                if writer is not None and t % _LOG_EVERY == 0:
+                    writer.add_scalar("train/loss", float(loss), t)
+            if t % args.target_update == 0:
+                target.load_state_dict(network.state_dict())
+
+            if terminated or truncated:
+                if writer is not None:
+                    writer.add_scalar("train/episode_return", run.episode_return, t)
+                run.obs, info = run.env.reset()
+                run.mask = np.asarray(info["action_mask"], dtype=bool)
+                run.source = bool(info.get("source_task", False))
+                run.source_episodes += run.source
+                run.episodes += 1
+                run.episode_return = 0.0
+            else:
+                run.obs, run.mask = next_obs, next_mask
+
+            if len(run.curve) < len(eval_steps) and t == eval_steps[len(run.curve)]:
+                mean_return, success = evaluate(network, eval_env, eval_seed)
+                run.curve.append({"step": t, "reward": mean_return, "success": success})
+                if writer is not None:
+                    writer.add_scalar("eval/mean_return", mean_return, t)
+                    writer.add_scalar("eval/success_rate", success, t)
+                progress.set_postfix(R=f"{mean_return:.2f}", success=f"{success:.2f}")
+            if t % _LOG_EVERY == 0 or t == args.steps:
+                progress.update(t - progress.n)
+                if writer is not None:
+                    writer.add_scalar("train/epsilon", eps, t)
+            if logdir is not None and t % args.checkpoint_every == 0 and t < args.steps:
+                save_checkpoint(run.state(args), logdir / CHECKPOINT)
+    finally:
+        progress.close()
+    if logdir is not None:
+        save_checkpoint(run.state(args), logdir / CHECKPOINT)
+        export_policy(logdir / POLICY, network, frame=args.frame, env=env_arguments)
+    if writer is not None:
+        writer.close()
+    wall = time.monotonic() - started
+    r_global, steps_to_threshold = _native.score_curve(
+        steps=args.steps,
+        eval_points=args.eval_points,
+        reward=[p["reward"] for p in run.curve],
+        success=[p["success"] for p in run.curve],
+        success_threshold=args.success_threshold,
+    )
+    result = {
+        "steps": run.step,
+        "seed": args.seed,
+        "frame": args.frame,
+        "curriculum": args.curriculum,
+        "metric": args.metric if args.curriculum in ("strategy-3", "strategy-4") else None,
+        "n_source": args.n_source if args.curriculum != "none" else 0,
+        "r_global": r_global,
+        "steps_to_threshold": steps_to_threshold,
+        "final_success_rate": run.curve[-1]["success"],
+        "curve": run.curve,
+        "episodes": run.episodes,
+        "source_steps": run.source_steps,
+        "source_episodes": run.source_episodes,
+        "wall_seconds": wall,
+        "steps_per_second": (run.step - first_step) / wall,
+    }
+    if logdir is not None:
+        with atomic_write(logdir / RESULT, "w") as f:
+            f.write(json.dumps(result, indent=1) + "\n")
+    return result
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """The CLI: trains, prints the result as one JSON line."""
+    args = parse_args(argv)
+    try:
+        result = train(args)
+    except CheckpointError as e:
+        print(f"python -m scaffolding.agents.dqn: error: {e}", file=sys.stderr)
+        raise SystemExit(2) from None
+    print(json.dumps(result))
+
+
+if __name__ == "__main__":
+    main()
