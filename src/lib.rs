@@ -11,6 +11,7 @@
 //! - [`tactile`]: the tactile simulator: taxel array, stimuli, haptic glances, datasets.
 //! - [`curriculum`]: the four skill-transfer strategies.
 //! - [`seeding`]: the seeds of every random stream, derived from one master seed.
+//! - `policy` (feature `torch`): trained agents' networks on libtorch.
 //!
 //! Its own modules, by layer:
 //!
@@ -19,6 +20,7 @@
 //! - [`linear`]: training and tuning the linear learners on them (presets, reports);
 //! - [`ranking`] and [`logged`]: the action-set ranking on the world and on logged transitions;
 //! - [`rollout`]: random rollouts;
+//! - `evaluation` (feature `torch`): greedy episodes of a trained policy;
 //! - [`experiments`]: the thesis' tables, one module each, beside its values;
 //! - [`recording`]: the MCAP format of tactile datasets and world episodes;
 //! - [`atomic`]: every file the package writes goes through it.
@@ -30,12 +32,16 @@
 pub use curriculum;
 pub use infotheory;
 pub use linear_rl;
+#[cfg(feature = "torch")]
+pub use policy;
 pub use seeding;
 pub use tactile;
 pub use world2d;
 
 pub mod atomic;
 pub mod envs;
+#[cfg(feature = "torch")]
+pub mod evaluation;
 pub mod experiments;
 pub mod linear;
 pub mod logged;

@@ -161,7 +161,7 @@ fn planar(pose: Pose) -> PlanarPose {
 
 /// The record of the world after `step` (the chosen action and what it did), or of the start
 /// state when `step` is `None`.
-fn world_step(episode: u64, world: &World, step: Option<(usize, &Step)>) -> WorldStep {
+pub(crate) fn world_step(episode: u64, world: &World, step: Option<(usize, &Step)>) -> WorldStep {
     WorldStep {
         episode,
         step: world.steps(),

@@ -6,6 +6,8 @@ use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use scaffolding::atomic;
 
+#[cfg(feature = "torch")]
+mod evaluate;
 mod image;
 mod linear;
 mod rank;
@@ -38,6 +40,10 @@ enum Command {
     /// The tactile simulator and its datasets: stimuli, haptic glances, recordings (§12.1).
     #[command(subcommand)]
     Tactile(tactile::TactileCommand),
+    /// Greedy episodes of a trained policy (a DQN exported by `scaffolding.agents.dqn`):
+    /// success rate, return, episode length, episodes/s and a digest of the actions.
+    #[cfg(feature = "torch")]
+    Evaluate(evaluate::EvaluateArgs),
 }
 
 /// A failure of a command: usage errors exit with 2, everything else with 1.
@@ -63,6 +69,8 @@ pub(crate) fn run() -> ExitCode {
         Command::Experiment(cmd) => linear::experiment(cmd),
         Command::World(cmd) => world::run(cmd),
         Command::Tactile(cmd) => tactile::run(cmd),
+        #[cfg(feature = "torch")]
+        Command::Evaluate(args) => evaluate::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,59 @@
+//! Weights from a safetensors file into a network's variables, checked tensor by tensor.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use tch::{Kind, nn::VarStore};
+
+use crate::error::PolicyError;
+
+/// Copies every variable of `store` from the safetensors file at `path`. The file must hold
+/// exactly the store's variables, each float32, finite and of the variable's shape: libtorch's
+/// own copy would broadcast a wrong shape or change a variable's dtype without a word.
+pub(crate) fn load_checked(
+    store: &mut VarStore,
+    path: &Path,
+    architecture: &'static str,
+) -> Result<(), PolicyError> {
+    let mut file: HashMap<String, tch::Tensor> = tch::Tensor::read_safetensors(path)
+        .map_err(|e| PolicyError::Weights {
+            path: path.to_owned(),
+            message: e.to_string(),
+        })?
+        .into_iter()
+        .collect();
+    let mut variables: Vec<_> = store.variables().into_iter().collect();
+    variables.sort_by(|a, b| a.0.cmp(&b.0));
+    let _no_grad = tch::no_grad_guard();
+    for (name, mut variable) in variables {
+        let source = file
+            .remove(&name)
+            .ok_or_else(|| PolicyError::MissingTensor {
+                architecture,
+                name: name.clone(),
+            })?;
+        if source.kind() != Kind::Float {
+            return Err(PolicyError::Dtype {
+                name,
+                found: format!("{:?}", source.kind()),
+            });
+        }
+        if source.size() != variable.size() {
+            return Err(PolicyError::Shape {
+                name,
+                found: source.size(),
+                expected: variable.size(),
+            });
+        }
+        if !bool::try_from(source.isfinite().all()).unwrap_or(false) {
+            return Err(PolicyError::NonFinite { name });
+        }
+        variable.copy_(&source);
+    }
+    let mut extra: Vec<String> = file.into_keys().collect();
+    extra.sort();
+    match extra.into_iter().next() {
+        Some(name) => Err(PolicyError::UnexpectedTensor { architecture, name }),
+        None => Ok(()),
+    }
+}
