@@ -1,7 +1,7 @@
 """The Python side of the Rust policy runtime's equality test (``tests/policy_equality.rs``).
 
-``python py/tests/policy_reference.py OUT`` exports a randomly initialised DQN in the policy
-format (``OUT/policy/card.json``, ``OUT/policy/model.safetensors``), samples world
+``python py/tests/policy_reference.py OUT`` exports a randomly initialised
+:class:`scaffolding.agents.dqn.QNetwork` with :func:`scaffolding.agents.dqn.export_policy` (``OUT/policy/card.json``, ``OUT/policy/model.safetensors``), samples world
 observations with their valid-action masks from random valid-action episodes, and writes what
 PyTorch computes on them: ``observations.npy`` (float32, ``(n, 11)``), ``masks.npy`` (bool),
 ``q.npy`` (float32, ``(n, n_actions)``), ``greedy.npy`` (int64), and ``evaluation.json``, the
@@ -17,53 +17,13 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from safetensors.torch import save_file
 
 from scaffolding._native import Batch
-from scaffolding.agents.evaluation import evaluate_greedy, greedy_actions
+from scaffolding.agents.dqn import ACTIONS, QNetwork, export_policy, masked_argmax
+from scaffolding.agents.evaluation import evaluate_greedy
 
 SCENARIO = "extension-of-reach"
 ENV = {"frame": "target-tool-goal", "action_noise": 0.1, "max_steps": 100}
-HIDDEN = (256, 256, 256)
-N_ACTIONS = 11
-
-
-class Dqn(torch.nn.Module):
-    """The policy format's DQN: hidden layers on the six distances, a head on the last hidden
-    layer's output and the one-hot location."""
-
-    def __init__(self) -> None:
-        super().__init__()
-        widths = (6, *HIDDEN)
-        self.hidden = torch.nn.ModuleList(
-            torch.nn.Linear(a, b) for a, b in zip(widths, widths[1:], strict=False)
-        )
-        self.head = torch.nn.Linear(HIDDEN[-1] + 5, N_ACTIONS)
-
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        h = x[:, :6]
-        for layer in self.hidden:
-            h = torch.relu(layer(h))
-        q: torch.Tensor = self.head(torch.cat([h, x[:, 6:11]], dim=1))
-        return q
-
-
-def export(net: Dqn, directory: Path) -> None:
-    directory.mkdir(parents=True)
-    save_file({k: v.contiguous() for k, v in net.state_dict().items()}, directory / "model.safetensors")
-    card = {
-        "format": "scaffolding-policy",
-        "version": 1,
-        "architecture": "dqn",
-        "scenario": SCENARIO,
-        "frame": ENV["frame"],
-        "env": ENV,
-        "observation": {"kind": "distance", "size": 11, "continuous": 6, "one_hot": 5},
-        "hidden": list(HIDDEN),
-        "n_actions": N_ACTIONS,
-        "actions": [f"action-{i}" for i in range(N_ACTIONS)],
-    }
-    (directory / "card.json").write_text(json.dumps(card, indent=2))
 
 
 def observations(n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -90,12 +50,18 @@ def main() -> None:
     args = parser.parse_args()
     torch.manual_seed(args.seed)
     torch.set_num_threads(2)
-    net = Dqn()
-    export(net, args.out / "policy")
+    # The DQN's initialisation (He-normal weights, zero biases) with random biases too, so
+    # that every tensor matters.
+    net = QNetwork(len(ACTIONS))
+    with torch.no_grad():
+        for name, p in net.named_parameters():
+            if name.endswith("bias"):
+                p.uniform_(-0.1, 0.1)
+    export_policy(args.out / "policy", net, frame=ENV["frame"], env=ENV)
     obs, masks = observations(args.observations, args.seed)
     with torch.no_grad():
         q = net(torch.from_numpy(obs))
-        greedy = greedy_actions(q, torch.from_numpy(masks))
+        greedy = masked_argmax(q, torch.from_numpy(masks))
     np.save(args.out / "observations.npy", obs)
     np.save(args.out / "masks.npy", masks)
     np.save(args.out / "q.npy", q.numpy())

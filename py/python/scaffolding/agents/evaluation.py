@@ -5,8 +5,12 @@ The Rust policy runtime (``scaffolding evaluate --policy DIR``, cargo feature ``
 ``scaffolding._native.Batch(n=width, seed=seed)``, reset once with their streams continuing,
 world ``i`` running episodes ``i, i + width, …`` one after the other under next-step
 autoreset; a world whose episodes are done idles by selecting home. Every step takes one
-forward pass over all worlds. The greedy action is the argmax of the Q-values over the valid
-actions A(s), ties to the lowest index, and over all actions in a dead end.
+forward pass over all worlds; the greedy action is :func:`scaffolding.agents.dqn.masked_argmax`
+(the best valid action, ties to the lowest index; the best of all in a dead end).
+
+The DQN's own evaluation (:mod:`scaffolding.agents.dqn`) plays one episode per world of the
+vector environment, whose worlds Gymnasium seeds through numpy; this one seeds them from the
+Rust batch's seed, which the Rust runtime can reproduce.
 
 Both print the same digest for the same policy, seed and episode count: SHA-256 (first 16 hex
 digits) over the episodes in index order, each its action count (``uint32``, little-endian)
@@ -25,21 +29,14 @@ import numpy as np
 import torch
 
 from scaffolding._native import Batch
+from scaffolding.agents.dqn import masked_argmax
 
-__all__ = ["WIDTH", "action_digest", "evaluate_greedy", "greedy_actions"]
+__all__ = ["WIDTH", "action_digest", "evaluate_greedy"]
 
 WIDTH = 256
 """Worlds stepped together (the Rust runtime's ``evaluation::WIDTH``)."""
 
 _IDLE_ACTION = 0  # select home: runs no physics
-
-
-def greedy_actions(q: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
-    """Per row the argmax of ``q`` over the actions ``mask`` allows, ties to the lowest
-    index; rows that allow nothing (a dead end) take the argmax over all actions."""
-    dead_end = ~mask.any(dim=1, keepdim=True)
-    allowed = mask | dead_end
-    return q.masked_fill(~allowed, -math.inf).argmax(dim=1)
 
 
 def action_digest(episodes: list[bytes]) -> str:
@@ -78,7 +75,7 @@ def evaluate_greedy(
     finished: dict[int, tuple[bytes, float, bool]] = {}
     with torch.no_grad():
         while (episode < episodes).any():
-            chosen = greedy_actions(q_network(distances), mask).numpy()
+            chosen = masked_argmax(q_network(distances), mask).numpy()
             idle = resetting | (episode >= episodes)
             chosen[idle] = _IDLE_ACTION
             batch.step(chosen)
