@@ -31,9 +31,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-import torch
-
 import scaffolding
+import torch
 from scaffolding.agents import dqn
 from scaffolding.agents.evaluation import evaluate_greedy
 from scaffolding.vector import ExtensionOfReachVectorEnv
@@ -42,7 +41,14 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def rust(binary: Path, policy: Path, episodes: int, threads: int) -> dict[str, Any]:
-    command = [str(binary), "evaluate", "--policy", str(policy), "--episodes", str(episodes)]
+    command = [
+        str(binary),
+        "evaluate",
+        "--policy",
+        str(policy),
+        "--episodes",
+        str(episodes),
+    ]
     command += ["--threads", str(threads), "--json"]
     out = subprocess.run(command, check=True, capture_output=True, text=True).stdout
     summary: dict[str, Any] = json.loads(out)
@@ -51,7 +57,9 @@ def rust(binary: Path, policy: Path, episodes: int, threads: int) -> dict[str, A
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--policy", type=Path, help="run or policy directory (default: random)")
+    parser.add_argument(
+        "--policy", type=Path, help="run or policy directory (default: random)"
+    )
     parser.add_argument("--episodes", type=int, default=10_000)
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--seed", type=int, default=0)
@@ -66,7 +74,10 @@ def main() -> None:
             torch.manual_seed(args.seed)
             env = {"frame": "target-tool-goal", "action_noise": 0.1, "max_steps": 100}
             policy = dqn.export_policy(
-                Path(tmp) / "policy", dqn.QNetwork(len(dqn.ACTIONS)), frame=env["frame"], env=env
+                Path(tmp) / "policy",
+                dqn.QNetwork(len(dqn.ACTIONS)),
+                frame=env["frame"],
+                env=env,
             )
         if not (policy / "card.json").is_file():
             policy = policy / "policy"
@@ -76,7 +87,10 @@ def main() -> None:
 
         results: dict[str, float] = {}
         ours = min(
-            (rust(args.bin, policy, args.episodes, args.threads) for _ in range(args.repeat)),
+            (
+                rust(args.bin, policy, args.episodes, args.threads)
+                for _ in range(args.repeat)
+            ),
             key=lambda s: s["wall_seconds"],
         )
         results["rust"] = ours["episodes_per_s"]
@@ -95,7 +109,9 @@ def main() -> None:
         )
         results["python"] = python["episodes_per_s"]
         if python["digest"] != ours["digest"]:
-            sys.exit(f"the digests differ: rust {ours['digest']}, python {python['digest']}")
+            sys.exit(
+                f"the digests differ: rust {ours['digest']}, python {python['digest']}"
+            )
         own = getattr(dqn, "evaluate", None)
         if own is not None:
             best = float("inf")

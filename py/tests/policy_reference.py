@@ -1,9 +1,10 @@
 """The Python side of the Rust policy runtime's equality test (``tests/policy_equality.rs``).
 
 ``python py/tests/policy_reference.py OUT`` exports a randomly initialised
-:class:`scaffolding.agents.dqn.QNetwork` with :func:`scaffolding.agents.dqn.export_policy` (``OUT/policy/card.json``, ``OUT/policy/model.safetensors``), samples world
-observations with their valid-action masks from random valid-action episodes, and writes what
-PyTorch computes on them: ``observations.npy`` (float32, ``(n, 11)``), ``masks.npy`` (bool),
+:class:`scaffolding.agents.dqn.QNetwork` with :func:`scaffolding.agents.dqn.export_policy`
+(``OUT/policy/card.json``, ``OUT/policy/model.safetensors``), samples world observations
+with their valid-action masks from random valid-action episodes, and writes what PyTorch
+computes on them: ``observations.npy`` (float32, ``(n, 11)``), ``masks.npy`` (bool),
 ``q.npy`` (float32, ``(n, n_actions)``), ``greedy.npy`` (int64), and ``evaluation.json``, the
 summary of :func:`scaffolding.agents.evaluation.evaluate_greedy`. The Rust test loads the
 same policy and compares.
@@ -66,7 +67,9 @@ def main() -> None:
     np.save(args.out / "masks.npy", masks)
     np.save(args.out / "q.npy", q.numpy())
     np.save(args.out / "greedy.npy", greedy.numpy())
-    summary = evaluate_greedy(net, scenario=SCENARIO, env=ENV, episodes=args.episodes, seed=args.seed)
+    summary = evaluate_greedy(
+        net, scenario=SCENARIO, env=ENV, episodes=args.episodes, seed=args.seed
+    )
     (args.out / "evaluation.json").write_text(json.dumps(summary, indent=2))
 
 

@@ -3,9 +3,8 @@ tested in ``tests/policy_equality.rs``)."""
 
 from __future__ import annotations
 
-from typing import Any
-
 import hashlib
+from typing import Any
 
 import pytest
 
