@@ -22,7 +22,7 @@ pub struct Dqn {
 impl Dqn {
     /// The network the card describes, with the weights of the safetensors file `weights`.
     pub fn load(card: &Card, weights: &Path) -> Result<Self, PolicyError> {
-        let mut store = nn::VarStore::new(Device::Cpu);
+        let store = nn::VarStore::new(Device::Cpu);
         let root = store.root();
         let mut width = CONTINUOUS as i64;
         let hidden = card
@@ -41,7 +41,7 @@ impl Dqn {
             card.n_actions as i64,
             Default::default(),
         );
-        load_checked(&mut store, weights, "dqn")?;
+        load_checked(&store, weights, "dqn")?;
         Ok(Self { hidden, head })
     }
 

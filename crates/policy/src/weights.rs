@@ -11,7 +11,7 @@ use crate::error::PolicyError;
 /// exactly the store's variables, each float32, finite and of the variable's shape: libtorch's
 /// own copy would broadcast a wrong shape or change a variable's dtype without a word.
 pub(crate) fn load_checked(
-    store: &mut VarStore,
+    store: &VarStore,
     path: &Path,
     architecture: &'static str,
 ) -> Result<(), PolicyError> {
