@@ -167,12 +167,17 @@ fn run(
         )?;
         for (i, slot) in slots.iter_mut().enumerate() {
             let world = &batch.worlds()[i];
-            let image = || images.as_ref().map(|im| im[i * image_len..(i + 1) * image_len].to_vec());
+            let image = || {
+                images
+                    .as_ref()
+                    .map(|im| im[i * image_len..(i + 1) * image_len].to_vec())
+            };
             if slot.resetting {
                 // The autoreset step: the world now shows the start of its next episode.
                 slot.resetting = false;
                 if let Some(image) = image() {
-                    slot.frames.push((world_step(slot.episode as u64, world, None), image));
+                    slot.frames
+                        .push((world_step(slot.episode as u64, world, None), image));
                 }
                 continue;
             }
@@ -189,7 +194,11 @@ fn run(
                     executed_action: executed[i] as usize,
                     first_contact: first_contact[i],
                 };
-                let record = world_step(slot.episode as u64, world, Some((actions[i] as usize, &step)));
+                let record = world_step(
+                    slot.episode as u64,
+                    world,
+                    Some((actions[i] as usize, &step)),
+                );
                 slot.frames.push((record, image));
             }
             if terminated[i] || truncated[i] {
@@ -221,7 +230,10 @@ fn summarise(runs: &[Finished], worlds: usize, start: Instant) -> EvaluationSumm
     let steps: u64 = runs.iter().map(|r| r.actions.len() as u64).sum();
     let mean_return = runs.iter().map(|r| r.ret).sum::<f64>() / n;
     let variance = if runs.len() > 1 {
-        runs.iter().map(|r| (r.ret - mean_return).powi(2)).sum::<f64>() / (n - 1.0)
+        runs.iter()
+            .map(|r| (r.ret - mean_return).powi(2))
+            .sum::<f64>()
+            / (n - 1.0)
     } else {
         0.0
     };

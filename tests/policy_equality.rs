@@ -37,7 +37,12 @@ fn reference(args: &[&str]) -> tempfile::TempDir {
 
 #[test]
 fn rust_and_pytorch_agree_on_q_values_actions_and_episodes() {
-    let out = reference(&["--seed", &SEED.to_string(), "--episodes", &EPISODES.to_string()]);
+    let out = reference(&[
+        "--seed",
+        &SEED.to_string(),
+        "--episodes",
+        &EPISODES.to_string(),
+    ]);
     let dir = out.path();
     let policy = Policy::load(dir).unwrap();
     let n = policy.card().n_actions;
@@ -61,7 +66,12 @@ fn rust_and_pytorch_agree_on_q_values_actions_and_episodes() {
         .zip(&expected_greedy)
         .filter(|(a, b)| i64::from(**a) != **b)
         .count();
-    assert_eq!(differ, 0, "{differ} of {} greedy actions differ", greedy.len());
+    assert_eq!(
+        differ,
+        0,
+        "{differ} of {} greedy actions differ",
+        greedy.len()
+    );
     // The sample is not degenerate: several actions are chosen.
     let mut chosen = vec![false; n];
     greedy.iter().for_each(|&a| chosen[a as usize] = true);
@@ -106,7 +116,10 @@ fn evaluations_do_not_depend_on_threads_or_recording() {
     let recorded = record_evaluation(&policy, world, 300, 3, &mut writer).unwrap();
     writer.finish().unwrap();
     assert_eq!(recorded.digest, one.digest);
-    let steps = Recording::open(&path).unwrap().world_steps(AGENT_SIZE).unwrap();
+    let steps = Recording::open(&path)
+        .unwrap()
+        .world_steps(AGENT_SIZE)
+        .unwrap();
     // Every episode's start state and steps, nothing else.
     assert_eq!(steps.len() as u64, recorded.steps + 300);
     let starts = steps.iter().filter(|(s, _)| s.step == 0).count();

@@ -249,7 +249,10 @@ mod tests {
         let err = card(|c| c["observation"]["size"] = 12.into()).unwrap_err();
         assert!(matches!(err, PolicyError::Observation { .. }), "{err}");
         let err = card(|c| c["scenario"] = "tool-centered".into()).unwrap_err();
-        assert!(matches!(err, PolicyError::Actions { world: 10, .. }), "{err}");
+        assert!(
+            matches!(err, PolicyError::Actions { world: 10, .. }),
+            "{err}"
+        );
         let err = card(|c| c["frame"] = "polar".into()).unwrap_err();
         assert!(matches!(err, PolicyError::World(_)), "{err}");
         let err = card(|c| c["env"]["action_noise"] = 2.0.into()).unwrap_err();

@@ -44,7 +44,9 @@ pub enum PolicyError {
         expected: Observation,
     },
     /// The card's action count disagrees with its action names or its world.
-    #[error("the policy has {n_actions} actions and {names} action names; its world has {world} actions")]
+    #[error(
+        "the policy has {n_actions} actions and {names} action names; its world has {world} actions"
+    )]
     Actions {
         /// The card's `n_actions`.
         n_actions: usize,

@@ -99,7 +99,11 @@ impl Policy {
     pub fn greedy(&self, observations: &[f32], masks: &[bool]) -> Vec<u32> {
         let n = self.card.n_actions;
         let q = self.q_values(observations);
-        assert_eq!(q.len(), masks.len(), "one mask of {n} actions per observation");
+        assert_eq!(
+            q.len(),
+            masks.len(),
+            "one mask of {n} actions per observation"
+        );
         q.chunks(n)
             .zip(masks.chunks(n))
             .map(|(q, mask)| greedy_action(q, mask) as u32)

@@ -35,7 +35,10 @@ fn tensors() -> Vec<(String, Tensor)> {
 }
 
 /// A policy directory `run/policy` with the given card and tensors.
-fn write_policy(card: &serde_json::Value, tensors: &[(String, Tensor)]) -> (tempfile::TempDir, PathBuf) {
+fn write_policy(
+    card: &serde_json::Value,
+    tensors: &[(String, Tensor)],
+) -> (tempfile::TempDir, PathBuf) {
     let run = tempfile::tempdir().unwrap();
     let dir = run.path().join("policy");
     std::fs::create_dir(&dir).unwrap();
@@ -64,7 +67,10 @@ fn the_run_directory_and_the_policy_directory_load_the_same_network() {
     let q = from_run.q_values(&obs);
     assert_eq!(q.len(), 3 * 11);
     assert_eq!(q, from_dir.q_values(&obs));
-    assert!(q.iter().any(|&v| v != q[0]), "a random network gives distinct Q-values");
+    assert!(
+        q.iter().any(|&v| v != q[0]),
+        "a random network gives distinct Q-values"
+    );
 }
 
 #[test]
@@ -72,15 +78,21 @@ fn the_forward_pass_is_the_documented_one() {
     let (_run, dir) = write_policy(&card(), &tensors());
     let policy = Policy::load(&dir).unwrap();
     let t: std::collections::HashMap<_, _> = tensors().into_iter().collect();
-    let x = Tensor::from_slice(&[1.0f32, 2.0, 3.0, 4.0, 5.0, 6.0, 0.0, 0.0, 1.0, 0.0, 0.0]).view([1, 11]);
-    let linear = |x: &Tensor, name: &str| x.matmul(&t[&format!("{name}.weight")].tr()) + &t[&format!("{name}.bias")];
+    let x = Tensor::from_slice(&[1.0f32, 2.0, 3.0, 4.0, 5.0, 6.0, 0.0, 0.0, 1.0, 0.0, 0.0])
+        .view([1, 11]);
+    let linear = |x: &Tensor, name: &str| {
+        x.matmul(&t[&format!("{name}.weight")].tr()) + &t[&format!("{name}.bias")]
+    };
     let h = linear(&x.narrow(1, 0, 6), "hidden.0").relu();
     let h = linear(&h, "hidden.1").relu();
     let q = linear(&Tensor::cat(&[h, x.narrow(1, 6, 5)], 1), "head");
     let expected = Vec::<f32>::try_from(q.view([-1])).unwrap();
     let got = policy.q_values(&Vec::<f32>::try_from(x.view([-1])).unwrap());
     for (g, e) in got.iter().zip(&expected) {
-        assert!((g - e).abs() <= 1e-6 * e.abs().max(1.0), "{got:?} vs {expected:?}");
+        assert!(
+            (g - e).abs() <= 1e-6 * e.abs().max(1.0),
+            "{got:?} vs {expected:?}"
+        );
     }
 }
 
@@ -111,7 +123,10 @@ fn a_truncated_weights_file_is_an_error() {
     let err = Policy::load(&dir).unwrap_err();
     assert!(matches!(err, PolicyError::Weights { .. }), "{err}");
     std::fs::write(&path, b"").unwrap();
-    assert!(matches!(Policy::load(&dir).unwrap_err(), PolicyError::Weights { .. }));
+    assert!(matches!(
+        Policy::load(&dir).unwrap_err(),
+        PolicyError::Weights { .. }
+    ));
 }
 
 #[test]
@@ -119,11 +134,20 @@ fn missing_and_extra_tensors_are_named() {
     let mut t = tensors();
     t.retain(|(n, _)| n != "hidden.1.bias");
     let err = load_error(&card(), &t);
-    assert!(matches!(err, PolicyError::MissingTensor { ref name, .. } if name == "hidden.1.bias"), "{err}");
+    assert!(
+        matches!(err, PolicyError::MissingTensor { ref name, .. } if name == "hidden.1.bias"),
+        "{err}"
+    );
     let mut t = tensors();
-    t.push(("hidden.2.weight".into(), Tensor::zeros([4, 4], (Kind::Float, Device::Cpu))));
+    t.push((
+        "hidden.2.weight".into(),
+        Tensor::zeros([4, 4], (Kind::Float, Device::Cpu)),
+    ));
     let err = load_error(&card(), &t);
-    assert!(matches!(err, PolicyError::UnexpectedTensor { ref name, .. } if name == "hidden.2.weight"), "{err}");
+    assert!(
+        matches!(err, PolicyError::UnexpectedTensor { ref name, .. } if name == "hidden.2.weight"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -134,11 +158,23 @@ fn wrong_shapes_dtypes_and_values_are_errors() {
     // The card's widths disagree with the weights.
     let mut wide = card();
     wide["hidden"] = serde_json::json!([16, 4]);
-    assert!(matches!(load_error(&wide, &tensors()), PolicyError::Shape { .. }));
-    let t = replace("head.bias", Tensor::zeros([11], (Kind::Double, Device::Cpu)));
+    assert!(matches!(
+        load_error(&wide, &tensors()),
+        PolicyError::Shape { .. }
+    ));
+    let t = replace(
+        "head.bias",
+        Tensor::zeros([11], (Kind::Double, Device::Cpu)),
+    );
     assert!(matches!(load_error(&card(), &t), PolicyError::Dtype { .. }));
-    let t = replace("head.bias", Tensor::full([11], f64::NAN, (Kind::Float, Device::Cpu)));
-    assert!(matches!(load_error(&card(), &t), PolicyError::NonFinite { .. }));
+    let t = replace(
+        "head.bias",
+        Tensor::full([11], f64::NAN, (Kind::Float, Device::Cpu)),
+    );
+    assert!(matches!(
+        load_error(&card(), &t),
+        PolicyError::NonFinite { .. }
+    ));
 }
 
 #[test]
@@ -148,11 +184,18 @@ fn cards_of_other_networks_and_observations_are_errors() {
     let err = load_error(&other, &tensors());
     assert!(matches!(err, PolicyError::Architecture { .. }), "{err}");
     let mut image = card();
-    image["observation"] = serde_json::json!({"kind": "image", "size": 7056, "continuous": 7056, "one_hot": 0});
-    assert!(matches!(load_error(&image, &tensors()), PolicyError::Observation { .. }));
+    image["observation"] =
+        serde_json::json!({"kind": "image", "size": 7056, "continuous": 7056, "one_hot": 0});
+    assert!(matches!(
+        load_error(&image, &tensors()),
+        PolicyError::Observation { .. }
+    ));
     let (_run, dir) = write_policy(&card(), &tensors());
     std::fs::write(dir.join(CARD_FILE), "{\"format\": ").unwrap();
-    assert!(matches!(Policy::load(&dir).unwrap_err(), PolicyError::Card { .. }));
+    assert!(matches!(
+        Policy::load(&dir).unwrap_err(),
+        PolicyError::Card { .. }
+    ));
 }
 
 #[test]
