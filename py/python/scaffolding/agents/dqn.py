@@ -84,7 +84,7 @@ import torch.nn.functional as F
 from safetensors.torch import load_file, save
 from torch import nn
 
-from scaffolding import _native
+from scaffolding import _cli, _native
 from scaffolding._common import atomic_write
 from scaffolding.curriculum import METRICS, STRATEGIES, SkillTransfer
 from scaffolding.envs import ExtensionOfReachEnv
@@ -755,4 +755,4 @@ def main(argv: Sequence[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    _cli.run(main)

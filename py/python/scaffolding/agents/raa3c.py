@@ -118,6 +118,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from scaffolding import _cli
 from scaffolding._common import atomic_write
 
 CHECKPOINT = "checkpoint.pt"
@@ -1213,4 +1214,4 @@ def main(argv: Sequence[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    _cli.run(main)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from scaffolding import _cli
 from scaffolding.experiments import _raa3c, thesis
 
 SIZES = ("10", "20", "40", "none")
@@ -29,4 +30,4 @@ def main(argv: Sequence[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    _cli.run(main)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from scaffolding import _cli
 from scaffolding.experiments import _raa3c, thesis
 
 LSTMS = ("lstm1", "lstm2", "lstm3")
@@ -30,4 +31,4 @@ def main(argv: Sequence[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    _cli.run(main)

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 import tyro
 
-from scaffolding import _native
+from scaffolding import _cli, _native
 from scaffolding.agents import dqn
 from scaffolding.curriculum import METRICS, STRATEGIES
 from scaffolding.experiments import _runs, thesis
@@ -286,4 +286,4 @@ def main(argv: Sequence[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    _cli.run(main)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from scaffolding import _cli
 from scaffolding.experiments import _raa3c, _runs, thesis
 
 GLIMPSES = (3, 6, 8, 10)
@@ -50,4 +51,4 @@ def main(argv: Sequence[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    _cli.run(main)
