@@ -22,7 +22,7 @@ fn glance(i: usize) -> Glance {
         object: format!("object-{}", i % 4),
         x: (i % 41) as f32 / 20.0 - 1.0,
         phi: ((i / 41) % 41) as f32 / 40.0 * 0.6 - 0.3,
-        event: "contact".into(),
+        event: "tactile".into(),
         depth: 0.5,
         pressure,
     }

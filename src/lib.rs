@@ -17,6 +17,7 @@
 //! - [`envs`]: the world as learning environments (plain, and switching between source and
 //!   target tasks for skill transfer);
 //! - [`linear`]: training and tuning the linear learners on them (presets, reports);
+//! - [`policy`]: a trained linear learner saved with its card, and run greedily;
 //! - [`ranking`] and [`logged`]: the action-set ranking on the world and on logged transitions;
 //! - [`rollout`]: random rollouts;
 //! - [`experiments`]: the thesis' tables, one module each, beside its values;
@@ -39,6 +40,7 @@ pub mod envs;
 pub mod experiments;
 pub mod linear;
 pub mod logged;
+pub mod policy;
 pub mod ranking;
 pub mod recording;
 pub mod rollout;

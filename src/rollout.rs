@@ -1,4 +1,5 @@
-//! Random-policy rollouts with a determinism digest, optionally recorded into MCAP.
+//! Rollouts of the random policies and of saved linear policies with a determinism digest;
+//! random ones optionally recorded into MCAP.
 
 use std::time::Instant;
 
@@ -8,6 +9,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 use xxhash_rust::xxh3::Xxh3;
 
+use crate::policy::{LinearPolicy, PolicyError};
 use crate::recording::{PlanarPose, RecordingError, RecordingWriter, WorldStep};
 use crate::seeding::derive_seed;
 use crate::world2d::{AGENT_SIZE, Error, Pose, Step, World, WorldConfig};
@@ -88,9 +90,51 @@ fn rollout(
     let start = Instant::now();
     let runs = (0..episodes as u64)
         .into_par_iter()
-        .map(|e| run_episode(config, seed, e, valid_only, |_, _| Ok(())))
-        .collect::<Result<Vec<_>, _>>()?;
+        .map(|e| {
+            let choose = |world: &World, rng: &mut Pcg64Mcg| Ok::<_, Error>(random_action(world, rng, valid_only));
+            run_episode(config, seed, e, choose, |_, _| Ok(()))
+        })
+        .collect::<Result<Vec<_>, Error>>()?;
     Ok(summarise(&runs, start))
+}
+
+/// Runs `episodes` greedy episodes of a saved linear policy in `config`'s world (its frame
+/// must be the policy's), with the worlds of [`random_rollout`]; ties are broken with the
+/// policy stream of each episode.
+pub fn policy_rollout(
+    config: WorldConfig,
+    policy: &LinearPolicy,
+    episodes: usize,
+    seed: u64,
+) -> Result<RolloutSummary, PolicyError> {
+    config.validate()?;
+    let start = Instant::now();
+    let runs = (0..episodes as u64)
+        .into_par_iter()
+        .map(|e| {
+            let mut policy = policy.clone();
+            let choose = |world: &World, rng: &mut Pcg64Mcg| policy.act(world, rng);
+            run_episode(config, seed, e, choose, |_, _| Ok(()))
+        })
+        .collect::<Result<Vec<_>, PolicyError>>()?;
+    Ok(summarise(&runs, start))
+}
+
+/// A uniformly random action, among the valid ones A(s) if `valid_only` (all of them in a
+/// dead end).
+fn random_action(world: &World, rng: &mut Pcg64Mcg, valid_only: bool) -> usize {
+    let n = world.config().n_actions();
+    let valid: Vec<usize> = if valid_only {
+        let mask = world.action_mask();
+        (0..n).filter(|&a| mask[a]).collect()
+    } else {
+        Vec::new()
+    };
+    if valid.is_empty() {
+        rng.random_range(0..n)
+    } else {
+        valid[rng.random_range(0..valid.len())]
+    }
 }
 
 /// [`random_rollout`], writing every step (start state included) with its agent image into
@@ -110,7 +154,8 @@ pub fn record_rollout(
             .into_par_iter()
             .map(|e| {
                 let mut frames = Vec::new();
-                let run = run_episode(config, seed, e, false, |world, step| {
+                let choose = |world: &World, rng: &mut Pcg64Mcg| Ok::<_, Error>(random_action(world, rng, false));
+                let run = run_episode(config, seed, e, choose, |world, step| {
                     let mut image = vec![0u8; AGENT_SIZE * AGENT_SIZE];
                     world.render_agent(&mut image)?;
                     frames.push((world_step(e, world, step), image));
@@ -175,15 +220,16 @@ fn world_step(episode: u64, world: &World, step: Option<(usize, &Step)>) -> Worl
     }
 }
 
-/// Runs episode `episode` of the run seeded with `seed`, calling `observe` on the start state
-/// and after every step with the chosen action and the step.
-fn run_episode(
+/// Runs episode `episode` of the run seeded with `seed`, with actions from `choose` (given
+/// the world and the episode's policy stream), calling `observe` on the start state and after
+/// every step with the chosen action and the step.
+fn run_episode<E: From<Error>>(
     config: WorldConfig,
     seed: u64,
     episode: u64,
-    valid_only: bool,
+    mut choose: impl FnMut(&World, &mut Pcg64Mcg) -> Result<usize, E>,
     mut observe: impl FnMut(&mut World, Option<(usize, &Step)>) -> Result<(), Error>,
-) -> Result<Episode, Error> {
+) -> Result<Episode, E> {
     let mut world = World::new(config, derive_seed(seed, &[2 * episode]))?;
     let mut policy = Pcg64Mcg::seed_from_u64(derive_seed(seed, &[2 * episode + 1]));
     let mut hash = Xxh3::new();
@@ -196,18 +242,7 @@ fn run_episode(
     hash_obs(&mut hash, &world);
     observe(&mut world, None)?;
     loop {
-        let n = config.n_actions();
-        let valid: Vec<usize> = if valid_only {
-            let mask = world.action_mask();
-            (0..n).filter(|&a| mask[a]).collect()
-        } else {
-            Vec::new()
-        };
-        let action = if valid.is_empty() {
-            policy.random_range(0..n)
-        } else {
-            valid[policy.random_range(0..valid.len())]
-        };
+        let action = choose(&world, &mut policy)?;
         let step = world.step(action)?;
         hash_obs(&mut hash, &world);
         observe(&mut world, Some((action, &step)))?;

@@ -24,9 +24,9 @@ fn glance(i: usize) -> Glance {
         x: i as f32 / GLANCES as f32 * 2.0 - 1.0,
         phi: (i as f32 - 12.0) * 0.05,
         event: if i.is_multiple_of(5) {
-            "no_contact"
+            "no-contact"
         } else {
-            "contact"
+            "tactile"
         }
         .to_string(),
         depth: i as f32 * 0.1,

@@ -8,11 +8,16 @@ use clap::{Args, Subcommand};
 
 use serde::Serialize;
 
+use clap::builder::TypedValueParser;
+
+use super::output::{Overwrite, check_dir, check_file};
+use super::values::{at_least_one, one_of};
 use super::{Failure, bar, command_line, with_threads, write_output};
 use scaffolding::curriculum::{CurriculumConfig, Error as CurriculumError, Similarity, Strategy};
 use scaffolding::experiments::table9::{self, Table9Config};
 use scaffolding::experiments::table10::{self, Table10, Table10Config};
 use scaffolding::linear::{self, LinearConfig, LinearError, PRESET_HELP, TrainReport};
+use scaffolding::policy;
 use scaffolding::linear_rl::{
     BoyanClock, FeatureConfig, Params, Protocol, Repr, SearchConfig, SearchSpace, TraceMode, Trial,
     Truncation,
@@ -23,32 +28,34 @@ use scaffolding::world2d::{Frame, NoiseActions, OUTSIDE_MAX, Scenario, WorldConf
 /// World, features, parameters and protocol: shared by `train-linear` and `tune-linear`.
 #[derive(Args)]
 pub(crate) struct JobArgs {
-    /// Scenario: single-object, extension-of-reach or tool-centered.
-    #[arg(long, default_value_t = WorldConfig::default().scenario)]
+    /// Scenario.
+    #[arg(long, default_value_t = WorldConfig::default().scenario,
+          value_parser = one_of::<Scenario>(Scenario::ALL.map(Scenario::name)))]
     scenario: Scenario,
     /// Coordinate frame (action set).
-    #[arg(long, default_value_t = WorldConfig::default().frame)]
+    #[arg(long, default_value_t = WorldConfig::default().frame,
+          value_parser = one_of::<Frame>(Frame::ALL.map(Frame::name)))]
     frame: Frame,
-    /// State representation: fsr or rbf.
-    #[arg(long, default_value = "fsr")]
+    /// State representation: fixed sparse (fsr) or Gaussian RBF features.
+    #[arg(long, default_value = "fsr", value_parser = reprs())]
     repr: Repr,
     /// Learning steps per run.
-    #[arg(long, default_value_t = 500_000)]
+    #[arg(long, default_value_t = 500_000, value_parser = at_least_one::<u64>)]
     steps: u64,
     /// Evaluation points (evenly spaced).
-    #[arg(long, default_value_t = 25)]
+    #[arg(long, default_value_t = 25, value_parser = at_least_one::<usize>)]
     eval_points: usize,
     /// Greedy evaluation episodes per point.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = 100, value_parser = at_least_one::<usize>)]
     eval_episodes: usize,
     /// Independent runs (in parallel).
-    #[arg(long, default_value_t = 20)]
+    #[arg(long, default_value_t = 20, value_parser = at_least_one::<usize>)]
     runs: usize,
     /// Master seed.
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Worker threads (default: all cores); results do not depend on it.
-    #[arg(long)]
+    #[arg(long, value_parser = at_least_one::<usize>)]
     threads: Option<usize>,
     /// Let the learner choose among all actions, not only the valid ones A(s).
     #[arg(long)]
@@ -56,8 +63,8 @@ pub(crate) struct JobArgs {
     /// Reward the first tool–target contact of an episode with 0.1 · r_goal.
     #[arg(long)]
     contact_reward: bool,
-    /// What the action noise draws from: all (the whole action space) or valid (A(s)).
-    #[arg(long, default_value = "all")]
+    /// What the action noise draws from: the whole action space, or the valid actions A(s).
+    #[arg(long, default_value = "all", value_parser = one_of::<NoiseActions>(["all", "valid"]))]
     noise_actions: NoiseActions,
     /// Extension-of-Reach targets start at most this far from O (at least 10.5).
     #[arg(long, default_value_t = OUTSIDE_MAX)]
@@ -120,15 +127,15 @@ pub(crate) struct ParamArgs {
     lambda: Option<f64>,
     /// Override what the Boyan decay's t counts: updates (§8.5.1), episodes, or rlpy
     /// ((terminal episodes + 1)^1.1, RLPy's boyan mode).
-    #[arg(long)]
+    #[arg(long, value_parser = boyan_clocks())]
     boyan_clock: Option<BoyanClock>,
     /// Override the eligibility trace: watkins (cut on exploration, Alg. 4) or rlpy (never
     /// cut, clipped at 1).
-    #[arg(long)]
+    #[arg(long, value_parser = traces())]
     trace: Option<TraceMode>,
     /// Override the end of an episode cut by the step limit: terminal (Alg. 4) or bootstrap
     /// (RLPy).
-    #[arg(long)]
+    #[arg(long, value_parser = truncations())]
     truncation: Option<Truncation>,
 }
 
@@ -180,9 +187,21 @@ pub(crate) struct TrainArgs {
     /// `python -m scaffolding.plots FILE.json --out FILE.png` draws its learning curves.
     #[arg(long)]
     json: bool,
-    /// Write the output to this file instead of standard output.
+    /// Write the output to this file (.json with --json, else .txt or .md) instead of
+    /// standard output.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Save the learned policy into this directory: weights.npy (the weights of the run
+    /// with the best last evaluation) and its card policy.json (features, frame, parameters,
+    /// world); `world rollout --policy DIR` runs it.
+    #[arg(long, value_name = "DIR")]
+    save_policy: Option<PathBuf>,
+    /// Write the evaluation curve into this directory as CSV: curve.csv (mean and standard
+    /// error per evaluation point) and runs.csv (every run's points).
+    #[arg(long, value_name = "DIR")]
+    logdir: Option<PathBuf>,
+    #[command(flatten)]
+    force: Overwrite,
     #[command(flatten)]
     curriculum: CurriculumArgs,
 }
@@ -193,16 +212,16 @@ pub(crate) struct CurriculumArgs {
     /// Source tasks first (Single-Object starts, then the scenario's): none, strategy-1
     /// (random tasks), strategy-2 (random set), strategy-3 (clustered set) or strategy-4
     /// (clustered set, similarity-ordered).
-    #[arg(long, default_value = "none", value_parser = parse_curriculum)]
+    #[arg(long, default_value = "none", value_parser = curricula())]
     curriculum: CurriculumChoice,
-    /// Similarity metric of strategies 3 and 4: cos (eq. 7.1) or pearson (eq. 7.2).
-    #[arg(long, default_value = "pearson")]
+    /// Similarity metric of strategies 3 and 4: cosine (eq. 7.1) or Pearson (eq. 7.2).
+    #[arg(long, default_value = "pearson", value_parser = similarities())]
     metric: Similarity,
     /// Source tasks to solve before the target task.
-    #[arg(long, default_value_t = 25)]
+    #[arg(long, default_value_t = 25, value_parser = at_least_one::<usize>)]
     n_source: usize,
     /// Source tasks sampled for the clustering of strategies 3 and 4.
-    #[arg(long, default_value_t = 10_000)]
+    #[arg(long, default_value_t = 10_000, value_parser = at_least_one::<usize>)]
     cluster_samples: usize,
 }
 
@@ -210,14 +229,43 @@ pub(crate) struct CurriculumArgs {
 #[derive(Clone, Copy)]
 struct CurriculumChoice(Option<Strategy>);
 
-fn parse_curriculum(s: &str) -> Result<CurriculumChoice, String> {
-    match s {
-        "none" => Ok(CurriculumChoice(None)),
-        _ => s
-            .parse()
-            .map(|st| CurriculumChoice(Some(st)))
-            .map_err(|e: CurriculumError| e.to_string()),
+impl std::str::FromStr for CurriculumChoice {
+    type Err = CurriculumError;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "none" => Ok(CurriculumChoice(None)),
+            _ => s.parse().map(|st| CurriculumChoice(Some(st))),
+        }
     }
+}
+
+fn curricula() -> impl TypedValueParser<Value = CurriculumChoice> {
+    one_of(std::iter::once("none").chain(Strategy::ALL.map(Strategy::name)))
+}
+
+fn strategies() -> impl TypedValueParser<Value = Strategy> {
+    one_of(Strategy::ALL.map(Strategy::name))
+}
+
+fn similarities() -> impl TypedValueParser<Value = Similarity> {
+    one_of(Similarity::ALL.map(Similarity::name))
+}
+
+fn reprs() -> impl TypedValueParser<Value = Repr> {
+    one_of(Repr::ALL.map(Repr::name))
+}
+
+fn boyan_clocks() -> impl TypedValueParser<Value = BoyanClock> {
+    one_of(["updates", "episodes", "rlpy"])
+}
+
+fn traces() -> impl TypedValueParser<Value = TraceMode> {
+    one_of(["watkins", "rlpy"])
+}
+
+fn truncations() -> impl TypedValueParser<Value = Truncation> {
+    one_of(["terminal", "bootstrap"])
 }
 
 impl CurriculumArgs {
@@ -237,7 +285,7 @@ pub(crate) struct TuneArgs {
     #[command(flatten)]
     job: JobArgs,
     /// Parameter sets drawn from Tab. B.1.
-    #[arg(long, default_value_t = 40)]
+    #[arg(long, default_value_t = 40, value_parser = at_least_one::<usize>)]
     trials: usize,
     /// Seed of the parameter draws.
     #[arg(long, default_value_t = 0)]
@@ -246,28 +294,34 @@ pub(crate) struct TuneArgs {
     #[arg(long)]
     start: Option<String>,
     /// What the Boyan decay's t counts in every trial: updates (§8.5.1), episodes or rlpy.
-    #[arg(long, default_value = "updates")]
+    #[arg(long, default_value = "updates", value_parser = boyan_clocks())]
     boyan_clock: BoyanClock,
     /// The trace of every trial: watkins (Alg. 4) or rlpy.
-    #[arg(long, default_value = "watkins")]
+    #[arg(long, default_value = "watkins", value_parser = traces())]
     trace: TraceMode,
     /// The end of a cut episode in every trial: terminal (Alg. 4) or bootstrap (RLPy; the
     /// tuned preset's).
-    #[arg(long, default_value = "terminal")]
+    #[arg(long, default_value = "terminal", value_parser = truncations())]
     truncation: Truncation,
-    /// Write the search (best preset first) as JSON to this file; `--preset FILE` reads it.
+    /// Write the search (best preset first) as JSON to this file (.json); `--preset FILE`
+    /// reads it.
     #[arg(long)]
     out: PathBuf,
+    #[command(flatten)]
+    force: Overwrite,
 }
 
 #[derive(Subcommand)]
 pub(crate) enum ExperimentCommand {
     /// Tab. 9.1/9.2 and Fig. 9.2/9.3: every frame with FSR and RBF on Extension-of-Reach,
-    /// ranked by R_global, beside the mutual-information ranking.
+    /// ranked by R_global, beside the mutual-information ranking. The thesis' R_global and
+    /// ranks are shown only under its protocol (500 000 steps, 25 evaluation points; runs and
+    /// evaluation episodes may differ); otherwise a note says which setting differs.
     #[command(name = "table-9")]
     Table9(Table9Args),
     /// Tab. 10.1/10.2 and Fig. 10.3/10.4: regular learning and the four skill-transfer
-    /// strategies × metrics × N_source on Extension-of-Reach, beside the thesis.
+    /// strategies × metrics × N_source on Extension-of-Reach, beside the thesis' values when
+    /// the protocol and the clustering's samples are the thesis' (a note says otherwise).
     #[command(name = "table-10")]
     Table10(Table10Args),
 }
@@ -276,16 +330,16 @@ pub(crate) enum ExperimentCommand {
 #[derive(Args)]
 pub(crate) struct ExperimentProtocol {
     /// Independent runs per row of the table.
-    #[arg(long, default_value_t = 20)]
+    #[arg(long, default_value_t = 20, value_parser = at_least_one::<usize>)]
     runs: usize,
     /// Learning steps per run (source-task steps included).
-    #[arg(long, default_value_t = 500_000)]
+    #[arg(long, default_value_t = 500_000, value_parser = at_least_one::<u64>)]
     steps: u64,
     /// Evaluation points.
-    #[arg(long, default_value_t = 25)]
+    #[arg(long, default_value_t = 25, value_parser = at_least_one::<usize>)]
     eval_points: usize,
     /// Greedy evaluation episodes per point.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = 100, value_parser = at_least_one::<usize>)]
     eval_episodes: usize,
 }
 
@@ -307,21 +361,22 @@ impl ExperimentProtocol {
 #[derive(Args)]
 pub(crate) struct Table10Args {
     /// The learner's representation: fsr (Tab. 10.1) or rbf (Tab. 10.2).
-    #[arg(long, default_value = "fsr")]
+    #[arg(long, default_value = "fsr", value_parser = reprs())]
     learner: Repr,
     #[command(flatten)]
     protocol: ExperimentProtocol,
     /// Numbers of source tasks, comma-separated.
-    #[arg(long, value_delimiter = ',', default_values_t = [1, 15, 25, 50, 100, 5000])]
+    #[arg(long, value_delimiter = ',', default_value = "1,15,25,50,100,5000",
+          value_parser = at_least_one::<usize>)]
     n_source: Vec<usize>,
     /// Strategies, comma-separated (default: all four).
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, value_delimiter = ',', value_parser = strategies())]
     strategies: Option<Vec<Strategy>>,
     /// Metrics of strategies 3 and 4, comma-separated.
-    #[arg(long, value_delimiter = ',', default_values_t = [Similarity::Cosine, Similarity::Pearson])]
+    #[arg(long, value_delimiter = ',', default_value = "cos,pearson", value_parser = similarities())]
     metrics: Vec<Similarity>,
     /// Source tasks sampled for the clustering of strategies 3 and 4.
-    #[arg(long, default_value_t = 10_000)]
+    #[arg(long, default_value_t = 10_000, value_parser = at_least_one::<usize>)]
     cluster_samples: usize,
     /// Parameters for every row (see `train-linear --help`).
     #[arg(long, default_value = "auto")]
@@ -330,11 +385,13 @@ pub(crate) struct Table10Args {
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Worker threads (default: all cores).
-    #[arg(long)]
+    #[arg(long, value_parser = at_least_one::<usize>)]
     threads: Option<usize>,
     /// Directory for table-10-<learner>.md and .json (default: Markdown on stdout).
-    #[arg(long)]
+    #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
+    #[command(flatten)]
+    force: Overwrite,
 }
 
 #[derive(Args)]
@@ -342,10 +399,10 @@ pub(crate) struct Table9Args {
     #[command(flatten)]
     protocol: ExperimentProtocol,
     /// Frames, comma-separated (default: all six).
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, value_delimiter = ',', value_parser = one_of::<Frame>(Frame::ALL.map(Frame::name)))]
     frames: Option<Vec<Frame>>,
     /// Representations, comma-separated.
-    #[arg(long, value_delimiter = ',', default_values_t = [Repr::Fsr, Repr::Rbf])]
+    #[arg(long, value_delimiter = ',', default_value = "fsr,rbf", value_parser = reprs())]
     reprs: Vec<Repr>,
     /// Parameters for every job (see `train-linear --help`).
     #[arg(long, default_value = "auto")]
@@ -354,20 +411,22 @@ pub(crate) struct Table9Args {
     #[arg(long, default_value_t = 10)]
     mi_repeats: usize,
     /// Placements sampled for the ranking's cells.
-    #[arg(long, default_value_t = 50_000)]
+    #[arg(long, default_value_t = 50_000, value_parser = at_least_one::<usize>)]
     mi_samples: usize,
     /// Transitions counted per frame for the ranking.
-    #[arg(long, default_value_t = 100_000)]
+    #[arg(long, default_value_t = 100_000, value_parser = at_least_one::<usize>)]
     mi_transitions: usize,
     /// Master seed.
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Worker threads (default: all cores).
-    #[arg(long)]
+    #[arg(long, value_parser = at_least_one::<usize>)]
     threads: Option<usize>,
     /// Directory for table-9.md and table-9.json (default: Markdown on stdout).
-    #[arg(long)]
+    #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
+    #[command(flatten)]
+    force: Overwrite,
 }
 
 fn usage(e: impl std::fmt::Display) -> Failure {
@@ -421,6 +480,16 @@ fn summary_text(r: &TrainReport) -> String {
 }
 
 pub(crate) fn train(args: TrainArgs) -> Result<(), Failure> {
+    if let Some(path) = &args.out {
+        let extensions: &[&str] = if args.json { &["json"] } else { &["txt", "md"] };
+        check_file("--out", path, extensions, args.force)?;
+    }
+    if let Some(dir) = &args.save_policy {
+        check_dir("--save-policy", dir, &[policy::CARD_FILE, policy::WEIGHTS_FILE], args.force)?;
+    }
+    if let Some(dir) = &args.logdir {
+        check_dir("--logdir", dir, &[CURVE_FILE, RUNS_FILE], args.force)?;
+    }
     let (preset, params) = args.params.resolve(args.job.frame, args.job.repr)?;
     let config = LinearConfig {
         curriculum: args.curriculum.config(),
@@ -432,12 +501,56 @@ pub(crate) fn train(args: TrainArgs) -> Result<(), Failure> {
     })?
     .map_err(from_linear)?;
     bar.finish_and_clear();
+    if let Some(dir) = &args.save_policy {
+        policy::save(dir, &report, config.world, &config.features, &command_line())
+            .map_err(Failure::runtime)?;
+        eprintln!("saved the policy to {}", dir.display());
+    }
+    if let Some(dir) = &args.logdir {
+        write_curves(dir, &report)?;
+    }
     let text = if args.json {
         serde_json::to_string_pretty(&report).map_err(Failure::runtime)? + "\n"
     } else {
         summary_text(&report)
     };
     write_output(args.out.as_deref(), &text)
+}
+
+/// The files `--logdir` writes.
+const CURVE_FILE: &str = "curve.csv";
+const RUNS_FILE: &str = "runs.csv";
+
+/// Writes the evaluation curve of `report` into `dir`: `curve.csv` with the mean and standard
+/// error over runs per evaluation point (the error empty for a single run), `runs.csv` with
+/// every run's points.
+fn write_curves(dir: &std::path::Path, report: &TrainReport) -> Result<(), Failure> {
+    std::fs::create_dir_all(dir)
+        .map_err(|e| Failure::Runtime(format!("cannot create {}: {e}", dir.display())))?;
+    let single = report.runs.len() < 2;
+    let sem = |v: f64| if single { String::new() } else { v.to_string() };
+    let mut curve = "step,reward_mean,reward_sem,success_mean,success_sem,runs\n".to_owned();
+    for k in 0..report.eval_steps.len() {
+        writeln!(
+            curve,
+            "{},{},{},{},{},{}",
+            report.eval_steps[k],
+            report.reward_mean[k],
+            sem(report.reward_sem[k]),
+            report.success_mean[k],
+            sem(report.success_sem[k]),
+            report.runs.len()
+        )
+        .unwrap();
+    }
+    let mut runs = "run,step,reward,success\n".to_owned();
+    for (r, run) in report.runs.iter().enumerate() {
+        for (k, step) in report.eval_steps.iter().enumerate() {
+            writeln!(runs, "{r},{step},{},{}", run.reward[k], run.success[k]).unwrap();
+        }
+    }
+    write_output(Some(&dir.join(CURVE_FILE)), &curve)?;
+    write_output(Some(&dir.join(RUNS_FILE)), &runs)
 }
 
 #[derive(Serialize)]
@@ -453,6 +566,7 @@ struct TuneReport<'a> {
 }
 
 pub(crate) fn tune(args: TuneArgs) -> Result<(), Failure> {
+    check_file("--out", &args.out, &["json"], args.force)?;
     let start = match &args.start {
         Some(spec) => Some(
             linear::resolve_preset(spec, args.job.frame, args.job.repr)
@@ -526,6 +640,10 @@ pub(crate) fn experiment(cmd: ExperimentCommand) -> Result<(), Failure> {
 }
 
 fn table10(args: Table10Args) -> Result<(), Failure> {
+    if let Some(dir) = &args.out {
+        let stem = format!("table-10-{}", args.learner);
+        check_dir("--out", dir, &[&format!("{stem}.md"), &format!("{stem}.json")], args.force)?;
+    }
     let protocol = args.protocol.with_seed(args.seed)?;
     let config = Table10Config {
         repr: args.learner,
@@ -590,6 +708,9 @@ fn figure_note(json: &str) -> String {
 }
 
 fn table9(args: Table9Args) -> Result<(), Failure> {
+    if let Some(dir) = &args.out {
+        check_dir("--out", dir, &["table-9.md", "table-9.json"], args.force)?;
+    }
     let protocol = args.protocol.with_seed(args.seed)?;
     let ranking = (args.mi_repeats > 0).then(|| RankingConfig {
         repeats: args.mi_repeats,

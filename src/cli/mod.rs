@@ -2,15 +2,19 @@
 
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
-use indicatif::{ProgressBar, ProgressStyle};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use scaffolding::atomic;
 
 mod image;
 mod linear;
+mod output;
+mod progress;
 mod rank;
 mod tactile;
+mod values;
 mod world;
+
+pub(crate) use progress::bar;
 
 /// Scaffolds for reinforcement learning: rank action sets, run the tool-use world.
 #[derive(Parser)]
@@ -55,7 +59,8 @@ impl Failure {
 }
 
 pub(crate) fn run() -> ExitCode {
-    let cli = Cli::parse();
+    restore_sigpipe();
+    let cli = parse();
     let result = match cli.command {
         Command::RankActions(args) => rank::run(args),
         Command::TrainLinear(args) => linear::train(args),
@@ -74,6 +79,35 @@ pub(crate) fn run() -> ExitCode {
             eprintln!("error: {msg}");
             ExitCode::FAILURE
         }
+    }
+}
+
+/// Parses the command line with the conventions of every subcommand: an option's value may
+/// be negative, so `--gamma -0.5` reaches the range check instead of being read as a flag
+/// `-0`, and `--help` puts each option's text on the lines below it (clap would otherwise
+/// choose the layout per subcommand, by the width of its longest line).
+fn parse() -> Cli {
+    fn conventions(cmd: clap::Command) -> clap::Command {
+        cmd.next_line_help(true)
+            .mut_args(|arg| {
+                let takes_values = arg.get_action().takes_values();
+                arg.allow_negative_numbers(takes_values)
+            })
+            .mut_subcommands(conventions)
+    }
+    let matches = conventions(Cli::command()).get_matches();
+    Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit())
+}
+
+/// Lets a write to a closed pipe (`scaffolding … | head`) end the process quietly, killed by
+/// SIGPIPE as `cat` or `ls` are (status 141 in a shell), instead of a panic on the failed
+/// `println!`: Rust ignores SIGPIPE by default.
+fn restore_sigpipe() {
+    #[cfg(unix)]
+    // SAFETY: called first thing in `main`, before any thread exists; SIG_DFL is always a
+    // valid disposition for SIGPIPE.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }
 
@@ -105,24 +139,9 @@ pub(crate) fn write_output(path: Option<&std::path::Path>, text: &str) -> Result
 
 /// Prints a value as pretty JSON on stdout.
 pub(crate) fn print_json(value: &impl serde::Serialize) -> Result<(), Failure> {
-    use std::io::Write;
     let text = serde_json::to_string_pretty(value).map_err(Failure::runtime)?;
-    match writeln!(std::io::stdout().lock(), "{text}") {
-        // A reader that stopped early (`| head`) is not a failure of the command.
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-        other => other.map_err(Failure::runtime),
-    }
-}
-
-/// A progress bar on standard error for `len` units of work.
-pub(crate) fn bar(prefix: &'static str, len: u64) -> ProgressBar {
-    let bar = ProgressBar::new(len).with_style(
-        ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} {elapsed} (eta {eta})")
-            .expect("valid template")
-            .progress_chars("=> "),
-    );
-    bar.set_prefix(prefix);
-    bar
+    println!("{text}");
+    Ok(())
 }
 
 /// The command line as typed, with the program's file name only (recorded with results).

@@ -9,8 +9,10 @@ use clap::{Args, ValueEnum};
 
 use serde::Serialize;
 
+use super::output::{Overwrite, check_file};
+use super::values::{at_least_one, one_of};
 use super::{Failure, bar, write_output};
-use scaffolding::experiments::thesis;
+use scaffolding::experiments::{mean_se, over, thesis};
 use scaffolding::infotheory::{Estimator, MiConfig, Unit};
 use scaffolding::logged::rank_logged;
 use scaffolding::ranking::{FrameResult, Ranking, RankingConfig, rank_action_sets};
@@ -44,32 +46,45 @@ enum Format {
     Csv,
 }
 
+impl Format {
+    /// The file extensions `--out` may have for this format.
+    fn extensions(self) -> &'static [&'static str] {
+        match self {
+            Format::Table => &["md", "txt"],
+            Format::Json => &["json"],
+            Format::Csv => &["csv"],
+        }
+    }
+}
+
 #[derive(Args)]
 pub(crate) struct RankArgs {
     /// Scenario of the random walks.
-    #[arg(long, default_value = "extension-of-reach")]
+    #[arg(long, default_value_t = Scenario::ExtensionOfReach,
+          value_parser = one_of::<Scenario>(Scenario::ALL.map(Scenario::name)))]
     scenario: Scenario,
     /// Frames to rank, comma-separated (default: all six).
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, value_delimiter = ',', value_parser = one_of::<Frame>(Frame::ALL.map(Frame::name)))]
     frames: Option<Vec<Frame>>,
     /// Numbers of Voronoi cells, comma-separated.
-    #[arg(long, value_delimiter = ',', default_values_t = [100, 1000])]
+    #[arg(long, value_delimiter = ',', default_value = "100,1000", value_parser = at_least_one::<usize>)]
     cells: Vec<usize>,
     /// Placements sampled to build the cells.
-    #[arg(long, default_value_t = 50_000)]
+    #[arg(long, default_value_t = 50_000, value_parser = at_least_one::<usize>)]
     samples: usize,
     /// Transitions counted per frame, or a .npz file of logged transitions of any
     /// environment (arrays `state`, `action`, `next_state`, `action_set`; see the README).
     #[arg(long, default_value = "100000")]
     transitions: Transitions,
     /// Independent repeats (for a file: K-Means restarts with different seeds).
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = 10, value_parser = at_least_one::<usize>)]
     repeats: usize,
-    /// Entropy estimator: plug-in, miller-madow or jackknife.
-    #[arg(long, default_value = "plug-in")]
+    /// Entropy estimator.
+    #[arg(long, default_value = "plug-in",
+          value_parser = one_of::<Estimator>(["plug-in", "miller-madow", "jackknife"]))]
     estimator: Estimator,
-    /// Unit: bits or nats.
-    #[arg(long, default_value = "bits")]
+    /// Unit of ⟨M⟩.
+    #[arg(long, default_value = "bits", value_parser = one_of::<Unit>(["bits", "nats"]))]
     unit: Unit,
     /// Random seed.
     #[arg(long, default_value_t = 0)]
@@ -77,17 +92,24 @@ pub(crate) struct RankArgs {
     /// Output format.
     #[arg(long, value_enum, default_value = "table")]
     format: Format,
-    /// Write the results to this file instead of standard output.
+    /// Write the results to this file (.md or .txt for a table, .json, .csv) instead of
+    /// standard output.
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Add the thesis' values (Tab. 9.1) beside ours.
+    #[command(flatten)]
+    force: Overwrite,
+    /// Put the thesis' values (Tab. 9.1) beside ours, with our ranks marked † where they
+    /// differ. Only a run with the thesis' setup compares (scenario, all six frames, cells
+    /// among 100 and 1000, samples, transitions, estimator, unit; repeats may differ, they only
+    /// change the standard error): otherwise the values are left out and a note says which
+    /// setting differs.
     #[arg(long)]
     compare_thesis: bool,
 }
 
 pub(crate) fn run(args: RankArgs) -> Result<(), Failure> {
-    if args.repeats == 0 {
-        return Err(Failure::Usage("--repeats must be at least 1".into()));
+    if let Some(path) = &args.out {
+        check_file("--out", path, args.format.extensions(), args.force)?;
     }
     let mi = MiConfig {
         estimator: args.estimator,
@@ -95,9 +117,16 @@ pub(crate) fn run(args: RankArgs) -> Result<(), Failure> {
         ..Default::default()
     };
     let start = Instant::now();
-    let ranking = match &args.transitions {
-        Transitions::File(path) => rank_logged(path, &args.cells, args.repeats, &mi, args.seed)
-            .map_err(|e| Failure::Usage(e.to_string()))?,
+    let (ranking, differences) = match &args.transitions {
+        Transitions::File(path) => {
+            let ranking = rank_logged(path, &args.cells, args.repeats, &mi, args.seed)
+                .map_err(|e| Failure::Usage(e.to_string()))?;
+            let differences = vec![format!(
+                "transitions {} (thesis: random-policy transitions of the tool-use world)",
+                path.display()
+            )];
+            (ranking, differences)
+        }
         Transitions::Count(n) => {
             let config = RankingConfig {
                 scenario: args.scenario,
@@ -115,25 +144,37 @@ pub(crate) fn run(args: RankArgs) -> Result<(), Failure> {
             let bar = bar("rank-actions", config.work_units());
             let ranking = rank_action_sets(&config, &|| bar.inc(1)).map_err(Failure::runtime)?;
             bar.finish_and_clear();
-            ranking
+            (ranking, thesis::ranking_differences(&config))
         }
     };
     let wall = start.elapsed().as_secs_f64();
+    let comparison = match (args.compare_thesis, differences.is_empty()) {
+        (false, _) => Comparison::NotAsked,
+        (true, true) => Comparison::Thesis,
+        (true, false) => {
+            let note = thesis::left_out_note("Tab. 9.1", &differences);
+            eprintln!("note: {note}");
+            Comparison::LeftOut(note)
+        }
+    };
     let text = match args.format {
-        Format::Table => table(&ranking, args.compare_thesis),
-        Format::Csv => csv(&ranking, args.compare_thesis),
-        Format::Json => json(&ranking, args.compare_thesis, wall)?,
+        Format::Table => table(&ranking, &comparison),
+        Format::Csv => csv(&ranking, &comparison),
+        Format::Json => json(&ranking, &comparison, &differences, wall)?,
     };
     write_output(args.out.as_deref(), &text)?;
     eprintln!("ranked in {wall:.1} s");
     Ok(())
 }
 
-fn pm(mean: f64, sem: Option<f64>) -> String {
-    match sem {
-        Some(se) => format!("{mean:.3} ± {se:.3}"),
-        None => format!("{mean:.3}"),
-    }
+/// Whether the thesis' values go beside ours.
+enum Comparison {
+    /// `--compare-thesis` was not given.
+    NotAsked,
+    /// Given, and the setup is the thesis'.
+    Thesis,
+    /// Given, but the setup differs: the sentence that says how.
+    LeftOut(String),
 }
 
 /// The distinct K of a ranking, in order.
@@ -151,8 +192,10 @@ fn result<'a>(ranking: &'a Ranking, frame: &str, cells: usize) -> Option<&'a Fra
 }
 
 /// A Markdown table in the layout of Tab. 9.1: one row per frame, ⟨M⟩ ± SE and rank per K,
-/// frames ordered by their rank at the first K.
-fn table(ranking: &Ranking, compare: bool) -> String {
+/// frames ordered by their rank at the first K; beside the thesis' values, our rank is marked
+/// † where it differs from the thesis'.
+fn table(ranking: &Ranking, comparison: &Comparison) -> String {
+    let compare = matches!(comparison, Comparison::Thesis);
     let cells = cell_counts(ranking);
     let mut head = "| frame |".to_owned();
     let mut rule = "| --- |".to_owned();
@@ -169,12 +212,20 @@ fn table(ranking: &Ranking, compare: bool) -> String {
         write!(out, "| {} |", first.frame).unwrap();
         for &k in &cells {
             let r = result(ranking, &first.frame, k).expect("every frame at every K");
-            write!(out, " {} | {} |", pm(r.mean, r.sem), r.rank).unwrap();
+            let t = compare
+                .then(|| thesis::mutual_information(&first.frame, k))
+                .flatten();
+            let mark = if t.is_some_and(|t| t.rank != r.rank) {
+                " †"
+            } else {
+                ""
+            };
+            write!(out, " {} | {}{mark} |", mean_se(r.mean, r.sem, 3), r.rank).unwrap();
             if compare {
-                match thesis::mutual_information(&first.frame, k) {
+                match t {
                     Some(t) => {
                         let m = t.value;
-                        write!(out, " {} | {} |", pm(m.mean, Some(m.sem)), t.rank).unwrap();
+                        write!(out, " {} | {} |", mean_se(m.mean, Some(m.sem), 3), t.rank).unwrap();
                     }
                     None => out.push_str(" – | – |"),
                 }
@@ -182,16 +233,26 @@ fn table(ranking: &Ranking, compare: bool) -> String {
         }
         out.push('\n');
     }
+    let repeats = ranking.results.first().map_or(0, |r| r.values.len());
     write!(
         out,
-        "\n⟨M⟩ in {} ({} estimator), mean ± standard error over repeats.\n",
-        ranking.unit, ranking.estimator
+        "\n⟨M⟩ in {} ({} estimator), {}.",
+        ranking.unit,
+        ranking.estimator,
+        over(repeats, "repeat")
     )
     .unwrap();
+    match comparison {
+        Comparison::NotAsked => {}
+        Comparison::Thesis => out.push_str(" †: our rank differs from the thesis'."),
+        Comparison::LeftOut(note) => write!(out, " {note}").unwrap(),
+    }
+    out.push('\n');
     out
 }
 
-fn csv(ranking: &Ranking, compare: bool) -> String {
+fn csv(ranking: &Ranking, comparison: &Comparison) -> String {
+    let compare = matches!(comparison, Comparison::Thesis);
     let mut out = "frame,cells,mean,sem,rank".to_owned();
     if compare {
         out.push_str(",thesis_mean,thesis_sem,thesis_rank");
@@ -228,10 +289,20 @@ struct JsonReport<'a> {
     unit: &'a str,
     estimator: &'a str,
     results: Vec<JsonRow<'a>>,
+    /// With `--compare-thesis`: the settings that kept the thesis' values out (empty when
+    /// they are beside ours).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    thesis_differences: Option<&'a [String]>,
     wall_seconds: f64,
 }
 
-fn json(ranking: &Ranking, compare: bool, wall: f64) -> Result<String, Failure> {
+fn json(
+    ranking: &Ranking,
+    comparison: &Comparison,
+    differences: &[String],
+    wall: f64,
+) -> Result<String, Failure> {
+    let compare = matches!(comparison, Comparison::Thesis);
     let results = ranking
         .results
         .iter()
@@ -251,9 +322,75 @@ fn json(ranking: &Ranking, compare: bool, wall: f64) -> Result<String, Failure> 
         unit: &ranking.unit,
         estimator: &ranking.estimator,
         results,
+        thesis_differences: (!matches!(comparison, Comparison::NotAsked)).then_some(differences),
         wall_seconds: wall,
     };
     serde_json::to_string_pretty(&report)
         .map(|s| s + "\n")
         .map_err(Failure::runtime)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A ranking of the six frames at K = 100 with the thesis' means, the first two swapped.
+    fn swapped() -> Ranking {
+        let mut results: Vec<FrameResult> = thesis::TABLE_9
+            .iter()
+            .map(|t| FrameResult {
+                frame: t.frame.into(),
+                cells: 100,
+                mean: t.m_100_cells.mean,
+                sem: Some(0.01),
+                rank: thesis::mutual_information(t.frame, 100).unwrap().rank,
+                values: vec![t.m_100_cells.mean; 3],
+            })
+            .collect();
+        for r in &mut results {
+            r.rank = match r.rank {
+                1 => 2,
+                2 => 1,
+                n => n,
+            };
+        }
+        Ranking {
+            unit: "bits".into(),
+            estimator: "plug-in".into(),
+            results,
+        }
+    }
+
+    #[test]
+    fn beside_the_thesis_differing_ranks_are_marked() {
+        let text = table(&swapped(), &Comparison::Thesis);
+        let marked: Vec<&str> = text
+            .lines()
+            .filter(|l| l.starts_with('|') && l.contains(" †"))
+            .collect();
+        assert_eq!(marked.len(), 2, "{text}");
+        assert!(text.contains("| target-tool-goal | 1.736 ± 0.010 | 2 † | 1.736 ± 0.013 | 1 |"));
+        assert!(text.contains("n = 3 repeats"));
+    }
+
+    #[test]
+    fn a_different_setup_prints_no_thesis_column_and_says_why() {
+        let note = thesis::left_out_note("Tab. 9.1", &["samples 10 (thesis: 50000)".into()]);
+        let text = table(&swapped(), &Comparison::LeftOut(note));
+        assert!(!text.contains("thesis 100"), "{text}");
+        assert!(!text.contains('†'));
+        assert!(text.contains("differs from its setup in samples 10 (thesis: 50000)."));
+    }
+
+    #[test]
+    fn one_repeat_has_no_standard_error() {
+        let mut ranking = swapped();
+        for r in &mut ranking.results {
+            r.sem = None;
+            r.values.truncate(1);
+        }
+        let text = table(&ranking, &Comparison::NotAsked);
+        assert!(!text.contains('±'), "{text}");
+        assert!(text.contains("n = 1 repeat, so no standard error"));
+    }
 }

@@ -1,14 +1,18 @@
 //! `scaffolding tactile …`: the stimulus objects, single haptic glances and glance datasets.
 
 use std::collections::BTreeMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use clap::{Args, Subcommand};
 use serde::Serialize;
 
 use super::image::{Pixels, write_png};
+use super::output::{Overwrite, check_file, check_recording};
+use super::values::at_least_one;
 use super::{Failure, bar, command_line, print_json, with_threads};
-use scaffolding::recording::{Glance, Provenance, Recording, RecordingError, write_dataset};
+use scaffolding::recording::{
+    Glance, Provenance, Recording, RecordingError, WORLD_STEP_SCHEMA, write_dataset,
+};
 use scaffolding::tactile::{
     ControllerConfig, Grid, LEVELS, Model, STIMULI, SensorConfig, SensorPose, Simulator,
     object_index,
@@ -29,11 +33,10 @@ pub(crate) enum TactileCommand {
     Info(InfoArgs),
 }
 
+/// `--model`: the contact model.
 #[derive(Clone, Copy, clap::ValueEnum)]
 enum ModelArg {
-    /// Every taxel follows its own penetration (edges image as lines).
     Patch,
-    /// The thesis' Gaussians around a few contact points.
     Point,
 }
 
@@ -57,15 +60,18 @@ pub(crate) struct GlanceArgs {
     /// Tilt about the y axis in radians, in [−0.3π, 0.3π].
     #[arg(long, allow_negative_numbers = true)]
     phi: f32,
-    /// Contact model.
+    /// Contact model: patch (every taxel follows its own penetration, edges image as lines)
+    /// or point (the thesis' Gaussians around a few contact points).
     #[arg(long, value_enum, default_value = "patch")]
     model: ModelArg,
     /// Seed of the reading noise.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Also write the image as a PNG (scaled to its peak, 16 pixels a taxel).
+    /// Also write the image as a PNG file (.png; scaled to its peak, 16 pixels a taxel).
     #[arg(long)]
     png: Option<PathBuf>,
+    #[command(flatten)]
+    force: Overwrite,
     /// Print JSON instead of text.
     #[arg(long)]
     json: bool,
@@ -81,23 +87,27 @@ pub(crate) struct RecordArgs {
     #[arg(long)]
     floating: bool,
     /// With `--floating`: about this many glances in all (a square grid per object).
-    #[arg(long, requires = "floating", default_value_t = Grid::FLOATING.len() * STIMULI.len())]
+    #[arg(long, requires = "floating", default_value_t = Grid::FLOATING.len() * STIMULI.len(),
+          value_parser = at_least_one::<usize>)]
     n: usize,
     /// Objects, comma-separated (default: all).
     #[arg(long, value_delimiter = ',')]
     objects: Vec<String>,
-    /// Contact model.
+    /// Contact model: patch (every taxel follows its own penetration, edges image as lines)
+    /// or point (the thesis' Gaussians around a few contact points).
     #[arg(long, value_enum, default_value = "patch")]
     model: ModelArg,
     /// Seed of the reading noise.
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Worker threads (default: all cores); the file is the same for any number.
-    #[arg(long)]
+    #[arg(long, value_parser = at_least_one::<usize>)]
     threads: Option<usize>,
-    /// The MCAP file to write.
+    /// The MCAP file to write (.mcap).
     #[arg(long)]
     out: PathBuf,
+    #[command(flatten)]
+    force: Overwrite,
 }
 
 fn parse_grid(text: &str) -> Result<Grid, String> {
@@ -152,6 +162,7 @@ struct GlanceReport<'a> {
 }
 
 fn record(args: RecordArgs) -> Result<(), Failure> {
+    check_recording("--out", &args.out, args.force)?;
     let usage = |e: scaffolding::tactile::Error| Failure::Usage(e.to_string());
     let objects = if args.objects.is_empty() {
         (0..STIMULI.len()).collect()
@@ -206,6 +217,9 @@ fn record(args: RecordArgs) -> Result<(), Failure> {
 }
 
 fn glance(args: GlanceArgs) -> Result<(), Failure> {
+    if let Some(path) = &args.png {
+        check_file("--png", path, &["png"], args.force)?;
+    }
     let usage = |e: scaffolding::tactile::Error| Failure::Usage(e.to_string());
     let object = object_index(&args.object).map_err(usage)?;
     let pose = SensorPose::new(args.x, args.phi).map_err(usage)?;
@@ -311,21 +325,35 @@ fn counts<'a>(names: impl Iterator<Item = &'a str>) -> BTreeMap<String, usize> {
     counts
 }
 
-fn info(args: InfoArgs) -> Result<(), Failure> {
+/// Opens an MCAP recording for the `info` commands: damage is a usage error naming the file;
+/// with `recover`, the intact part is read and the damage reported on standard error.
+pub(crate) fn open_recording(file: &Path, recover: bool) -> Result<Recording, Failure> {
     let bad_file = |e: RecordingError| match e {
         RecordingError::Io { .. } => Failure::Usage(e.to_string()),
-        _ => Failure::Usage(format!("{}: {e}", args.file.display())),
+        _ => Failure::Usage(format!("{}: {e}", file.display())),
     };
-    let recording = if args.recover {
-        let recovered = Recording::recover(&args.file).map_err(bad_file)?;
+    if recover {
+        let recovered = Recording::recover(file).map_err(bad_file)?;
         if let Some(damage) = recovered.damage {
-            eprintln!("warning: {}: {damage}", args.file.display());
+            eprintln!("warning: {}: {damage}", file.display());
         }
-        recovered.recording
+        Ok(recovered.recording)
     } else {
-        Recording::open(&args.file).map_err(bad_file)?
-    };
-    let glances: Vec<Glance> = recording.glances().map_err(bad_file)?;
+        Recording::open(file).map_err(bad_file)
+    }
+}
+
+fn info(args: InfoArgs) -> Result<(), Failure> {
+    let recording = open_recording(&args.file, args.recover)?;
+    let glances: Vec<Glance> = recording
+        .glances()
+        .map_err(|e| Failure::Usage(format!("{}: {e}", args.file.display())))?;
+    if glances.is_empty() && recording.schemas().iter().any(|s| s == WORLD_STEP_SCHEMA) {
+        return Err(Failure::Usage(format!(
+            "{} holds world episodes, not tactile glances (see `scaffolding world info`)",
+            args.file.display()
+        )));
+    }
     let info = Info {
         glances: glances.len(),
         objects: counts(glances.iter().map(|g| g.object.as_str())),

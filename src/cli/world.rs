@@ -1,17 +1,22 @@
-//! `scaffolding world …`: sample, render and roll out the tool-use world.
+//! `scaffolding world …`: sample, render and roll out the tool-use world, and summarise its
+//! recordings.
 
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use clap::{Args, Subcommand};
 use serde::Serialize;
 
 use super::image::{Pixels, write_png};
+use super::output::{Overwrite, check_file, check_recording};
+use super::tactile::open_recording;
+use super::values::{at_least_one, one_of};
 use super::{Failure, command_line, print_json, with_threads};
-use scaffolding::recording::{ChunkLimits, Provenance, RecordingWriter};
-use scaffolding::rollout::{random_rollout, record_rollout, valid_random_rollout};
+use scaffolding::policy::LinearPolicy;
+use scaffolding::recording::{ChunkLimits, GLANCE_SCHEMA, Provenance, RecordingWriter};
+use scaffolding::rollout::{policy_rollout, random_rollout, record_rollout, valid_random_rollout};
 use scaffolding::world2d::{
-    AGENT_SIZE, Frame, NoiseActions, OUTSIDE_MAX, RENDER_SIZE, Scenario, World, WorldConfig,
-    tool_points,
+    AGENT_SIZE, Frame, NoiseActions, RENDER_SIZE, Scenario, World, WorldConfig, tool_points,
 };
 
 #[derive(Subcommand)]
@@ -22,15 +27,28 @@ pub(crate) enum WorldCommand {
     Render(RenderArgs),
     /// Run episodes of a policy and print statistics and a determinism digest.
     Rollout(RolloutArgs),
+    /// Summarise a recording of world episodes (an MCAP file): episodes, steps, outcomes,
+    /// schemas.
+    Info(InfoArgs),
+}
+
+/// `--scenario` of the world commands.
+fn scenarios() -> impl clap::builder::TypedValueParser<Value = Scenario> {
+    one_of::<Scenario>(Scenario::ALL.map(Scenario::name))
+}
+
+/// `--frame` of the world commands.
+fn frames() -> impl clap::builder::TypedValueParser<Value = Frame> {
+    one_of::<Frame>(Frame::ALL.map(Frame::name))
 }
 
 #[derive(Args)]
 pub(crate) struct SampleArgs {
-    /// Scenario: single-object, extension-of-reach or tool-centered.
-    #[arg(long, default_value_t = WorldConfig::default().scenario)]
+    /// Scenario of the start tasks.
+    #[arg(long, default_value_t = WorldConfig::default().scenario, value_parser = scenarios())]
     scenario: Scenario,
     /// Number of tasks.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = 10, value_parser = at_least_one::<usize>)]
     n: usize,
     /// Random seed.
     #[arg(long, default_value_t = 0)]
@@ -43,69 +61,131 @@ pub(crate) struct SampleArgs {
 #[derive(Args)]
 pub(crate) struct RenderArgs {
     /// Scenario of the start state.
-    #[arg(long, default_value_t = WorldConfig::default().scenario)]
+    #[arg(long, default_value_t = WorldConfig::default().scenario, value_parser = scenarios())]
     scenario: Scenario,
     /// Coordinate frame (does not change a start state's picture; kept for symmetry).
-    #[arg(long, default_value_t = WorldConfig::default().frame)]
+    #[arg(long, default_value_t = WorldConfig::default().frame, value_parser = frames())]
     frame: Frame,
     /// Random seed of the start state.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Output PNG file.
+    /// Output PNG file (.png; PNG is the only format written, lossless like the pictures).
     #[arg(long)]
     out: PathBuf,
+    #[command(flatten)]
+    force: Overwrite,
     /// Write the agent's 84 × 84 grayscale image instead of the 300 × 300 RGB view.
     #[arg(long)]
     agent_view: bool,
 }
 
-#[derive(Clone, Copy, clap::ValueEnum)]
-enum Policy {
+/// `--policy`: a random policy, or a linear policy saved by `train-linear --save-policy`.
+#[derive(Clone, Debug)]
+pub(crate) enum PolicyArg {
     /// Uniformly random actions.
     Random,
     /// Uniformly random valid actions A(s), as the learner explores.
     RandomValid,
+    /// A saved policy's directory, run greedily.
+    Saved(PathBuf),
+}
+
+impl std::str::FromStr for PolicyArg {
+    type Err = std::convert::Infallible;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Ok(match s {
+            "random" => PolicyArg::Random,
+            "random-valid" => PolicyArg::RandomValid,
+            dir => PolicyArg::Saved(PathBuf::from(dir)),
+        })
+    }
+}
+
+/// The world flags of `world rollout`: each replaces the default world's setting, or with a
+/// saved policy the setting the policy was trained with.
+#[derive(Args)]
+pub(crate) struct RolloutWorld {
+    /// Scenario [default: extension-of-reach, or the saved policy's].
+    #[arg(long, value_parser = scenarios())]
+    scenario: Option<Scenario>,
+    /// Coordinate frame (action set) [default: target-tool-goal, or the saved policy's, the
+    /// only one it can act in].
+    #[arg(long, value_parser = frames())]
+    frame: Option<Frame>,
+    /// Probability of executing a random action instead of the chosen one [default: 0.1,
+    /// or the saved policy's].
+    #[arg(long)]
+    action_noise: Option<f64>,
+    /// Episode step limit [default: 100, or the saved policy's].
+    #[arg(long, value_parser = at_least_one::<u32>)]
+    max_steps: Option<u32>,
+    /// What the action noise draws from: the whole action space, or the valid actions A(s)
+    /// [default: all, or the saved policy's].
+    #[arg(long, value_parser = one_of::<NoiseActions>(["all", "valid"]))]
+    noise_actions: Option<NoiseActions>,
+    /// Extension-of-Reach targets start at most this far from O, at least 10.5 [default:
+    /// 12, or the saved policy's].
+    #[arg(long)]
+    outside_max: Option<f32>,
+}
+
+impl RolloutWorld {
+    /// `base` with the flags given.
+    fn over(&self, base: WorldConfig) -> WorldConfig {
+        WorldConfig {
+            scenario: self.scenario.unwrap_or(base.scenario),
+            frame: self.frame.unwrap_or(base.frame),
+            action_noise: self.action_noise.unwrap_or(base.action_noise),
+            max_steps: self.max_steps.unwrap_or(base.max_steps),
+            noise_actions: self.noise_actions.unwrap_or(base.noise_actions),
+            outside_max: self.outside_max.unwrap_or(base.outside_max),
+            ..base
+        }
+    }
 }
 
 #[derive(Args)]
 pub(crate) struct RolloutArgs {
-    /// Scenario.
-    #[arg(long, default_value_t = WorldConfig::default().scenario)]
-    scenario: Scenario,
-    /// Coordinate frame (action set).
-    #[arg(long, default_value_t = WorldConfig::default().frame)]
-    frame: Frame,
-    /// Policy to run.
-    #[arg(long, value_enum, default_value = "random")]
-    policy: Policy,
+    /// Policy to run: random (uniform actions), random-valid (uniform among the valid
+    /// actions A(s), as the learner explores), or the directory of a policy saved by
+    /// `train-linear --save-policy`, run greedily.
+    #[arg(long, default_value = "random", value_name = "random|random-valid|DIR")]
+    policy: PolicyArg,
+    #[command(flatten)]
+    world: RolloutWorld,
     /// Number of episodes.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = 100, value_parser = at_least_one::<usize>)]
     episodes: usize,
     /// Random seed.
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Worker threads (default: all cores); the results do not depend on it.
-    #[arg(long)]
+    #[arg(long, value_parser = at_least_one::<usize>)]
     threads: Option<usize>,
     /// Print JSON instead of text.
     #[arg(long)]
     json: bool,
-    /// Probability of executing a random action instead of the chosen one.
-    #[arg(long, default_value_t = WorldConfig::default().action_noise)]
-    action_noise: f64,
-    /// Episode step limit.
-    #[arg(long, default_value_t = WorldConfig::default().max_steps)]
-    max_steps: u32,
-    /// What the action noise draws from: all (the whole action space) or valid (A(s)).
-    #[arg(long, default_value = "all")]
-    noise_actions: NoiseActions,
-    /// Extension-of-Reach targets start at most this far from O (at least 10.5).
-    #[arg(long, default_value_t = OUTSIDE_MAX)]
-    outside_max: f32,
-    /// Record every step (poses, action, reward, agent image) into this MCAP file; it is
-    /// written as FILE.partial and renamed when the run is complete.
+    /// Record every step (poses, action, reward, agent image) of the random policy into
+    /// this MCAP file (.mcap); it is written as FILE.partial and renamed when the run is
+    /// complete.
     #[arg(long, value_name = "FILE")]
     record: Option<PathBuf>,
+    #[command(flatten)]
+    force: Overwrite,
+}
+
+#[derive(Args)]
+pub(crate) struct InfoArgs {
+    /// The MCAP file.
+    file: PathBuf,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    json: bool,
+    /// Read a damaged or unfinished file (e.g. FILE.partial of a killed recording) up to its
+    /// last intact chunk; the damage is reported on standard error.
+    #[arg(long)]
+    recover: bool,
 }
 
 pub(crate) fn run(cmd: WorldCommand) -> Result<(), Failure> {
@@ -113,6 +193,7 @@ pub(crate) fn run(cmd: WorldCommand) -> Result<(), Failure> {
         WorldCommand::Sample(args) => sample(args),
         WorldCommand::Render(args) => render(args),
         WorldCommand::Rollout(args) => rollout(args),
+        WorldCommand::Info(args) => info(args),
     }
 }
 
@@ -154,6 +235,7 @@ fn sample(args: SampleArgs) -> Result<(), Failure> {
 }
 
 fn render(args: RenderArgs) -> Result<(), Failure> {
+    check_file("--out", &args.out, &["png"], args.force)?;
     let config = WorldConfig {
         scenario: args.scenario,
         frame: args.frame,
@@ -185,30 +267,52 @@ fn render(args: RenderArgs) -> Result<(), Failure> {
 }
 
 fn rollout(args: RolloutArgs) -> Result<(), Failure> {
-    let config = WorldConfig {
-        scenario: args.scenario,
-        frame: args.frame,
-        action_noise: args.action_noise,
-        max_steps: args.max_steps,
-        noise_actions: args.noise_actions,
-        outside_max: args.outside_max,
-        ..Default::default()
-    };
-    config
-        .validate()
-        .map_err(|e| Failure::Usage(e.to_string()))?;
-    let summary = match (&args.record, args.policy) {
-        (None, policy) => with_threads(args.threads, || match policy {
-            Policy::Random => random_rollout(config, args.episodes, args.seed),
-            Policy::RandomValid => valid_random_rollout(config, args.episodes, args.seed),
-        })?
-        .map_err(Failure::runtime)?,
-        (Some(_), Policy::RandomValid) => {
+    if let Some(path) = &args.record {
+        if !matches!(args.policy, PolicyArg::Random) {
             return Err(Failure::Usage(
                 "--record records the random policy only".into(),
             ));
         }
-        (Some(path), Policy::Random) => {
+        check_recording("--record", path, args.force)?;
+    }
+    let saved = match &args.policy {
+        PolicyArg::Saved(dir) => Some(LinearPolicy::load(dir).map_err(|e| {
+            Failure::Usage(format!("--policy {}: {e}", dir.display()))
+        })?),
+        _ => None,
+    };
+    let config = args
+        .world
+        .over(saved.as_ref().map_or_else(WorldConfig::default, |p| p.card().env));
+    if let Some(policy) = &saved
+        && config.frame != policy.card().env.frame
+    {
+        return Err(Failure::Usage(format!(
+            "--frame {}: the policy acts in frame {}",
+            config.frame,
+            policy.card().frame
+        )));
+    }
+    config
+        .validate()
+        .map_err(|e| Failure::Usage(e.to_string()))?;
+    let summary = match (&args.record, &args.policy) {
+        (None, PolicyArg::Random) => {
+            with_threads(args.threads, || random_rollout(config, args.episodes, args.seed))?
+                .map_err(Failure::runtime)?
+        }
+        (None, PolicyArg::RandomValid) => with_threads(args.threads, || {
+            valid_random_rollout(config, args.episodes, args.seed)
+        })?
+        .map_err(Failure::runtime)?,
+        (None, PolicyArg::Saved(_)) => {
+            let policy = saved.as_ref().expect("loaded above");
+            with_threads(args.threads, || {
+                policy_rollout(config, policy, args.episodes, args.seed)
+            })?
+            .map_err(Failure::runtime)?
+        }
+        (Some(path), _) => {
             let provenance = Provenance {
                 command: command_line(),
                 seed: args.seed,
@@ -237,5 +341,72 @@ fn rollout(args: RolloutArgs) -> Result<(), Failure> {
         summary.env_steps_per_s,
         summary.digest
     );
+    Ok(())
+}
+
+/// What `world info` reports.
+#[derive(Serialize)]
+struct Info {
+    episodes: usize,
+    steps: usize,
+    terminated: usize,
+    truncated: usize,
+    mean_episode_length: f64,
+    mean_return: f64,
+    schemas: Vec<String>,
+    metadata: BTreeMap<String, String>,
+}
+
+fn info(args: InfoArgs) -> Result<(), Failure> {
+    let recording = open_recording(&args.file, args.recover)?;
+    let steps = recording
+        .world_steps(AGENT_SIZE)
+        .map_err(|e| Failure::Usage(format!("{}: {e}", args.file.display())))?;
+    if steps.is_empty() && recording.schemas().iter().any(|s| s == GLANCE_SCHEMA) {
+        return Err(Failure::Usage(format!(
+            "{} holds tactile glances, not world episodes (see `scaffolding tactile info`)",
+            args.file.display()
+        )));
+    }
+    let mut episodes = BTreeMap::<u64, (u32, f64, bool, bool)>::new();
+    for (step, _) in &steps {
+        let e = episodes.entry(step.episode).or_default();
+        e.0 = e.0.max(step.step);
+        e.1 += f64::from(step.reward);
+        e.2 |= step.terminated;
+        e.3 |= step.truncated;
+    }
+    let n = episodes.len();
+    let per_episode = |f: &dyn Fn(&(u32, f64, bool, bool)) -> f64| {
+        episodes.values().map(f).sum::<f64>() / n.max(1) as f64
+    };
+    let info = Info {
+        episodes: n,
+        steps: steps.len(),
+        terminated: episodes.values().filter(|e| e.2).count(),
+        truncated: episodes.values().filter(|e| e.3).count(),
+        mean_episode_length: per_episode(&|e| f64::from(e.0)),
+        mean_return: per_episode(&|e| e.1),
+        schemas: recording.schemas(),
+        metadata: recording.metadata().clone(),
+    };
+    if args.json {
+        return print_json(&info);
+    }
+    println!(
+        "{}: {} episodes, {} steps ({} messages)",
+        args.file.display(),
+        info.episodes,
+        info.steps,
+        recording.message_count()
+    );
+    println!(
+        "terminated (goal) {}, truncated (step limit) {}, mean length {:.1}, mean return {:.3}",
+        info.terminated, info.truncated, info.mean_episode_length, info.mean_return
+    );
+    println!("schemas: {}", info.schemas.join(", "));
+    if let Some(command) = info.metadata.get("command") {
+        println!("written by: {command}");
+    }
     Ok(())
 }

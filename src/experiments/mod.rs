@@ -22,17 +22,37 @@ pub(crate) fn footer(protocol: &Protocol, note: &str, wall_seconds: f64, command
     )
 }
 
+/// `mean ± sem` with `decimals` decimals, or the mean alone where there is no standard error
+/// (`None`: a single run or repeat), never a made-up `± 0`.
+#[must_use]
+pub fn mean_se(mean: f64, sem: Option<f64>, decimals: usize) -> String {
+    match sem {
+        Some(sem) => format!("{mean:.decimals$} ± {sem:.decimals$}"),
+        None => format!("{mean:.decimals$}"),
+    }
+}
+
+/// "mean ± standard error over n = 10 runs", or what a single run has instead.
+#[must_use]
+pub fn over(n: usize, what: &str) -> String {
+    if n == 1 {
+        format!("n = 1 {what}, so no standard error")
+    } else {
+        format!("mean ± standard error over n = {n} {what}s")
+    }
+}
+
 /// What R_global and steps to 80 % mean under `p`, for the legends of Tables 9 and 10.
 fn r_global_legend(p: &Protocol) -> String {
     format!(
         "R_global = Σ of ⟨R⟩ over {} evaluation points ({} greedy Extension-of-Reach episodes \
-         each) during {} learning steps; mean ± standard error over {} runs; r_goal = 10, so at \
-         most {}. Steps to 80 %: first evaluation point where the mean success rate reaches 0.8 \
-         (the thesis reads it off its curves, hence ≈).",
+         each) during {} learning steps; {}; r_goal = 10, so at most {}. Steps to 80 %: first \
+         evaluation point where the mean success rate reaches 0.8 (the thesis reads it off its \
+         curves, hence ≈).",
         p.eval_points,
         p.eval_episodes,
         p.steps,
-        p.runs,
+        over(p.runs, "run"),
         10 * p.eval_points,
     )
 }

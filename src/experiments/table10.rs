@@ -11,7 +11,7 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use super::footer;
+use super::{footer, mean_se};
 use super::thesis::{self, Table10Row};
 use crate::linear::{self, LinearConfig, LinearError, TrainReport};
 use crate::linear_rl::{FeatureConfig, Protocol, Repr};
@@ -207,19 +207,50 @@ fn fastest(table: &Table10) -> Option<usize> {
         .map(|(i, _)| i)
 }
 
-/// The Markdown report of a Table 10 run: every row beside the thesis' Tab. 10.1/10.2.
+/// The settings of a Table 10 run that differ from §10.1.1's: the protocol's
+/// ([`thesis::protocol_differences`]) and the clustering's sample size.
+fn setup_differences(table: &Table10) -> Vec<String> {
+    let p = table
+        .results
+        .first()
+        .map(|r| r.protocol)
+        .unwrap_or_default();
+    let mut differences = thesis::protocol_differences(&p);
+    let thesis_samples = CurriculumConfig::default().cluster_samples;
+    let clustered = table.results.iter().filter_map(|r| r.curriculum);
+    if let Some(c) = clustered
+        .filter(|c| c.strategy.uses_similarity())
+        .find(|c| c.cluster_samples != thesis_samples)
+    {
+        differences.push(format!(
+            "cluster samples {} (thesis: {thesis_samples})",
+            c.cluster_samples
+        ));
+    }
+    differences
+}
+
+/// The Markdown report of a Table 10 run: every row, beside the thesis' Tab. 10.1/10.2 when
+/// the run's setup is the thesis' ([`setup_differences`]).
 #[must_use]
 pub fn table10_markdown(table: &Table10, command: &str) -> String {
     let mut out = String::new();
     let number = if table.repr == "rbf" { "10.2" } else { "10.1" };
+    let differences = setup_differences(table);
+    let compare = differences.is_empty();
     let best = fastest(table);
     let mut order: Vec<usize> = (0..table.results.len()).collect();
     order.sort_by_key(|&i| thesis_order(&table.results[i].curriculum));
+    let (thesis_head, thesis_rule) = if compare {
+        (" thesis R_global | thesis steps to 80 % |", " ---: | ---: |")
+    } else {
+        ("", "")
+    };
     writeln!(
         out,
         "### {} (Tab. {number})\n\n| scheme | metric | N_source | R_global (ours) | steps to 80 % \
-         (ours) | runs ≥ 80 % | final success | source steps | thesis R_global | thesis steps \
-         to 80 % |\n| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+         (ours) | runs ≥ 80 % | final success | source steps |{thesis_head}\n| --- | --- | ---: \
+         | ---: | ---: | ---: | ---: | ---: |{thesis_rule}",
         table.repr.to_uppercase()
     )
     .unwrap();
@@ -229,37 +260,39 @@ pub fn table10_markdown(table: &Table10, command: &str) -> String {
         let steps = r
             .steps_to_threshold
             .map_or("–".to_owned(), |s| format!("≈ {}k", s / 1000));
-        let (steps, ours) = if best == Some(i) {
-            (
-                format!("**{steps}**"),
-                format!("**{:.2} ± {:.2}**", r.r_global_mean, r.r_global_sem),
-            )
-        } else {
-            (
-                steps,
-                format!("{:.2} ± {:.2}", r.r_global_mean, r.r_global_sem),
-            )
-        };
-        let (thesis_r, thesis_steps) = thesis_row(&table.repr, &r.curriculum).map_or(
-            ("–".to_owned(), "–".to_owned()),
-            |t| {
-                (
-                    format!("{:.2} ± {:.2}", t.r_global.mean, t.r_global.sem),
-                    t.steps_to_80_k
-                        .map_or("–".to_owned(), |k| format!("≈ {k}k")),
-                )
-            },
+        let ours = mean_se(
+            r.r_global_mean,
+            (r.runs.len() > 1).then_some(r.r_global_sem),
+            2,
         );
-        writeln!(
+        let (steps, ours) = if best == Some(i) {
+            (format!("**{steps}**"), format!("**{ours}**"))
+        } else {
+            (steps, ours)
+        };
+        write!(
             out,
-            "| {scheme} | {metric} | {n} | {ours} | {steps} | {}/{} | {:.2} | {:.0} | {thesis_r} | \
-             {thesis_steps} |",
+            "| {scheme} | {metric} | {n} | {ours} | {steps} | {}/{} | {:.2} | {:.0} |",
             r.runs_reaching_threshold,
             r.runs.len(),
             r.final_success_rate,
             r.source_steps_mean,
         )
         .unwrap();
+        if compare {
+            let (thesis_r, thesis_steps) = thesis_row(&table.repr, &r.curriculum).map_or(
+                ("–".to_owned(), "–".to_owned()),
+                |t| {
+                    (
+                        mean_se(t.r_global.mean, Some(t.r_global.sem), 2),
+                        t.steps_to_80_k
+                            .map_or("–".to_owned(), |k| format!("≈ {k}k")),
+                    )
+                },
+            );
+            write!(out, " {thesis_r} | {thesis_steps} |").unwrap();
+        }
+        out.push('\n');
     }
     if table.results.len() < table.rows_planned {
         write!(
@@ -275,14 +308,14 @@ pub fn table10_markdown(table: &Table10, command: &str) -> String {
         .first()
         .map(|r| r.protocol)
         .unwrap_or_default();
+    let mut note = "Learning steps include those on source tasks; source steps: their mean per \
+         run. Bold: the fastest row."
+        .to_owned();
+    if !compare {
+        write!(note, " {}", thesis::left_out_note("Tab. 10.1/10.2", &differences)).unwrap();
+    }
     out.push('\n');
-    out.push_str(&footer(
-        &p,
-        "Learning steps include those on source tasks; source steps: their mean per run. Bold: \
-         the fastest row.",
-        table.wall_seconds,
-        command,
-    ));
+    out.push_str(&footer(&p, &note, table.wall_seconds, command));
     out
 }
 

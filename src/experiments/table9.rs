@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use super::{footer, thesis};
+use super::{footer, mean_se, over, thesis};
 use crate::linear::{LinearConfig, LinearError, TrainReport, resolve_preset, train};
 use crate::linear_rl::{FeatureConfig, Protocol, Repr};
 use crate::ranking::{Ranking, RankingConfig, rank_action_sets};
@@ -110,7 +110,9 @@ fn ranks(values: &[f64]) -> Vec<usize> {
 }
 
 /// The Markdown report of a Table 9 run: per representation, frames ordered by our R_global,
-/// with the thesis' R_global and rank, steps to the threshold, and ⟨M⟩ with its rank per K.
+/// with the thesis' R_global and rank when the protocol is the thesis'
+/// ([`thesis::protocol_differences`]; our rank marked † where it differs), steps to the
+/// threshold, and ⟨M⟩ with its rank per K.
 #[must_use]
 pub fn table9_markdown(table: &Table9, command: &str) -> String {
     use std::fmt::Write as _;
@@ -120,6 +122,13 @@ pub fn table9_markdown(table: &Table9, command: &str) -> String {
         c.dedup();
         c
     });
+    let p = table
+        .results
+        .first()
+        .map(|r| r.protocol)
+        .unwrap_or_default();
+    let differences = thesis::protocol_differences(&p);
+    let compare = differences.is_empty();
     let mut reprs: Vec<&str> = table.results.iter().map(|r| r.repr.as_str()).collect();
     reprs.dedup();
     for repr in reprs {
@@ -141,8 +150,14 @@ pub fn table9_markdown(table: &Table9, command: &str) -> String {
         let thesis_ranks = ranks(&thesis_values);
         let table_no = if repr == "fsr" { "9.1" } else { "9.2" };
         writeln!(out, "### {} (Tab. {table_no})\n", repr.to_uppercase()).unwrap();
-        let mut head = "| frame | R_global (ours) | rank | thesis R_global | thesis rank | steps to 80 % | runs ≥ 80 % | final success | preset |".to_owned();
-        let mut rule = "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |".to_owned();
+        let mut head = "| frame | R_global (ours) | rank |".to_owned();
+        let mut rule = "| --- | ---: | ---: |".to_owned();
+        if compare {
+            head.push_str(" thesis R_global | thesis rank |");
+            rule.push_str(" ---: | ---: |");
+        }
+        head.push_str(" steps to 80 % | runs ≥ 80 % | final success | preset |");
+        rule.push_str(" ---: | ---: | ---: | --- |");
         for k in &cells {
             write!(head, " ⟨M⟩ {k} cells | M rank |").unwrap();
             rule.push_str(" ---: | ---: |");
@@ -152,20 +167,23 @@ pub fn table9_markdown(table: &Table9, command: &str) -> String {
         order.sort_by_key(|&i| ours[i]);
         for i in order {
             let r = rows[i];
-            let thesis = thesis_of(&r.frame).map_or("–".to_owned(), |t| {
-                format!("{:.2} ± {:.2}", t.mean, t.sem)
-            });
+            let sem = (r.runs.len() > 1).then_some(r.r_global_sem);
+            write!(out, "| {} | {} |", r.frame, mean_se(r.r_global_mean, sem, 2)).unwrap();
+            if compare {
+                let value = thesis_of(&r.frame).map_or("–".to_owned(), |t| {
+                    mean_se(t.mean, Some(t.sem), 2)
+                });
+                let mark = if ours[i] == thesis_ranks[i] { "" } else { " †" };
+                write!(out, " {}{mark} | {value} | {} |", ours[i], thesis_ranks[i]).unwrap();
+            } else {
+                write!(out, " {} |", ours[i]).unwrap();
+            }
             let steps = r
                 .steps_to_threshold
                 .map_or("never".to_owned(), |s| s.to_string());
             write!(
                 out,
-                "| {} | {:.2} ± {:.2} | {} | {thesis} | {} | {steps} | {}/{} | {:.2} | {} |",
-                r.frame,
-                r.r_global_mean,
-                r.r_global_sem,
-                ours[i],
-                thesis_ranks[i],
+                " {steps} | {}/{} | {:.2} | {} |",
                 r.runs_reaching_threshold,
                 r.runs.len(),
                 r.final_success_rate,
@@ -179,14 +197,7 @@ pub fn table9_markdown(table: &Table9, command: &str) -> String {
                         .find(|x| x.frame == r.frame && x.cells == k)
                 });
                 match m {
-                    Some(m) => write!(
-                        out,
-                        " {:.3} ± {:.3} | {} |",
-                        m.mean,
-                        m.sem.unwrap_or(0.0),
-                        m.rank
-                    )
-                    .unwrap(),
+                    Some(m) => write!(out, " {} | {} |", mean_se(m.mean, m.sem, 3), m.rank).unwrap(),
                     None => out.push_str(" – | – |"),
                 }
             }
@@ -194,18 +205,22 @@ pub fn table9_markdown(table: &Table9, command: &str) -> String {
         }
         out.push('\n');
     }
-    let p = table
-        .results
-        .first()
-        .map(|r| r.protocol)
-        .unwrap_or_default();
     let ranking = table.ranking.as_ref();
-    let note = format!(
-        "⟨M⟩ in {} ({} estimator).",
-        ranking.map_or("–", |r| r.unit.as_str()),
-        ranking.map_or("–", |r| r.estimator.as_str()),
-    );
-    out.push_str(&footer(&p, &note, table.wall_seconds, command));
+    let mut note = match ranking {
+        Some(r) => format!(
+            "⟨M⟩ in {} ({} estimator), {}.",
+            r.unit,
+            r.estimator,
+            over(r.results.first().map_or(0, |x| x.values.len()), "repeat")
+        ),
+        None => String::new(),
+    };
+    if compare {
+        note.push_str(" †: our rank differs from the thesis'.");
+    } else {
+        write!(note, " {}", thesis::left_out_note("Tab. 9.1/9.2", &differences)).unwrap();
+    }
+    out.push_str(&footer(&p, note.trim_start(), table.wall_seconds, command));
     out
 }
 

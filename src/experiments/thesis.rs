@@ -1,8 +1,16 @@
 //! The thesis' published values that our experiments are compared with, in one place:
 //! Tab. 9.1/9.2 (⟨M⟩ and R_global per frame) and Tab. 10.1/10.2 (skill transfer). The HAM
 //! tables (Tab. 12.1, C.1) live with their experiments in the Python package.
+//!
+//! A thesis value is put beside ours only when our run measured the same quantity: the
+//! settings that change what is estimated must be the thesis' ([`ranking_differences`],
+//! [`protocol_differences`]). The numbers of repeats, runs and evaluation episodes may differ:
+//! they change only the standard error, and every table states its n.
 
 use curriculum::Similarity;
+
+use crate::linear_rl::Protocol;
+use crate::ranking::RankingConfig;
 
 /// A mean and its standard error.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -107,6 +115,94 @@ pub fn mutual_information(frame: &str, cells: usize) -> Option<RankedMean> {
         .filter(|r| at(r).is_some_and(|o| o.mean > value.mean))
         .count();
     Some(RankedMean { value, rank })
+}
+
+/// The settings of a ranking that differ from the setup of Tab. 9.1 (§9.1), each as
+/// `name ours (thesis: theirs)`; empty when the thesis' ⟨M⟩ values are comparable. Any subset
+/// of the thesis' K = 100 and 1000 compares; the frames must be all six, since a rank is a
+/// place among them.
+#[must_use]
+pub fn ranking_differences(config: &RankingConfig) -> Vec<String> {
+    let thesis = RankingConfig::default();
+    let mut differences = Vec::new();
+    let mut differ = |name: &str, ours: String, theirs: String| {
+        differences.push(format!("{name} {ours} (thesis: {theirs})"));
+    };
+    if config.scenario != thesis.scenario {
+        differ("scenario", config.scenario.to_string(), thesis.scenario.to_string());
+    }
+    let mut frames = config.frames.clone();
+    frames.sort_by_key(|f| f.name());
+    frames.dedup();
+    let mut all = thesis.frames.clone();
+    all.sort_by_key(|f| f.name());
+    if frames != all {
+        let names: Vec<&str> = config.frames.iter().map(|f| f.name()).collect();
+        differ("frames", names.join(","), "all six".into());
+    }
+    if !config.cells.iter().all(|k| thesis.cells.contains(k)) {
+        differ("cells", list(&config.cells), list(&thesis.cells));
+    }
+    for (name, ours, theirs) in [
+        ("samples", config.samples, thesis.samples),
+        ("transitions", config.transitions, thesis.transitions),
+    ] {
+        if ours != theirs {
+            differ(name, ours.to_string(), theirs.to_string());
+        }
+    }
+    if config.mi.estimator != thesis.mi.estimator {
+        differ("estimator", config.mi.estimator.to_string(), thesis.mi.estimator.to_string());
+    }
+    if config.mi.unit != thesis.mi.unit {
+        differ("unit", config.mi.unit.to_string(), thesis.mi.unit.to_string());
+    }
+    if config.mi.min_visits != thesis.mi.min_visits {
+        differ("min visits", config.mi.min_visits.to_string(), thesis.mi.min_visits.to_string());
+    }
+    differences
+}
+
+/// The settings of a learning protocol that differ from §9.1's and §10.1.1's (500 000 steps,
+/// 25 evaluation points, the 80 % threshold): R_global sums ⟨R⟩ over the evaluation points, so
+/// under another protocol it is another quantity. Formatted as [`ranking_differences`].
+#[must_use]
+pub fn protocol_differences(protocol: &Protocol) -> Vec<String> {
+    let thesis = Protocol::default();
+    let mut differences = Vec::new();
+    if protocol.steps != thesis.steps {
+        differences.push(format!("steps {} (thesis: {})", protocol.steps, thesis.steps));
+    }
+    if protocol.eval_points != thesis.eval_points {
+        differences.push(format!(
+            "eval points {} (thesis: {})",
+            protocol.eval_points, thesis.eval_points
+        ));
+    }
+    if protocol.success_threshold != thesis.success_threshold {
+        differences.push(format!(
+            "success threshold {} (thesis: {})",
+            protocol.success_threshold, thesis.success_threshold
+        ));
+    }
+    differences
+}
+
+/// The sentence a report prints instead of the thesis' columns when its setup differs.
+#[must_use]
+pub fn left_out_note(table: &str, differences: &[String]) -> String {
+    format!(
+        "The thesis' values ({table}) are left out: this run differs from its setup in {}.",
+        differences.join("; ")
+    )
+}
+
+fn list(values: &[usize]) -> String {
+    values
+        .iter()
+        .map(ToString::to_string)
+        .collect::<Vec<_>>()
+        .join(",")
 }
 
 /// One row of Tab. 10.1/10.2.
@@ -248,5 +344,45 @@ mod tests {
         assert_eq!(mutual_information("tool-centroid", 1000).unwrap().rank, 6);
         assert!(mutual_information("world", 50).is_none());
         assert!(mutual_information("polar", 100).is_none());
+    }
+
+    #[test]
+    fn only_settings_that_change_the_estimate_prevent_a_comparison() {
+        use crate::world2d::Frame;
+        let thesis = RankingConfig::default();
+        assert!(ranking_differences(&thesis).is_empty());
+        let fewer = RankingConfig {
+            repeats: 2,
+            cells: vec![1000],
+            frames: Frame::ALL.iter().rev().copied().collect(),
+            ..RankingConfig::default()
+        };
+        assert!(ranking_differences(&fewer).is_empty());
+        let small = RankingConfig {
+            cells: vec![20],
+            samples: 2000,
+            frames: vec![Frame::World],
+            ..RankingConfig::default()
+        };
+        assert_eq!(
+            ranking_differences(&small),
+            [
+                "frames world (thesis: all six)",
+                "cells 20 (thesis: 100,1000)",
+                "samples 2000 (thesis: 50000)"
+            ]
+        );
+        let short = Protocol {
+            steps: 1000,
+            runs: 1,
+            eval_episodes: 3,
+            ..Protocol::default()
+        };
+        assert_eq!(protocol_differences(&short), ["steps 1000 (thesis: 500000)"]);
+        let runs = Protocol {
+            runs: 3,
+            ..Protocol::default()
+        };
+        assert!(protocol_differences(&runs).is_empty());
     }
 }

@@ -22,7 +22,7 @@
 //! let provenance = Provenance { command: "example".into(), seed: 0, ..Default::default() };
 //! let mut writer = RecordingWriter::create(&path, &provenance, ChunkLimits::default())?;
 //! let glance = Glance {
-//!     object: "edge".into(), x: 0.5, phi: 0.1, event: "contact".into(), depth: 0.8,
+//!     object: "edge".into(), x: 0.5, phi: 0.1, event: "tactile".into(), depth: 0.8,
 //!     pressure: [0.25; 256],
 //! };
 //! writer.write_glance(&glance)?;

@@ -79,7 +79,7 @@ pub(crate) const GLANCE_JSON_SCHEMA: &str = r#"{
     "object": {"type": "string", "description": "Name of the stimulus object"},
     "x": {"type": "number", "minimum": -1, "maximum": 1, "description": "Position across the object's exploration zone, normalised to [-1, 1]"},
     "phi": {"type": "number", "description": "Tilt of the array about the zone's y axis, radians, in [-0.3 pi, 0.3 pi]"},
-    "event": {"type": "string", "description": "How the glance ended, e.g. contact, no_contact, over_force, deviation"},
+    "event": {"type": "string", "description": "How the glance ended: tactile (a taxel passed the threshold), no-contact, over-force or deviation"},
     "depth": {"type": "number", "description": "Contact depth: how far the array moved after first touching the object, millimetres (0 without contact)"}
   },
   "required": ["index", "object", "x", "phi", "event", "depth"]
@@ -125,7 +125,8 @@ pub struct Glance {
     pub x: f32,
     /// Tilt of the array about the zone's y axis, radians, in [−0.3π, 0.3π].
     pub phi: f32,
-    /// How the glance ended (e.g. `contact`, `no_contact`, `over_force`, `deviation`).
+    /// How the glance ended: `tactile`, `no-contact`, `over-force` or `deviation`
+    /// ([`tactile::Event::name`](crate::tactile::Event::name)).
     pub event: String,
     /// How far the array moved after first touching the object, millimetres (0 without
     /// contact).

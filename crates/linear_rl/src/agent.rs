@@ -411,6 +411,27 @@ impl Agent {
         self.weights.len()
     }
 
+    /// The weights, one block of dim φ(s) per action, in action order.
+    #[must_use]
+    pub fn weights(&self) -> &[f32] {
+        &self.weights
+    }
+
+    /// A learner for `n_actions` actions that starts from `weights` (as [`Agent::weights`]
+    /// returns them) instead of zeros; to act greedily with a trained policy.
+    pub fn with_weights(
+        n_actions: usize,
+        features: &FeatureConfig,
+        params: Params,
+        weights: Vec<f32>,
+        seed: u64,
+    ) -> Result<Self, Error> {
+        let mut agent = Self::new(n_actions, features, params, seed)?;
+        check_len("weights", agent.weights.len(), weights.len())?;
+        agent.weights = weights;
+        Ok(agent)
+    }
+
     /// Number of weight updates so far (the t of the Boyan decay).
     #[must_use]
     pub fn updates(&self) -> u64 {

@@ -103,6 +103,10 @@ pub struct RunResult {
     pub skipped_updates: u64,
     /// Wall-clock seconds of this run (learning and evaluation), on one thread.
     pub wall_seconds: f64,
+    /// The learned weights at the end of the run ([`Agent::weights`]); not part of the
+    /// serialised report, which stays small.
+    #[cfg_attr(feature = "serde", serde(skip))]
+    pub weights: Vec<f32>,
 }
 
 /// Runs summarised: curves as mean and standard error of the mean over runs.
@@ -310,6 +314,7 @@ where
         source_episodes,
         skipped_updates: agent.skipped_updates(),
         wall_seconds: start.elapsed().as_secs_f64(),
+        weights: agent.weights().to_vec(),
     })
 }
 

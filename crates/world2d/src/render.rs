@@ -7,6 +7,12 @@
 //! selected — and the selection changes what every action does, so the image would not be
 //! Markov — hence a bright ring is drawn around the selected location (at O when home is
 //! selected).
+//!
+//! The RGB view gives every part its own colour (the legend of `world render`): the target
+//! green, the tool orange, the goal area blue with a darker blue border, home (the picking
+//! location at O) purple, the other picking locations black, the interaction range's border
+//! grey and the selection ring red. Colours belong to the RGB view only; the agent image's
+//! intensities ([`ink`]) do not depend on them.
 
 use std::sync::OnceLock;
 
@@ -21,6 +27,18 @@ use crate::math::Vec2;
 pub const RENDER_SIZE: usize = 300;
 /// Side of the agent image in pixels.
 pub const AGENT_SIZE: usize = 84;
+
+/// RGB colours of the RGB view, one per part (see the module docs).
+mod colour {
+    pub const RANGE_BORDER: [u8; 3] = [150, 150, 150];
+    pub const GOAL_AREA: [u8; 3] = [205, 225, 250];
+    pub const GOAL_BORDER: [u8; 3] = [50, 100, 200];
+    pub const HOME: [u8; 3] = [150, 40, 170];
+    pub const TOOL: [u8; 3] = [240, 140, 20];
+    pub const TARGET: [u8; 3] = [40, 170, 60];
+    pub const PICKING: [u8; 3] = [0, 0, 0];
+    pub const SELECTED: [u8; 3] = [220, 20, 20];
+}
 
 /// Inverted-grayscale intensities of the agent image.
 mod ink {
@@ -124,7 +142,7 @@ fn static_layers() -> Vec<Layer> {
         (
             ring(Vec2::ZERO, RANGE_RADIUS),
             ink::RANGE_BORDER,
-            [150, 150, 150],
+            colour::RANGE_BORDER,
         ),
         (
             Shape::Disc {
@@ -132,12 +150,12 @@ fn static_layers() -> Vec<Layer> {
                 radius: GOAL_RADIUS,
             },
             0,
-            [225, 225, 225],
+            colour::GOAL_AREA,
         ),
         (
             ring(Vec2::ZERO, GOAL_RADIUS),
             ink::GOAL_BORDER,
-            [120, 120, 120],
+            colour::GOAL_BORDER,
         ),
         (
             Shape::Disc {
@@ -145,7 +163,7 @@ fn static_layers() -> Vec<Layer> {
                 radius: DOT_RADIUS,
             },
             ink::PICKING,
-            [0, 0, 0],
+            colour::HOME,
         ),
     ]
 }
@@ -157,19 +175,19 @@ fn object_layers(scene: &Scene) -> Vec<Layer> {
         radius: DOT_RADIUS,
     };
     let mut layers = vec![
-        (Shape::Tool(scene.tool), ink::TOOL, [240, 140, 20]),
+        (Shape::Tool(scene.tool), ink::TOOL, colour::TOOL),
         (
             Shape::Disc {
                 center: scene.target.position,
                 radius: TARGET_RADIUS,
             },
             ink::TARGET,
-            [40, 170, 60],
+            colour::TARGET,
         ),
-        (dot(scene.target.position), ink::PICKING, [0, 0, 0]),
+        (dot(scene.target.position), ink::PICKING, colour::PICKING),
     ];
     for p in tool_points(&scene.tool) {
-        layers.push((dot(p), ink::PICKING, [0, 0, 0]));
+        layers.push((dot(p), ink::PICKING, colour::PICKING));
     }
     layers.push((
         Shape::Ring {
@@ -178,7 +196,7 @@ fn object_layers(scene: &Scene) -> Vec<Layer> {
             outer: RING.1,
         },
         ink::SELECTED,
-        [220, 20, 20],
+        colour::SELECTED,
     ));
     layers
 }
@@ -294,6 +312,47 @@ mod tests {
         let c = ((world.x + DOMAIN_HALF) * s) as usize;
         let r = ((DOMAIN_HALF - world.y) * s) as usize;
         r * AGENT_SIZE + c
+    }
+
+    #[test]
+    fn the_rgb_view_tells_target_tool_goal_and_home_apart() {
+        let scene = scene();
+        let mut img = vec![0u8; RENDER_SIZE * RENDER_SIZE * 3];
+        rgb_image(&scene, &mut img).unwrap();
+        let scale = RENDER_SIZE as f32 / (2.0 * DOMAIN_HALF);
+        let rgb = |p: Vec2| {
+            let (c, r) = (
+                ((p.x + DOMAIN_HALF) * scale) as usize,
+                ((DOMAIN_HALF - p.y) * scale) as usize,
+            );
+            let i = 3 * (r * RENDER_SIZE + c);
+            [img[i], img[i + 1], img[i + 2]]
+        };
+        let away_from_dots = |p: Vec2| {
+            tool_points(&scene.tool)
+                .iter()
+                .all(|&q| (p - q).length() > 0.5)
+        };
+        let in_tool = (0..600)
+            .map(|k| Vec2::new(-8.0 + (k % 30) as f32 * 0.3, 1.0 + (k / 30) as f32 * 0.3))
+            .find(|&p| Shape::Tool(scene.tool).contains(p) && away_from_dots(p))
+            .expect("a point inside the tool");
+        let parts = [
+            rgb(Vec2::new(6.0, 0.5)),
+            rgb(in_tool),
+            rgb(Vec2::new(1.5, 1.5)),
+            rgb(Vec2::ZERO),
+            rgb(Vec2::new(13.0, -13.0)),
+        ];
+        assert_eq!(
+            parts[..4],
+            [colour::TARGET, colour::TOOL, colour::GOAL_AREA, colour::HOME]
+        );
+        for (i, a) in parts.iter().enumerate() {
+            for b in &parts[i + 1..] {
+                assert_ne!(a, b, "two parts share a colour");
+            }
+        }
     }
 
     #[test]
