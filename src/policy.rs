@@ -236,7 +236,11 @@ impl LinearPolicy {
     }
 
     /// The greedy action in `world`'s current state (ties broken with `rng`).
-    pub fn act<R: Rng + ?Sized>(&mut self, world: &World, rng: &mut R) -> Result<usize, PolicyError> {
+    pub fn act<R: Rng + ?Sized>(
+        &mut self,
+        world: &World,
+        rng: &mut R,
+    ) -> Result<usize, PolicyError> {
         let mask = if self.card.use_action_mask {
             world.action_mask()[..self.card.weights_shape[0]].to_vec()
         } else {

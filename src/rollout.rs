@@ -91,7 +91,9 @@ fn rollout(
     let runs = (0..episodes as u64)
         .into_par_iter()
         .map(|e| {
-            let choose = |world: &World, rng: &mut Pcg64Mcg| Ok::<_, Error>(random_action(world, rng, valid_only));
+            let choose = |world: &World, rng: &mut Pcg64Mcg| {
+                Ok::<_, Error>(random_action(world, rng, valid_only))
+            };
             run_episode(config, seed, e, choose, |_, _| Ok(()))
         })
         .collect::<Result<Vec<_>, Error>>()?;
@@ -154,7 +156,9 @@ pub fn record_rollout(
             .into_par_iter()
             .map(|e| {
                 let mut frames = Vec::new();
-                let choose = |world: &World, rng: &mut Pcg64Mcg| Ok::<_, Error>(random_action(world, rng, false));
+                let choose = |world: &World, rng: &mut Pcg64Mcg| {
+                    Ok::<_, Error>(random_action(world, rng, false))
+                };
                 let run = run_episode(config, seed, e, choose, |world, step| {
                     let mut image = vec![0u8; AGENT_SIZE * AGENT_SIZE];
                     world.render_agent(&mut image)?;

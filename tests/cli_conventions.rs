@@ -56,16 +56,45 @@ fn numbers_as_people_type_them() {
          least 1, got `-3`",
     );
     for (args, flag) in [
-        (vec!["world", "rollout", "--episodes", "0"], "--episodes <EPISODES>"),
+        (
+            vec!["world", "rollout", "--episodes", "0"],
+            "--episodes <EPISODES>",
+        ),
         (vec!["world", "sample", "--n", "0"], "--n <N>"),
         (vec!["train-linear", "--runs", "0"], "--runs <RUNS>"),
-        (vec!["train-linear", "--eval-points", "0"], "--eval-points <EVAL_POINTS>"),
-        (vec!["tune-linear", "--trials", "0", "--out", "t.json"], "--trials <TRIALS>"),
-        (vec!["rank-actions", "--samples", "0"], "--samples <SAMPLES>"),
-        (vec!["rank-actions", "--repeats", "0"], "--repeats <REPEATS>"),
+        (
+            vec!["train-linear", "--eval-points", "0"],
+            "--eval-points <EVAL_POINTS>",
+        ),
+        (
+            vec!["tune-linear", "--trials", "0", "--out", "t.json"],
+            "--trials <TRIALS>",
+        ),
+        (
+            vec!["rank-actions", "--samples", "0"],
+            "--samples <SAMPLES>",
+        ),
+        (
+            vec!["rank-actions", "--repeats", "0"],
+            "--repeats <REPEATS>",
+        ),
         (vec!["rank-actions", "--cells", "100,0"], "--cells <CELLS>"),
-        (vec!["tactile", "record", "--floating", "--n", "0", "--out", "f.mcap"], "--n <N>"),
-        (vec!["world", "rollout", "--threads", "0"], "--threads <THREADS>"),
+        (
+            vec![
+                "tactile",
+                "record",
+                "--floating",
+                "--n",
+                "0",
+                "--out",
+                "f.mcap",
+            ],
+            "--n <N>",
+        ),
+        (
+            vec!["world", "rollout", "--threads", "0"],
+            "--threads <THREADS>",
+        ),
     ] {
         refused(
             &args,
@@ -122,6 +151,12 @@ fn bad_output_paths_are_refused_before_any_work() {
     let dir = scratch("bad-outputs");
     let missing = dir.join("missing");
     let jpg = dir.join("x.jpg");
+    let (md, policy, log, t9) = (
+        missing.join("r.md"),
+        missing.join("policy"),
+        missing.join("log"),
+        missing.join("t9"),
+    );
     // Each would run for minutes to hours if the check came after the work.
     let cases: Vec<(Vec<&str>, String)> = vec![
         (
@@ -133,7 +168,7 @@ fn bad_output_paths_are_refused_before_any_work() {
             "error: --out ranking.csv: expected a .json file".into(),
         ),
         (
-            vec!["rank-actions", "--out", path(&missing.join("r.md"))],
+            vec!["rank-actions", "--out", path(&md)],
             format!(
                 "error: --out {}: the directory {} does not exist",
                 missing.join("r.md").display(),
@@ -149,7 +184,14 @@ fn bad_output_paths_are_refused_before_any_work() {
             "error: --out search.csv: expected a .json file".into(),
         ),
         (
-            vec!["world", "rollout", "--episodes", "100000", "--record", "e.json"],
+            vec![
+                "world",
+                "rollout",
+                "--episodes",
+                "100000",
+                "--record",
+                "e.json",
+            ],
             "error: --record e.json: expected a .mcap file".into(),
         ),
         (
@@ -157,11 +199,13 @@ fn bad_output_paths_are_refused_before_any_work() {
             "error: --out f.npz: expected a .mcap file".into(),
         ),
         (
-            vec!["tactile", "glance", "--object", "edge", "--x", "0", "--phi", "0", "--png", "g.bmp"],
+            vec![
+                "tactile", "glance", "--object", "edge", "--x", "0", "--phi", "0", "--png", "g.bmp",
+            ],
             "error: --png g.bmp: expected a .png file".into(),
         ),
         (
-            vec!["train-linear", "--save-policy", path(&missing.join("policy"))],
+            vec!["train-linear", "--save-policy", path(&policy)],
             format!(
                 "error: --save-policy {}: the directory {} does not exist",
                 missing.join("policy").display(),
@@ -169,7 +213,7 @@ fn bad_output_paths_are_refused_before_any_work() {
             ),
         ),
         (
-            vec!["train-linear", "--logdir", path(&missing.join("log"))],
+            vec!["train-linear", "--logdir", path(&log)],
             format!(
                 "error: --logdir {}: the directory {} does not exist",
                 missing.join("log").display(),
@@ -177,7 +221,7 @@ fn bad_output_paths_are_refused_before_any_work() {
             ),
         ),
         (
-            vec!["experiment", "table-9", "--out", path(&missing.join("t9"))],
+            vec!["experiment", "table-9", "--out", path(&t9)],
             format!(
                 "error: --out {}: the directory {} does not exist",
                 missing.join("t9").display(),
@@ -190,7 +234,14 @@ fn bad_output_paths_are_refused_before_any_work() {
     }
     assert!(!missing.exists());
     assert!(!jpg.exists());
-    for name in ["ranking.csv", "curve.txt", "search.csv", "e.json", "f.npz", "g.bmp"] {
+    for name in [
+        "ranking.csv",
+        "curve.txt",
+        "search.csv",
+        "e.json",
+        "f.npz",
+        "g.bmp",
+    ] {
         assert!(!Path::new(name).exists(), "{name} was written");
     }
     std::fs::remove_dir_all(&dir).unwrap();
@@ -215,15 +266,24 @@ fn existing_outputs_are_replaced_only_with_force() {
     std::fs::create_dir_all(&policy).unwrap();
     std::fs::write(policy.join("policy.json"), old).unwrap();
     let exists = |p: &Path, flag: &str| {
-        format!("error: {flag} {}: exists (--force replaces it)", p.display())
+        format!(
+            "error: {flag} {}: exists (--force replaces it)",
+            p.display()
+        )
     };
     let dir_s = path(&dir);
-    refused(&["world", "render", "--out", path(&png)], &exists(&png, "--out"));
+    refused(
+        &["world", "render", "--out", path(&png)],
+        &exists(&png, "--out"),
+    );
     refused(
         &["world", "rollout", "--record", path(&mcap)],
         &exists(&mcap, "--record"),
     );
-    refused(&["tune-linear", "--out", path(&json)], &exists(&json, "--out"));
+    refused(
+        &["tune-linear", "--out", path(&json)],
+        &exists(&json, "--out"),
+    );
     refused(
         &["experiment", "table-9", "--out", dir_s],
         &exists(&md, "--out"),
@@ -270,12 +330,35 @@ fn a_closed_pipe_ends_every_printing_command_quietly() {
     let episodes = dir.join("episodes.mcap");
     let glances = dir.join("glances.mcap");
     let made = [
-        scaffolding(&["world", "rollout", "--episodes", "2", "--record", path(&episodes)]),
-        scaffolding(&["tactile", "record", "--grid", "2x2", "--out", path(&glances)]),
+        scaffolding(&[
+            "world",
+            "rollout",
+            "--episodes",
+            "2",
+            "--record",
+            path(&episodes),
+        ]),
+        scaffolding(&[
+            "tactile",
+            "record",
+            "--grid",
+            "2x2",
+            "--out",
+            path(&glances),
+        ]),
     ];
     assert!(made.iter().all(|o| o.status.success()));
     let tune_out = dir.join("tune.json");
-    let small = ["--steps", "200", "--eval-points", "1", "--eval-episodes", "1", "--runs", "1"];
+    let small = [
+        "--steps",
+        "200",
+        "--eval-points",
+        "1",
+        "--eval-episodes",
+        "1",
+        "--runs",
+        "1",
+    ];
     let with = |head: &[&'static str], tail: &[&'static str]| -> Vec<String> {
         head.iter().chain(tail).map(ToString::to_string).collect()
     };
@@ -285,14 +368,42 @@ fn a_closed_pipe_ends_every_printing_command_quietly() {
         with(&["world", "rollout", "--episodes", "2"], &[]),
         with(&["world", "rollout", "--episodes", "2", "--json"], &[]),
         with(&["tactile", "objects"], &[]),
-        with(&["tactile", "glance", "--object", "edge", "--x", "0", "--phi", "0"], &[]),
-        with(&["rank-actions", "--frames", "world", "--cells", "5"], &[
-            "--samples", "200", "--transitions", "200", "--repeats", "1",
-        ]),
+        with(
+            &[
+                "tactile", "glance", "--object", "edge", "--x", "0", "--phi", "0",
+            ],
+            &[],
+        ),
+        with(
+            &["rank-actions", "--frames", "world", "--cells", "5"],
+            &["--samples", "200", "--transitions", "200", "--repeats", "1"],
+        ),
         with(&["train-linear"], &small),
         with(&["train-linear", "--json"], &small),
-        with(&["experiment", "table-9", "--frames", "world", "--reprs", "fsr", "--mi-repeats", "0"], &small),
-        with(&["experiment", "table-10", "--n-source", "1", "--strategies", "strategy-1"], &small),
+        with(
+            &[
+                "experiment",
+                "table-9",
+                "--frames",
+                "world",
+                "--reprs",
+                "fsr",
+                "--mi-repeats",
+                "0",
+            ],
+            &small,
+        ),
+        with(
+            &[
+                "experiment",
+                "table-10",
+                "--n-source",
+                "1",
+                "--strategies",
+                "strategy-1",
+            ],
+            &small,
+        ),
     ];
     commands.push(
         ["world", "info", path(&episodes)]
@@ -316,7 +427,10 @@ fn a_closed_pipe_ends_every_printing_command_quietly() {
         let out = into_closed_pipe(&args);
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.signal(), Some(SIGPIPE), "{args:?}: {stderr}");
-        assert!(!stderr.contains("panicked") && !stderr.contains("error"), "{args:?}: {stderr}");
+        assert!(
+            !stderr.contains("panicked") && !stderr.contains("error"),
+            "{args:?}: {stderr}"
+        );
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -344,7 +458,10 @@ fn progress_in_a_log_is_plain_lines() {
         .collect();
     assert!(lines.len() >= 2, "{stderr}");
     assert!(lines.last().unwrap().contains("(100 %)"), "{stderr}");
-    assert!(!stderr.contains('\r') && !stderr.contains('\u{1b}'), "{stderr:?}");
+    assert!(
+        !stderr.contains('\r') && !stderr.contains('\u{1b}'),
+        "{stderr:?}"
+    );
 }
 
 #[test]
@@ -353,7 +470,14 @@ fn recordings_say_what_they_hold() {
     let episodes = dir.join("episodes.mcap");
     let glances = dir.join("glances.mcap");
     let rollout = scaffolding(&[
-        "world", "rollout", "--episodes", "4", "--seed", "3", "--json", "--record",
+        "world",
+        "rollout",
+        "--episodes",
+        "4",
+        "--seed",
+        "3",
+        "--json",
+        "--record",
         path(&episodes),
     ]);
     assert!(rollout.status.success());
@@ -365,10 +489,23 @@ fn recordings_say_what_they_hold() {
     assert_eq!(info["steps"], summary["steps"].as_u64().unwrap() + 4);
     let mean = info["mean_episode_length"].as_f64().unwrap();
     assert!((mean - summary["mean_episode_length"].as_f64().unwrap()).abs() < 1e-9);
-    assert!(info["schemas"].to_string().contains("scaffolding.WorldStep"));
-    assert!(scaffolding(&["tactile", "record", "--grid", "2x2", "--out", path(&glances)])
+    assert!(
+        info["schemas"]
+            .to_string()
+            .contains("scaffolding.WorldStep")
+    );
+    assert!(
+        scaffolding(&[
+            "tactile",
+            "record",
+            "--grid",
+            "2x2",
+            "--out",
+            path(&glances)
+        ])
         .status
-        .success());
+        .success()
+    );
     refused(
         &["tactile", "info", path(&episodes)],
         &format!(

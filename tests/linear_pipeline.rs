@@ -119,7 +119,22 @@ fn table_9_markdown_ranks_frames_beside_the_thesis() {
     assert_eq!(table.results.len(), 2);
     let md = table9_markdown(&table, "scaffolding experiment table-9 --runs 3");
     assert!(md.contains("### FSR (Tab. 9.1)"));
-    assert!(md.contains("181.37 ± 11.29"));
-    assert!(md.contains("5.02 ± 1.26"));
     assert!(md.contains("scaffolding experiment table-9 --runs 3"));
+    // A shortened protocol measures another R_global: no thesis column, a note says why.
+    assert!(!md.contains("181.37 ± 11.29"), "{md}");
+    assert!(
+        md.contains("The thesis' values (Tab. 9.1/9.2) are left out"),
+        "{md}"
+    );
+    assert!(md.contains("steps "), "{md}");
+    // Under the thesis' protocol its values and ranks stand beside ours.
+    let mut thesis_protocol = table.clone();
+    for r in &mut thesis_protocol.results {
+        r.protocol.steps = scaffolding::linear_rl::Protocol::default().steps;
+        r.protocol.eval_points = scaffolding::linear_rl::Protocol::default().eval_points;
+    }
+    let md = table9_markdown(&thesis_protocol, "scaffolding experiment table-9");
+    assert!(md.contains("181.37 ± 11.29"), "{md}");
+    assert!(md.contains("5.02 ± 1.26"));
+    assert!(!md.contains("left out"));
 }

@@ -78,7 +78,14 @@ fn a_saved_policy_has_its_card_and_runs_greedily() {
     assert!(runs.iter().all(|r| last(r) <= last(&runs[run])));
 
     let rollout = |extra: &[&str]| -> serde_json::Value {
-        let mut args = vec!["world", "rollout", "--policy", path(&policy), "--episodes", "20"];
+        let mut args = vec![
+            "world",
+            "rollout",
+            "--policy",
+            path(&policy),
+            "--episodes",
+            "20",
+        ];
         args.extend(extra);
         args.push("--json");
         serde_json::from_slice(&ok(&args)).unwrap()
@@ -88,14 +95,28 @@ fn a_saved_policy_has_its_card_and_runs_greedily() {
     assert_ne!(
         a["digest"],
         serde_json::from_slice::<serde_json::Value>(&ok(&[
-            "world", "rollout", "--scenario", "single-object", "--frame", "world", "--episodes",
-            "20", "--json"
+            "world",
+            "rollout",
+            "--scenario",
+            "single-object",
+            "--frame",
+            "world",
+            "--episodes",
+            "20",
+            "--json"
         ]))
         .unwrap()["digest"],
         "the policy acts, not the random one"
     );
 
-    let out = scaffolding(&["world", "rollout", "--policy", path(&policy), "--frame", "goal-tool"]);
+    let out = scaffolding(&[
+        "world",
+        "rollout",
+        "--policy",
+        path(&policy),
+        "--frame",
+        "goal-tool",
+    ]);
     assert_eq!(out.status.code(), Some(2));
     assert_eq!(
         String::from_utf8_lossy(&out.stderr).lines().next().unwrap(),
@@ -134,13 +155,19 @@ fn the_logdir_holds_the_evaluation_curve_as_csv() {
     assert_eq!(lines.len(), 5);
     let first: Vec<&str> = lines[1].split(',').collect();
     assert_eq!(first[0], report["eval_steps"][0].to_string());
-    assert_eq!(first[1].parse::<f64>().unwrap(), report["reward_mean"][0].as_f64().unwrap());
+    assert_eq!(
+        first[1].parse::<f64>().unwrap(),
+        report["reward_mean"][0].as_f64().unwrap()
+    );
     assert_eq!(first[5], "2");
     let runs = std::fs::read_to_string(log.join("runs.csv")).unwrap();
     assert_eq!(runs.lines().count(), 1 + 2 * 4);
     // One run has no standard error: the column is empty, not 0.
     let single = dir.join("single");
-    let mut args: Vec<&str> = TRAIN.iter().map(|a| if *a == "2" { "1" } else { a }).collect();
+    let mut args: Vec<&str> = TRAIN
+        .iter()
+        .map(|a| if *a == "2" { "1" } else { a })
+        .collect();
     args.extend(["--logdir", path(&single)]);
     ok(&args);
     let curve = std::fs::read_to_string(single.join("curve.csv")).unwrap();

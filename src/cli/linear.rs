@@ -17,11 +17,11 @@ use scaffolding::curriculum::{CurriculumConfig, Error as CurriculumError, Simila
 use scaffolding::experiments::table9::{self, Table9Config};
 use scaffolding::experiments::table10::{self, Table10, Table10Config};
 use scaffolding::linear::{self, LinearConfig, LinearError, PRESET_HELP, TrainReport};
-use scaffolding::policy;
 use scaffolding::linear_rl::{
     BoyanClock, FeatureConfig, Params, Protocol, Repr, SearchConfig, SearchSpace, TraceMode, Trial,
     Truncation,
 };
+use scaffolding::policy;
 use scaffolding::ranking::RankingConfig;
 use scaffolding::world2d::{Frame, NoiseActions, OUTSIDE_MAX, Scenario, WorldConfig};
 
@@ -485,7 +485,12 @@ pub(crate) fn train(args: TrainArgs) -> Result<(), Failure> {
         check_file("--out", path, extensions, args.force)?;
     }
     if let Some(dir) = &args.save_policy {
-        check_dir("--save-policy", dir, &[policy::CARD_FILE, policy::WEIGHTS_FILE], args.force)?;
+        check_dir(
+            "--save-policy",
+            dir,
+            &[policy::CARD_FILE, policy::WEIGHTS_FILE],
+            args.force,
+        )?;
     }
     if let Some(dir) = &args.logdir {
         check_dir("--logdir", dir, &[CURVE_FILE, RUNS_FILE], args.force)?;
@@ -502,8 +507,14 @@ pub(crate) fn train(args: TrainArgs) -> Result<(), Failure> {
     .map_err(from_linear)?;
     bar.finish_and_clear();
     if let Some(dir) = &args.save_policy {
-        policy::save(dir, &report, config.world, &config.features, &command_line())
-            .map_err(Failure::runtime)?;
+        policy::save(
+            dir,
+            &report,
+            config.world,
+            &config.features,
+            &command_line(),
+        )
+        .map_err(Failure::runtime)?;
         eprintln!("saved the policy to {}", dir.display());
     }
     if let Some(dir) = &args.logdir {
@@ -642,7 +653,12 @@ pub(crate) fn experiment(cmd: ExperimentCommand) -> Result<(), Failure> {
 fn table10(args: Table10Args) -> Result<(), Failure> {
     if let Some(dir) = &args.out {
         let stem = format!("table-10-{}", args.learner);
-        check_dir("--out", dir, &[&format!("{stem}.md"), &format!("{stem}.json")], args.force)?;
+        check_dir(
+            "--out",
+            dir,
+            &[&format!("{stem}.md"), &format!("{stem}.json")],
+            args.force,
+        )?;
     }
     let protocol = args.protocol.with_seed(args.seed)?;
     let config = Table10Config {

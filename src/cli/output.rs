@@ -26,9 +26,7 @@ pub(crate) fn check_file(
     force: Overwrite,
 ) -> Result<(), Failure> {
     let bad = |why: String| Failure::Usage(format!("{flag} {}: {why}", path.display()));
-    let extension = path
-        .extension()
-        .map(|e| e.to_string_lossy().to_lowercase());
+    let extension = path.extension().map(|e| e.to_string_lossy().to_lowercase());
     if !extension.is_some_and(|e| extensions.contains(&e.as_str())) {
         let names: Vec<String> = extensions.iter().map(|e| format!(".{e}")).collect();
         return Err(bad(format!("expected a {} file", names.join(" or "))));
@@ -82,7 +80,10 @@ fn parent(path: &Path) -> &Path {
 fn check_directory(flag: &str, path: &Path, dir: &Path) -> Result<(), Failure> {
     let bad = |why: String| Failure::Usage(format!("{flag} {}: {why}", path.display()));
     if !dir.is_dir() {
-        return Err(bad(format!("the directory {} does not exist", dir.display())));
+        return Err(bad(format!(
+            "the directory {} does not exist",
+            dir.display()
+        )));
     }
     tempfile::tempfile_in(dir)
         .map(drop)

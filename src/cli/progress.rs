@@ -58,7 +58,10 @@ impl Progress {
             bar.inc(n);
             return;
         }
-        let mut p = self.plain.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        let mut p = self
+            .plain
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
         let len = p.len.max(1);
         let tenth = |done: u64| done * 10 / len;
         let before = tenth(p.done);

@@ -25,6 +25,8 @@ where
 {
     match text.parse::<T>() {
         Ok(n) if n >= T::from(1) => Ok(n),
-        _ => Err(format!("expected a whole number of at least 1, got `{text}`")),
+        _ => Err(format!(
+            "expected a whole number of at least 1, got `{text}`"
+        )),
     }
 }

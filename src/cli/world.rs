@@ -276,14 +276,17 @@ fn rollout(args: RolloutArgs) -> Result<(), Failure> {
         check_recording("--record", path, args.force)?;
     }
     let saved = match &args.policy {
-        PolicyArg::Saved(dir) => Some(LinearPolicy::load(dir).map_err(|e| {
-            Failure::Usage(format!("--policy {}: {e}", dir.display()))
-        })?),
+        PolicyArg::Saved(dir) => Some(
+            LinearPolicy::load(dir)
+                .map_err(|e| Failure::Usage(format!("--policy {}: {e}", dir.display())))?,
+        ),
         _ => None,
     };
-    let config = args
-        .world
-        .over(saved.as_ref().map_or_else(WorldConfig::default, |p| p.card().env));
+    let config = args.world.over(
+        saved
+            .as_ref()
+            .map_or_else(WorldConfig::default, |p| p.card().env),
+    );
     if let Some(policy) = &saved
         && config.frame != policy.card().env.frame
     {
@@ -297,10 +300,10 @@ fn rollout(args: RolloutArgs) -> Result<(), Failure> {
         .validate()
         .map_err(|e| Failure::Usage(e.to_string()))?;
     let summary = match (&args.record, &args.policy) {
-        (None, PolicyArg::Random) => {
-            with_threads(args.threads, || random_rollout(config, args.episodes, args.seed))?
-                .map_err(Failure::runtime)?
-        }
+        (None, PolicyArg::Random) => with_threads(args.threads, || {
+            random_rollout(config, args.episodes, args.seed)
+        })?
+        .map_err(Failure::runtime)?,
         (None, PolicyArg::RandomValid) => with_threads(args.threads, || {
             valid_random_rollout(config, args.episodes, args.seed)
         })?

@@ -11,8 +11,8 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use super::{footer, mean_se};
 use super::thesis::{self, Table10Row};
+use super::{footer, mean_se};
 use crate::linear::{self, LinearConfig, LinearError, TrainReport};
 use crate::linear_rl::{FeatureConfig, Protocol, Repr};
 use crate::world2d::WorldConfig;
@@ -242,7 +242,10 @@ pub fn table10_markdown(table: &Table10, command: &str) -> String {
     let mut order: Vec<usize> = (0..table.results.len()).collect();
     order.sort_by_key(|&i| thesis_order(&table.results[i].curriculum));
     let (thesis_head, thesis_rule) = if compare {
-        (" thesis R_global | thesis steps to 80 % |", " ---: | ---: |")
+        (
+            " thesis R_global | thesis steps to 80 % |",
+            " ---: | ---: |",
+        )
     } else {
         ("", "")
     };
@@ -312,7 +315,12 @@ pub fn table10_markdown(table: &Table10, command: &str) -> String {
          run. Bold: the fastest row."
         .to_owned();
     if !compare {
-        write!(note, " {}", thesis::left_out_note("Tab. 10.1/10.2", &differences)).unwrap();
+        write!(
+            note,
+            " {}",
+            thesis::left_out_note("Tab. 10.1/10.2", &differences)
+        )
+        .unwrap();
     }
     out.push('\n');
     out.push_str(&footer(&p, &note, table.wall_seconds, command));

@@ -168,12 +168,21 @@ pub fn table9_markdown(table: &Table9, command: &str) -> String {
         for i in order {
             let r = rows[i];
             let sem = (r.runs.len() > 1).then_some(r.r_global_sem);
-            write!(out, "| {} | {} |", r.frame, mean_se(r.r_global_mean, sem, 2)).unwrap();
+            write!(
+                out,
+                "| {} | {} |",
+                r.frame,
+                mean_se(r.r_global_mean, sem, 2)
+            )
+            .unwrap();
             if compare {
-                let value = thesis_of(&r.frame).map_or("–".to_owned(), |t| {
-                    mean_se(t.mean, Some(t.sem), 2)
-                });
-                let mark = if ours[i] == thesis_ranks[i] { "" } else { " †" };
+                let value = thesis_of(&r.frame)
+                    .map_or("–".to_owned(), |t| mean_se(t.mean, Some(t.sem), 2));
+                let mark = if ours[i] == thesis_ranks[i] {
+                    ""
+                } else {
+                    " †"
+                };
                 write!(out, " {}{mark} | {value} | {} |", ours[i], thesis_ranks[i]).unwrap();
             } else {
                 write!(out, " {} |", ours[i]).unwrap();
@@ -197,7 +206,9 @@ pub fn table9_markdown(table: &Table9, command: &str) -> String {
                         .find(|x| x.frame == r.frame && x.cells == k)
                 });
                 match m {
-                    Some(m) => write!(out, " {} | {} |", mean_se(m.mean, m.sem, 3), m.rank).unwrap(),
+                    Some(m) => {
+                        write!(out, " {} | {} |", mean_se(m.mean, m.sem, 3), m.rank).unwrap()
+                    }
                     None => out.push_str(" – | – |"),
                 }
             }
@@ -218,7 +229,12 @@ pub fn table9_markdown(table: &Table9, command: &str) -> String {
     if compare {
         note.push_str(" †: our rank differs from the thesis'.");
     } else {
-        write!(note, " {}", thesis::left_out_note("Tab. 9.1/9.2", &differences)).unwrap();
+        write!(
+            note,
+            " {}",
+            thesis::left_out_note("Tab. 9.1/9.2", &differences)
+        )
+        .unwrap();
     }
     out.push_str(&footer(&p, note.trim_start(), table.wall_seconds, command));
     out

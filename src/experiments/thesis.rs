@@ -129,7 +129,11 @@ pub fn ranking_differences(config: &RankingConfig) -> Vec<String> {
         differences.push(format!("{name} {ours} (thesis: {theirs})"));
     };
     if config.scenario != thesis.scenario {
-        differ("scenario", config.scenario.to_string(), thesis.scenario.to_string());
+        differ(
+            "scenario",
+            config.scenario.to_string(),
+            thesis.scenario.to_string(),
+        );
     }
     let mut frames = config.frames.clone();
     frames.sort_by_key(|f| f.name());
@@ -152,13 +156,25 @@ pub fn ranking_differences(config: &RankingConfig) -> Vec<String> {
         }
     }
     if config.mi.estimator != thesis.mi.estimator {
-        differ("estimator", config.mi.estimator.to_string(), thesis.mi.estimator.to_string());
+        differ(
+            "estimator",
+            config.mi.estimator.to_string(),
+            thesis.mi.estimator.to_string(),
+        );
     }
     if config.mi.unit != thesis.mi.unit {
-        differ("unit", config.mi.unit.to_string(), thesis.mi.unit.to_string());
+        differ(
+            "unit",
+            config.mi.unit.to_string(),
+            thesis.mi.unit.to_string(),
+        );
     }
     if config.mi.min_visits != thesis.mi.min_visits {
-        differ("min visits", config.mi.min_visits.to_string(), thesis.mi.min_visits.to_string());
+        differ(
+            "min visits",
+            config.mi.min_visits.to_string(),
+            thesis.mi.min_visits.to_string(),
+        );
     }
     differences
 }
@@ -171,7 +187,10 @@ pub fn protocol_differences(protocol: &Protocol) -> Vec<String> {
     let thesis = Protocol::default();
     let mut differences = Vec::new();
     if protocol.steps != thesis.steps {
-        differences.push(format!("steps {} (thesis: {})", protocol.steps, thesis.steps));
+        differences.push(format!(
+            "steps {} (thesis: {})",
+            protocol.steps, thesis.steps
+        ));
     }
     if protocol.eval_points != thesis.eval_points {
         differences.push(format!(
@@ -378,7 +397,10 @@ mod tests {
             eval_episodes: 3,
             ..Protocol::default()
         };
-        assert_eq!(protocol_differences(&short), ["steps 1000 (thesis: 500000)"]);
+        assert_eq!(
+            protocol_differences(&short),
+            ["steps 1000 (thesis: 500000)"]
+        );
         let runs = Protocol {
             runs: 3,
             ..Protocol::default()

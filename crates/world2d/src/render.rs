@@ -346,7 +346,12 @@ mod tests {
         ];
         assert_eq!(
             parts[..4],
-            [colour::TARGET, colour::TOOL, colour::GOAL_AREA, colour::HOME]
+            [
+                colour::TARGET,
+                colour::TOOL,
+                colour::GOAL_AREA,
+                colour::HOME
+            ]
         );
         for (i, a) in parts.iter().enumerate() {
             for b in &parts[i + 1..] {
