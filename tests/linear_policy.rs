@@ -62,7 +62,7 @@ fn a_saved_policy_has_its_card_and_runs_greedily() {
     assert_eq!(card["version"], 1);
     assert_eq!(card["architecture"], "linear");
     assert_eq!(card["frame"], "world");
-    assert_eq!(card["env"]["scenario"], "single-object");
+    assert_eq!(card["env"]["scenario"], "SingleObject");
     assert_eq!(card["params"], report["params"]);
     assert!(card["features"].is_object());
     let shape = card["weights_shape"].as_array().unwrap();
