@@ -18,6 +18,7 @@
 //! - [`envs`]: the world as learning environments (plain, and switching between source and
 //!   target tasks for skill transfer);
 //! - [`linear`]: training and tuning the linear learners on them (presets, reports);
+//! - [`policy`]: a trained linear learner saved with its card, and run greedily;
 //! - [`ranking`] and [`logged`]: the action-set ranking on the world and on logged transitions;
 //! - [`rollout`]: random rollouts;
 //! - `evaluation` (feature `torch`): greedy episodes of a trained policy;
@@ -45,6 +46,7 @@ pub mod evaluation;
 pub mod experiments;
 pub mod linear;
 pub mod logged;
+pub mod policy;
 pub mod ranking;
 pub mod recording;
 pub mod rollout;
