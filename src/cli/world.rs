@@ -360,6 +360,15 @@ struct Info {
     metadata: BTreeMap<String, String>,
 }
 
+/// One recorded episode, as `world info` sums it up.
+#[derive(Default)]
+struct EpisodeSummary {
+    length: u32,
+    reward: f64,
+    terminated: bool,
+    truncated: bool,
+}
+
 fn info(args: InfoArgs) -> Result<(), Failure> {
     let recording = open_recording(&args.file, args.recover)?;
     let steps = recording
@@ -371,25 +380,24 @@ fn info(args: InfoArgs) -> Result<(), Failure> {
             args.file.display()
         )));
     }
-    let mut episodes = BTreeMap::<u64, (u32, f64, bool, bool)>::new();
+    let mut episodes = BTreeMap::<u64, EpisodeSummary>::new();
     for (step, _) in &steps {
         let e = episodes.entry(step.episode).or_default();
-        e.0 = e.0.max(step.step);
-        e.1 += f64::from(step.reward);
-        e.2 |= step.terminated;
-        e.3 |= step.truncated;
+        e.length = e.length.max(step.step);
+        e.reward += f64::from(step.reward);
+        e.terminated |= step.terminated;
+        e.truncated |= step.truncated;
     }
     let n = episodes.len();
-    let per_episode = |f: &dyn Fn(&(u32, f64, bool, bool)) -> f64| {
-        episodes.values().map(f).sum::<f64>() / n.max(1) as f64
-    };
+    let per_episode =
+        |f: fn(&EpisodeSummary) -> f64| episodes.values().map(f).sum::<f64>() / n.max(1) as f64;
     let info = Info {
         episodes: n,
         steps: steps.len(),
-        terminated: episodes.values().filter(|e| e.2).count(),
-        truncated: episodes.values().filter(|e| e.3).count(),
-        mean_episode_length: per_episode(&|e| f64::from(e.0)),
-        mean_return: per_episode(&|e| e.1),
+        terminated: episodes.values().filter(|e| e.terminated).count(),
+        truncated: episodes.values().filter(|e| e.truncated).count(),
+        mean_episode_length: per_episode(|e| f64::from(e.length)),
+        mean_return: per_episode(|e| e.reward),
         schemas: recording.schemas(),
         metadata: recording.metadata().clone(),
     };

@@ -219,10 +219,11 @@ impl World {
         self.task.validate()?;
         let far = 2.0 * DOMAIN_HALF;
         let inside = |p: Vec2| p.is_finite() && p.abs().max_element() <= far;
-        if !(self.target.is_finite() && self.tool.is_finite())
-            || !inside(self.target.position)
-            || !tool_corners(&self.tool).into_iter().all(inside)
-        {
+        let placed = self.target.is_finite()
+            && self.tool.is_finite()
+            && inside(self.target.position)
+            && tool_corners(&self.tool).into_iter().all(inside);
+        if !placed {
             return invalid("the objects are not finite poses inside the domain");
         }
         let exists = match self.selected {
