@@ -231,7 +231,7 @@ fn setup_differences(table: &Table10) -> Vec<String> {
 }
 
 /// The Markdown report of a Table 10 run: every row, beside the thesis' Tab. 10.1/10.2 when
-/// the run's setup is the thesis' ([`setup_differences`]).
+/// the run's setup is the thesis' (see `setup_differences`).
 #[must_use]
 pub fn table10_markdown(table: &Table10, command: &str) -> String {
     let mut out = String::new();
