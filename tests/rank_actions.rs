@@ -183,7 +183,8 @@ fn logged_discrete_transitions_rank_the_controlling_action_set_first() {
 /// Found while writing the fuzz target `npz_transitions` (`fuzz/`): ids near 2^32 made the
 /// ranking allocate per state id up to the largest one and loop over every action set id below
 /// the largest. The ids that occur are what counts: the same transitions with spread-out ids
-/// rank exactly as with dense ones.
+/// rank as with dense ones (the same cells; the same mean up to the rounding of a different
+/// summation order).
 #[test]
 fn logged_ids_near_the_top_of_their_range_rank_like_dense_ones() {
     let dir = std::env::temp_dir().join(format!("scaffolding-logged-ids-{}", std::process::id()));
@@ -204,7 +205,13 @@ fn logged_ids_near_the_top_of_their_range_rank_like_dense_ones() {
     let names: Vec<&str> = spread.results.iter().map(|r| r.frame.as_str()).collect();
     assert_eq!(names, ["7", "4000000007"]);
     for (d, s) in dense.results.iter().zip(&spread.results) {
-        assert_eq!((d.cells, d.mean), (s.cells, s.mean));
+        assert_eq!(d.cells, s.cells);
+        assert!(
+            (d.mean - s.mean).abs() <= 1e-12 * d.mean.abs(),
+            "{} vs {}",
+            d.mean,
+            s.mean
+        );
     }
 }
 

@@ -26,7 +26,7 @@ def arrays() -> dict[str, object]:
     return {
         "objects": [["edge", "flat", "ridge"][i % 3] for i in range(N)],
         "poses": np.stack([np.linspace(-1, 1, N), np.linspace(-0.9, 0.9, N)], axis=1),
-        "events": ["contact" if i % 4 else "no_contact" for i in range(N)],
+        "events": ["tactile" if i % 4 else "no-contact" for i in range(N)],
         "depths": rng.uniform(0, 2, N),
         "pressure": rng.uniform(0, 1, (N, 16, 16)),
     }

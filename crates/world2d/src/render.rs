@@ -333,9 +333,17 @@ mod tests {
                 .iter()
                 .all(|&q| (p - q).length() > 0.5)
         };
-        let in_tool = (0..600)
-            .map(|k| Vec2::new(-8.0 + (k % 30) as f32 * 0.3, 1.0 + (k / 30) as f32 * 0.3))
-            .find(|&p| Shape::Tool(scene.tool).contains(p) && away_from_dots(p))
+        let in_tool = (0..8000)
+            .map(|k| Vec2::new(-8.0 + (k % 80) as f32 * 0.1, 1.0 + (k / 80) as f32 * 0.1))
+            // Well inside (not on an edge pixel, which the rasteriser may leave to the
+            // background) and away from the picking locations' dots.
+            .find(|&p| {
+                let inside = |d: Vec2| Shape::Tool(scene.tool).contains(p + d);
+                [Vec2::ZERO, Vec2::X, -Vec2::X, Vec2::Y, -Vec2::Y]
+                    .into_iter()
+                    .all(|d| inside(0.15 * d))
+                    && away_from_dots(p)
+            })
             .expect("a point inside the tool");
         let parts = [
             rgb(Vec2::new(6.0, 0.5)),
