@@ -32,6 +32,7 @@ __all__ = [
     "InvalidStateError",
     "InvalidTaskError",
     "NoEstimableCellsError",
+    "NoGlancesError",
     "NonFiniteInputError",
     "NonFiniteStateError",
     "PoseIndex",
