@@ -16,7 +16,6 @@ use numpy::{
 use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyType};
-use world2d::state::Restore;
 use world2d::{AGENT_SIZE, Batch, BatchBuffers, DISTANCE_DIM, RENDER_SIZE, Task};
 
 use crate::config::{Encoding, EnvSpec, count};

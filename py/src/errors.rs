@@ -35,6 +35,7 @@ macro_rules! exceptions {
     ($($(#[doc = $doc:literal])+ $kind:ident: $name:literal($($base:expr),+);)+) => {
         /// Which exception a failure raises.
         #[derive(Clone, Copy)]
+        #[expect(dead_code, reason = "CheckpointError is only raised by the Python trainers")]
         pub(crate) enum Kind {
             $($(#[doc = $doc])+ $kind,)+
         }

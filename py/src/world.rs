@@ -11,7 +11,6 @@ use numpy::{PyArray1, PyArray3, PyArrayMethods, PyReadonlyArray1};
 use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyBytes, PyDict, PyType};
-use world2d::state::Restore;
 use world2d::{AGENT_SIZE, RENDER_SIZE, World};
 
 use crate::config::{Encoding, EnvSpec, Obs, repr};
