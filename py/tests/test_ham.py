@@ -21,6 +21,7 @@ torch = pytest.importorskip("torch")
 # The machines that run these tests are small and shared: one thread is faster there.
 torch.set_num_threads(1)
 
+from scaffolding import _cli  # noqa: E402
 from scaffolding._common import atomic_write  # noqa: E402
 from scaffolding.agents import glances, ham  # noqa: E402
 
@@ -223,7 +224,12 @@ def test_live_source_follows_the_given_object_order() -> None:
         glances.LiveSource(FakeSimulator(), objects=["cube"])
 
 
-def test_cli_flags_map_to_args(capsys: pytest.CaptureFixture[str]) -> None:
+def test_cli_flags_map_to_args(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # The logdir's parent must exist before a run starts.
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "runs").mkdir()
     args = ham.parse_args(
         [
             "--glances",
@@ -247,7 +253,7 @@ def test_cli_flags_map_to_args(capsys: pytest.CaptureFixture[str]) -> None:
     assert (args.learning_rate, args.logdir) == (0.01, "runs/x")
     for bad in (["--core", "gru"], ["--resume"], ["--glances", "0"]):
         with pytest.raises(SystemExit) as exit:
-            ham.parse_args(bad)
+            _cli.run(ham.main, bad)
         assert exit.value.code == 2, bad
     capsys.readouterr()
     with pytest.raises(SystemExit):
@@ -372,7 +378,8 @@ def test_progress_bar_goes_to_stderr_unless_silenced(
     args = ham.Args(glances=1, steps=3, batch_size=4, eval_batches=1, threads=1, progress=progress)
     ham.train(args)
     err = capsys.readouterr().err
-    assert ("ham: 100%" in err and "3/3" in err) if progress else err == ""
+    # Standard error is captured, not a terminal: plain progress lines.
+    assert "ham: 3/3 (100 %)" in err if progress else err == ""
 
 
 def test_real_simulator_glances() -> None:
