@@ -46,7 +46,6 @@ impl Dqn {
     }
 
     /// Q-values `(rows, n_actions)` of observations `(rows, 11)`.
-    #[must_use]
     pub fn forward(&self, observations: &Tensor) -> Tensor {
         let distances = observations.narrow(1, 0, CONTINUOUS as i64);
         let location = observations.narrow(1, CONTINUOUS as i64, ONE_HOT as i64);
