@@ -15,7 +15,7 @@
 
 use std::time::Instant;
 
-use policy::Policy;
+use ::policy::Policy;
 use serde::Serialize;
 use sha2::{Digest, Sha256};
 
@@ -111,7 +111,7 @@ fn run(
         return Err(Error::InvalidConfig("an evaluation needs at least one episode".into()).into());
     }
     let start = Instant::now();
-    policy::set_threads(rayon::current_num_threads());
+    ::policy::set_threads(rayon::current_num_threads());
     let width = episodes.min(WIDTH);
     let n_actions = config.n_actions();
     let image_len = AGENT_SIZE * AGENT_SIZE;

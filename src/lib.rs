@@ -30,11 +30,11 @@
 //! PNG output; the library and the Python extension are built without them.
 #![warn(missing_docs)]
 
+#[cfg(feature = "torch")]
+pub use ::policy as torch_policy;
 pub use curriculum;
 pub use infotheory;
 pub use linear_rl;
-#[cfg(feature = "torch")]
-pub use policy;
 pub use seeding;
 pub use tactile;
 pub use world2d;

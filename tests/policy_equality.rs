@@ -8,8 +8,8 @@ use std::path::Path;
 use std::process::Command;
 
 use scaffolding::evaluation::{evaluate, record_evaluation};
-use scaffolding::policy::Policy;
 use scaffolding::recording::{ChunkLimits, Provenance, Recording, RecordingWriter};
+use scaffolding::torch_policy::Policy;
 use scaffolding::world2d::AGENT_SIZE;
 
 const SEED: u64 = 7;

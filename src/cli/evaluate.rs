@@ -6,8 +6,8 @@ use clap::Args;
 
 use super::{Failure, command_line, print_json, with_threads};
 use scaffolding::evaluation::{evaluate, record_evaluation};
-use scaffolding::policy::Policy;
 use scaffolding::recording::{ChunkLimits, Provenance, RecordingWriter};
+use scaffolding::torch_policy::Policy;
 use scaffolding::world2d::Scenario;
 
 #[derive(Args)]
