@@ -153,6 +153,22 @@ fn a_chunk_claiming_a_huge_uncompressed_size_is_rejected_before_it_is_allocated(
     }
 }
 
+/// Found by fuzzing (`fuzz/`, target `mcap`): a record in an uncompressed chunk that claims
+/// more bytes than the chunk has left made the mcap crate subtract with overflow (a panic with
+/// overflow checks, wrapping and reading past the chunk without). The read stops before it.
+#[test]
+fn a_record_overrunning_its_uncompressed_chunk_is_an_error() {
+    let bytes = include_bytes!("../fuzz/corpus/mcap/chunk-record-overruns-chunk.mcap");
+    match Recording::from_bytes(bytes) {
+        Err(RecordingError::Corrupt { reason, .. }) => {
+            assert!(reason.contains("uncompressed chunk"), "{reason}");
+        }
+        other => panic!("{other:?}"),
+    }
+    let recovered = Recording::recover_bytes(bytes);
+    assert!(recovered.damage.is_some());
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(512))]
 

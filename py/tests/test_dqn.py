@@ -264,24 +264,6 @@ def test_resuming_with_other_arguments_is_refused(tmp_path: Path) -> None:
     assert "Traceback" not in done.stderr
 
 
-def test_failed_save_leaves_the_previous_checkpoint(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    path = tmp_path / dqn.CHECKPOINT
-    dqn.save_checkpoint({"step": 1, "w": torch.ones(3)}, path)
-
-    def interrupted(state: object, f: object) -> None:
-        f.write(b"half a checkpoint")  # type: ignore[attr-defined]
-        raise KeyboardInterrupt
-
-    monkeypatch.setattr(torch, "save", interrupted)
-    with pytest.raises(KeyboardInterrupt):
-        dqn.save_checkpoint({"step": 2}, path)
-    monkeypatch.undo()
-    assert dqn.load_checkpoint(path)["step"] == 1
-    assert [p.name for p in tmp_path.iterdir()] == [dqn.CHECKPOINT]
-
-
 @pytest.mark.parametrize(
     ("flags", "message"),
     [
@@ -296,6 +278,15 @@ def test_failed_save_leaves_the_previous_checkpoint(
 def test_bad_flags_exit_with_status_2(flags: list[str], message: str) -> None:
     done = cli(*flags)
     assert done.returncode == 2 and message in done.stderr and "Traceback" not in done.stderr
+
+
+def test_an_earlier_run_in_the_logdir_is_kept_without_resume_or_force(tmp_path: Path) -> None:
+    short = [*SMALL, "--steps", "300", "--logdir", str(tmp_path)]
+    first = result_of(cli(*short))
+    done = cli(*short)
+    assert done.returncode == 2 and "--resume" in done.stderr and "--force" in done.stderr
+    assert json.loads((tmp_path / dqn.RESULT).read_text()) == first
+    assert result_of(cli(*short, "--force", "--seed", "8"))["seed"] == 8
 
 
 def test_table_rows_parse_and_bad_rows_exit_with_status_2() -> None:

@@ -4,9 +4,12 @@ trainer's inputs is reported at the step where it enters."""
 
 from __future__ import annotations
 
+import multiprocessing
+import pickle
 from pathlib import Path
-from typing import Any
+from typing import Any, SupportsFloat
 
+import gymnasium as gym
 import numpy as np
 import numpy.typing as npt
 import pytest
@@ -19,9 +22,11 @@ from faults import (
     assert_damaged_checkpoints_are_refused,
     assert_resumes_like_an_uninterrupted_run,
 )
-from scaffolding.agents import finite, glances, ham
+from scaffolding.agents import dqn, finite, glances, ham, raa3c
 
 _HAM = "--dataset synthetic --glances 2 --batch-size 8 --eval-every 0 --eval-batches 2"
+_DQN = "--learning-starts 300 --buffer-size 2000 --hidden 32 32 32 --eval-points 2 --eval-episodes 5"
+_RAA3C = "--glimpses 2 --workers 1 --eval-every 1000 --eval-episodes 1 --sync-every 3"
 
 #: One line per trainer: a run of a few seconds that writes a checkpoint every tenth of it.
 TRAINERS = {
@@ -37,6 +42,16 @@ TRAINERS = {
             "1",
             "--no-progress",
         ),
+    ),
+    "dqn": Trainer(
+        "scaffolding.agents.dqn",
+        (*_DQN.split(), "--steps", "4000", "--checkpoint-every", "400", "--no-progress"),
+        parameters="network",
+    ),
+    # One worker: with several, the interleaving of their updates is the operating system's.
+    "raa3c": Trainer(
+        "scaffolding.agents.raa3c",
+        (*_RAA3C.split(), "--episodes", "20", "--checkpoint-every", "2", "--no-progress"),
     ),
 }
 
@@ -90,3 +105,57 @@ def test_ham_reports_a_non_finite_glance_at_the_step_it_enters(value: float) -> 
     entered = "step 6: the pressure images of glance 2"
     with pytest.raises(scaffolding.NonFiniteInputError, match=entered):
         ham.train(args, source=source)
+
+
+class PoisonedStep(gym.Wrapper[Any, Any, Any, Any]):
+    """An environment whose ``at``-th step returns ``value`` in the observation's first entry
+    (``part="observation"``) or as the reward."""
+
+    def __init__(self, env: gym.Env[Any, Any], at: int, part: str, value: float) -> None:
+        super().__init__(env)
+        self.at, self.part, self.value, self.steps = at, part, value, 0
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        self.steps += 1
+        if self.steps == self.at:
+            if self.part == "observation":
+                obs = np.array(obs, copy=True)
+                obs.flat[0] = self.value
+            else:
+                reward = self.value
+        return obs, reward, terminated, truncated, info
+
+
+@pytest.mark.parametrize("part", ["observation", "reward"])
+@pytest.mark.parametrize("value", [np.nan, np.inf])
+def test_dqn_reports_a_non_finite_input_at_the_step_it_enters(
+    part: str, value: float, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    make_env = dqn.make_env
+    monkeypatch.setattr(dqn, "make_env", lambda args: PoisonedStep(make_env(args), 7, part, value))
+    args = dqn.Args(steps=40, learning_starts=5, eval_points=1, eval_episodes=2, progress=False)
+    with pytest.raises(scaffolding.NonFiniteInputError, match=f"step 7: the {part} "):
+        dqn.train(args)
+
+
+@pytest.mark.parametrize("part", ["observation", "reward"])
+def test_raa3c_reports_a_non_finite_input_at_the_step_it_enters(part: str) -> None:
+    args = raa3c.Args(glimpses=2, workers=1, buffer=4)
+    shape = raa3c.Shape.of(args, 10)
+    master = raa3c.RAA3C(shape)
+    counters = [multiprocessing.Value("q", 0) for _ in range(4)]
+    optimizer = raa3c.SharedAdam(master.parameters(), args.learning_rate)
+    shared = raa3c.Shared(master, optimizer, multiprocessing.Lock(), *counters, None)
+    env = PoisonedStep(raa3c.make_env(), 6, part, np.nan)
+    obs, info = env.reset(seed=3)
+    generator = torch.Generator().manual_seed(0)
+    entered = f"step 6: the {part} of episode 4 "
+    with pytest.raises(scaffolding.NonFiniteInputError, match=entered):
+        raa3c._episode(raa3c.RAA3C(shape), env, obs, info, args, shared, generator, 4)
+
+
+def test_a_workers_own_error_reaches_the_coordinator_as_itself() -> None:
+    # The RAA3C's workers send the package's errors through a queue, pickled.
+    error = pickle.loads(pickle.dumps(scaffolding.NonFiniteInputError("at training step 3")))
+    assert type(error) is scaffolding.NonFiniteInputError and str(error) == "at training step 3"

@@ -17,6 +17,7 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
+from scaffolding import _cli  # noqa: E402
 from scaffolding.agents import raa3c  # noqa: E402
 
 IMAGE = raa3c.IMAGE
@@ -331,13 +332,19 @@ def test_video_and_strip(tmp_path: Path) -> None:
 
 
 def test_bad_arguments_exit_with_status_2(tmp_path: Path) -> None:
-    for argv in (["--glimpses", "0"], ["--eta", "1.5"], ["--video", "x.mp4"]):
+    (tmp_path / "run").mkdir()
+    (tmp_path / "run" / "result.json").write_text("{}")
+    for argv in (
+        ["--glimpses", "0"],
+        ["--eta", "1.5"],
+        ["--video", "x.mp4"],
+        ["--play", str(tmp_path / "missing")],
+        ["--logdir", str(tmp_path / "run")],  # holds a result: --resume or --force
+        ["--logdir", str(tmp_path / "no" / "parent")],
+    ):
         with pytest.raises(SystemExit) as e:
-            raa3c.main(argv)
-        assert e.value.code == 2
-    with pytest.raises(SystemExit) as e:
-        raa3c.main(["--play", str(tmp_path / "missing")])
-    assert e.value.code == 2
+            _cli.run(raa3c.main, argv)
+        assert e.value.code == 2, argv
 
 
 @pytest.mark.parametrize(

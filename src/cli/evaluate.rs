@@ -4,9 +4,9 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::{Failure, command_line, print_json, with_threads};
-use scaffolding::evaluation::{evaluate, record_evaluation};
-use scaffolding::recording::{ChunkLimits, Provenance, RecordingWriter};
+use super::output::{Overwrite, check_recording};
+use super::{Failure, print_json, record_into, with_threads};
+use scaffolding::evaluation::{EvaluationSummary, evaluate, record_evaluation};
 use scaffolding::torch_policy::Policy;
 use scaffolding::world2d::Scenario;
 
@@ -36,45 +36,19 @@ pub(crate) struct EvaluateArgs {
     /// written as FILE.partial and renamed when the run is complete.
     #[arg(long, value_name = "FILE")]
     record: Option<PathBuf>,
+    #[command(flatten)]
+    force: Overwrite,
 }
 
 pub(crate) fn run(args: EvaluateArgs) -> Result<(), Failure> {
     if args.episodes == 0 {
         return Err(Failure::Usage("--episodes must be at least 1".into()));
     }
-    let policy = Policy::load(&args.policy).map_err(|e| Failure::Usage(e.to_string()))?;
-    let mut config = policy.card().world;
-    if let Some(scenario) = args.scenario {
-        config.scenario = scenario;
-        if config.n_actions() != policy.card().n_actions {
-            return Err(Failure::Usage(format!(
-                "the policy has {} actions, but {scenario} has {}",
-                policy.card().n_actions,
-                config.n_actions()
-            )));
-        }
+    if let Some(path) = &args.record {
+        check_recording("--record", path, args.force)?;
     }
-    let summary = match &args.record {
-        None => with_threads(args.threads, || {
-            evaluate(&policy, config, args.episodes, args.seed)
-        })?
-        .map_err(Failure::runtime)?,
-        Some(path) => {
-            let provenance = Provenance {
-                command: command_line(),
-                seed: args.seed,
-                ..Provenance::default()
-            };
-            let mut writer = RecordingWriter::create(path, &provenance, ChunkLimits::default())
-                .map_err(Failure::runtime)?;
-            let summary = with_threads(args.threads, || {
-                record_evaluation(&policy, config, args.episodes, args.seed, &mut writer)
-            })?
-            .map_err(Failure::runtime)?;
-            writer.finish().map_err(Failure::runtime)?;
-            summary
-        }
-    };
+    // libtorch's tensors are not `Send`: the policy is loaded on the thread that runs it.
+    let summary = with_threads(args.threads, || evaluate_policy(&args))??;
     if args.json {
         return print_json(&summary);
     }
@@ -90,4 +64,25 @@ pub(crate) fn run(args: EvaluateArgs) -> Result<(), Failure> {
         summary.digest
     );
     Ok(())
+}
+
+fn evaluate_policy(args: &EvaluateArgs) -> Result<EvaluationSummary, Failure> {
+    let policy = Policy::load(&args.policy).map_err(|e| Failure::Usage(e.to_string()))?;
+    let mut config = policy.card().world;
+    if let Some(scenario) = args.scenario {
+        config.scenario = scenario;
+        if config.n_actions() != policy.card().n_actions {
+            return Err(Failure::Usage(format!(
+                "the policy has {} actions, but {scenario} has {}",
+                policy.card().n_actions,
+                config.n_actions()
+            )));
+        }
+    }
+    match &args.record {
+        None => evaluate(&policy, config, args.episodes, args.seed).map_err(Failure::runtime),
+        Some(path) => record_into(path, args.seed, |writer| {
+            record_evaluation(&policy, config, args.episodes, args.seed, writer)
+        }),
+    }
 }

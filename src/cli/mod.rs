@@ -4,6 +4,7 @@ use std::process::ExitCode;
 
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use scaffolding::atomic;
+use scaffolding::recording::{ChunkLimits, Provenance, RecordingWriter};
 
 #[cfg(feature = "torch")]
 mod evaluate;
@@ -133,6 +134,25 @@ pub(crate) fn with_threads<T: Send>(
             .map(|pool| pool.install(f))
             .map_err(Failure::runtime),
     }
+}
+
+/// Records into the MCAP file `path` through `write`: a [`RecordingWriter`] with this
+/// command's provenance, finished (renamed from `FILE.partial`) only when `write` succeeds.
+pub(crate) fn record_into<T, E: std::fmt::Display>(
+    path: &std::path::Path,
+    seed: u64,
+    write: impl FnOnce(&mut RecordingWriter) -> Result<T, E>,
+) -> Result<T, Failure> {
+    let provenance = Provenance {
+        command: command_line(),
+        seed,
+        ..Provenance::default()
+    };
+    let mut writer = RecordingWriter::create(path, &provenance, ChunkLimits::default())
+        .map_err(Failure::runtime)?;
+    let value = write(&mut writer).map_err(Failure::runtime)?;
+    writer.finish().map_err(Failure::runtime)?;
+    Ok(value)
 }
 
 /// Writes `text` to `path` atomically ([`atomic::write`]), or to stdout.

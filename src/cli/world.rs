@@ -11,9 +11,9 @@ use super::image::{Pixels, write_png};
 use super::output::{Overwrite, check_file, check_recording};
 use super::tactile::open_recording;
 use super::values::{at_least_one, one_of};
-use super::{Failure, command_line, print_json, with_threads};
+use super::{Failure, print_json, record_into, with_threads};
 use scaffolding::policy::LinearPolicy;
-use scaffolding::recording::{ChunkLimits, GLANCE_SCHEMA, Provenance, RecordingWriter};
+use scaffolding::recording::GLANCE_SCHEMA;
 use scaffolding::rollout::{policy_rollout, random_rollout, record_rollout, valid_random_rollout};
 use scaffolding::world2d::{
     AGENT_SIZE, Frame, NoiseActions, RENDER_SIZE, Scenario, World, WorldConfig, tool_points,
@@ -315,21 +315,11 @@ fn rollout(args: RolloutArgs) -> Result<(), Failure> {
             })?
             .map_err(Failure::runtime)?
         }
-        (Some(path), _) => {
-            let provenance = Provenance {
-                command: command_line(),
-                seed: args.seed,
-                ..Provenance::default()
-            };
-            let mut writer = RecordingWriter::create(path, &provenance, ChunkLimits::default())
-                .map_err(Failure::runtime)?;
-            let summary = with_threads(args.threads, || {
-                record_rollout(config, args.episodes, args.seed, &mut writer)
-            })?
-            .map_err(Failure::runtime)?;
-            writer.finish().map_err(Failure::runtime)?;
-            summary
-        }
+        (Some(path), _) => with_threads(args.threads, || {
+            record_into(path, args.seed, |writer| {
+                record_rollout(config, args.episodes, args.seed, writer)
+            })
+        })??,
     };
     if args.json {
         return print_json(&summary);

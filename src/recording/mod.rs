@@ -34,6 +34,7 @@
 //! ```
 
 mod dataset;
+mod framing;
 mod reader;
 mod schema;
 mod writer;

@@ -21,6 +21,7 @@ use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use mcap::{MAGIC, McapError};
 
 use super::RecordingError;
+use super::framing::ChunkFraming;
 use super::schema::{
     GLANCE_SCHEMA, Glance, GlanceJson, METADATA_NAME, RAW_IMAGE_SCHEMA, TOPIC_AGENT_IMAGE,
     TOPIC_GLANCE, TOPIC_PRESSURE, TOPIC_WORLD_STEP, WORLD_STEP_SCHEMA, WorldStep, decode_json,
@@ -123,6 +124,7 @@ impl Recording {
             name,
             read: 0,
             tail: Vec::new(),
+            framing: ChunkFraming::default(),
         };
         let mut contents = Contents::default();
         let stop = loop {
@@ -311,19 +313,38 @@ struct Source<R> {
     /// The last bytes handed over, a magic's length of them (all, when there are fewer): they
     /// tell a cut file from one with a damaged length field.
     tail: Vec<u8>,
+    /// Where the reader must stop before a record that overruns its chunk.
+    framing: ChunkFraming,
 }
 
 impl<R: Read> Source<R> {
     /// Hands the reader up to `want` more bytes; none at the end of the source.
     fn fill(&mut self, linear: &mut LinearReader, want: usize) -> Result<(), Stop> {
+        let overrun = |framing: &ChunkFraming, read: u64| {
+            framing
+                .overrun()
+                .filter(|&(at, _)| at <= read)
+                .map(|(_, why)| Stop::Bad(why.into()))
+        };
+        if let Some(stop) = overrun(&self.framing, self.read) {
+            return Err(stop);
+        }
         let buf = linear.insert(want.min(READ_BLOCK));
-        let got = loop {
+        let mut got = loop {
             match self.inner.read(buf) {
                 Ok(got) => break got,
                 Err(err) if err.kind() == ErrorKind::Interrupted => {}
                 Err(err) => return Err(Stop::Io(err)),
             }
         };
+        self.framing.feed(&buf[..got]);
+        if let Some((at, _)) = self.framing.overrun() {
+            // The reader gets the bytes before the overrunning record only.
+            got = got.min(at.saturating_sub(self.read) as usize);
+            if got == 0 {
+                return Err(overrun(&self.framing, self.read).expect("the overrun is here"));
+            }
+        }
         self.tail
             .extend_from_slice(&buf[got.saturating_sub(MAGIC.len())..got]);
         self.tail

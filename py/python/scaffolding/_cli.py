@@ -29,7 +29,7 @@ import os
 import sys
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, NoReturn, TextIO
+from typing import TYPE_CHECKING, Any, NoReturn, TextIO, TypeVar
 
 from scaffolding._native import ScaffoldingError
 
@@ -44,6 +44,7 @@ __all__ = [
     "check_output",
     "check_output_dir",
     "description",
+    "parse",
     "progress",
     "run",
 ]
@@ -68,6 +69,30 @@ def description(doc: str | None) -> str:
         f"{first}\n\nErrors are one line on standard error (exit status 2); "
         "--debug shows the traceback."
     )
+
+
+_Flags = TypeVar("_Flags")
+
+
+def parse(
+    flags: type[_Flags],
+    argv: Sequence[str] | None,
+    *,
+    module: str,
+    doc: str | None,
+    check: Callable[[_Flags], str | None],
+) -> _Flags:
+    """The flags of ``python -m module``, parsed by tyro from the dataclass ``flags``
+    (``--help`` shows :func:`description` of ``doc`` and each field's docstring and default);
+    what ``check`` finds wrong with them raises :class:`UsageError`. Needs tyro (the
+    ``torch`` extra)."""
+    import tyro
+
+    parsed = tyro.cli(flags, args=argv, prog=f"python -m {module}", description=description(doc))
+    problem = check(parsed)
+    if problem:
+        raise UsageError(problem)
+    return parsed
 
 
 def run(main: Callable[[list[str]], object], argv: Sequence[str] | None = None) -> NoReturn:

@@ -63,7 +63,6 @@ import math
 import os
 import pickle
 import random
-import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -72,8 +71,6 @@ from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
-import tyro
-from tqdm import tqdm
 
 # OpenMP threads that spin while they wait starve each other on a busy machine; set before
 # torch loads OpenMP.
@@ -86,6 +83,9 @@ from torch import nn
 
 from scaffolding import _cli, _native
 from scaffolding._common import atomic_write
+from scaffolding._native import CheckpointError
+from scaffolding.agents.checkpoints import load_checkpoint, save_checkpoint
+from scaffolding.agents.finite import check_finite
 from scaffolding.curriculum import METRICS, STRATEGIES, SkillTransfer
 from scaffolding.envs import ExtensionOfReachEnv
 from scaffolding.vector import ExtensionOfReachVectorEnv
@@ -169,6 +169,8 @@ class Args:
     """steps between checkpoints (one is always written at the end)"""
     resume: bool = False
     """continue from ``logdir``'s checkpoint if there is one"""
+    force: bool = False
+    """start afresh in a ``logdir`` that holds an earlier run's checkpoint, result or policy"""
     threads: int = 1
     """torch intra-op threads (0: leave torch's default)"""
     progress: bool = True
@@ -177,20 +179,34 @@ class Args:
 
 #: Fields that may differ between a checkpointed run and its resumption.
 #: ``steps`` is not among them: the evaluation points depend on it.
-_RESUMABLE = {"resume", "threads", "progress", "logdir", "checkpoint_every"}
+_RESUMABLE = {"resume", "force", "threads", "progress", "logdir", "checkpoint_every"}
+
+#: What a checkpoint holds (:meth:`Run.state`).
+_CHECKPOINT_KEYS = (
+    "args",
+    "step",
+    "network",
+    "target",
+    "optimizer",
+    "buffer",
+    "env",
+    "obs",
+    "mask",
+    "numpy",
+    "torch",
+    "python",
+)
 
 
 def parse_args(argv: Sequence[str] | None = None) -> Args:
     """Command-line flags from :class:`Args` (``--batch-size 32``, ``--curriculum
-    strategy-3``), parsed by tyro; ``--help`` shows each field's docstring and default."""
-    prog = "python -m scaffolding.agents.dqn"
-    description = (__doc__ or "").split("\n\n")[0]
-    args = tyro.cli(Args, args=argv, prog=prog, description=description)
-    problem = check_args(args)
-    if problem:
-        # argparse's convention for a bad combination of flags: usage error, exit status 2.
-        print(f"{prog}: error: {problem}", file=sys.stderr)
-        raise SystemExit(2)
+    strategy-3``), parsed by tyro; ``--help`` shows each field's docstring and default. A bad
+    value or combination raises :class:`scaffolding._cli.UsageError`, and so does a
+    ``--logdir`` that cannot take the run (see :func:`scaffolding._cli.check_logdir`)."""
+    args = _cli.parse(Args, argv, module="scaffolding.agents.dqn", doc=__doc__, check=check_args)
+    if args.logdir is not None:
+        outputs = (CHECKPOINT, RESULT, POLICY)
+        _cli.check_logdir(Path(args.logdir), outputs, force=args.force, resume=args.resume)
     return args
 
 
@@ -474,27 +490,6 @@ def epsilon(args: Args, step: int) -> float:
     return args.epsilon_start + fraction * (args.epsilon_end - args.epsilon_start)
 
 
-# ---------------------------------------------------------------------------------------------
-# Checkpoints
-
-
-def save_checkpoint(state: dict[str, Any], path: Path) -> None:
-    """``torch.save`` through :func:`scaffolding._common.atomic_write`: a crash at any point
-    leaves either the old or the new checkpoint, whole."""
-    with atomic_write(path) as f:
-        torch.save(state, f)
-
-
-def load_checkpoint(path: Path) -> dict[str, Any]:
-    """Reads a checkpoint written by :func:`save_checkpoint`."""
-    state: dict[str, Any] = torch.load(path, weights_only=True)
-    return state
-
-
-class CheckpointError(ValueError):
-    """A checkpoint that the run cannot continue from."""
-
-
 def _plain(value: object) -> object:
     """Tuples as lists: a checkpoint may hold either for a tuple argument."""
     return list(value) if isinstance(value, tuple) else value
@@ -546,8 +541,9 @@ class Run:
             "python": random.getstate(),
         }
 
-    def restore(self, state: dict[str, Any], args: Args) -> None:
-        """Continues from a checkpoint of a run with the same arguments."""
+    def restore(self, state: dict[str, Any], args: Args, path: Path) -> None:
+        """Continues from the checkpoint ``path`` (holding ``state``) of a run with the same
+        arguments."""
         saved = state["args"]
         changed = [
             k
@@ -555,7 +551,7 @@ class Run:
             if k not in _RESUMABLE and _plain(saved.get(k)) != _plain(v)
         ]
         if changed:
-            raise CheckpointError(f"the checkpoint was made with other arguments: {changed}")
+            raise CheckpointError(f"{path}: the checkpoint was made with other arguments: {changed}")
         self.network.load_state_dict(state["network"])
         self.target.load_state_dict(state["target"])
         self.optimizer.load_state_dict(state["optimizer"])
@@ -617,6 +613,7 @@ def train(args: Args) -> dict[str, Any]:
 
     env = make_env(args)
     obs, info = env.reset(seed=_seed_of(args.seed, _LEARN_ENV))
+    check_finite(obs, "the observation of the first reset", 0)
     eval_env = ExtensionOfReachVectorEnv(num_envs=args.eval_episodes, frame=args.frame, copy=False)
     world = env.unwrapped
     assert isinstance(world, ExtensionOfReachEnv)
@@ -642,16 +639,15 @@ def train(args: Args) -> dict[str, Any]:
     logdir = Path(args.logdir) if args.logdir is not None else None
     if logdir is not None:
         logdir.mkdir(parents=True, exist_ok=True)
-        if args.resume and (logdir / CHECKPOINT).exists():
-            run.restore(load_checkpoint(logdir / CHECKPOINT), args)
+        checkpoint = logdir / CHECKPOINT
+        if args.resume and checkpoint.exists():
+            run.restore(load_checkpoint(checkpoint, _CHECKPOINT_KEYS), args, checkpoint)
     first_step = run.step
     eval_steps = _native.eval_steps(steps=args.steps, eval_points=args.eval_points)
     eval_seed = _seed_of(args.seed, _EVAL_ENV)
     writer = _writer(args.logdir)
     huber = args.loss == "huber"
-    progress = tqdm(
-        total=args.steps, initial=run.step, desc="dqn", disable=not args.progress, file=sys.stderr
-    )
+    progress = _cli.progress(args.steps, "dqn", enabled=args.progress, initial=run.step)
     try:
         while run.step < args.steps:
             t = run.step
@@ -666,6 +662,8 @@ def train(args: Args) -> dict[str, Any]:
                     q = network(torch.from_numpy(obs).unsqueeze(0))
                     action = int(masked_argmax(q, torch.from_numpy(mask).unsqueeze(0)))
             next_obs, reward, terminated, truncated, info = run.env.step(action)
+            check_finite(next_obs, "the observation", t + 1)
+            check_finite(reward, "the reward", t + 1)
             next_mask = np.asarray(info["action_mask"], dtype=bool)
             buffer.add(obs, action, float(reward), next_obs, terminated, next_mask)
             run.step = t = t + 1
@@ -684,6 +682,7 @@ def train(args: Args) -> dict[str, Any]:
                 if writer is not None:
                     writer.add_scalar("train/episode_return", run.episode_return, t)
                 run.obs, info = run.env.reset()
+                check_finite(run.obs, "the observation of a reset", t)
                 run.mask = np.asarray(info["action_mask"], dtype=bool)
                 run.source = bool(info.get("source_task", False))
                 run.source_episodes += run.source
@@ -745,13 +744,7 @@ def train(args: Args) -> dict[str, Any]:
 
 def main(argv: Sequence[str] | None = None) -> None:
     """The CLI: trains, prints the result as one JSON line."""
-    args = parse_args(argv)
-    try:
-        result = train(args)
-    except CheckpointError as e:
-        print(f"python -m scaffolding.agents.dqn: error: {e}", file=sys.stderr)
-        raise SystemExit(2) from None
-    print(json.dumps(result))
+    print(json.dumps(train(parse_args(argv))))
 
 
 if __name__ == "__main__":

@@ -169,11 +169,9 @@ def parse_args(argv: Sequence[str] | None = None) -> Args:
     parsed by tyro; ``--help`` shows each field's docstring and default. A bad value or
     combination raises :class:`scaffolding._cli.UsageError`, and so does a ``--logdir`` that
     cannot take the run (see :func:`scaffolding._cli.check_logdir`)."""
-    prog = "python -m scaffolding.agents.ham"
-    args = tyro.cli(Args, args=argv, prog=prog, description=_cli.description(__doc__))
-    problem = check_args(args)
-    if problem:
-        raise _cli.UsageError(problem)
+    args = _cli.parse(
+        Args, argv, module="scaffolding.agents.ham", doc=__doc__, check=check_args
+    )
     if args.logdir is not None:
         _cli.check_logdir(
             Path(args.logdir), (CHECKPOINT, RESULT), force=args.force, resume=args.resume

@@ -62,9 +62,13 @@ the coordinating process every ``--eval-every`` episodes (and before the first) 
 (atomically; the master model, the shared Adam state with its step counts, the episode count,
 the curve), the policy ``DIR/policy/`` and ``DIR/result.json``, and prints the result as one
 JSON object. ``--resume`` continues from the checkpoint with the master model and optimiser
-exactly as saved; the workers' random streams derive from (seed, worker, episodes done), and
-the interleaving of asynchronous workers is the operating system's, so a run is not
-reproducible bit for bit (neither is the thesis').
+exactly as saved. Every training episode's random streams (its start task, its actions and
+glimpses) derive from (seed, episode number), and the workers pause at each checkpoint until
+it is written, so that the checkpoint holds the model after exactly its episodes and every
+worker starts the next ones from it. With one worker a run is therefore reproducible bit for
+bit, and a killed run resumed from its checkpoint ends with the parameters of an uninterrupted
+one; with several, the interleaving of their updates is the operating system's, and so is the
+run (neither is the thesis' reproducible).
 
 The policy is ``DIR/policy/model.safetensors`` and ``DIR/policy/card.json``. The card holds
 ``"format": "scaffolding-policy"``, ``"version": 1``, ``"architecture": "raa3c"``, the
@@ -90,13 +94,13 @@ order input, forget, cell, output, ``h' = LSTM(x, (h, c))``):
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import math
 import multiprocessing
 import os
 import queue
-import sys
 import time
 import traceback
 from collections.abc import Iterator, Sequence
@@ -106,8 +110,6 @@ from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
-import tyro
-from tqdm import tqdm
 
 # OpenMP threads that spin while they wait starve each other on a busy machine; set before
 # torch loads OpenMP (the workers inherit it).
@@ -120,6 +122,9 @@ from torch import nn
 
 from scaffolding import _cli
 from scaffolding._common import atomic_write
+from scaffolding._native import CheckpointError, ScaffoldingError
+from scaffolding.agents.checkpoints import load_checkpoint, save_checkpoint
+from scaffolding.agents.finite import check_finite
 
 CHECKPOINT = "checkpoint.pt"
 RESULT = "result.json"
@@ -189,6 +194,8 @@ class Args:
     """training episodes between checkpoints (one is always written at the end)"""
     resume: bool = False
     """continue from ``logdir``'s checkpoint if there is one"""
+    force: bool = False
+    """start afresh in a ``logdir`` that holds an earlier run's checkpoint, result or policy"""
     progress: bool = True
     """show a progress bar on standard error"""
     play: str | None = None
@@ -203,6 +210,7 @@ class Args:
 _RESUMABLE = {
     "episodes",
     "resume",
+    "force",
     "workers",
     "progress",
     "logdir",
@@ -213,17 +221,18 @@ _RESUMABLE = {
 }
 
 
+#: What a checkpoint holds (:func:`_state`).
+_CHECKPOINT_KEYS = ("args", "episodes", "curve", "windows", "pending", "model", "optimizer")
+
 def parse_args(argv: Sequence[str] | None = None) -> Args:
     """Command-line flags from :class:`Args` (``--glimpses 3``, ``--random-locations``),
-    parsed by tyro; ``--help`` shows each field's docstring and default."""
-    prog = "python -m scaffolding.agents.raa3c"
-    description = (__doc__ or "").split("\n\n")[0]
-    args = tyro.cli(Args, args=argv, prog=prog, description=description)
-    problem = check_args(args)
-    if problem:
-        # argparse's convention for a bad combination of flags: usage error, exit status 2.
-        print(f"{prog}: error: {problem}", file=sys.stderr)
-        raise SystemExit(2)
+    parsed by tyro; ``--help`` shows each field's docstring and default. A bad value or
+    combination raises :class:`scaffolding._cli.UsageError`, and so does a ``--logdir`` that
+    cannot take the run (see :func:`scaffolding._cli.check_logdir`)."""
+    args = _cli.parse(Args, argv, module="scaffolding.agents.raa3c", doc=__doc__, check=check_args)
+    if args.logdir is not None and args.play is None:
+        outputs = (CHECKPOINT, RESULT, POLICY)
+        _cli.check_logdir(Path(args.logdir), outputs, force=args.force, resume=args.resume)
     return args
 
 
@@ -652,45 +661,88 @@ class Shared:
     """episodes finished"""
     env_steps: Any
     """environment steps taken in training"""
+    saved: Any
+    """episodes the last checkpoint holds: a worker claims the episode after a checkpoint's
+    last only once the checkpoint is written"""
     messages: Any
     """a queue of the workers' reports to the coordinator"""
 
 
-def _worker(rank: int, args: Args, shared: Shared, first_episode: int) -> None:
-    """One asynchronous worker: claims episodes until ``args.episodes`` are claimed."""
+def _worker(rank: int, args: Args, shared: Shared) -> None:
+    """One asynchronous worker: claims episodes until ``args.episodes`` are claimed (or the
+    coordinator is gone). The package's own errors reach the coordinator as themselves."""
     try:
         torch.set_num_threads(1)
-        _work(rank, args, shared, first_episode)
+        _work(rank, args, shared)
         shared.messages.put(("done", rank, None))
-    except BaseException:
-        shared.messages.put(("error", rank, traceback.format_exc()))
+    except BaseException as error:
+        own = error if isinstance(error, ScaffoldingError) else None
+        shared.messages.put(("error", rank, (own, traceback.format_exc())))
         raise
 
 
-def _work(rank: int, args: Args, shared: Shared, first_episode: int) -> None:
-    streams = np.random.SeedSequence(args.seed, spawn_key=(1, rank, first_episode))
-    rng = np.random.default_rng(streams)
-    generator = torch.Generator().manual_seed(int(rng.integers(2**63)))
+def _work(rank: int, args: Args, shared: Shared) -> None:
     env = make_env()
-    obs, info = env.reset(seed=int(rng.integers(2**31)))
     local = RAA3C(shared.model.shape)
     since_sync = args.sync_every
-    while True:
-        with shared.lock:
-            if shared.started.value >= args.episodes:
-                break
-            shared.started.value += 1
-            if since_sync >= args.sync_every:
+    while (claimed := _claim(args, shared)) is not None:
+        episode, after_checkpoint = claimed
+        if since_sync >= args.sync_every or after_checkpoint:
+            with _locked(shared):
                 local.load_state_dict(shared.model.state_dict())
-                since_sync = 0
+            since_sync = 0
         since_sync += 1
-        stats = _episode(local, env, obs, info, args, shared, generator)
-        obs, info = env.reset()
-        with shared.lock:
+        rng = np.random.default_rng(np.random.SeedSequence(args.seed, spawn_key=(1, episode)))
+        generator = torch.Generator().manual_seed(int(rng.integers(2**63)))
+        obs, info = env.reset(seed=int(rng.integers(2**31)))
+        stats = _episode(local, env, obs, info, args, shared, generator, episode)
+        with _locked(shared):
             shared.finished.value += 1
             shared.env_steps.value += stats["length"]
             stats["episode"] = shared.finished.value
         shared.messages.put(("episode", rank, stats))
+
+
+def _claim(args: Args, shared: Shared) -> tuple[int, bool] | None:
+    """The next episode to run and whether the worker waited for a checkpoint before it;
+    ``None`` when every episode is claimed."""
+    waited = False
+    while True:
+        _exit_if_orphaned()
+        with _locked(shared):
+            episode = int(shared.started.value)
+            if episode >= args.episodes:
+                return None
+            if not (_checkpoint_after(episode, args) and shared.saved.value < episode):
+                shared.started.value += 1
+                return episode, waited
+        waited = True
+        time.sleep(0.002)
+
+
+@contextlib.contextmanager
+def _locked(shared: Shared) -> Iterator[None]:
+    """``shared.lock``, held; a worker whose coordinator died (killed, perhaps while holding
+    the lock) exits instead of waiting for it forever."""
+    while not shared.lock.acquire(timeout=1.0):
+        _exit_if_orphaned()
+    try:
+        yield
+    finally:
+        shared.lock.release()
+
+
+def _exit_if_orphaned() -> None:
+    parent = multiprocessing.parent_process()
+    if parent is not None and not parent.is_alive():
+        os._exit(0)  # nobody is left to report to
+
+
+def _checkpoint_after(episodes: int, args: Args) -> bool:
+    """Whether a checkpoint is written once ``episodes`` training episodes are finished."""
+    return args.logdir is not None and 0 < episodes < args.episodes and (
+        episodes % args.checkpoint_every == 0
+    )
 
 
 def _episode(
@@ -701,8 +753,11 @@ def _episode(
     args: Args,
     shared: Shared,
     generator: torch.Generator,
+    episode: int,
 ) -> dict[str, Any]:
-    """Runs one training episode with updates every ``args.buffer`` steps; its statistics."""
+    """Runs training episode ``episode`` with updates every ``args.buffer`` steps; its
+    statistics. A NaN or infinity in an observation or a reward is a
+    :class:`scaffolding.NonFiniteInputError` at the step where it enters."""
     images: list[torch.Tensor] = []
     masks: list[torch.Tensor] = []
     locations: list[torch.Tensor] = []
@@ -711,12 +766,15 @@ def _episode(
     sums = {"policy": 0.0, "location": 0.0, "value": 0.0, "entropy": 0.0, "sigma": 0.0}
     updates, total, length, lr = 0, 0.0, 0, 0.0
     terminated = truncated = False
+    check_finite(obs, f"the first observation of episode {episode}", 0)
     while not (terminated or truncated):
         image, mask = image_tensor(obs), mask_tensor(info)
         with torch.no_grad():
             out = local(image, mask, generator)
         action = sample_action(out.logits, generator)
         obs, reward, terminated, truncated, info = env.step(action)
+        check_finite(obs, f"the observation of episode {episode}", length + 1)
+        check_finite(reward, f"the reward of episode {episode}", length + 1)
         images.append(image)
         masks.append(mask)
         locations.append(out.locations)
@@ -734,7 +792,7 @@ def _episode(
         losses = hybrid_loss(replay, torch.tensor(actions), torch.tensor(rewards), bootstrap, args)
         local.zero_grad(set_to_none=True)
         losses.total(args.entropy).backward()  # type: ignore[no-untyped-call, unused-ignore]
-        with shared.lock:
+        with _locked(shared):
             lr = learning_rate(args, shared.finished.value)
             for group in shared.optimizer.param_groups:
                 group["lr"] = lr
@@ -753,19 +811,6 @@ def _episode(
 
 # ---------------------------------------------------------------------------------------------
 # Checkpoints and the exported policy
-
-
-def save_checkpoint(state: dict[str, Any], path: Path) -> None:
-    """``torch.save`` through :func:`scaffolding._common.atomic_write`: a crash at any point
-    leaves either the old or the new checkpoint, whole."""
-    with atomic_write(path) as f:
-        torch.save(state, f)
-
-
-def load_checkpoint(path: Path) -> dict[str, Any]:
-    """Reads a checkpoint (tensors and plain values only: ``weights_only`` runs no code)."""
-    state: dict[str, Any] = torch.load(path, weights_only=True)
-    return state
 
 
 def card(model: RAA3C, env: gym.Env[Any, Any]) -> dict[str, Any]:
@@ -889,8 +934,13 @@ def train(args: Args) -> dict[str, Any]:
     logdir = Path(args.logdir) if args.logdir is not None else None
     if logdir is not None:
         logdir.mkdir(parents=True, exist_ok=True)
-        if args.resume and (logdir / CHECKPOINT).exists():
-            done = restore(load_checkpoint(logdir / CHECKPOINT), args, model, optimizer, progress)
+        checkpoint = logdir / CHECKPOINT
+        if args.resume and checkpoint.exists():
+            state = load_checkpoint(checkpoint, _CHECKPOINT_KEYS)
+            try:
+                done = restore(state, args, model, optimizer, progress)
+            except ValueError as e:
+                raise CheckpointError(f"{checkpoint}: {e}") from e
     # Fresh interpreters; torch's reductions share the tensors' memory with them.
     context = multiprocessing.get_context("spawn")
     shared = Shared(
@@ -900,14 +950,13 @@ def train(args: Args) -> dict[str, Any]:
         context.Value("q", done),
         context.Value("q", done),
         context.Value("q", 0),
+        context.Value("q", done),
         context.Queue(),
     )
     writer = _writer(args.logdir)
-    bar = tqdm(
-        total=args.episodes, initial=done, desc="raa3c", disable=not args.progress, file=sys.stderr
-    )
+    bar = _cli.progress(args.episodes, "raa3c", enabled=args.progress, initial=done)
     next_eval = done if not progress.curve else (done // args.eval_every + 1) * args.eval_every
-    next_checkpoint = done + args.checkpoint_every
+    received = done
     workers = []
     with bar:
         if next_eval <= done < args.episodes:
@@ -917,7 +966,7 @@ def train(args: Args) -> dict[str, Any]:
         training_started = time.monotonic()
         if done < args.episodes:
             workers = [
-                context.Process(target=_worker, args=(rank, args, shared, done), daemon=True)
+                context.Process(target=_worker, args=(rank, args, shared), daemon=True)
                 for rank in range(args.workers)
             ]
             for w in workers:
@@ -931,19 +980,24 @@ def train(args: Args) -> dict[str, Any]:
                     _check_alive(workers)
                     continue
                 if kind == "error":
-                    raise RuntimeError(f"worker {rank} failed:\n{payload}")
+                    own, trace = payload
+                    if own is not None:
+                        raise own
+                    raise RuntimeError(f"worker {rank} failed:\n{trace}")
                 if kind == "done":
                     running -= 1
                     continue
                 _record_episode(payload, args, progress, writer)
                 bar.update()
+                received += 1
                 episode = int(payload["episode"])
                 if episode >= next_eval and episode < args.episodes:
                     _evaluate(_snapshot(shared), args, next_eval, progress, writer)
                     next_eval += args.eval_every
-                if logdir is not None and episode >= next_checkpoint:
+                if logdir is not None and _checkpoint_after(received, args):
+                    # Every worker waits to claim the next episode (see _claim).
                     save_checkpoint(_state(args, shared, progress), logdir / CHECKPOINT)
-                    next_checkpoint = episode + args.checkpoint_every
+                    shared.saved.value = received
         finally:
             for w in workers:
                 if w.is_alive():
@@ -1033,7 +1087,8 @@ def restore(
     state: dict[str, Any], args: Args, model: RAA3C, optimizer: SharedAdam, progress: Progress
 ) -> int:
     """Loads a checkpoint of a run with the same arguments into the shared model and
-    optimiser (in place) and ``progress``; returns the episodes it had finished."""
+    optimiser (in place) and ``progress``; returns the episodes it had finished. A checkpoint
+    of other arguments is a ``ValueError``."""
     saved = state["args"]
     changed = [
         k for k, v in dataclasses.asdict(args).items() if k not in _RESUMABLE and saved.get(k) != v
@@ -1205,11 +1260,13 @@ def play(args: Args) -> dict[str, Any]:
 def main(argv: Sequence[str] | None = None) -> None:
     """The CLI: trains (or plays), prints the result as one JSON line."""
     args = parse_args(argv)
+    if args.play is None:
+        print(json.dumps(train(args)))
+        return
     try:
-        result = play(args) if args.play is not None else train(args)
-    except (ValueError, OSError) as e:
-        print(f"python -m scaffolding.agents.raa3c: error: {e}", file=sys.stderr)
-        raise SystemExit(2) from e
+        result = play(args)
+    except ValueError as e:  # not a policy directory
+        raise _cli.UsageError(str(e)) from e
     print(json.dumps(result))
 
 
