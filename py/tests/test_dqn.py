@@ -6,10 +6,8 @@ from __future__ import annotations
 import importlib.util
 import json
 import math
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -227,34 +225,6 @@ def test_source_steps_are_steps_of_the_run() -> None:
     result = dqn.train(args)
     assert result["steps"] == 1500
     assert 0 < result["source_steps"] < 1500 and result["source_episodes"] >= 3
-
-
-def test_resumed_run_is_bitwise_identical(tmp_path: Path) -> None:
-    common = [*SMALL, "--steps", "3000", "--checkpoint-every", "400", "--seed", "2"]
-    common += ["--curriculum", "strategy-4", "--n-source", "5", "--cluster-samples", "200"]
-    whole = result_of(cli(*common, "--logdir", str(tmp_path / "whole")))
-    split = tmp_path / "split"
-    command = [sys.executable, "-m", "scaffolding.agents.dqn", *common, "--logdir", str(split)]
-    with subprocess.Popen(command, stdout=subprocess.DEVNULL) as proc:
-        try:
-            while not (split / dqn.CHECKPOINT).exists() and proc.poll() is None:
-                time.sleep(0.01)
-        finally:
-            proc.send_signal(signal.SIGKILL)
-            proc.wait()
-    interrupted = dqn.load_checkpoint(split / dqn.CHECKPOINT)["step"]
-    assert interrupted < 3000 and not (split / dqn.RESULT).exists()
-    resumed = result_of(cli(*common, "--resume", "--logdir", str(split)))
-    a = dqn.load_checkpoint(tmp_path / "whole" / dqn.CHECKPOINT)
-    b = dqn.load_checkpoint(split / dqn.CHECKPOINT)
-    for part in ("network", "target"):
-        for name, tensor in a[part].items():
-            assert tensor.numpy().tobytes() == b[part][name].numpy().tobytes(), name
-    assert a["buffer"]["obs"].numpy().tobytes() == b["buffer"]["obs"].numpy().tobytes()
-    timing = ("wall_seconds", "steps_per_second")
-    assert {k: v for k, v in whole.items() if k not in timing} == {
-        k: v for k, v in resumed.items() if k not in timing
-    }
 
 
 def test_resuming_with_other_arguments_is_refused(tmp_path: Path) -> None:

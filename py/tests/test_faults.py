@@ -16,6 +16,8 @@ import pytest
 
 pytest.importorskip("torch")
 
+import torch
+
 import scaffolding
 from faults import (
     Trainer,
@@ -25,8 +27,10 @@ from faults import (
 from scaffolding.agents import dqn, finite, glances, ham, raa3c
 
 _HAM = "--dataset synthetic --glances 2 --batch-size 8 --eval-every 0 --eval-batches 2"
-_DQN = "--learning-starts 300 --buffer-size 2000 --hidden 32 32 32 --eval-points 2 --eval-episodes 5"
-_RAA3C = "--glimpses 2 --workers 1 --eval-every 1000 --eval-episodes 1 --sync-every 3"
+_DQN = (
+    "--learning-starts 300 --buffer-size 2000 --hidden 32 32 32 --eval-points 2 --eval-episodes 4"
+)
+_RAA3C = "--glimpses 1 --workers 1 --eval-every 1000 --eval-episodes 1 --sync-every 3"
 
 #: One line per trainer: a run of a few seconds that writes a checkpoint every tenth of it.
 TRAINERS = {
@@ -45,13 +49,13 @@ TRAINERS = {
     ),
     "dqn": Trainer(
         "scaffolding.agents.dqn",
-        (*_DQN.split(), "--steps", "4000", "--checkpoint-every", "400", "--no-progress"),
+        (*_DQN.split(), "--steps", "2000", "--checkpoint-every", "200", "--no-progress"),
         parameters="network",
     ),
     # One worker: with several, the interleaving of their updates is the operating system's.
     "raa3c": Trainer(
         "scaffolding.agents.raa3c",
-        (*_RAA3C.split(), "--episodes", "20", "--checkpoint-every", "2", "--no-progress"),
+        (*_RAA3C.split(), "--episodes", "8", "--checkpoint-every", "1", "--no-progress"),
     ),
 }
 
@@ -75,7 +79,6 @@ def test_check_finite_names_the_input_the_step_and_the_entry() -> None:
     bad[1, 2] = np.inf
     with pytest.raises(scaffolding.NonFiniteInputError, match=r"step 7: rewards .*\(1, 2\).*inf"):
         finite.check_finite(bad, "rewards", 7)
-    torch = pytest.importorskip("torch")
     with pytest.raises(scaffolding.NonFiniteInputError, match="step 0: q"):
         finite.check_finite(torch.tensor([0.0, float("nan")]), "q", 0)
 

@@ -551,7 +551,9 @@ class Run:
             if k not in _RESUMABLE and _plain(saved.get(k)) != _plain(v)
         ]
         if changed:
-            raise CheckpointError(f"{path}: the checkpoint was made with other arguments: {changed}")
+            raise CheckpointError(
+                f"{path}: the checkpoint was made with other arguments: {changed}"
+            )
         self.network.load_state_dict(state["network"])
         self.target.load_state_dict(state["target"])
         self.optimizer.load_state_dict(state["optimizer"])
@@ -663,7 +665,7 @@ def train(args: Args) -> dict[str, Any]:
                     action = int(masked_argmax(q, torch.from_numpy(mask).unsqueeze(0)))
             next_obs, reward, terminated, truncated, info = run.env.step(action)
             check_finite(next_obs, "the observation", t + 1)
-            check_finite(reward, "the reward", t + 1)
+            check_finite(float(reward), "the reward", t + 1)
             next_mask = np.asarray(info["action_mask"], dtype=bool)
             buffer.add(obs, action, float(reward), next_obs, terminated, next_mask)
             run.step = t = t + 1

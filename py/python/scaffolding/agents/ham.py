@@ -49,7 +49,6 @@ from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
-import tyro
 
 # OpenMP threads that spin while they wait starve each other on a busy machine (300 steps on
 # 2 threads took over 8 minutes instead of 40 s); set before torch loads OpenMP.
@@ -169,9 +168,7 @@ def parse_args(argv: Sequence[str] | None = None) -> Args:
     parsed by tyro; ``--help`` shows each field's docstring and default. A bad value or
     combination raises :class:`scaffolding._cli.UsageError`, and so does a ``--logdir`` that
     cannot take the run (see :func:`scaffolding._cli.check_logdir`)."""
-    args = _cli.parse(
-        Args, argv, module="scaffolding.agents.ham", doc=__doc__, check=check_args
-    )
+    args = _cli.parse(Args, argv, module="scaffolding.agents.ham", doc=__doc__, check=check_args)
     if args.logdir is not None:
         _cli.check_logdir(
             Path(args.logdir), (CHECKPOINT, RESULT), force=args.force, resume=args.resume

@@ -224,6 +224,7 @@ _RESUMABLE = {
 #: What a checkpoint holds (:func:`_state`).
 _CHECKPOINT_KEYS = ("args", "episodes", "curve", "windows", "pending", "model", "optimizer")
 
+
 def parse_args(argv: Sequence[str] | None = None) -> Args:
     """Command-line flags from :class:`Args` (``--glimpses 3``, ``--random-locations``),
     parsed by tyro; ``--help`` shows each field's docstring and default. A bad value or
@@ -740,8 +741,10 @@ def _exit_if_orphaned() -> None:
 
 def _checkpoint_after(episodes: int, args: Args) -> bool:
     """Whether a checkpoint is written once ``episodes`` training episodes are finished."""
-    return args.logdir is not None and 0 < episodes < args.episodes and (
-        episodes % args.checkpoint_every == 0
+    return (
+        args.logdir is not None
+        and 0 < episodes < args.episodes
+        and (episodes % args.checkpoint_every == 0)
     )
 
 
@@ -774,7 +777,7 @@ def _episode(
         action = sample_action(out.logits, generator)
         obs, reward, terminated, truncated, info = env.step(action)
         check_finite(obs, f"the observation of episode {episode}", length + 1)
-        check_finite(reward, f"the reward of episode {episode}", length + 1)
+        check_finite(float(reward), f"the reward of episode {episode}", length + 1)
         images.append(image)
         masks.append(mask)
         locations.append(out.locations)
