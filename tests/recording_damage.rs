@@ -169,6 +169,15 @@ fn a_record_overrunning_its_uncompressed_chunk_is_an_error() {
     assert!(recovered.damage.is_some());
 }
 
+/// Found by fuzzing the watch above: a record in an uncompressed chunk claiming `u64::MAX`
+/// bytes made the watch itself overflow (`fuzz/` replays this input with overflow checks).
+#[test]
+fn a_record_claiming_every_byte_there_is_is_an_error() {
+    let bytes = include_bytes!("../fuzz/corpus/mcap/chunk-record-claims-u64-max.mcap");
+    assert!(Recording::from_bytes(bytes).is_err());
+    assert!(Recording::recover_bytes(bytes).damage.is_some());
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(512))]
 

@@ -289,3 +289,7 @@ def test_table_runs_and_writes_its_outputs(tmp_path: Path) -> None:
     )
     table = (tmp_path / "table.md").read_text()
     assert "| regular learning |  | 0 |" in table and "73.61 ± 17.47" in table
+    # The table is not replaced without --force, and nothing runs.
+    again = cli(*flags, module="scaffolding.experiments.table_10_3")
+    assert again.returncode == 2 and "--force" in again.stderr
+    assert (tmp_path / "table.md").read_text() == table

@@ -147,8 +147,9 @@ impl ChunkFraming {
                             records - start
                         ),
                     ));
+                } else {
+                    self.skip = claimed - RECORD_HEADER as u64;
                 }
-                self.skip = claimed - RECORD_HEADER as u64;
                 Expect::Inner { end, records }
             }
         };
@@ -174,24 +175,25 @@ impl ChunkFraming {
         }
     }
 
-    /// At the end of an uncompressed chunk's records (or when fewer bytes than a record
-    /// header are left of them), skips what follows them in the chunk.
+    /// At the end of an uncompressed chunk's records, skips what follows them in the chunk;
+    /// when fewer bytes than a record header are left of them, that is an overrun.
     fn end_of_records(&mut self, end: u64, records: u64) {
-        let next = self.offset + self.skip;
-        if self.overrun.is_some() || next < records {
-            if records - next < RECORD_HEADER as u64 && self.overrun.is_none() {
-                self.overrun = Some((
-                    next,
-                    format!(
-                        "{} bytes at the end of an uncompressed chunk's records, too few for a record",
-                        records - next
-                    ),
-                ));
-            }
+        if self.overrun.is_some() {
             return;
         }
-        self.skip = end.saturating_sub(self.offset);
-        self.expect = Expect::Record;
+        let next = self.offset.saturating_add(self.skip);
+        if next >= records {
+            self.skip = end.saturating_sub(self.offset);
+            self.expect = Expect::Record;
+        } else if records - next < RECORD_HEADER as u64 {
+            self.overrun = Some((
+                next,
+                format!(
+                    "{} bytes at the end of an uncompressed chunk's records, too few for a record",
+                    records - next
+                ),
+            ));
+        }
     }
 }
 

@@ -9,8 +9,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import tyro
-
+from scaffolding import _cli
 from scaffolding.agents import raa3c
 from scaffolding.experiments import _runs
 
@@ -29,6 +28,8 @@ class Raa3cTableArgs:
     """seed of the first repeat (repeat ``r`` uses ``seed + r``)"""
     out: Path | None = None
     """directory for the runs, ``table.md``, ``results.json`` and the figure"""
+    force: bool = False
+    """replace the results of an earlier table in ``--out``"""
     jobs: int = 1
     """runs at once, each in its own process (each run has ``--workers`` more)"""
     eval_every: int = 800
@@ -39,16 +40,24 @@ class Raa3cTableArgs:
     """show a progress bar over the runs on standard error"""
 
 
-def parse(argv: Sequence[str] | None, prog: str, doc: str | None) -> Raa3cTableArgs:
-    """The flags of a table's CLI, parsed by tyro; bad values exit with status 2."""
-    description = (doc or "").split("\n\n")[0]
-    options = tyro.cli(Raa3cTableArgs, args=argv, prog=prog, description=description)
-    counts = ("repeats", "episodes", "workers", "jobs", "eval_every", "eval_episodes")
-    for name in counts:
-        if getattr(options, name) < 1:
-            print(f"{prog}: error: --{name.replace('_', '-')} must be at least 1", file=sys.stderr)
-            raise SystemExit(2)
+#: The files of a table in ``--out`` (beside its runs' logdirs).
+OUTPUTS = ("table.md", "results.json", "curves.png")
+
+
+def parse(argv: Sequence[str] | None, module: str, doc: str | None) -> Raa3cTableArgs:
+    """The flags of a table's CLI, parsed by tyro; counts below 1 and an ``--out`` that
+    cannot take the results raise :class:`scaffolding._cli.UsageError`."""
+    options = _cli.parse(Raa3cTableArgs, argv, module=module, doc=doc, check=_check)
+    if options.out is not None:
+        _cli.check_output_dir(options.out, OUTPUTS, force=options.force)
     return options
+
+
+def _check(options: Raa3cTableArgs) -> str | None:
+    for name in ("repeats", "episodes", "workers", "jobs", "eval_every", "eval_episodes"):
+        if getattr(options, name) < 1:
+            return f"--{name.replace('_', '-')} must be at least 1"
+    return None
 
 
 @dataclass(frozen=True)

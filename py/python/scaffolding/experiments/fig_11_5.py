@@ -17,7 +17,7 @@ SIZES = ("10", "20", "40", "none")
 
 def main(argv: Sequence[str] | None = None) -> None:
     """Runs the figure's experiment."""
-    options = _raa3c.parse(argv, "python -m scaffolding.experiments.fig_11_5", __doc__)
+    options = _raa3c.parse(argv, "scaffolding.experiments.fig_11_5", __doc__)
     cells = [
         _raa3c.Cell(f"context-{s}", f"context {s}", {"glimpses": 6, "context_size": s})
         for s in SIZES

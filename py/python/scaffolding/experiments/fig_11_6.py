@@ -16,7 +16,7 @@ LSTMS = ("lstm1", "lstm2", "lstm3")
 
 def main(argv: Sequence[str] | None = None) -> None:
     """Runs the figure's experiment."""
-    options = _raa3c.parse(argv, "python -m scaffolding.experiments.fig_11_6", __doc__)
+    options = _raa3c.parse(argv, "scaffolding.experiments.fig_11_6", __doc__)
     cells = [
         _raa3c.Cell(f"context-{k}", f"context into {k}", {"glimpses": 6, "context_init": k})
         for k in LSTMS

@@ -26,7 +26,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import tyro
 
 from scaffolding import _cli, _native
 from scaffolding.agents import dqn
@@ -70,8 +69,14 @@ class TableArgs:
     """runs at once, each in its own process"""
     out: Path | None = None
     """directory for the runs, ``table.md``, ``results.json`` and ``curves.png``"""
+    force: bool = False
+    """replace the results of an earlier table in ``--out``"""
     progress: bool = True
     """show a progress bar over the runs on standard error"""
+
+
+#: The files of a table in ``--out`` (beside its runs' logdirs).
+OUTPUTS = ("table.md", "results.json", "curves.png")
 
 
 def row_name(row: Row) -> str:
@@ -248,13 +253,10 @@ def markdown(summaries: Sequence[dict[str, Any]], options: TableArgs, wall: floa
 
 def main(argv: Sequence[str] | None = None) -> None:
     """Runs the table."""
-    prog = "python -m scaffolding.experiments.table_10_3"
-    description = (__doc__ or "").split("\n\n")[0]
-    options = tyro.cli(TableArgs, args=argv, prog=prog, description=description)
-    problem = check(options)
-    if problem:
-        print(f"{prog}: error: {problem}", file=sys.stderr)
-        raise SystemExit(2)
+    module = "scaffolding.experiments.table_10_3"
+    options = _cli.parse(TableArgs, argv, module=module, doc=__doc__, check=check)
+    if options.out is not None:
+        _cli.check_output_dir(options.out, OUTPUTS, force=options.force)
     started = time.monotonic()
     rows = parse_rows(options.rows)
     runs = plan(options, rows)

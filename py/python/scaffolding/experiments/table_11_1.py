@@ -19,7 +19,7 @@ GLIMPSES = (3, 6, 8, 10)
 
 def main(argv: Sequence[str] | None = None) -> None:
     """Runs the table."""
-    options = _raa3c.parse(argv, "python -m scaffolding.experiments.table_11_1", __doc__)
+    options = _raa3c.parse(argv, "scaffolding.experiments.table_11_1", __doc__)
     cells = [
         _raa3c.Cell(f"{policy}-g{g}", f"{g} glimpses, {policy} locations", overrides)
         for g in GLIMPSES
