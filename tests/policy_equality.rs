@@ -94,12 +94,13 @@ fn evaluations_do_not_depend_on_threads_or_recording() {
     let out = reference(&["--observations", "100", "--episodes", "1"]);
     let policy = Policy::load(out.path()).unwrap();
     let world = policy.card().world;
+    // libtorch's tensors are not `Send`: each pool loads its own copy of the policy.
     let on = |threads: usize| {
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
             .unwrap()
-            .install(|| evaluate(&policy, world, 300, 3).unwrap())
+            .install(|| evaluate(&Policy::load(out.path()).unwrap(), world, 300, 3).unwrap())
     };
     let (one, two) = (on(1), on(2));
     assert_eq!(one.digest, two.digest);

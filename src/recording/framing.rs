@@ -232,7 +232,7 @@ mod tests {
             out.extend_from_slice(c);
         }
         out.extend(record(op::DATA_END, &[0; 4]));
-        out.extend_from_slice(&MAGIC);
+        out.extend_from_slice(MAGIC);
         (out, first)
     }
 

@@ -75,9 +75,11 @@ fn the_run_directory_and_the_policy_directory_load_the_same_network() {
 
 #[test]
 fn the_forward_pass_is_the_documented_one() {
-    let (_run, dir) = write_policy(&card(), &tensors());
+    // One draw of the weights: the tests run in parallel on libtorch's one global generator.
+    let weights = tensors();
+    let (_run, dir) = write_policy(&card(), &weights);
     let policy = Policy::load(&dir).unwrap();
-    let t: std::collections::HashMap<_, _> = tensors().into_iter().collect();
+    let t: std::collections::HashMap<_, _> = weights.into_iter().collect();
     let x = Tensor::from_slice(&[1.0f32, 2.0, 3.0, 4.0, 5.0, 6.0, 0.0, 0.0, 1.0, 0.0, 0.0])
         .view([1, 11]);
     let linear = |x: &Tensor, name: &str| {
