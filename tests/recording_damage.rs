@@ -178,6 +178,15 @@ fn a_record_claiming_every_byte_there_is_is_an_error() {
     assert!(Recording::recover_bytes(bytes).damage.is_some());
 }
 
+/// Found by fuzzing the watch above: a file ending right after an overrunning record's
+/// header stopped the read with a panic instead of the error.
+#[test]
+fn a_file_ending_after_an_overrunning_record_is_an_error() {
+    let bytes = include_bytes!("../fuzz/corpus/mcap/chunk-record-overrun-at-the-end.mcap");
+    assert!(Recording::from_bytes(bytes).is_err());
+    assert!(Recording::recover_bytes(bytes).damage.is_some());
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(512))]
 

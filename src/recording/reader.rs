@@ -320,15 +320,7 @@ struct Source<R> {
 impl<R: Read> Source<R> {
     /// Hands the reader up to `want` more bytes; none at the end of the source.
     fn fill(&mut self, linear: &mut LinearReader, want: usize) -> Result<(), Stop> {
-        let overrun = |framing: &ChunkFraming, read: u64| {
-            framing
-                .overrun()
-                .filter(|&(at, _)| at <= read)
-                .map(|(_, why)| Stop::Bad(why.into()))
-        };
-        if let Some(stop) = overrun(&self.framing, self.read) {
-            return Err(stop);
-        }
+        self.check_framing()?;
         let buf = linear.insert(want.min(READ_BLOCK));
         let mut got = loop {
             match self.inner.read(buf) {
@@ -338,12 +330,10 @@ impl<R: Read> Source<R> {
             }
         };
         self.framing.feed(&buf[..got]);
+        self.check_framing()?;
         if let Some((at, _)) = self.framing.overrun() {
             // The reader gets the bytes before the overrunning record only.
-            got = got.min(at.saturating_sub(self.read) as usize);
-            if got == 0 {
-                return Err(overrun(&self.framing, self.read).expect("the overrun is here"));
-            }
+            got = got.min((at - self.read) as usize);
         }
         self.tail
             .extend_from_slice(&buf[got.saturating_sub(MAGIC.len())..got]);
@@ -352,6 +342,14 @@ impl<R: Read> Source<R> {
         self.read += got as u64;
         linear.notify_read(got);
         Ok(())
+    }
+
+    /// Stops the read once every byte before an overrunning record is handed over.
+    fn check_framing(&self) -> Result<(), Stop> {
+        match self.framing.overrun() {
+            Some((at, why)) if at <= self.read => Err(Stop::Bad(why.into())),
+            _ => Ok(()),
+        }
     }
 
     /// The error for what stopped the read, `recovered_messages` after the start.
