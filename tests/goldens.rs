@@ -273,10 +273,12 @@ const SCENES: [Scene; 3] = [
         scenario: Scenario::ToolCentered,
         task: [14.0, -0.357, 0.0, 11.15, 0.0, 0.0],
         // Tool-Centered has no target selection: M1 is action 1, +x is action 6.
-        actions: &[1, 6, 6],
+        actions: &[1, 6, 6, 6],
+        // Squeezed by the arm, the target sinks a little into the wall (rapier's contacts
+        // are soft): 0.13 here, so up to a quarter of a unit counts as stopped at the wall.
         shows: |world, _| {
             let edge = world.target().position.x + 0.5;
-            (edge > DOMAIN_HALF - 0.1 && edge < DOMAIN_HALF + 0.1)
+            (edge > DOMAIN_HALF - 0.1 && edge < DOMAIN_HALF + 0.25)
                 .then_some(())
                 .ok_or(format!(
                     "the target did not end at the wall (its edge at {edge})"
