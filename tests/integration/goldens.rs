@@ -11,7 +11,7 @@
 //! taxel levels), so a failure names the numbers that moved.
 //!
 //! When a change of results is deliberate (a physics fix, a new learner default), rerun with
-//! `SCAFFOLDING_UPDATE_GOLDENS=1 cargo test --release --test goldens`, check the diff of
+//! `SCAFFOLDING_UPDATE_GOLDENS=1 cargo test --release --test integration goldens`, check the diff of
 //! `tests/goldens.json` and say in the commit why the results changed.
 
 use std::collections::{BTreeMap, BTreeSet};
@@ -427,7 +427,7 @@ fn check(mine: fn(&str) -> bool, now: BTreeMap<String, Value>) {
     assert!(
         changed.is_empty(),
         "results changed:\n{}\nIf this is deliberate, rerun with SCAFFOLDING_UPDATE_GOLDENS=1 \
-         cargo test --release --test goldens, check the diff of tests/goldens.json and say in \
+         cargo test --release --test integration goldens, check the diff of tests/goldens.json and say in \
          the commit why.",
         changed.join("\n")
     );

@@ -158,7 +158,7 @@ fn a_chunk_claiming_a_huge_uncompressed_size_is_rejected_before_it_is_allocated(
 /// overflow checks, wrapping and reading past the chunk without). The read stops before it.
 #[test]
 fn a_record_overrunning_its_uncompressed_chunk_is_an_error() {
-    let bytes = include_bytes!("../fuzz/corpus/mcap/chunk-record-overruns-chunk.mcap");
+    let bytes = include_bytes!("../../fuzz/corpus/mcap/chunk-record-overruns-chunk.mcap");
     match Recording::from_bytes(bytes) {
         Err(RecordingError::Corrupt { reason, .. }) => {
             assert!(reason.contains("uncompressed chunk"), "{reason}");
@@ -173,7 +173,7 @@ fn a_record_overrunning_its_uncompressed_chunk_is_an_error() {
 /// bytes made the watch itself overflow (`fuzz/` replays this input with overflow checks).
 #[test]
 fn a_record_claiming_every_byte_there_is_is_an_error() {
-    let bytes = include_bytes!("../fuzz/corpus/mcap/chunk-record-claims-u64-max.mcap");
+    let bytes = include_bytes!("../../fuzz/corpus/mcap/chunk-record-claims-u64-max.mcap");
     assert!(Recording::from_bytes(bytes).is_err());
     assert!(Recording::recover_bytes(bytes).damage.is_some());
 }
@@ -182,7 +182,7 @@ fn a_record_claiming_every_byte_there_is_is_an_error() {
 /// header stopped the read with a panic instead of the error.
 #[test]
 fn a_file_ending_after_an_overrunning_record_is_an_error() {
-    let bytes = include_bytes!("../fuzz/corpus/mcap/chunk-record-overrun-at-the-end.mcap");
+    let bytes = include_bytes!("../../fuzz/corpus/mcap/chunk-record-overrun-at-the-end.mcap");
     assert!(Recording::from_bytes(bytes).is_err());
     assert!(Recording::recover_bytes(bytes).damage.is_some());
 }
