@@ -64,7 +64,9 @@ pub fn evaluate(
 ) -> Result<EvaluationSummary, Error> {
     run(policy, config, episodes, seed, None).map_err(|e| match e {
         RecordRolloutError::World(e) => e,
-        RecordRolloutError::Recording(_) => unreachable!("nothing is recorded"),
+        RecordRolloutError::Recording(_) | RecordRolloutError::Policy(_) => {
+            unreachable!("nothing is recorded, and the network's forward pass cannot fail")
+        }
     })
 }
 

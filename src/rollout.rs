@@ -1,5 +1,5 @@
-//! Rollouts of the random policies and of saved linear policies with a determinism digest;
-//! random ones optionally recorded into MCAP.
+//! Rollouts of the random policies and of saved linear policies with a determinism digest,
+//! optionally recorded into MCAP.
 
 use std::time::Instant;
 
@@ -27,6 +27,9 @@ pub enum RecordRolloutError {
     /// The recording could not be written.
     #[error(transparent)]
     Recording(#[from] RecordingError),
+    /// The policy could not act.
+    #[error(transparent)]
+    Policy(#[from] PolicyError),
 }
 
 /// Summary of a set of episodes.
@@ -147,6 +150,36 @@ pub fn record_rollout(
     seed: u64,
     writer: &mut RecordingWriter,
 ) -> Result<RolloutSummary, RecordRolloutError> {
+    record(config, episodes, seed, writer, || {
+        |world: &World, rng: &mut Pcg64Mcg| Ok(random_action(world, rng, false))
+    })
+}
+
+/// [`policy_rollout`], recorded as [`record_rollout`] records.
+pub fn record_policy_rollout(
+    config: WorldConfig,
+    policy: &LinearPolicy,
+    episodes: usize,
+    seed: u64,
+    writer: &mut RecordingWriter,
+) -> Result<RolloutSummary, RecordRolloutError> {
+    record(config, episodes, seed, writer, || {
+        let mut policy = policy.clone();
+        move |world: &World, rng: &mut Pcg64Mcg| Ok(policy.act(world, rng)?)
+    })
+}
+
+/// Records the episodes of the policies `policy` makes, one per episode.
+fn record<C>(
+    config: WorldConfig,
+    episodes: usize,
+    seed: u64,
+    writer: &mut RecordingWriter,
+    policy: impl Fn() -> C + Sync,
+) -> Result<RolloutSummary, RecordRolloutError>
+where
+    C: FnMut(&World, &mut Pcg64Mcg) -> Result<usize, RecordRolloutError>,
+{
     config.validate()?;
     let start = Instant::now();
     let mut runs = Vec::with_capacity(episodes);
@@ -156,10 +189,7 @@ pub fn record_rollout(
             .into_par_iter()
             .map(|e| {
                 let mut frames = Vec::new();
-                let choose = |world: &World, rng: &mut Pcg64Mcg| {
-                    Ok::<_, Error>(random_action(world, rng, false))
-                };
-                let run = run_episode(config, seed, e, choose, |world, step| {
+                let run = run_episode(config, seed, e, policy(), |world, step| {
                     let mut image = vec![0u8; AGENT_SIZE * AGENT_SIZE];
                     world.render_agent(&mut image)?;
                     frames.push((world_step(e, world, step), image));
@@ -167,7 +197,7 @@ pub fn record_rollout(
                 })?;
                 Ok((run, frames))
             })
-            .collect::<Result<Vec<_>, Error>>()?;
+            .collect::<Result<Vec<_>, RecordRolloutError>>()?;
         for (run, frames) in window {
             for (step, image) in &frames {
                 writer.write_world_step(step, image, AGENT_SIZE)?;

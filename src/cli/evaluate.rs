@@ -1,19 +1,23 @@
-//! `scaffolding evaluate`: greedy episodes of a trained policy on the world (feature `torch`).
+//! `scaffolding evaluate`: greedy episodes of a trained policy on the world. A linear policy
+//! (`train-linear --save-policy`) runs in every build, as `world rollout --policy` runs it; a
+//! PyTorch agent's network needs the feature `torch`.
 
 use std::path::PathBuf;
 
 use clap::Args;
 
 use super::output::{Overwrite, check_recording};
-use super::{Failure, print_json, record_into, with_threads};
-use scaffolding::evaluation::{EvaluationSummary, evaluate, record_evaluation};
-use scaffolding::torch_policy::Policy;
-use scaffolding::world2d::Scenario;
+use super::world::print_rollout;
+use super::{Failure, record_into, with_threads};
+use scaffolding::policy::{CARD_FILE, LinearPolicy};
+use scaffolding::rollout::{policy_rollout, record_policy_rollout};
+use scaffolding::world2d::{Scenario, WorldConfig};
 
 #[derive(Args)]
 pub(crate) struct EvaluateArgs {
-    /// The policy: a run directory holding `policy/`, or the policy directory itself
-    /// (`card.json` and `model.safetensors`).
+    /// The policy: a linear policy's directory (`policy.json`, `weights.npy`), or a PyTorch
+    /// agent's run directory holding `policy/` or that policy directory itself (`card.json`,
+    /// `model.safetensors`; feature `torch`).
     #[arg(long, value_name = "DIR")]
     policy: PathBuf,
     /// Number of episodes.
@@ -47,8 +51,72 @@ pub(crate) fn run(args: EvaluateArgs) -> Result<(), Failure> {
     if let Some(path) = &args.record {
         check_recording("--record", path, args.force)?;
     }
+    if args.policy.join(CARD_FILE).is_file() {
+        linear(&args)
+    } else {
+        network(&args)
+    }
+}
+
+/// The policy's world, in `--scenario` if given, which must have the policy's `n_actions`.
+fn world(
+    mut config: WorldConfig,
+    scenario: Option<Scenario>,
+    n_actions: usize,
+) -> Result<WorldConfig, Failure> {
+    if let Some(scenario) = scenario {
+        config.scenario = scenario;
+        if config.n_actions() != n_actions {
+            return Err(Failure::Usage(format!(
+                "the policy has {n_actions} actions, but {scenario} has {}",
+                config.n_actions()
+            )));
+        }
+    }
+    Ok(config)
+}
+
+/// The episodes of `world rollout --policy`, with the same summary and digest.
+fn linear(args: &EvaluateArgs) -> Result<(), Failure> {
+    let policy = LinearPolicy::load(&args.policy).map_err(|e| Failure::Usage(e.to_string()))?;
+    let card = policy.card();
+    let config = world(card.env, args.scenario, card.weights_shape[0])?;
+    let summary = with_threads(args.threads, || match &args.record {
+        None => policy_rollout(config, &policy, args.episodes, args.seed).map_err(Failure::runtime),
+        Some(path) => record_into(path, args.seed, |writer| {
+            record_policy_rollout(config, &policy, args.episodes, args.seed, writer)
+        }),
+    })??;
+    print_rollout(&summary, args.json)
+}
+
+#[cfg(not(feature = "torch"))]
+fn network(args: &EvaluateArgs) -> Result<(), Failure> {
+    Err(Failure::Usage(format!(
+        "{}: no linear policy ({CARD_FILE}); a PyTorch agent's policy needs the CLI built with \
+         the feature torch (README, \"Trained policies in Rust\")",
+        args.policy.display()
+    )))
+}
+
+#[cfg(feature = "torch")]
+fn network(args: &EvaluateArgs) -> Result<(), Failure> {
+    use super::print_json;
+    use scaffolding::evaluation::{EvaluationSummary, evaluate, record_evaluation};
+    use scaffolding::torch_policy::Policy;
+
     // libtorch's tensors are not `Send`: the policy is loaded on the thread that runs it.
-    let summary = with_threads(args.threads, || evaluate_policy(&args))??;
+    let run = || -> Result<EvaluationSummary, Failure> {
+        let policy = Policy::load(&args.policy).map_err(|e| Failure::Usage(e.to_string()))?;
+        let config = world(policy.card().world, args.scenario, policy.card().n_actions)?;
+        match &args.record {
+            None => evaluate(&policy, config, args.episodes, args.seed).map_err(Failure::runtime),
+            Some(path) => record_into(path, args.seed, |writer| {
+                record_evaluation(&policy, config, args.episodes, args.seed, writer)
+            }),
+        }
+    };
+    let summary = with_threads(args.threads, run)??;
     if args.json {
         return print_json(&summary);
     }
@@ -64,25 +132,4 @@ pub(crate) fn run(args: EvaluateArgs) -> Result<(), Failure> {
         summary.digest
     );
     Ok(())
-}
-
-fn evaluate_policy(args: &EvaluateArgs) -> Result<EvaluationSummary, Failure> {
-    let policy = Policy::load(&args.policy).map_err(|e| Failure::Usage(e.to_string()))?;
-    let mut config = policy.card().world;
-    if let Some(scenario) = args.scenario {
-        config.scenario = scenario;
-        if config.n_actions() != policy.card().n_actions {
-            return Err(Failure::Usage(format!(
-                "the policy has {} actions, but {scenario} has {}",
-                policy.card().n_actions,
-                config.n_actions()
-            )));
-        }
-    }
-    match &args.record {
-        None => evaluate(&policy, config, args.episodes, args.seed).map_err(Failure::runtime),
-        Some(path) => record_into(path, args.seed, |writer| {
-            record_evaluation(&policy, config, args.episodes, args.seed, writer)
-        }),
-    }
 }

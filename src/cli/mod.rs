@@ -6,7 +6,6 @@ use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use scaffolding::atomic;
 use scaffolding::recording::{ChunkLimits, Provenance, RecordingWriter};
 
-#[cfg(feature = "torch")]
 mod evaluate;
 mod image;
 mod linear;
@@ -45,9 +44,8 @@ enum Command {
     /// The tactile simulator and its datasets: stimuli, haptic glances, recordings (§12.1).
     #[command(subcommand)]
     Tactile(tactile::TactileCommand),
-    /// Greedy episodes of a trained policy (a DQN exported by `scaffolding.agents.dqn`):
-    /// success rate, return, episode length, episodes/s and a digest of the actions.
-    #[cfg(feature = "torch")]
+    /// Greedy episodes of a trained policy: a linear one saved by `train-linear
+    /// --save-policy`, or a DQN exported by `scaffolding.agents.dqn` (feature `torch`).
     Evaluate(evaluate::EvaluateArgs),
 }
 
@@ -75,7 +73,6 @@ pub(crate) fn run() -> ExitCode {
         Command::Experiment(cmd) => linear::experiment(cmd),
         Command::World(cmd) => world::run(cmd),
         Command::Tactile(cmd) => tactile::run(cmd),
-        #[cfg(feature = "torch")]
         Command::Evaluate(args) => evaluate::run(args),
     };
     match result {

@@ -14,7 +14,10 @@ use super::values::{at_least_one, one_of};
 use super::{Failure, print_json, record_into, with_threads};
 use scaffolding::policy::LinearPolicy;
 use scaffolding::recording::GLANCE_SCHEMA;
-use scaffolding::rollout::{policy_rollout, random_rollout, record_rollout, valid_random_rollout};
+use scaffolding::rollout::{
+    RolloutSummary, policy_rollout, random_rollout, record_policy_rollout, record_rollout,
+    valid_random_rollout,
+};
 use scaffolding::world2d::{
     AGENT_SIZE, Frame, NoiseActions, RENDER_SIZE, Scenario, World, WorldConfig, tool_points,
 };
@@ -166,9 +169,9 @@ pub(crate) struct RolloutArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     json: bool,
-    /// Record every step (poses, action, reward, agent image) of the random policy into
-    /// this MCAP file (.mcap); it is written as FILE.partial and renamed when the run is
-    /// complete.
+    /// Record every step (poses, action, reward, agent image) of the random or the saved
+    /// policy into this MCAP file (.mcap); it is written as FILE.partial and renamed when
+    /// the run is complete.
     #[arg(long, value_name = "FILE")]
     record: Option<PathBuf>,
     #[command(flatten)]
@@ -268,9 +271,9 @@ fn render(args: RenderArgs) -> Result<(), Failure> {
 
 fn rollout(args: RolloutArgs) -> Result<(), Failure> {
     if let Some(path) = &args.record {
-        if !matches!(args.policy, PolicyArg::Random) {
+        if matches!(args.policy, PolicyArg::RandomValid) {
             return Err(Failure::Usage(
-                "--record records the random policy only".into(),
+                "--record records the random policy or a saved policy, not random-valid".into(),
             ));
         }
         check_recording("--record", path, args.force)?;
@@ -316,13 +319,21 @@ fn rollout(args: RolloutArgs) -> Result<(), Failure> {
             .map_err(Failure::runtime)?
         }
         (Some(path), _) => with_threads(args.threads, || {
-            record_into(path, args.seed, |writer| {
-                record_rollout(config, args.episodes, args.seed, writer)
+            record_into(path, args.seed, |writer| match &saved {
+                None => record_rollout(config, args.episodes, args.seed, writer),
+                Some(policy) => {
+                    record_policy_rollout(config, policy, args.episodes, args.seed, writer)
+                }
             })
         })??,
     };
-    if args.json {
-        return print_json(&summary);
+    print_rollout(&summary, args.json)
+}
+
+/// Prints a rollout's summary as JSON or as a line of text.
+pub(crate) fn print_rollout(summary: &RolloutSummary, json: bool) -> Result<(), Failure> {
+    if json {
+        return print_json(summary);
     }
     println!(
         "{} episodes, {} steps: success {:.3}, contact {:.3}, mean length {:.1}, {:.0} steps/s, digest {}",

@@ -359,6 +359,10 @@ fn a_closed_pipe_ends_every_printing_command_quietly() {
         "--runs",
         "1",
     ];
+    let policy = dir.join("policy");
+    let mut save = vec!["train-linear", "--save-policy", path(&policy)];
+    save.extend(small);
+    assert!(scaffolding(&save).status.success());
     let with = |head: &[&'static str], tail: &[&'static str]| -> Vec<String> {
         head.iter().chain(tail).map(ToString::to_string).collect()
     };
@@ -407,6 +411,11 @@ fn a_closed_pipe_ends_every_printing_command_quietly() {
     ];
     commands.push(
         ["world", "info", path(&episodes)]
+            .map(String::from)
+            .to_vec(),
+    );
+    commands.push(
+        ["evaluate", "--policy", path(&policy), "--episodes", "3"]
             .map(String::from)
             .to_vec(),
     );

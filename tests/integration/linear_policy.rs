@@ -1,5 +1,6 @@
-//! `train-linear --save-policy` and `--logdir`, and `world rollout --policy`: a learned linear
-//! policy kept with its card, run again greedily, and its evaluation curve as CSV.
+//! `train-linear --save-policy` and `--logdir`, `world rollout --policy` and `evaluate`: a
+//! learned linear policy kept with its card, run again greedily (and recorded), and its
+//! evaluation curve as CSV.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -109,6 +110,52 @@ fn a_saved_policy_has_its_card_and_runs_greedily() {
         "the policy acts, not the random one"
     );
 
+    // `evaluate` runs the same episodes, and records them.
+    let evaluation: serde_json::Value = serde_json::from_slice(&ok(&[
+        "evaluate",
+        "--policy",
+        path(&policy),
+        "--episodes",
+        "20",
+        "--threads",
+        "2",
+        "--json",
+    ]))
+    .unwrap();
+    assert_eq!(evaluation["digest"], a["digest"]);
+    assert_eq!(evaluation["success_rate"], a["success_rate"]);
+    let recording = dir.join("greedy.mcap");
+    let recorded: serde_json::Value = serde_json::from_slice(&ok(&[
+        "evaluate",
+        "--policy",
+        path(&policy),
+        "--episodes",
+        "20",
+        "--record",
+        path(&recording),
+        "--json",
+    ]))
+    .unwrap();
+    assert_eq!(recorded["digest"], a["digest"], "recording changes nothing");
+    let info: serde_json::Value =
+        serde_json::from_slice(&ok(&["world", "info", path(&recording), "--json"])).unwrap();
+    assert_eq!(info["episodes"], 20);
+    assert_eq!(info["mean_episode_length"], a["mean_episode_length"]);
+    // A policy trained in one scenario evaluates in another only with its number of actions.
+    let out = scaffolding(&[
+        "evaluate",
+        "--policy",
+        path(&policy),
+        "--scenario",
+        "tool-centered",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("the policy has"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+
     let out = scaffolding(&[
         "world",
         "rollout",
@@ -136,6 +183,20 @@ fn a_saved_policy_has_its_card_and_runs_greedily() {
     );
     let out = scaffolding(&["world", "rollout", "--policy", path(&dir.join("nothing"))]);
     assert_eq!(out.status.code(), Some(2));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Without the feature `torch` a PyTorch agent's policy is a usage error naming the feature.
+#[cfg(not(feature = "torch"))]
+#[test]
+fn a_network_policy_needs_the_feature_torch() {
+    let dir = scratch("network");
+    std::fs::write(dir.join("card.json"), "{}").unwrap();
+    let out = scaffolding(&["evaluate", "--policy", path(&dir)]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(stderr.contains("feature torch"), "{stderr}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
