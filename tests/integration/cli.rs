@@ -1,13 +1,6 @@
 //! The command-line tool: output formats, determinism digests and exit codes.
 
-use std::process::{Command, Output};
-
-fn scaffolding(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_scaffolding"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
+use crate::common::scaffolding;
 
 fn json(args: &[&str]) -> serde_json::Value {
     let out = scaffolding(args);

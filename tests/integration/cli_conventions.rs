@@ -2,23 +2,10 @@
 //! problem, outputs are checked before any work and never replaced without `--force`, a
 //! closed pipe ends a command quietly, and progress is plain lines in a log.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output, Stdio};
 
-fn scaffolding(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_scaffolding"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-/// A fresh directory for one test.
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("scaffolding-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use crate::common::{path, scaffolding, scratch};
 
 fn first_line(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr)
@@ -33,10 +20,6 @@ fn refused(args: &[&str], first: &str) {
     let out = scaffolding(args);
     assert_eq!(out.status.code(), Some(2), "{args:?}: {}", first_line(&out));
     assert_eq!(first_line(&out), first, "{args:?}");
-}
-
-fn path(p: &Path) -> &str {
-    p.to_str().unwrap()
 }
 
 #[test]

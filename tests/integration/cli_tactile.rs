@@ -1,14 +1,7 @@
 //! `scaffolding tactile`: the object list, the glance's JSON and PNG, recorded datasets, and exit
 //! code 2 on bad arguments.
 
-use std::process::{Command, Output};
-
-fn scaffolding(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_scaffolding"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
+use crate::common::scaffolding;
 
 #[test]
 fn objects_lists_every_stimulus_name() {

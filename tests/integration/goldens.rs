@@ -16,7 +16,6 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
-use std::process::Command;
 use std::sync::Mutex;
 
 use scaffolding::tactile::{
@@ -25,6 +24,8 @@ use scaffolding::tactile::{
 use scaffolding::world2d::{DOMAIN_HALF, RANGE_RADIUS, Scenario, Task, World, WorldConfig};
 use serde_json::{Value, json};
 use xxhash_rust::xxh3::Xxh3;
+
+use crate::common::scaffolding;
 
 const GOLDENS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/goldens.json");
 
@@ -39,10 +40,7 @@ const FRAMES: [&str; 6] = [
 ];
 
 fn run(args: &[&str]) -> Vec<u8> {
-    let out = Command::new(env!("CARGO_BIN_EXE_scaffolding"))
-        .args(args)
-        .output()
-        .expect("the binary runs");
+    let out = scaffolding(args);
     assert!(
         out.status.success(),
         "scaffolding {}: {}",

@@ -2,15 +2,7 @@
 //! learned linear policy kept with its card, run again greedily (and recorded), and its
 //! evaluation curve as CSV.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn scaffolding(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_scaffolding"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
+use crate::common::{path, scaffolding, scratch};
 
 fn ok(args: &[&str]) -> Vec<u8> {
     let out = scaffolding(args);
@@ -20,17 +12,6 @@ fn ok(args: &[&str]) -> Vec<u8> {
         String::from_utf8_lossy(&out.stderr)
     );
     out.stdout
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("scaffolding-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn path(p: &Path) -> &str {
-    p.to_str().unwrap()
 }
 
 const TRAIN: [&str; 13] = [

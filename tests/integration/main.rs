@@ -6,6 +6,7 @@
 mod cli;
 mod cli_conventions;
 mod cli_tactile;
+mod common;
 mod goldens;
 mod linear_pipeline;
 mod linear_policy;
