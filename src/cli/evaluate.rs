@@ -6,8 +6,8 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::output::{Overwrite, check_recording};
-use super::world::print_rollout;
+use super::output::check_recording;
+use super::world::{EpisodesRun, print_rollout};
 use super::{Failure, record_into, with_threads};
 use scaffolding::policy::{CARD_FILE, LinearPolicy};
 use scaffolding::rollout::{policy_rollout, record_policy_rollout};
@@ -26,30 +26,16 @@ pub(crate) struct EvaluateArgs {
     /// Scenario to evaluate in (default: the one the policy was trained in).
     #[arg(long)]
     scenario: Option<Scenario>,
-    /// Random seed of the worlds.
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
-    /// Worker threads of the world and the network (default: all cores); the results do not
-    /// depend on it.
-    #[arg(long)]
-    threads: Option<usize>,
-    /// Print JSON instead of text.
-    #[arg(long)]
-    json: bool,
-    /// Record every step (poses, action, reward, agent image) into this MCAP file; it is
-    /// written as FILE.partial and renamed when the run is complete.
-    #[arg(long, value_name = "FILE")]
-    record: Option<PathBuf>,
     #[command(flatten)]
-    force: Overwrite,
+    run: EpisodesRun,
 }
 
 pub(crate) fn run(args: EvaluateArgs) -> Result<(), Failure> {
     if args.episodes == 0 {
         return Err(Failure::Usage("--episodes must be at least 1".into()));
     }
-    if let Some(path) = &args.record {
-        check_recording("--record", path, args.force)?;
+    if let Some(path) = &args.run.record {
+        check_recording("--record", path, args.run.force)?;
     }
     if args.policy.join(CARD_FILE).is_file() {
         linear(&args)
@@ -81,13 +67,15 @@ fn linear(args: &EvaluateArgs) -> Result<(), Failure> {
     let policy = LinearPolicy::load(&args.policy).map_err(|e| Failure::Usage(e.to_string()))?;
     let card = policy.card();
     let config = world(card.env, args.scenario, card.weights_shape[0])?;
-    let summary = with_threads(args.threads, || match &args.record {
-        None => policy_rollout(config, &policy, args.episodes, args.seed).map_err(Failure::runtime),
-        Some(path) => record_into(path, args.seed, |writer| {
-            record_policy_rollout(config, &policy, args.episodes, args.seed, writer)
+    let summary = with_threads(args.run.threads, || match &args.run.record {
+        None => {
+            policy_rollout(config, &policy, args.episodes, args.run.seed).map_err(Failure::runtime)
+        }
+        Some(path) => record_into(path, args.run.seed, |writer| {
+            record_policy_rollout(config, &policy, args.episodes, args.run.seed, writer)
         }),
     })??;
-    print_rollout(&summary, args.json)
+    print_rollout(&summary, args.run.json)
 }
 
 #[cfg(not(feature = "torch"))]
@@ -109,15 +97,17 @@ fn network(args: &EvaluateArgs) -> Result<(), Failure> {
     let run = || -> Result<EvaluationSummary, Failure> {
         let policy = Policy::load(&args.policy).map_err(|e| Failure::Usage(e.to_string()))?;
         let config = world(policy.card().world, args.scenario, policy.card().n_actions)?;
-        match &args.record {
-            None => evaluate(&policy, config, args.episodes, args.seed).map_err(Failure::runtime),
-            Some(path) => record_into(path, args.seed, |writer| {
-                record_evaluation(&policy, config, args.episodes, args.seed, writer)
+        match &args.run.record {
+            None => {
+                evaluate(&policy, config, args.episodes, args.run.seed).map_err(Failure::runtime)
+            }
+            Some(path) => record_into(path, args.run.seed, |writer| {
+                record_evaluation(&policy, config, args.episodes, args.run.seed, writer)
             }),
         }
     };
-    let summary = with_threads(args.threads, run)??;
-    if args.json {
+    let summary = with_threads(args.run.threads, run)??;
+    if args.run.json {
         return print_json(&summary);
     }
     println!(

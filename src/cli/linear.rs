@@ -39,24 +39,8 @@ pub(crate) struct JobArgs {
     /// State representation: fixed sparse (fsr) or Gaussian RBF features.
     #[arg(long, default_value = "fsr", value_parser = reprs())]
     repr: Repr,
-    /// Learning steps per run.
-    #[arg(long, default_value_t = 500_000, value_parser = at_least_one::<u64>)]
-    steps: u64,
-    /// Evaluation points (evenly spaced).
-    #[arg(long, default_value_t = 25, value_parser = at_least_one::<usize>)]
-    eval_points: usize,
-    /// Greedy evaluation episodes per point.
-    #[arg(long, default_value_t = 100, value_parser = at_least_one::<usize>)]
-    eval_episodes: usize,
-    /// Independent runs (in parallel).
-    #[arg(long, default_value_t = 20, value_parser = at_least_one::<usize>)]
-    runs: usize,
-    /// Master seed.
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
-    /// Worker threads (default: all cores); results do not depend on it.
-    #[arg(long, value_parser = at_least_one::<usize>)]
-    threads: Option<usize>,
+    #[command(flatten)]
+    protocol: RunProtocol,
     /// Let the learner choose among all actions, not only the valid ones A(s).
     #[arg(long)]
     no_mask: bool,
@@ -84,23 +68,15 @@ impl JobArgs {
             },
             features: FeatureConfig::thesis(self.repr),
             params,
-            protocol: Protocol {
-                steps: self.steps,
-                eval_points: self.eval_points,
-                eval_episodes: self.eval_episodes,
-                runs: self.runs,
-                seed: self.seed,
-                ..Protocol::default()
-            },
+            protocol: self.protocol.protocol()?,
             use_action_mask: !self.no_mask,
             curriculum: None,
         };
-        config.protocol.validate().map_err(usage)?;
         Ok(config)
     }
 
     fn work_units(&self) -> u64 {
-        (self.runs * self.eval_points) as u64
+        (self.protocol.runs * self.protocol.eval_points) as u64
     }
 }
 
@@ -326,10 +302,11 @@ pub(crate) enum ExperimentCommand {
     Table10(Table10Args),
 }
 
-/// The learning protocol of an experiment's runs (§9.1): the thesis' by default.
+/// The learning protocol of a command's runs (§9.1, the thesis' by default), their seed and
+/// the threads they run on.
 #[derive(Args)]
-pub(crate) struct ExperimentProtocol {
-    /// Independent runs per row of the table.
+pub(crate) struct RunProtocol {
+    /// Independent runs (of every row of a table), in parallel.
     #[arg(long, default_value_t = 20, value_parser = at_least_one::<usize>)]
     runs: usize,
     /// Learning steps per run (source-task steps included).
@@ -341,16 +318,22 @@ pub(crate) struct ExperimentProtocol {
     /// Greedy evaluation episodes per point.
     #[arg(long, default_value_t = 100, value_parser = at_least_one::<usize>)]
     eval_episodes: usize,
+    /// Master seed.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Worker threads (default: all cores); the results do not depend on it.
+    #[arg(long, value_parser = at_least_one::<usize>)]
+    threads: Option<usize>,
 }
 
-impl ExperimentProtocol {
-    fn with_seed(&self, seed: u64) -> Result<Protocol, Failure> {
+impl RunProtocol {
+    fn protocol(&self) -> Result<Protocol, Failure> {
         let protocol = Protocol {
             steps: self.steps,
             eval_points: self.eval_points,
             eval_episodes: self.eval_episodes,
             runs: self.runs,
-            seed,
+            seed: self.seed,
             ..Protocol::default()
         };
         protocol.validate().map_err(usage)?;
@@ -364,7 +347,10 @@ pub(crate) struct Table10Args {
     #[arg(long, default_value = "fsr", value_parser = reprs())]
     learner: Repr,
     #[command(flatten)]
-    protocol: ExperimentProtocol,
+    protocol: RunProtocol,
+    /// Parameters of every run (see `train-linear --help`).
+    #[arg(long, default_value = "auto")]
+    preset: String,
     /// Numbers of source tasks, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "1,15,25,50,100,5000",
           value_parser = at_least_one::<usize>)]
@@ -378,15 +364,6 @@ pub(crate) struct Table10Args {
     /// Source tasks sampled for the clustering of strategies 3 and 4.
     #[arg(long, default_value_t = 10_000, value_parser = at_least_one::<usize>)]
     cluster_samples: usize,
-    /// Parameters for every row (see `train-linear --help`).
-    #[arg(long, default_value = "auto")]
-    preset: String,
-    /// Master seed.
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
-    /// Worker threads (default: all cores).
-    #[arg(long, value_parser = at_least_one::<usize>)]
-    threads: Option<usize>,
     /// Directory for table-10-<learner>.md and .json (default: Markdown on stdout).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
@@ -397,16 +374,16 @@ pub(crate) struct Table10Args {
 #[derive(Args)]
 pub(crate) struct Table9Args {
     #[command(flatten)]
-    protocol: ExperimentProtocol,
+    protocol: RunProtocol,
+    /// Parameters of every run (see `train-linear --help`).
+    #[arg(long, default_value = "auto")]
+    preset: String,
     /// Frames, comma-separated (default: all six).
     #[arg(long, value_delimiter = ',', value_parser = one_of::<Frame>(Frame::ALL.map(Frame::name)))]
     frames: Option<Vec<Frame>>,
     /// Representations, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "fsr,rbf", value_parser = reprs())]
     reprs: Vec<Repr>,
-    /// Parameters for every job (see `train-linear --help`).
-    #[arg(long, default_value = "auto")]
-    preset: String,
     /// Repeats of the mutual-information ranking (0 skips it).
     #[arg(long, default_value_t = 10)]
     mi_repeats: usize,
@@ -416,12 +393,6 @@ pub(crate) struct Table9Args {
     /// Transitions counted per frame for the ranking.
     #[arg(long, default_value_t = 100_000, value_parser = at_least_one::<usize>)]
     mi_transitions: usize,
-    /// Master seed.
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
-    /// Worker threads (default: all cores).
-    #[arg(long, value_parser = at_least_one::<usize>)]
-    threads: Option<usize>,
     /// Directory for table-9.md and table-9.json (default: Markdown on stdout).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
@@ -501,7 +472,7 @@ pub(crate) fn train(args: TrainArgs) -> Result<(), Failure> {
         ..args.job.config(params)?
     };
     let bar = bar("train-linear", args.job.work_units());
-    let report = with_threads(args.job.threads, || {
+    let report = with_threads(args.job.protocol.threads, || {
         linear::train(&config, &preset, &|| bar.inc(1))
     })?
     .map_err(from_linear)?;
@@ -601,7 +572,7 @@ pub(crate) fn tune(args: TuneArgs) -> Result<(), Failure> {
     let n_trials = (args.trials + usize::from(start.is_some())) as u64;
     let bar = bar("tune-linear", n_trials * args.job.work_units());
     let clock = std::time::Instant::now();
-    let result = with_threads(args.job.threads, || {
+    let result = with_threads(args.job.protocol.threads, || {
         linear::tune(&config, &search, &|| bar.inc(1))
     })?
     .map_err(from_linear)?;
@@ -660,7 +631,7 @@ fn table10(args: Table10Args) -> Result<(), Failure> {
             args.force,
         )?;
     }
-    let protocol = args.protocol.with_seed(args.seed)?;
+    let protocol = args.protocol.protocol()?;
     let config = Table10Config {
         repr: args.learner,
         n_sources: args.n_source.clone(),
@@ -686,7 +657,7 @@ fn table10(args: Table10Args) -> Result<(), Failure> {
             failure = write_table10(table, dir, &command).err();
         }
     };
-    let table = with_threads(args.threads, || {
+    let table = with_threads(args.protocol.threads, || {
         table10::table10(&config, &|| bar.inc(1), &mut save)
     })?
     .map_err(from_linear)?;
@@ -727,12 +698,12 @@ fn table9(args: Table9Args) -> Result<(), Failure> {
     if let Some(dir) = &args.out {
         check_dir("--out", dir, &["table-9.md", "table-9.json"], args.force)?;
     }
-    let protocol = args.protocol.with_seed(args.seed)?;
+    let protocol = args.protocol.protocol()?;
     let ranking = (args.mi_repeats > 0).then(|| RankingConfig {
         repeats: args.mi_repeats,
         samples: args.mi_samples,
         transitions: args.mi_transitions,
-        seed: args.seed,
+        seed: args.protocol.seed,
         ..RankingConfig::default()
     });
     if let Some(r) = &ranking {
@@ -747,8 +718,10 @@ fn table9(args: Table9Args) -> Result<(), Failure> {
         ..Table9Config::default()
     };
     let bar = bar("table-9", config.work_units());
-    let table = with_threads(args.threads, || table9::table9(&config, &|| bar.inc(1)))?
-        .map_err(from_linear)?;
+    let table = with_threads(args.protocol.threads, || {
+        table9::table9(&config, &|| bar.inc(1))
+    })?
+    .map_err(from_linear)?;
     bar.finish_and_clear();
     let mut markdown = table9::table9_markdown(&table, &command_line());
     match &args.out {

@@ -12,6 +12,7 @@ mod linear;
 mod output;
 mod progress;
 mod rank;
+mod recording;
 mod tactile;
 mod values;
 mod world;

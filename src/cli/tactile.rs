@@ -1,18 +1,17 @@
 //! `scaffolding tactile …`: the stimulus objects, single haptic glances and glance datasets.
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use clap::{Args, Subcommand};
 use serde::Serialize;
 
 use super::image::{Pixels, write_png};
 use super::output::{Overwrite, check_file, check_recording};
+use super::recording::{Content, InfoArgs, read_for_info};
 use super::values::at_least_one;
 use super::{Failure, bar, command_line, print_json, with_threads};
-use scaffolding::recording::{
-    Glance, Provenance, Recording, RecordingError, WORLD_STEP_SCHEMA, write_dataset,
-};
+use scaffolding::recording::{Provenance, Recording, write_dataset};
 use scaffolding::tactile::{
     ControllerConfig, Grid, LEVELS, Model, STIMULI, SensorConfig, SensorPose, Simulator,
     object_index,
@@ -121,19 +120,6 @@ fn parse_grid(text: &str) -> Result<Grid, String> {
             "expected NXxNPHI with both at least 2 (e.g. 41x41), got `{text}`"
         )),
     }
-}
-
-#[derive(Args)]
-pub(crate) struct InfoArgs {
-    /// The MCAP file.
-    file: PathBuf,
-    /// Print JSON instead of text.
-    #[arg(long)]
-    json: bool,
-    /// Read a damaged or unfinished file (e.g. FILE.partial of a killed recording) up to its
-    /// last intact chunk; the damage is reported on standard error.
-    #[arg(long)]
-    recover: bool,
 }
 
 pub(crate) fn run(cmd: TactileCommand) -> Result<(), Failure> {
@@ -325,35 +311,8 @@ fn counts<'a>(names: impl Iterator<Item = &'a str>) -> BTreeMap<String, usize> {
     counts
 }
 
-/// Opens an MCAP recording for the `info` commands: damage is a usage error naming the file;
-/// with `recover`, the intact part is read and the damage reported on standard error.
-pub(crate) fn open_recording(file: &Path, recover: bool) -> Result<Recording, Failure> {
-    let bad_file = |e: RecordingError| match e {
-        RecordingError::Io { .. } => Failure::Usage(e.to_string()),
-        _ => Failure::Usage(format!("{}: {e}", file.display())),
-    };
-    if recover {
-        let recovered = Recording::recover(file).map_err(bad_file)?;
-        if let Some(damage) = recovered.damage {
-            eprintln!("warning: {}: {damage}", file.display());
-        }
-        Ok(recovered.recording)
-    } else {
-        Recording::open(file).map_err(bad_file)
-    }
-}
-
 fn info(args: InfoArgs) -> Result<(), Failure> {
-    let recording = open_recording(&args.file, args.recover)?;
-    let glances: Vec<Glance> = recording
-        .glances()
-        .map_err(|e| Failure::Usage(format!("{}: {e}", args.file.display())))?;
-    if glances.is_empty() && recording.schemas().iter().any(|s| s == WORLD_STEP_SCHEMA) {
-        return Err(Failure::Usage(format!(
-            "{} holds world episodes, not tactile glances (see `scaffolding world info`)",
-            args.file.display()
-        )));
-    }
+    let (recording, glances) = read_for_info(&args, Content::Glances, Recording::glances)?;
     let info = Info {
         glances: glances.len(),
         objects: counts(glances.iter().map(|g| g.object.as_str())),

@@ -9,11 +9,10 @@ use serde::Serialize;
 
 use super::image::{Pixels, write_png};
 use super::output::{Overwrite, check_file, check_recording};
-use super::tactile::open_recording;
+use super::recording::{Content, InfoArgs, read_for_info};
 use super::values::{at_least_one, one_of};
 use super::{Failure, print_json, record_into, with_threads};
 use scaffolding::policy::LinearPolicy;
-use scaffolding::recording::GLANCE_SCHEMA;
 use scaffolding::rollout::{
     RolloutSummary, policy_rollout, random_rollout, record_policy_rollout, record_rollout,
     valid_random_rollout,
@@ -160,35 +159,28 @@ pub(crate) struct RolloutArgs {
     /// Number of episodes.
     #[arg(long, default_value_t = 100, value_parser = at_least_one::<usize>)]
     episodes: usize,
-    /// Random seed.
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
-    /// Worker threads (default: all cores); the results do not depend on it.
-    #[arg(long, value_parser = at_least_one::<usize>)]
-    threads: Option<usize>,
-    /// Print JSON instead of text.
-    #[arg(long)]
-    json: bool,
-    /// Record every step (poses, action, reward, agent image) of the random or the saved
-    /// policy into this MCAP file (.mcap); it is written as FILE.partial and renamed when
-    /// the run is complete.
-    #[arg(long, value_name = "FILE")]
-    record: Option<PathBuf>,
     #[command(flatten)]
-    force: Overwrite,
+    run: EpisodesRun,
 }
 
+/// How `world rollout` and `evaluate` run their episodes and where the results go.
 #[derive(Args)]
-pub(crate) struct InfoArgs {
-    /// The MCAP file.
-    file: PathBuf,
+pub(crate) struct EpisodesRun {
+    /// Random seed of the worlds.
+    #[arg(long, default_value_t = 0)]
+    pub(crate) seed: u64,
+    /// Worker threads (default: all cores); the results do not depend on it.
+    #[arg(long, value_parser = at_least_one::<usize>)]
+    pub(crate) threads: Option<usize>,
     /// Print JSON instead of text.
     #[arg(long)]
-    json: bool,
-    /// Read a damaged or unfinished file (e.g. FILE.partial of a killed recording) up to its
-    /// last intact chunk; the damage is reported on standard error.
-    #[arg(long)]
-    recover: bool,
+    pub(crate) json: bool,
+    /// Record every step (poses, action, reward, agent image) into this MCAP file (.mcap); it
+    /// is written as FILE.partial and renamed when the run is complete.
+    #[arg(long, value_name = "FILE")]
+    pub(crate) record: Option<PathBuf>,
+    #[command(flatten)]
+    pub(crate) force: Overwrite,
 }
 
 pub(crate) fn run(cmd: WorldCommand) -> Result<(), Failure> {
@@ -270,13 +262,13 @@ fn render(args: RenderArgs) -> Result<(), Failure> {
 }
 
 fn rollout(args: RolloutArgs) -> Result<(), Failure> {
-    if let Some(path) = &args.record {
+    if let Some(path) = &args.run.record {
         if matches!(args.policy, PolicyArg::RandomValid) {
             return Err(Failure::Usage(
                 "--record records the random policy or a saved policy, not random-valid".into(),
             ));
         }
-        check_recording("--record", path, args.force)?;
+        check_recording("--record", path, args.run.force)?;
     }
     let saved = match &args.policy {
         PolicyArg::Saved(dir) => Some(
@@ -302,32 +294,32 @@ fn rollout(args: RolloutArgs) -> Result<(), Failure> {
     config
         .validate()
         .map_err(|e| Failure::Usage(e.to_string()))?;
-    let summary = match (&args.record, &args.policy) {
-        (None, PolicyArg::Random) => with_threads(args.threads, || {
-            random_rollout(config, args.episodes, args.seed)
+    let summary = match (&args.run.record, &args.policy) {
+        (None, PolicyArg::Random) => with_threads(args.run.threads, || {
+            random_rollout(config, args.episodes, args.run.seed)
         })?
         .map_err(Failure::runtime)?,
-        (None, PolicyArg::RandomValid) => with_threads(args.threads, || {
-            valid_random_rollout(config, args.episodes, args.seed)
+        (None, PolicyArg::RandomValid) => with_threads(args.run.threads, || {
+            valid_random_rollout(config, args.episodes, args.run.seed)
         })?
         .map_err(Failure::runtime)?,
         (None, PolicyArg::Saved(_)) => {
             let policy = saved.as_ref().expect("loaded above");
-            with_threads(args.threads, || {
-                policy_rollout(config, policy, args.episodes, args.seed)
+            with_threads(args.run.threads, || {
+                policy_rollout(config, policy, args.episodes, args.run.seed)
             })?
             .map_err(Failure::runtime)?
         }
-        (Some(path), _) => with_threads(args.threads, || {
-            record_into(path, args.seed, |writer| match &saved {
-                None => record_rollout(config, args.episodes, args.seed, writer),
+        (Some(path), _) => with_threads(args.run.threads, || {
+            record_into(path, args.run.seed, |writer| match &saved {
+                None => record_rollout(config, args.episodes, args.run.seed, writer),
                 Some(policy) => {
-                    record_policy_rollout(config, policy, args.episodes, args.seed, writer)
+                    record_policy_rollout(config, policy, args.episodes, args.run.seed, writer)
                 }
             })
         })??,
     };
-    print_rollout(&summary, args.json)
+    print_rollout(&summary, args.run.json)
 }
 
 /// Prints a rollout's summary as JSON or as a line of text.
@@ -371,16 +363,8 @@ struct EpisodeSummary {
 }
 
 fn info(args: InfoArgs) -> Result<(), Failure> {
-    let recording = open_recording(&args.file, args.recover)?;
-    let steps = recording
-        .world_steps(AGENT_SIZE)
-        .map_err(|e| Failure::Usage(format!("{}: {e}", args.file.display())))?;
-    if steps.is_empty() && recording.schemas().iter().any(|s| s == GLANCE_SCHEMA) {
-        return Err(Failure::Usage(format!(
-            "{} holds tactile glances, not world episodes (see `scaffolding tactile info`)",
-            args.file.display()
-        )));
-    }
+    let (recording, steps) =
+        read_for_info(&args, Content::WorldEpisodes, |r| r.world_steps(AGENT_SIZE))?;
     let mut episodes = BTreeMap::<u64, EpisodeSummary>::new();
     for (step, _) in &steps {
         let e = episodes.entry(step.episode).or_default();

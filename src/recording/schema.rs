@@ -244,35 +244,10 @@ pub(crate) fn mono8_image(pixels: &[u8], side: usize, log_time: u64) -> RawImage
 
 /// Decodes a pressure image: 16 × 16 `32FC1` (little-endian float32), every value finite.
 pub(crate) fn decode_pressure(data: &[u8]) -> Result<[f32; TACTILE_TAXELS], RecordingError> {
-    let image = decode_raw_image(TOPIC_PRESSURE, data)?;
-    let row = TACTILE_SIDE * 4;
-    if image.encoding != "32FC1"
-        || image.width as usize != TACTILE_SIDE
-        || image.height as usize != TACTILE_SIDE
-        || (image.step as usize) < row
-    {
-        return Err(schema_error(
-            TOPIC_PRESSURE,
-            format!(
-                "expected a {TACTILE_SIDE}×{TACTILE_SIDE} 32FC1 image, found {}×{} {} with step {}",
-                image.width, image.height, image.encoding, image.step
-            ),
-        ));
-    }
-    let bytes = image_bytes(TOPIC_PRESSURE, &image)?;
-    let step = image.step as usize;
-    if bytes.len() < step * (TACTILE_SIDE - 1) + row {
-        return Err(schema_error(
-            TOPIC_PRESSURE,
-            format!("{} bytes do not hold 16 rows of step {step}", bytes.len()),
-        ));
-    }
+    let bytes = decode_square_image(TOPIC_PRESSURE, data, "32FC1", TACTILE_SIDE, 4)?;
     let mut pressure = [0.0f32; TACTILE_TAXELS];
-    for (r, out_row) in pressure.chunks_exact_mut(TACTILE_SIDE).enumerate() {
-        let taxels = bytes[r * step..r * step + row].chunks_exact(4);
-        for (out, b) in out_row.iter_mut().zip(taxels) {
-            *out = f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
-        }
+    for (out, b) in pressure.iter_mut().zip(bytes.chunks_exact(4)) {
+        *out = f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
     }
     if pressure.iter().any(|v| !v.is_finite()) {
         return Err(schema_error(TOPIC_PRESSURE, "non-finite pressure value"));
@@ -280,34 +255,57 @@ pub(crate) fn decode_pressure(data: &[u8]) -> Result<[f32; TACTILE_TAXELS], Reco
     Ok(pressure)
 }
 
-/// Decodes an image message into its pixel bytes, checking the declared size.
+/// Decodes a `side` × `side` `mono8` image message into its pixel bytes.
 pub(crate) fn decode_mono8(
     topic: &str,
     data: &[u8],
     side: usize,
 ) -> Result<Vec<u8>, RecordingError> {
+    decode_square_image(topic, data, "mono8", side, 1)
+}
+
+/// The pixel bytes of a `side` × `side` RawImage of `encoding` (`pixel` bytes a pixel), row
+/// after row without the rows' padding (a `step` beyond the row), after checking the
+/// declared size and that the data holds every row.
+fn decode_square_image(
+    topic: &str,
+    data: &[u8],
+    encoding: &str,
+    side: usize,
+    pixel: usize,
+) -> Result<Vec<u8>, RecordingError> {
     let image = decode_raw_image(topic, data)?;
-    if image.encoding != "mono8"
+    let row = side * pixel;
+    if image.encoding != encoding
         || image.width as usize != side
         || image.height as usize != side
-        || image.step as usize != side
+        || (image.step as usize) < row
     {
         return Err(schema_error(
             topic,
             format!(
-                "expected a {side}×{side} mono8 image, found {}×{} {} with step {}",
+                "expected a {side}×{side} {encoding} image, found {}×{} {} with step {}",
                 image.width, image.height, image.encoding, image.step
             ),
         ));
     }
     let bytes = image_bytes(topic, &image)?;
-    if bytes.len() != side * side {
+    let step = image.step as usize;
+    if bytes.len() < step * (side - 1) + row {
         return Err(schema_error(
             topic,
-            format!("{} bytes for a {side}×{side} image", bytes.len()),
+            format!(
+                "{} bytes do not hold {side} rows of step {step}",
+                bytes.len()
+            ),
         ));
     }
-    Ok(bytes)
+    Ok(bytes
+        .chunks(step)
+        .take(side)
+        .flat_map(|r| &r[..row])
+        .copied()
+        .collect())
 }
 
 fn decode_raw_image(topic: &str, data: &[u8]) -> Result<RawImageJson, RecordingError> {
@@ -370,5 +368,19 @@ mod tests {
             decode_pressure(&json),
             Err(RecordingError::Schema { .. })
         ));
+    }
+
+    #[test]
+    fn padded_rows_decode_to_the_same_pixels() {
+        let pixels: Vec<u8> = (0..9).collect();
+        let mut image = mono8_image(&pixels, 3, 0);
+        let padded: Vec<u8> = pixels
+            .chunks(3)
+            .flat_map(|r| [r[0], r[1], r[2], 255])
+            .collect();
+        image.step = 4;
+        image.data = BASE64.encode(&padded[..11]); // the last row's padding may be absent
+        let json = serde_json::to_vec(&image).unwrap();
+        assert_eq!(decode_mono8("image", &json, 3).unwrap(), pixels);
     }
 }

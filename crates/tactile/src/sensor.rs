@@ -184,32 +184,27 @@ impl SensorConfig {
 }
 
 /// Applies a separable kernel to an `n × n` image (zero outside the pad: pressure spread past
-/// the edge is lost).
+/// the edge is lost): along the rows, then along the columns.
 pub(crate) fn spread(image: &[f32], n: usize, kernel: &[f32], out: &mut [f32]) {
-    let r = (kernel.len() / 2) as isize;
     let mut rows = vec![0.0f32; n * n];
-    for y in 0..n {
-        for x in 0..n {
+    convolve(image, n, kernel, (1, n), &mut rows);
+    convolve(&rows, n, kernel, (n, 1), out);
+}
+
+/// One pass of [`spread`]: `out[y·n + x]` is the kernel's sum over the neighbours of
+/// `(x, y)` along one axis, `stride.0` apart in the buffer; `stride.1` steps to the next line.
+fn convolve(image: &[f32], n: usize, kernel: &[f32], stride: (usize, usize), out: &mut [f32]) {
+    let r = (kernel.len() / 2) as isize;
+    for line in 0..n {
+        for i in 0..n {
             let mut acc = 0.0;
             for (k, w) in kernel.iter().enumerate() {
-                let xs = x as isize + k as isize - r;
-                if (0..n as isize).contains(&xs) {
-                    acc += w * image[y * n + xs as usize];
+                let j = i as isize + k as isize - r;
+                if (0..n as isize).contains(&j) {
+                    acc += w * image[line * stride.1 + j as usize * stride.0];
                 }
             }
-            rows[y * n + x] = acc;
-        }
-    }
-    for y in 0..n {
-        for x in 0..n {
-            let mut acc = 0.0;
-            for (k, w) in kernel.iter().enumerate() {
-                let ys = y as isize + k as isize - r;
-                if (0..n as isize).contains(&ys) {
-                    acc += w * rows[ys as usize * n + x];
-                }
-            }
-            out[y * n + x] = acc;
+            out[line * stride.1 + i * stride.0] = acc;
         }
     }
 }
