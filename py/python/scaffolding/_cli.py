@@ -1,8 +1,9 @@
 """What every ``python -m scaffolding.…`` command line shares: how it starts and fails, how it
 checks its output paths, and how it shows progress.
 
-An entry point is a ``main(argv)`` that parses its flags (tyro or argparse, with
-:func:`description` as the help text's first paragraph) and ends its module with::
+An entry point is a ``main(argv)`` that parses its flags with tyro from a dataclass
+(:func:`parse`, with :func:`description` as the help text's first paragraph) and ends its
+module with::
 
     if __name__ == "__main__":
         _cli.run(main)
@@ -52,7 +53,7 @@ __all__ = [
 #: Seconds between two progress lines when standard error is not a terminal.
 PLAIN_INTERVAL = 30.0
 
-#: The exit status of a command line given bad input (the Rust CLI's and argparse's).
+#: The exit status of a command line given bad input (the Rust CLI's, argparse's and tyro's).
 USAGE_STATUS = 2
 
 
@@ -84,8 +85,7 @@ def parse(
 ) -> _Flags:
     """The flags of ``python -m module``, parsed by tyro from the dataclass ``flags``
     (``--help`` shows :func:`description` of ``doc`` and each field's docstring and default);
-    what ``check`` finds wrong with them raises :class:`UsageError`. Needs tyro (the
-    ``torch`` extra)."""
+    what ``check`` finds wrong with them raises :class:`UsageError`."""
     import tyro
 
     parsed = tyro.cli(flags, args=argv, prog=f"python -m {module}", description=description(doc))

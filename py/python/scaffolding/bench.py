@@ -19,11 +19,11 @@ same state, once through ``env.step`` in a Python loop and once in a Rust loop
 
 from __future__ import annotations
 
-import argparse
 import copy
 import time
 from collections.abc import Callable, Sequence
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, Literal, cast, get_args
 
 import gymnasium as gym
 import numpy as np
@@ -31,7 +31,10 @@ import numpy as np
 import scaffolding
 from scaffolding import _cli, _native
 
-KINDS = ("loop", "sync", "async", "native", "rust")
+Kind = Literal["loop", "sync", "async", "native", "rust"]
+Obs = Literal["distance", "image", "both"]
+KINDS: tuple[Kind, ...] = get_args(Kind)
+_DEFAULT_OBS = cast(Obs, _native.ENV_DEFAULTS["obs"])
 
 
 def _actions(n_actions: int, steps: int, n: int, seed: int) -> np.ndarray[Any, np.dtype[np.int64]]:
@@ -150,38 +153,35 @@ def single_step_overhead(
     return _best(repeat, rust) / steps, _best(repeat, python) / steps
 
 
-def main(argv: Sequence[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(
-        prog="python -m scaffolding.bench",
-        description=_cli.description(__doc__),
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
-    )
-    parser.add_argument("--env", default="scaffolding/ExtensionOfReach-v0", help="environment id")
-    parser.add_argument(
-        "--sizes", type=int, nargs="+", default=[1, 16, 64], help="numbers of worlds N"
-    )
-    parser.add_argument("--steps", type=int, default=2000, help="vector steps per measurement")
-    parser.add_argument("--repeat", type=int, default=5, help="best of this many runs")
-    parser.add_argument(
-        "--kinds", nargs="+", default=list(KINDS), choices=KINDS, help="ways to run the world"
-    )
-    parser.add_argument(
-        "--obs",
-        default=_native.ENV_DEFAULTS["obs"],
-        choices=["distance", "image", "both"],
-        help="observation mode",
-    )
-    parser.add_argument(
-        "--frame",
-        default=_native.ENV_DEFAULTS["frame"],
-        choices=scaffolding.FRAMES,
-        help="action set",
-    )
-    parser.add_argument("--threads", type=int, default=None, help="rayon threads (None: all)")
-    parser.add_argument(
-        "--single-steps", type=int, default=20_000, help="steps of the single-step overhead"
-    )
-    args = parser.parse_args(argv)
+@dataclass
+class BenchArgs:
+    """The flags of ``python -m scaffolding.bench``."""
+
+    env: str = "scaffolding/ExtensionOfReach-v0"
+    """environment id"""
+    sizes: tuple[int, ...] = (1, 16, 64)
+    """numbers of worlds N"""
+    steps: int = 2000
+    """vector steps per measurement"""
+    repeat: int = 5
+    """best of this many runs"""
+    kinds: tuple[Kind, ...] = KINDS
+    """ways to run the world"""
+    obs: Obs = _DEFAULT_OBS
+    """observation mode"""
+    frame: str = _native.ENV_DEFAULTS["frame"]
+    """action set (one of scaffolding.FRAMES)"""
+    threads: int | None = None
+    """rayon threads (None: all cores)"""
+    single_steps: int = 20_000
+    """steps of the single-step overhead"""
+
+
+def _check(args: BenchArgs) -> str | None:
+    if args.frame not in scaffolding.FRAMES:
+        return f"--frame must be one of {', '.join(scaffolding.FRAMES)}, got {args.frame!r}"
+    if not args.sizes:
+        return "--sizes needs at least one number of worlds"
     _cli.at_least_one(
         steps=args.steps,
         repeat=args.repeat,
@@ -189,8 +189,14 @@ def main(argv: Sequence[str] | None = None) -> None:
         sizes=min(args.sizes),
         threads=1 if args.threads is None else args.threads,
     )
+    return None
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """Runs the benchmark."""
+    args = _cli.parse(BenchArgs, argv, module="scaffolding.bench", doc=__doc__, check=_check)
     scaffolding.set_num_threads(args.threads)
-    kwargs = {"obs": args.obs, "frame": args.frame}
+    kwargs: dict[str, Any] = {"obs": args.obs, "frame": args.frame}
     print(f"{args.env}, obs={args.obs}, frame={args.frame}, {scaffolding.num_threads()} threads")
 
     for wrapped in (False, True):

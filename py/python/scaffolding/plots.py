@@ -27,15 +27,15 @@ not import matplotlib (the ``torch`` and ``test`` extras install it); drawing do
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 import numpy as np
+import tyro
 
 from scaffolding import _cli
 from scaffolding._common import atomic_write
@@ -374,31 +374,27 @@ def save(figure: Figure, path: Path) -> None:
     plt.close(fig)
 
 
+@dataclass
+class PlotArgs:
+    """The flags of ``python -m scaffolding.plots``."""
+
+    file: Annotated[Path, tyro.conf.Positional]
+    """the figure's data (JSON)"""
+    out: Path
+    """the image to write (.png, .svg or .pdf)"""
+    force: bool = False
+    """replace an existing ``--out``"""
+    repr: Literal["fsr", "rbf"] | None = None
+    """table-9.json: only this representation"""
+    rows: Literal["fastest", "all"] = "fastest"
+    """table-10-*.json: the thesis' selection of rows, or every row"""
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     """Draws the figure of a JSON file."""
-    parser = argparse.ArgumentParser(
-        prog="python -m scaffolding.plots",
-        description=_cli.description(__doc__),
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    options = _cli.parse(
+        PlotArgs, argv, module="scaffolding.plots", doc=__doc__, check=lambda _: None
     )
-    parser.add_argument("file", type=Path, help="the figure's data (JSON)")
-    parser.add_argument(
-        "--out", type=Path, required=True, help=f"the image to write ({', '.join(FORMATS)})"
-    )
-    parser.add_argument("--force", action="store_true", help="replace an existing --out")
-    parser.add_argument(
-        "--repr",
-        choices=["fsr", "rbf"],
-        default=None,
-        help="table-9.json: only this representation",
-    )
-    parser.add_argument(
-        "--rows",
-        choices=["fastest", "all"],
-        default="fastest",
-        help="table-10-*.json: the thesis' selection of rows, or every row",
-    )
-    options = parser.parse_args(argv)
     _cli.check_output(options.out, FORMATS, force=options.force)
     text = options.file.read_text()
     try:

@@ -13,3 +13,10 @@
 
 Importing this package imports neither torch nor the submodules.
 """
+
+import os
+
+# OpenMP threads that spin while they wait starve each other on a busy machine (300 HAM steps
+# on 2 threads took over 8 minutes instead of 40 s). Set here, before any agent imports torch
+# and so OpenMP; spawned workers inherit it.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")

@@ -71,11 +71,6 @@ from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
-
-# OpenMP threads that spin while they wait starve each other on a busy machine; set before
-# torch loads OpenMP.
-os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
-
 import torch
 import torch.nn.functional as F
 from safetensors.torch import load_file, save

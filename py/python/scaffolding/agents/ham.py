@@ -39,7 +39,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import os
 import random
 import time
 from collections.abc import Callable, Sequence
@@ -49,11 +48,6 @@ from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
-
-# OpenMP threads that spin while they wait starve each other on a busy machine (300 steps on
-# 2 threads took over 8 minutes instead of 40 s); set before torch loads OpenMP.
-os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
-
 import torch
 import torch.nn.functional as F
 from torch import nn

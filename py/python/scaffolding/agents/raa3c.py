@@ -108,14 +108,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
+import gymnasium as gym
 import numpy as np
 import numpy.typing as npt
-
-# OpenMP threads that spin while they wait starve each other on a busy machine; set before
-# torch loads OpenMP (the workers inherit it).
-os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
-
-import gymnasium as gym
 import torch
 import torch.nn.functional as F
 from torch import nn

@@ -4,7 +4,7 @@ through the shared executor, the best-⟨R⟩ cells and the report files."""
 from __future__ import annotations
 
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -134,3 +134,28 @@ def report(
         plots.save(plots.raa3c_figure(results), options.out / "curves.png")
     except ImportError as e:
         print(f"{e}: no plot", file=sys.stderr)
+
+
+def context_sweep(
+    argv: Sequence[str] | None,
+    module: str,
+    doc: str | None,
+    *,
+    argument: str,
+    values: Sequence[str],
+    label: Callable[[str], str],
+    header: Sequence[str],
+    title: str,
+    thesis: Mapping[str, str],
+) -> None:
+    """Figs. 11.5 and 11.6: one cell of 6-glimpse runs per value of the context network's
+    ``argument`` of :class:`raa3c.Args`, its best ⟨R⟩ beside the thesis' and the curves in one
+    panel. ``module`` is the figure's module name (``fig_11_5``)."""
+    options = parse(argv, f"scaffolding.experiments.{module}", doc)
+    tags = [f"context-{v}" for v in values]
+    cells = [
+        Cell(t, label(v), {"glimpses": 6, argument: v}) for t, v in zip(tags, values, strict=True)
+    ]
+    runs = run(options, cells)
+    rows = [[v, best_cell(runs[t]), thesis[v]] for t, v in zip(tags, values, strict=True)]
+    report(options, module.replace("_", "-"), header, rows, runs, [(title, tags)])

@@ -217,10 +217,20 @@ def setup_differences(thesis: Mapping[str, object], ours: Mapping[str, object]) 
     ]
 
 
-def trained_on(runs: Sequence[Mapping[str, Any]]) -> str:
-    """The dataset the HAM runs trained on, as the thesis' setups name theirs (``arm sensor,
-    6724 glances``; see :func:`scaffolding.agents.ham.dataset_setup`)."""
-    return " / ".join(sorted({str(r["dataset_setup"]) for r in runs}))
+def ham_differences(
+    setup: Mapping[str, object], options: TableArgs, runs: Sequence[Sequence[Mapping[str, Any]]]
+) -> list[str]:
+    """:func:`setup_differences` of a HAM table: its steps, evaluation batches and the dataset
+    its runs trained on, as the thesis' setups name theirs (``arm sensor, 6724 glances``; see
+    :func:`scaffolding.agents.ham.dataset_setup`)."""
+    trained_on = " / ".join(sorted({str(r["dataset_setup"]) for cell in runs for r in cell}))
+    ours = {"--steps": options.steps, "--eval-batches": options.eval_batches}
+    return setup_differences(setup, ours | {"--dataset": trained_on})
+
+
+def values(runs: Sequence[Sequence[Mapping[str, Any]]], key: str) -> list[list[Any]]:
+    """The value ``key`` of every run, cell by cell."""
+    return [[r[key] for r in cell] for cell in runs]
 
 
 @dataclass(frozen=True)

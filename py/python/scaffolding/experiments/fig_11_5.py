@@ -17,16 +17,17 @@ SIZES = ("10", "20", "40", "none")
 
 def main(argv: Sequence[str] | None = None) -> None:
     """Runs the figure's experiment."""
-    options = _raa3c.parse(argv, "scaffolding.experiments.fig_11_5", __doc__)
-    cells = [
-        _raa3c.Cell(f"context-{s}", f"context {s}", {"glimpses": 6, "context_size": s})
-        for s in SIZES
-    ]
-    runs = _raa3c.run(options, cells)
-    rows = [[s, _raa3c.best_cell(runs[f"context-{s}"]), thesis.FIG_11_5[s]] for s in SIZES]
-    header = ["context image", "best ⟨R⟩ (ours)", "⟨R⟩ (thesis, read off Fig. 11.5)"]
-    panels = [("Fig. 11.5: context image size, 6 glimpses", [f"context-{s}" for s in SIZES])]
-    _raa3c.report(options, "fig-11-5", header, rows, runs, panels)
+    _raa3c.context_sweep(
+        argv,
+        "fig_11_5",
+        __doc__,
+        argument="context_size",
+        values=SIZES,
+        label=lambda s: f"context {s}",
+        header=["context image", "best ⟨R⟩ (ours)", "⟨R⟩ (thesis, read off Fig. 11.5)"],
+        title="Fig. 11.5: context image size, 6 glimpses",
+        thesis=thesis.FIG_11_5,
+    )
 
 
 if __name__ == "__main__":

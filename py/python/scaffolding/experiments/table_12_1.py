@@ -44,22 +44,11 @@ def main(argv: Sequence[str] | None = None) -> None:
         print("scaffolding.tactile.Simulator is missing: no simulation column", file=sys.stderr)
     cells = [_runs.Cell(g, "table12.1", {"live_eval": live}) for g in options.glances]
     runs = _runs.run_cells(options, cells)
-    differences = _runs.setup_differences(
-        thesis.TABLE_12_1_SETUP,
-        {
-            "--steps": options.steps,
-            "--eval-batches": options.eval_batches,
-            "--dataset": _runs.trained_on([r for cell in runs for r in cell]),
-        },
-    )
+    differences = _runs.ham_differences(thesis.TABLE_12_1_SETUP, options, runs)
     columns = [
+        _runs.Column("dataset", _runs.values(runs, "accuracy"), thesis.TABLE_12_1_DATASET),
         _runs.Column(
-            "dataset", [[r["accuracy"] for r in cell] for cell in runs], thesis.TABLE_12_1_DATASET
-        ),
-        _runs.Column(
-            "simulation",
-            [[r["accuracy_live"] for r in cell] for cell in runs],
-            thesis.TABLE_12_1_SIMULATION,
+            "simulation", _runs.values(runs, "accuracy_live"), thesis.TABLE_12_1_SIMULATION
         ),
     ]
     table = _runs.results_table("glances", options.glances, columns, differences, "Tab. 12.1")

@@ -34,21 +34,10 @@ def main(argv: Sequence[str] | None = None) -> None:
     ]
     runs = _runs.run_cells(options, cells)
     learned, random = runs[::2], runs[1::2]
-    differences = _runs.setup_differences(
-        thesis.TABLE_C1_SETUP,
-        {
-            "--steps": options.steps,
-            "--eval-batches": options.eval_batches,
-            "--dataset": _runs.trained_on([r for cell in runs for r in cell]),
-        },
-    )
+    differences = _runs.ham_differences(thesis.TABLE_C1_SETUP, options, runs)
     columns = [
-        _runs.Column(
-            "π_LSTM", [[r["accuracy"] for r in cell] for cell in learned], thesis.TABLE_C1_LEARNED
-        ),
-        _runs.Column(
-            "π_rloc", [[r["accuracy"] for r in cell] for cell in random], thesis.TABLE_C1_RANDOM
-        ),
+        _runs.Column("π_LSTM", _runs.values(learned, "accuracy"), thesis.TABLE_C1_LEARNED),
+        _runs.Column("π_rloc", _runs.values(random, "accuracy"), thesis.TABLE_C1_RANDOM),
     ]
     table = _runs.results_table("glances", options.glances, columns, differences, "Tab. C.1")
     summary = {
