@@ -102,3 +102,11 @@ def test_one_repeat_shows_n_and_no_standard_error(
     assert rows[2].startswith("| 1 | 1 | ") and "±" not in rows[2]
     assert _runs.mean_sem([0.5]) == (0.5, None)
     capsys.readouterr()
+
+
+def test_an_error_below_the_last_digit_shows_one_significant_figure() -> None:
+    assert _runs.cell([0.999, 0.9992, 0.9994]) == "0.999 ± 0.0001"
+    assert _runs.cell([1.0, 1.0, 0.9997]) == "1.000 ± 0.0001"
+    assert _runs.cell([1.0, 1.0, 0.99997]) == "1.000 ± 0.00001"
+    assert _runs.cell([0.5, 0.5]) == "0.500 ± 0.000"
+    assert _runs.cell([0.4, 0.6]) == "0.500 ± 0.100"

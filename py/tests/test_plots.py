@@ -117,6 +117,21 @@ def test_ham_curves_name_the_glances_and_draw_the_thesis_accuracy() -> None:
     assert c1.rows[0][0].curves[0].reference == 0.831
 
 
+def test_a_long_legend_stands_beside_its_panel_so_it_hides_no_curve() -> None:
+    run = {"curve": [{"step": 0, "accuracy": 0.2}, {"step": 10, "accuracy": 0.9}]}
+    few = plots.draw(plots.figure_from({"dataset": "synthetic", "runs": {"1": [run]}}))
+    many = plots.draw(
+        plots.figure_from(
+            {"dataset": "synthetic", "runs": {str(g): [run] for g in (1, 2, 3, 4, 6)}}
+        )
+    )
+    ((few_ax,), (many_ax,)) = few.axes, many.axes
+    assert len(legend(many_ax)) == 9  # 6 glances have no thesis line
+    inside, beside = (ax.get_legend().get_window_extent() for ax in (few_ax, many_ax))  # type: ignore[union-attr]
+    assert few_ax.get_window_extent().contains(inside.x0, inside.y0)
+    assert beside.x0 > many_ax.get_window_extent().x1
+
+
 def test_the_command_writes_a_png_and_rejects_other_json(tmp_path: Path) -> None:
     data, out = tmp_path / "report.json", tmp_path / "curve.png"
     data.write_text(json.dumps(report()))

@@ -305,6 +305,16 @@ def figure_from(doc: dict[str, Any], *, repr: str | None = None, rows: str = "fa
     )
 
 
+#: Legend entries a panel holds inside its axes; more go beside it.
+_LEGEND_INSIDE = 8
+
+
+def _legend_entries(panel: Panel) -> int:
+    """The entries of a panel's legend: its curves, their thesis lines and the threshold."""
+    references = sum(c.reference is not None for c in panel.curves)
+    return len(panel.curves) + references + (panel.threshold is not None)
+
+
 def draw(figure: Figure) -> MplFigure:
     """The matplotlib figure (not shown, not saved)."""
     try:
@@ -316,14 +326,17 @@ def draw(figure: Figure) -> MplFigure:
     except ImportError as e:
         raise ImportError("drawing needs matplotlib: pip install 'scaffolding[torch]'") from e
     n_rows, n_cols = len(figure.rows), max(len(r) for r in figure.rows)
+    # A long legend would hide curves: it goes beside its panel, in a wider figure.
+    beside = [[_legend_entries(panel) > _LEGEND_INSIDE for panel in row] for row in figure.rows]
+    width = 6.4 * n_cols * (1.5 if any(map(any, beside)) else 1.0)
     fig, axes = plt.subplots(
-        n_rows, n_cols, figsize=(6.4 * n_cols, 4.6 * n_rows), squeeze=False, layout="constrained"
+        n_rows, n_cols, figsize=(width, 4.6 * n_rows), squeeze=False, layout="constrained"
     )
     fig.suptitle(figure.title)
     styles = ["-", "--", "-.", ":"]
     markers = ["o", "s", "^", "D", "v", "P", "X", "*"]
-    for row_axes, row in zip(axes, figure.rows, strict=True):
-        for ax, panel in zip(row_axes, row, strict=True):
+    for row_axes, row, row_beside in zip(axes, figure.rows, beside, strict=True):
+        for ax, panel, legend_beside in zip(row_axes, row, row_beside, strict=True):
             for k, c in enumerate(panel.curves):
                 colour = f"C{k % 10}"
                 lo = [m - s for m, s in zip(c.mean, c.sem, strict=True)]
@@ -357,7 +370,10 @@ def draw(figure: Figure) -> MplFigure:
             ax.set_xlim(left=0)
             ax.xaxis.set_major_formatter(EngFormatter(sep=""))
             ax.grid(alpha=0.3)
-            ax.legend(fontsize="small", ncols=2 if len(panel.curves) > 6 else 1)
+            if legend_beside:
+                ax.legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.02, 1))
+            else:
+                ax.legend(fontsize="small")
         for ax in row_axes[len(row) :]:
             ax.set_visible(False)
     return fig

@@ -5,7 +5,7 @@ A table prints the thesis' numbers only beside runs of the thesis' setup: each t
 settings in a ``*_SETUP`` of :mod:`scaffolding.experiments.thesis`, :func:`setup_differences`
 lists where a run departs from them, and :func:`results_table` then leaves the thesis' columns
 out and says why. A cell of one run shows its value alone (``n`` is a column of every table),
-never a standard error of 0.
+never a standard error of 0; an error below the last digit shows one significant figure.
 """
 
 from __future__ import annotations
@@ -196,7 +196,11 @@ def cell(values: Sequence[float | None], digits: int = 3) -> str:
     if not present:
         return "—"
     m, s = mean_sem(present)
-    return f"{m:.{digits}f}" if s is None else f"{m:.{digits}f} ± {s:.{digits}f}"
+    if s is None:
+        return f"{m:.{digits}f}"
+    # A small error is not none: down to its first significant digit, not ± 0.000.
+    decimals = digits if s == 0 else max(digits, -int(f"{s:.0e}".split("e")[1]))
+    return f"{m:.{digits}f} ± {s:.{decimals}f}"
 
 
 def thesis_cell(table: Mapping[int, tuple[float, float]], key: int, digits: int = 3) -> str:
