@@ -127,9 +127,11 @@ def test_a_long_legend_stands_beside_its_panel_so_it_hides_no_curve() -> None:
     )
     ((few_ax,), (many_ax,)) = few.axes, many.axes
     assert len(legend(many_ax)) == 9  # 6 glances have no thesis line
-    inside, beside = (ax.get_legend().get_window_extent() for ax in (few_ax, many_ax))  # type: ignore[union-attr]
-    assert few_ax.get_window_extent().contains(inside.x0, inside.y0)
-    assert beside.x0 > many_ax.get_window_extent().x1
+    inside, beside = few_ax.get_legend(), many_ax.get_legend()
+    assert inside is not None and beside is not None
+    corner = inside.get_window_extent()
+    assert few_ax.get_window_extent().contains(corner.x0, corner.y0)
+    assert beside.get_window_extent().x0 > many_ax.get_window_extent().x1
 
 
 def test_the_command_writes_a_png_and_rejects_other_json(tmp_path: Path) -> None:
