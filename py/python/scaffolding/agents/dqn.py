@@ -55,6 +55,7 @@ index; in a dead end, the argmax of the unmasked q.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import dataclasses
 import itertools
@@ -64,7 +65,7 @@ import os
 import pickle
 import random
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -598,6 +599,25 @@ def train(args: Args) -> dict[str, Any]:
     problem = check_args(args)
     if problem:
         raise ValueError(problem)
+    with _subnormals_flushed():
+        return _train(args)
+
+
+@contextlib.contextmanager
+def _subnormals_flushed() -> Iterator[None]:
+    """Subnormal floats read and written as zero while training. Adam's moments of a unit
+    whose gradient stays zero decay into subnormals within a few hundred steps, and x86 CPUs
+    compute on those many times slower: without this a run spends most of its time in Adam.
+    No value that matters is that small (the smallest normal float32 is 1.2·10⁻³⁸)."""
+    torch.set_flush_denormal(True)
+    try:
+        yield
+    finally:
+        torch.set_flush_denormal(False)
+
+
+def _train(args: Args) -> dict[str, Any]:
+    """:func:`train` on checked arguments."""
     if args.threads:
         torch.set_num_threads(args.threads)
     started = time.monotonic()
@@ -618,7 +638,8 @@ def train(args: Args) -> dict[str, Any]:
     n_actions = world.world.n_actions
     network = QNetwork(n_actions, args.hidden)
     target = copy.deepcopy(network)
-    optimizer = torch.optim.Adam(network.parameters(), lr=args.learning_rate)
+    # Fused: one pass over all parameters instead of eight operations per tensor.
+    optimizer = torch.optim.Adam(network.parameters(), lr=args.learning_rate, fused=True)
     buffer = ReplayBuffer(args.buffer_size, len(obs), n_actions)
     run = Run(
         network,
