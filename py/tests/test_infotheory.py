@@ -143,6 +143,17 @@ def brute_force(points: Any, centroids: Any) -> Any:
     return d2.argmin(axis=1)  # the first minimum: lowest index on ties
 
 
+def brute_force_f32(points: Any, centroids: Any) -> Any:
+    """The crate's own arithmetic: f32 squares summed in dimension order. Where two squared
+    distances round to the same f32 (262144 − (−2⁻⁶) is 262144), the lowest index wins, which
+    a float64 oracle would not see as a tie."""
+    squares = np.square(points[:, None, :].astype(np.float32) - centroids[None].astype(np.float32))
+    d2 = np.zeros(squares.shape[:2], dtype=np.float32)
+    for d in range(squares.shape[2]):
+        d2 += squares[:, :, d]
+    return d2.argmin(axis=1)
+
+
 def test_assign_equals_brute_force() -> None:
     rng = np.random.default_rng(4)
     for n, k, dim in [(5000, 300, 11), (1000, 3, 2), (50, 1, 5)]:
@@ -412,10 +423,16 @@ def test_assign_boundary(points: Any, centroids: Any) -> None:
     rows, centres = np.asarray(points, dtype=np.float32), np.asarray(centroids, dtype=np.float32)
     assert labels.shape == (len(rows),) and ((labels >= 0) & (labels < len(centres))).all()
     values = np.abs(np.concatenate([rows.ravel(), centres.ravel()]))
-    # Exactness is defined in f32 arithmetic; compare with the float64 oracle only where the
-    # squared distances neither overflow nor underflow in f32.
+    # Exactness is defined in f32 arithmetic; compare where the squared distances neither
+    # overflow nor underflow in f32.
     if values.max(initial=0) < 1e15 and values[values > 0].min(initial=1.0) >= 1e-10:
-        assert np.array_equal(labels, brute_force(rows, centres))
+        assert np.array_equal(labels, brute_force_f32(rows, centres))
+
+
+def test_a_tie_in_f32_goes_to_the_lowest_index() -> None:
+    points, centroids = np.array([[262144.0, 262144.0]]), np.array([[-0.015625, 0.0], [0.0, 0.0]])
+    assert brute_force(points, centroids)[0] == 1  # apart in float64
+    assert infotheory.assign(points, centroids)[0] == brute_force_f32(points, centroids)[0] == 0
 
 
 ids = st.one_of(
