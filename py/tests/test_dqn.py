@@ -227,6 +227,12 @@ def test_source_steps_are_steps_of_the_run() -> None:
     assert 0 < result["source_steps"] < 1500 and result["source_episodes"] >= 3
 
 
+def test_training_leaves_subnormal_arithmetic_as_it_found_it() -> None:
+    subnormal = torch.tensor(1e-40, dtype=torch.float32)
+    dqn.train(dqn.parse_args(["--steps", "20", "--eval-points", "1", "--eval-episodes", "1"]))
+    assert float(subnormal * 1.0) > 0  # flushed only while training
+
+
 def test_resuming_with_other_arguments_is_refused(tmp_path: Path) -> None:
     result_of(cli(*SMALL, "--steps", "300", "--logdir", str(tmp_path)))
     done = cli(*SMALL, "--steps", "600", "--resume", "--logdir", str(tmp_path))
