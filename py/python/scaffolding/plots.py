@@ -305,8 +305,10 @@ def figure_from(doc: dict[str, Any], *, repr: str | None = None, rows: str = "fa
     )
 
 
-#: Legend entries a panel holds inside its axes; more go beside it.
+#: Legend entries a panel holds inside its axes; more go beside it, in columns of at most
+#: ``_LEGEND_COLUMN``.
 _LEGEND_INSIDE = 8
+_LEGEND_COLUMN = 16
 
 
 def _legend_entries(panel: Panel) -> int:
@@ -327,16 +329,16 @@ def draw(figure: Figure) -> MplFigure:
         raise ImportError("drawing needs matplotlib: pip install 'scaffolding[torch]'") from e
     n_rows, n_cols = len(figure.rows), max(len(r) for r in figure.rows)
     # A long legend would hide curves: it goes beside its panel, in a wider figure.
-    beside = [[_legend_entries(panel) > _LEGEND_INSIDE for panel in row] for row in figure.rows]
-    width = 6.4 * n_cols * (1.5 if any(map(any, beside)) else 1.0)
+    entries = [[_legend_entries(panel) for panel in row] for row in figure.rows]
+    width = 6.4 * n_cols * (1.5 if max(map(max, entries)) > _LEGEND_INSIDE else 1.0)
     fig, axes = plt.subplots(
         n_rows, n_cols, figsize=(width, 4.6 * n_rows), squeeze=False, layout="constrained"
     )
     fig.suptitle(figure.title)
     styles = ["-", "--", "-.", ":"]
     markers = ["o", "s", "^", "D", "v", "P", "X", "*"]
-    for row_axes, row, row_beside in zip(axes, figure.rows, beside, strict=True):
-        for ax, panel, legend_beside in zip(row_axes, row, row_beside, strict=True):
+    for row_axes, row, row_entries in zip(axes, figure.rows, entries, strict=True):
+        for ax, panel, n_entries in zip(row_axes, row, row_entries, strict=True):
             for k, c in enumerate(panel.curves):
                 colour = f"C{k % 10}"
                 lo = [m - s for m, s in zip(c.mean, c.sem, strict=True)]
@@ -370,8 +372,11 @@ def draw(figure: Figure) -> MplFigure:
             ax.set_xlim(left=0)
             ax.xaxis.set_major_formatter(EngFormatter(sep=""))
             ax.grid(alpha=0.3)
-            if legend_beside:
-                ax.legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.02, 1))
+            if n_entries > _LEGEND_INSIDE:
+                columns = math.ceil(n_entries / _LEGEND_COLUMN)
+                ax.legend(
+                    fontsize="small", loc="upper left", bbox_to_anchor=(1.02, 1), ncols=columns
+                )
             else:
                 ax.legend(fontsize="small")
         for ax in row_axes[len(row) :]:
