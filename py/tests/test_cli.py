@@ -144,6 +144,20 @@ def test_zero_counts_are_refused(argv: list[str], message: str) -> None:
     refused(cli(*argv), message)
 
 
+def test_one_entry_point_runs_every_table_by_name() -> None:
+    shown = cli("scaffolding.experiments", "table-c1", "--help")
+    assert shown.returncode == 0, shown.stderr
+    for flag in ("--jobs", "--ray", "--retries", "--resume", "(default: 3)"):
+        assert flag in shown.stdout
+    listed = cli("scaffolding.experiments", "--help")
+    assert listed.returncode == 0 and "table-12-1" in listed.stdout
+    refused(cli("scaffolding.experiments", "table-9-9"), "error: unknown table 'table-9-9'")
+    refused(cli("scaffolding.experiments"), "error: name a table")
+    refused(
+        cli("scaffolding.experiments", "table-c1", "--ray", "auto", "--jobs", "2"), "error: --jobs"
+    )
+
+
 def test_table_outputs_are_checked_before_any_run(tmp_path: Path) -> None:
     table = "scaffolding.experiments.table_12_1"
     refused(cli(table, "--out", str(tmp_path / "missing" / "dir")), "error: --out")

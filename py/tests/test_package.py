@@ -15,13 +15,14 @@ import scaffolding.tactile
 import scaffolding.vector
 
 
-def test_import_does_not_load_torch() -> None:
+def test_import_loads_neither_torch_nor_ray() -> None:
     code = (
         "import sys, scaffolding, gymnasium as g; g.make('scaffolding/SingleObject-v0'); "
-        "print('torch' in sys.modules)"
+        "import scaffolding.experiments._executor; "
+        "print('torch' in sys.modules, 'ray' in sys.modules)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "False"
+    assert out.stdout.strip() == "False False"
 
 
 @pytest.mark.parametrize(

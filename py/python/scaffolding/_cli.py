@@ -11,8 +11,10 @@ module with::
 :func:`run` makes it behave like the Rust CLI: the package's own exceptions
 (:class:`scaffolding.ScaffoldingError`), unreadable or unwritable files (``OSError``) and bad
 flag values found after parsing (:class:`UsageError`) end the program with one line
-``error: …`` on standard error and exit status 2; ``--debug`` (taken out of the arguments
-before ``main`` sees them) shows the traceback instead. A closed standard output (``… | head``)
+``error: …`` on standard error and exit status 2; work that failed although its input was
+good (:class:`Failure`: runs of a table that crashed) ends the same way with status 1.
+``--debug`` (taken out of the arguments before ``main`` sees them) shows the traceback
+instead. A closed standard output (``… | head``)
 ends it quietly with status 141, as a shell reports a writer ended by ``SIGPIPE``; Ctrl-C with
 status 130.
 
@@ -39,12 +41,14 @@ if TYPE_CHECKING:
 
 __all__ = [
     "PLAIN_INTERVAL",
+    "Failure",
     "UsageError",
     "at_least_one",
     "check_logdir",
     "check_output",
     "check_output_dir",
     "description",
+    "message",
     "parse",
     "progress",
     "run",
@@ -55,11 +59,18 @@ PLAIN_INTERVAL = 30.0
 
 #: The exit status of a command line given bad input (the Rust CLI's, argparse's and tyro's).
 USAGE_STATUS = 2
+#: The exit status of a command line whose work failed (:class:`Failure`).
+FAILURE_STATUS = 1
 
 
 class UsageError(Exception):
     """A flag value that parsed but cannot be used (an output path that exists, a count of
     zero); :func:`run` reports it with exit status 2."""
+
+
+class Failure(Exception):
+    """Work that failed although its input was good (runs of a table that crashed, with what
+    was kept); :func:`run` reports it in one line with exit status 1."""
 
 
 def description(doc: str | None) -> str:
@@ -97,8 +108,9 @@ def parse(
 
 def run(main: Callable[[list[str]], object], argv: Sequence[str] | None = None) -> NoReturn:
     """Runs ``main`` on the command line's arguments (``sys.argv[1:]`` by default) and exits:
-    0 on success, 2 with a one-line message for bad input (see the module's docstring), 141 on
-    a closed standard output, 130 on Ctrl-C. ``--debug`` re-raises with the traceback."""
+    0 on success, 2 with a one-line message for bad input, 1 for a :class:`Failure` (see the
+    module's docstring), 141 on a closed standard output, 130 on Ctrl-C. ``--debug`` re-raises
+    with the traceback."""
     args = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in args
     args = [a for a in args if a != "--debug"]
@@ -117,12 +129,17 @@ def run(main: Callable[[list[str]], object], argv: Sequence[str] | None = None) 
     except (ScaffoldingError, OSError, UsageError) as e:
         if debug:
             raise
-        print(f"error: {_message(e)}", file=sys.stderr)
+        print(f"error: {message(e)}", file=sys.stderr)
         sys.exit(USAGE_STATUS)
+    except Failure as e:
+        if debug:
+            raise
+        print(f"error: {message(e)}", file=sys.stderr)
+        sys.exit(FAILURE_STATUS)
     sys.exit(0)
 
 
-def _message(error: BaseException) -> str:
+def message(error: BaseException) -> str:
     """One line: an ``OSError``'s strerror and file name, else the message."""
     if isinstance(error, OSError) and error.strerror and not isinstance(error, ScaffoldingError):
         where = f": {error.filename}" if error.filename is not None else ""

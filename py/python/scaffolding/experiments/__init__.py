@@ -8,6 +8,9 @@
   learned vs random locations (Tab. 11.1, Fig. 11.3/11.4); ``fig_11_5`` (context image size)
   and ``fig_11_6`` (the LSTM the context starts).
 
-The thesis' numbers live in :mod:`scaffolding.experiments.thesis`. These modules need the
-``torch`` extra.
+``python -m scaffolding.experiments TABLE`` runs any of them by name (``table-12-1``…). Every
+table's runs go through :mod:`scaffolding.experiments._executor`: local processes
+(``--jobs N``) or a Ray cluster (``--ray ADDRESS``), each run's result stored as it finishes,
+``--resume`` for the rest. The thesis' numbers live in :mod:`scaffolding.experiments.thesis`.
+These modules need the ``torch`` extra.
 """

@@ -11,11 +11,11 @@ from typing import Any
 
 from scaffolding import _cli
 from scaffolding.agents import raa3c
-from scaffolding.experiments import _runs
+from scaffolding.experiments import _executor, _runs
 
 
 @dataclass
-class Raa3cTableArgs:
+class Raa3cTableArgs(_executor.ExecutionArgs):
     """The arguments every RAA3C table takes (defaults: §11.1)."""
 
     repeats: int = 4
@@ -30,14 +30,10 @@ class Raa3cTableArgs:
     """directory for the runs, ``table.md``, ``results.json`` and the figure"""
     force: bool = False
     """replace the results of an earlier table in ``--out``"""
-    jobs: int = 1
-    """runs at once, each in its own process (each run has ``--workers`` more)"""
     eval_every: int = 800
     """episodes between two evaluations of ⟨R⟩ (thesis: 11 points of 8000)"""
     eval_episodes: int = 100
     """episodes per evaluation (thesis: 100)"""
-    progress: bool = True
-    """show a progress bar over the runs on standard error"""
 
 
 #: The files of a table in ``--out`` (beside its runs' logdirs).
@@ -48,13 +44,12 @@ def parse(argv: Sequence[str] | None, module: str, doc: str | None) -> Raa3cTabl
     """The flags of a table's CLI, parsed by tyro; counts below 1 and an ``--out`` that
     cannot take the results raise :class:`scaffolding._cli.UsageError`."""
     options = _cli.parse(Raa3cTableArgs, argv, module=module, doc=doc, check=_check)
-    if options.out is not None:
-        _cli.check_output_dir(options.out, OUTPUTS, force=options.force)
+    _executor.check(options, options.out, OUTPUTS, force=options.force)
     return options
 
 
 def _check(options: Raa3cTableArgs) -> str | None:
-    for name in ("repeats", "episodes", "workers", "jobs", "eval_every", "eval_episodes"):
+    for name in ("repeats", "episodes", "workers", "eval_every", "eval_episodes"):
         if getattr(options, name) < 1:
             return f"--{name.replace('_', '-')} must be at least 1"
     return None
@@ -70,25 +65,28 @@ class Cell:
 
 
 def run(options: Raa3cTableArgs, cells: Sequence[Cell]) -> dict[str, list[dict[str, Any]]]:
-    """The runs of every cell, by tag, through :func:`_runs.execute`."""
+    """The runs of every cell, by tag, through the executor (a run's workers are its
+    cores)."""
     plan = [
-        raa3c.Args(
-            episodes=options.episodes,
-            seed=options.seed + r,
-            workers=options.workers,
-            logdir=None if options.out is None else str(options.out / f"{c.tag}-r{r}"),
-            eval_every=options.eval_every,
-            eval_episodes=options.eval_episodes,
-            progress=False,
-            **c.overrides,
+        _executor.Run(
+            f"{c.tag}-r{r}",
+            f"{c.label}, repeat {r}",
+            raa3c.Args(
+                episodes=options.episodes,
+                seed=options.seed + r,
+                workers=options.workers,
+                logdir=None if options.out is None else str(options.out / f"{c.tag}-r{r}"),
+                eval_every=options.eval_every,
+                eval_episodes=options.eval_episodes,
+                progress=False,
+                **c.overrides,
+            ),
+            cpus=options.workers,
         )
         for c in cells
         for r in range(options.repeats)
     ]
-    labels = [f"{c.label}, repeat {r}" for c in cells for r in range(options.repeats)]
-    results = _runs.execute(
-        raa3c.train, plan, labels, jobs=options.jobs, progress=options.progress, describe=_best
-    )
+    results = _executor.execute(raa3c.train, plan, options, out=options.out, describe=_best)
     n = options.repeats
     return {c.tag: results[i * n : (i + 1) * n] for i, c in enumerate(cells)}
 

@@ -1,5 +1,6 @@
-"""What the experiment tables share: their flags and output checks, the executor of repeated
-runs, the comparison with the thesis' setup, mean ± SEM, Markdown, the accuracy plot.
+"""What the experiment tables share: the HAM tables' flags and cells, output checks, the
+comparison with the thesis' setup, mean ± SEM, Markdown, the accuracy plot. Their runs go
+through the executor of :mod:`scaffolding.experiments._executor`.
 
 A table prints the thesis' numbers only beside runs of the thesis' setup: each table names its
 settings in a ``*_SETUP`` of :mod:`scaffolding.experiments.thesis`, :func:`setup_differences`
@@ -12,24 +13,21 @@ from __future__ import annotations
 
 import json
 import math
-import multiprocessing
 import sys
-from collections.abc import Callable, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Annotated, Any, TypeVar
+from typing import Annotated, Any
 
 import tyro
 
 from scaffolding import _cli
 from scaffolding._common import atomic_write
 from scaffolding.agents import ham
+from scaffolding.experiments import _executor
 
 #: What a table writes into ``--out``.
 OUTPUTS = ("table.md", "results.json", "accuracy.png")
-
-A = TypeVar("A")
 
 
 def _glance_counts(args: list[str]) -> tuple[int, ...]:
@@ -53,7 +51,7 @@ GlanceCounts = Annotated[
 
 
 @dataclass
-class TableArgs:
+class TableArgs(_executor.ExecutionArgs):
     """The arguments every HAM table takes."""
 
     glances: GlanceCounts
@@ -72,14 +70,10 @@ class TableArgs:
     """seed of the first repeat (repeat ``r`` uses ``seed + r``)"""
     threads: int = 0
     """torch intra-op threads per run (0: leave torch's default)"""
-    jobs: int = 1
-    """runs at once, each in its own process (use with ``--threads 1``)"""
     eval_every: int = 500
     """steps between the accuracy points of the curve"""
     eval_batches: int = 100
     """fresh batches per accuracy evaluation (thesis: 100)"""
-    progress: bool = True
-    """show a progress bar over the runs on standard error"""
 
 
 def parse_table_args(
@@ -93,15 +87,11 @@ def parse_table_args(
         TableArgs, args=argv, prog=prog, description=_cli.description(doc), default=default
     )
     _cli.at_least_one(
-        repeats=options.repeats,
-        steps=options.steps,
-        jobs=options.jobs,
-        eval_batches=options.eval_batches,
+        repeats=options.repeats, steps=options.steps, eval_batches=options.eval_batches
     )
     if options.eval_every < 0 or options.threads < 0:
         raise _cli.UsageError("--eval-every and --threads must not be negative")
-    if options.out is not None:
-        _cli.check_output_dir(options.out, OUTPUTS, force=options.force)
+    _executor.check(options, options.out, OUTPUTS, force=options.force)
     return options
 
 
@@ -115,30 +105,27 @@ class Cell:
 
 
 def run_cells(options: TableArgs, cells: Sequence[Cell]) -> list[list[dict[str, Any]]]:
-    """The runs of every cell (repeat ``r`` with seed ``seed + r``), ``--jobs`` at a time; the
-    results do not depend on ``--jobs``."""
-    plan = [
-        ham.Args(
-            dataset=options.dataset,
-            glances=c.glances,
-            steps=options.steps,
-            seed=options.seed + r,
-            logdir=None if options.out is None else str(options.out / f"{c.tag}-g{c.glances}-r{r}"),
-            threads=options.threads,
-            eval_every=options.eval_every,
-            eval_batches=options.eval_batches,
-            progress=False,
-            **c.overrides,
-        )
-        for c in cells
-        for r in range(options.repeats)
-    ]
-    labels = [
-        f"{c.tag}: {c.glances} glances, repeat {r}" for c in cells for r in range(options.repeats)
-    ]
-    results = execute(
-        ham.train, plan, labels, jobs=options.jobs, progress=options.progress, describe=_accuracy
-    )
+    """The runs of every cell (repeat ``r`` with seed ``seed + r``) through the executor; the
+    results do not depend on how many run at once or where."""
+    plan = []
+    for c in cells:
+        for r in range(options.repeats):
+            key = f"{c.tag}-g{c.glances}-r{r}"
+            args = ham.Args(
+                dataset=options.dataset,
+                glances=c.glances,
+                steps=options.steps,
+                seed=options.seed + r,
+                logdir=None if options.out is None else str(options.out / key),
+                threads=options.threads,
+                eval_every=options.eval_every,
+                eval_batches=options.eval_batches,
+                progress=False,
+                **c.overrides,
+            )
+            label = f"{c.tag}: {c.glances} glances, repeat {r}"
+            plan.append(_executor.Run(key, label, args, cpus=max(options.threads, 1)))
+    results = _executor.execute(ham.train, plan, options, out=options.out, describe=_accuracy)
     n = options.repeats
     return [results[i * n : (i + 1) * n] for i in range(len(cells))]
 
@@ -146,38 +133,6 @@ def run_cells(options: TableArgs, cells: Sequence[Cell]) -> list[list[dict[str, 
 def _accuracy(result: dict[str, Any]) -> str:
     live = result["accuracy_live"]
     return f"accuracy {result['accuracy']:.3f}" + ("" if live is None else f", live {live:.3f}")
-
-
-def execute(
-    train: Callable[[A], dict[str, Any]],
-    plan: Sequence[A],
-    labels: Sequence[str],
-    *,
-    jobs: int,
-    progress: bool,
-    describe: Callable[[dict[str, Any]], str],
-) -> list[dict[str, Any]]:
-    """The shared executor of the tables: ``train(args)`` for every ``args`` of ``plan``, in
-    plan order, ``jobs`` at a time, each in its own fresh process when ``jobs > 1`` (every run
-    seeds its own streams, so the results do not depend on ``jobs``), with a progress bar over
-    the runs and one line per finished run on standard error: ``label: describe(result) (wall
-    time)``."""
-    bar = _cli.progress(len(plan), "runs", enabled=progress)
-
-    def report(label: str, result: dict[str, Any]) -> dict[str, Any]:
-        # Printed above the progress bar, also without one.
-        bar.write(f"{label}: {describe(result)} ({result['wall_seconds']:.0f} s)", file=sys.stderr)
-        bar.update()
-        return result
-
-    with bar:
-        if jobs <= 1:
-            return [report(label, train(args)) for label, args in zip(labels, plan, strict=True)]
-        # Fresh interpreters: a forked torch can deadlock on its thread pools.
-        context = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(jobs, mp_context=context) as pool:
-            futures = [pool.submit(train, args) for args in plan]
-            return [report(label, f.result()) for label, f in zip(labels, futures, strict=True)]
 
 
 def mean_sem(values: Sequence[float]) -> tuple[float, float | None]:

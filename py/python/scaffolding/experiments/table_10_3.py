@@ -30,7 +30,7 @@ import numpy as np
 from scaffolding import _cli, _native
 from scaffolding.agents import dqn
 from scaffolding.curriculum import METRICS, STRATEGIES
-from scaffolding.experiments import _runs, thesis
+from scaffolding.experiments import _executor, _runs, thesis
 
 Row = tuple[str, str | None, int]
 """(strategy or ``"none"``, metric of strategies 3 and 4 or ``None``, N_source)."""
@@ -48,7 +48,7 @@ KEY_ROWS = (
 
 
 @dataclass
-class TableArgs:
+class TableArgs(_executor.ExecutionArgs):
     """The arguments of the table."""
 
     rows: str = "key"
@@ -65,14 +65,10 @@ class TableArgs:
     """source tasks sampled for the clustering of strategies 3 and 4"""
     seed: int = 9001
     """seed of the first run of every row (run ``r`` uses ``seed + r``)"""
-    jobs: int = 1
-    """runs at once, each in its own process"""
     out: Path | None = None
     """directory for the runs, ``table.md``, ``results.json`` and ``curves.png``"""
     force: bool = False
     """replace the results of an earlier table in ``--out``"""
-    progress: bool = True
-    """show a progress bar over the runs on standard error"""
 
 
 #: The files of a table in ``--out`` (beside its runs' logdirs).
@@ -115,22 +111,29 @@ def parse_rows(spec: str) -> list[Row]:
 
 def check(options: TableArgs) -> str | None:
     """What is wrong with the options, or ``None``."""
-    if options.runs < 1 or options.jobs < 1:
-        return "--runs and --jobs must be at least 1"
+    if options.runs < 1:
+        return "--runs must be at least 1"
     try:
         parse_rows(options.rows)
     except ValueError as e:
         return str(e)
-    return dqn.check_args(plan(options, parse_rows(options.rows)[:1])[0])
+    return dqn.check_args(plan(options, parse_rows(options.rows)[:1])[0].args)
 
 
-def plan(options: TableArgs, rows: Sequence[Row]) -> list[dqn.Args]:
+def plan(options: TableArgs, rows: Sequence[Row]) -> list[_executor.Run[dqn.Args]]:
     """The runs of every row, row by row."""
-    return [
+    return [_run(options, row, r) for row in rows for r in range(options.runs)]
+
+
+def _run(options: TableArgs, row: Row, r: int) -> _executor.Run[dqn.Args]:
+    key = f"{row_name(row).replace('/', '-')}-r{r}"
+    return _executor.Run(
+        key,
+        f"{row_name(row)}, run {r}",
         dqn.Args(
             steps=options.steps,
             seed=options.seed + r,
-            logdir=None if options.out is None else str(options.out / f"{row_name(row)}-r{r}"),
+            logdir=None if options.out is None else str(options.out / key),
             curriculum=row[0],
             metric=row[1] or "cos",
             n_source=row[2],
@@ -139,10 +142,8 @@ def plan(options: TableArgs, rows: Sequence[Row]) -> list[dqn.Args]:
             eval_episodes=options.eval_episodes,
             threads=1,
             progress=False,
-        )
-        for row in rows
-        for r in range(options.runs)
-    ]
+        ),
+    )
 
 
 def summarise(options: TableArgs, row: Row, runs: Sequence[dict[str, Any]]) -> dict[str, Any]:
@@ -255,18 +256,14 @@ def main(argv: Sequence[str] | None = None) -> None:
     """Runs the table."""
     module = "scaffolding.experiments.table_10_3"
     options = _cli.parse(TableArgs, argv, module=module, doc=__doc__, check=check)
-    if options.out is not None:
-        _cli.check_output_dir(options.out, OUTPUTS, force=options.force)
+    _executor.check(options, options.out, OUTPUTS, force=options.force)
     started = time.monotonic()
     rows = parse_rows(options.rows)
-    runs = plan(options, rows)
-    labels = [f"{row_name(row)}, run {r}" for row in rows for r in range(options.runs)]
-    results = _runs.execute(
+    results = _executor.execute(
         dqn.train,
-        runs,
-        labels,
-        jobs=options.jobs,
-        progress=options.progress,
+        plan(options, rows),
+        options,
+        out=options.out,
         describe=lambda r: (
             f"R_global {r['r_global']:.2f}, final success {r['final_success_rate']:.2f}"
         ),

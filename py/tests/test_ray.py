@@ -1,0 +1,151 @@
+"""The tables on a Ray cluster (the loopback cluster of :mod:`ray_loopback`): the same numbers
+as the local backend's, a run whose worker is killed retried to the same result, a run out of
+retries named in a non-zero exit with every finished run kept, and a driver killed mid-table
+resumed without redoing its finished runs."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+pytest.importorskip("ray")
+pytest.importorskip("torch")
+
+import ray_loopback
+from scaffolding import _cli
+from scaffolding.experiments import table_10_3, table_c1
+
+#: Tab. C.1 at a size that trains for a few seconds a run: four runs, two of them slow.
+HAM = [
+    "--dataset", "synthetic", "--steps", "300", "--repeats", "2", "--glances", "2",
+    "--eval-every", "100", "--eval-batches", "2", "--threads", "1", "--no-progress",
+]  # fmt: skip
+#: The run of :data:`HAM` that the fault tests kill.
+VICTIM = "tableC.1-learned-g2-r0"
+
+#: What differs between two runs of the same table: how long they took.
+TIMING = {"wall_seconds", "steps_per_second", "env_steps_per_second", "run_wall_seconds_mean"}
+
+
+def untimed(value: Any) -> Any:
+    """``value`` without its timings, to compare every other number."""
+    if isinstance(value, dict):
+        return {k: untimed(v) for k, v in value.items() if k not in TIMING}
+    if isinstance(value, list):
+        return [untimed(v) for v in value]
+    return value
+
+
+def results(out: Path) -> Any:
+    """A table's ``results.json`` without timings, its output directory written as ``OUT``."""
+    text = (out / "results.json").read_text().replace(str(out), "OUT")
+    return untimed(json.loads(text))
+
+
+@pytest.fixture(scope="module")
+def address() -> Iterator[str]:
+    if not ray_loopback.isolated():
+        reason = "the Ray tests need a private network namespace: run pytest under unshare -n"
+        if os.environ.get("CI"):
+            pytest.fail(reason)
+        pytest.skip(reason)
+    with ray_loopback.cluster() as address:
+        yield address
+
+
+@pytest.fixture(scope="module")
+def local_ham(tmp_path_factory: pytest.TempPathFactory) -> Any:
+    out = tmp_path_factory.mktemp("local")
+    table_c1.main([*HAM, "--jobs", "2", "--out", str(out)])
+    return results(out)
+
+
+def kill_first_attempt(key: str, killed: list[int]) -> threading.Thread:
+    """A thread that SIGKILLs the first worker process found running the run ``key``."""
+
+    def watch() -> None:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline:
+            for pid in ray_loopback.worker_pids(f"scaffolding:{key}"):
+                os.kill(pid, signal.SIGKILL)
+                killed.append(pid)
+                return
+            time.sleep(0.02)
+
+    thread = threading.Thread(target=watch, daemon=True)
+    thread.start()
+    return thread
+
+
+def test_a_ham_table_on_ray_equals_the_local_one(
+    address: str, local_ham: Any, tmp_path: Path
+) -> None:
+    table_c1.main([*HAM, "--ray", address, "--out", str(tmp_path)])
+    assert results(tmp_path) == local_ham
+    assert len(list((tmp_path / "runs").glob("*.json"))) == 4
+
+
+def test_a_dqn_table_on_ray_equals_the_local_one(address: str, tmp_path: Path) -> None:
+    dqn = [
+        "--rows", "regular,strategy-2/3", "--runs", "2", "--steps", "600", "--eval-points", "2",
+        "--eval-episodes", "3", "--cluster-samples", "200", "--no-progress",
+    ]  # fmt: skip
+    table_10_3.main([*dqn, "--jobs", "2", "--out", str(tmp_path / "local")])
+    table_10_3.main([*dqn, "--ray", address, "--out", str(tmp_path / "ray")])
+    assert results(tmp_path / "ray") == results(tmp_path / "local")
+
+
+def test_a_run_whose_worker_is_killed_is_retried_to_the_same_result(
+    address: str, local_ham: Any, tmp_path: Path
+) -> None:
+    killed: list[int] = []
+    watcher = kill_first_attempt(VICTIM, killed)
+    table_c1.main([*HAM, "--ray", address, "--out", str(tmp_path)])
+    watcher.join()
+    assert len(killed) == 1
+    assert results(tmp_path) == local_ham
+
+
+def test_a_run_out_of_retries_fails_the_table_and_keeps_the_rest(
+    address: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    killed: list[int] = []
+    watcher = kill_first_attempt(VICTIM, killed)
+    with pytest.raises(SystemExit) as exit:
+        _cli.run(table_c1.main, [*HAM, "--ray", address, "--retries", "0", "--out", str(tmp_path)])
+    watcher.join()
+    assert killed and exit.value.code == 1
+    error = capsys.readouterr().err.strip().splitlines()[-1]
+    assert error.startswith("error: 1 of 4 runs failed: ") and f"({VICTIM})" in error
+    kept = sorted(p.stem for p in (tmp_path / "runs").glob("*.json"))
+    assert len(kept) == 3 and VICTIM not in kept
+    assert not (tmp_path / "results.json").exists()
+
+
+def test_a_killed_driver_resumes_without_redoing_finished_runs(
+    address: str, local_ham: Any, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    command = [sys.executable, "-m", "scaffolding.experiments", "table-c1", *HAM]
+    driver = subprocess.Popen([*command, "--ray", address, "--out", str(tmp_path)])
+    records = tmp_path / "runs"
+    deadline = time.monotonic() + 120
+    while not list(records.glob("*.json")) and time.monotonic() < deadline:
+        time.sleep(0.02)
+    driver.kill()
+    driver.wait()
+    finished = {p: p.stat().st_mtime_ns for p in records.glob("*.json")}
+    assert 1 <= len(finished) < 4, "the driver was not killed mid-table"
+    table_c1.main([*HAM, "--ray", address, "--out", str(tmp_path), "--resume"])
+    assert f"resumed: {len(finished)} of 4 runs already finished" in capsys.readouterr().err
+    assert {p: p.stat().st_mtime_ns for p in finished} == finished
+    assert results(tmp_path) == local_ham
