@@ -333,6 +333,45 @@ pub fn train(
     ))
 }
 
+/// Run `r` of `config` alone, single-threaded: the run [`train`] makes as its `r`-th, so a
+/// job's runs can be spread over processes or machines and gathered with [`report`].
+pub fn train_run(config: &LinearConfig, r: usize) -> Result<RunResult, LinearError> {
+    config.world.validate()?;
+    config.protocol.validate()?;
+    config.params.validate()?;
+    let seed = linear_rl::run_seed(&config.protocol, r);
+    let (world, mask) = (config.world, config.use_action_mask);
+    let (features, params, protocol) = (&config.features, &config.params, &config.protocol);
+    Ok(match &config.curriculum {
+        None => linear_rl::run(
+            &env_factory(config),
+            features,
+            params,
+            protocol,
+            seed,
+            &|| {},
+        )?,
+        Some(curriculum) => {
+            let learning = move |seed| CurriculumEnv::new(world, curriculum, seed, mask);
+            let target = env_factory(config);
+            linear_rl::run_split(&learning, &target, features, params, protocol, seed, &|| {})?
+        }
+    })
+}
+
+/// The report of `config`'s runs made one by one with [`train_run`] (in run order), as
+/// [`train`] reports them; `wall_seconds` is what the caller measured.
+#[must_use]
+pub fn report(
+    config: &LinearConfig,
+    preset: &str,
+    runs: Vec<RunResult>,
+    wall_seconds: f64,
+) -> TrainReport {
+    let summary = linear_rl::summarise(&config.protocol, runs);
+    TrainReport::new(config, preset, summary, wall_seconds)
+}
+
 /// Random search for `config`'s world and features (its `params` are ignored unless given
 /// as `search.start`); `progress` is called once per evaluation point of every run.
 pub fn tune(

@@ -16,12 +16,14 @@
 //! * `tactile` — the tactile simulator behind `scaffolding.tactile`.
 //! * `recording` — glance datasets in MCAP, behind `scaffolding.tactile`.
 //! * `curriculum` — the skill-transfer sampler behind `scaffolding.curriculum`.
+//! * `experiments` — the Rust tables' plan, runs and reports, for Python's executor.
 #![warn(missing_docs)]
 
 mod batch;
 mod config;
 mod curriculum;
 mod errors;
+mod experiments;
 mod info;
 mod linear;
 mod pool;
@@ -52,6 +54,9 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(linear::train_linear, m)?)?;
     m.add_function(wrap_pyfunction!(linear::eval_steps, m)?)?;
     m.add_function(wrap_pyfunction!(linear::score_curve, m)?)?;
+    m.add_function(wrap_pyfunction!(experiments::table10_rows, m)?)?;
+    m.add_function(wrap_pyfunction!(experiments::table10_run, m)?)?;
+    m.add_function(wrap_pyfunction!(experiments::table10_report, m)?)?;
     m.add_function(wrap_pyfunction!(recording::read_glances, m)?)?;
     m.add_function(wrap_pyfunction!(recording::write_glances, m)?)?;
     m.add(

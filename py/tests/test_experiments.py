@@ -10,6 +10,7 @@ import pytest
 
 pytest.importorskip("torch")
 
+from scaffolding import _cli
 from scaffolding.experiments import _runs, table_12_1, table_c1, thesis
 
 
@@ -110,3 +111,30 @@ def test_an_error_below_the_last_digit_shows_one_significant_figure() -> None:
     assert _runs.cell([1.0, 1.0, 0.99997]) == "1.000 ± 0.00001"
     assert _runs.cell([0.5, 0.5]) == "0.500 ± 0.000"
     assert _runs.cell([0.4, 0.6]) == "0.500 ± 0.100"
+
+
+def test_the_linear_table_runs_run_by_run_and_resumes(tmp_path: Path) -> None:
+    from scaffolding.experiments import table_10
+
+    flags = ["--runs", "2", "--steps", "1000", "--eval-points", "2", "--eval-episodes", "3"]
+    flags += ["--n-source", "2", "--strategies", "strategy-1", "--no-progress"]
+    table_10.main([*flags, "--out", str(tmp_path)])
+    table = json.loads((tmp_path / "table-10-fsr.json").read_text())
+    assert [r["curriculum"] and r["curriculum"]["strategy"] for r in table["results"]] == [
+        None,
+        "strategy-1",
+    ]
+    assert [r["protocol"]["runs"] for r in table["results"]] == [2, 2]
+    assert "### FSR (Tab. 10.1)" in (tmp_path / "table-10-fsr.md").read_text()
+    records = sorted(p.name for p in (tmp_path / "runs").iterdir())
+    assert records == [f"{row}-r{r}.json" for row in ("regular", "strategy-1-2") for r in (0, 1)]
+    # Resumed with every run finished, the table is the same and nothing runs again.
+    before = {p: p.stat().st_mtime_ns for p in (tmp_path / "runs").iterdir()}
+    table_10.main([*flags, "--out", str(tmp_path), "--resume"])
+    assert {p: p.stat().st_mtime_ns for p in (tmp_path / "runs").iterdir()} == before
+    again = json.loads((tmp_path / "table-10-fsr.json").read_text())
+    assert [r["r_global_mean"] for r in again["results"]] == [
+        r["r_global_mean"] for r in table["results"]
+    ]
+    with pytest.raises(_cli.UsageError, match="--n-source"):
+        table_10.main([*flags, "--n-source", "0", "--out", str(tmp_path / "x")])

@@ -23,7 +23,7 @@ pytest.importorskip("torch")
 
 import ray_loopback
 from scaffolding import _cli
-from scaffolding.experiments import table_10_3, table_c1
+from scaffolding.experiments import table_10, table_10_3, table_c1
 
 #: Tab. C.1 at a size that trains for a few seconds a run: four runs, two of them slow.
 HAM = [
@@ -46,9 +46,9 @@ def untimed(value: Any) -> Any:
     return value
 
 
-def results(out: Path) -> Any:
-    """A table's ``results.json`` without timings, its output directory written as ``OUT``."""
-    text = (out / "results.json").read_text().replace(str(out), "OUT")
+def results(out: Path, name: str = "results.json") -> Any:
+    """A table's results without timings, its output directory written as ``OUT``."""
+    text = (out / name).read_text().replace(str(out), "OUT")
     return untimed(json.loads(text))
 
 
@@ -93,6 +93,20 @@ def test_a_ham_table_on_ray_equals_the_local_one(
     table_c1.main([*HAM, "--ray", address, "--out", str(tmp_path)])
     assert results(tmp_path) == local_ham
     assert len(list((tmp_path / "runs").glob("*.json"))) == 4
+
+
+def test_a_linear_table_on_ray_equals_the_local_one(address: str, tmp_path: Path) -> None:
+    """Table 10 (FSR), three rows of three runs: the Rust table's plan, runs and report."""
+    linear = [
+        "--runs", "3", "--steps", "3000", "--eval-points", "3", "--eval-episodes", "5",
+        "--n-source", "3", "--strategies", "strategy-2,strategy-4", "--metrics", "cos",
+        "--cluster-samples", "300", "--no-progress",
+    ]  # fmt: skip
+    table_10.main([*linear, "--jobs", "2", "--out", str(tmp_path / "local")])
+    table_10.main([*linear, "--ray", address, "--out", str(tmp_path / "ray")])
+    local = results(tmp_path / "local", "table-10-fsr.json")
+    assert len(local["results"]) == 3 and all(len(r["runs"]) == 3 for r in local["results"])
+    assert results(tmp_path / "ray", "table-10-fsr.json") == local
 
 
 def test_a_dqn_table_on_ray_equals_the_local_one(address: str, tmp_path: Path) -> None:

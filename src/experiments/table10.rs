@@ -14,7 +14,7 @@ use serde::Serialize;
 use super::thesis::{self, Table10Row};
 use super::{footer, mean_se};
 use crate::linear::{self, LinearConfig, LinearError, TrainReport};
-use crate::linear_rl::{FeatureConfig, Protocol, Repr};
+use crate::linear_rl::{self, FeatureConfig, Params, Protocol, Repr, RunResult};
 use crate::world2d::WorldConfig;
 use curriculum::{CurriculumConfig, Similarity, Strategy};
 
@@ -92,6 +92,18 @@ impl Table10Config {
         rows
     }
 
+    /// The `train-linear` job of a row with the parameters `params`.
+    fn job(&self, scheme: Scheme, params: Params) -> LinearConfig {
+        LinearConfig {
+            world: self.world,
+            features: FeatureConfig::thesis(self.repr),
+            params,
+            protocol: self.protocol,
+            use_action_mask: true,
+            curriculum: scheme,
+        }
+    }
+
     /// Progress units: one per evaluation point of every run of every row.
     #[must_use]
     pub fn work_units(&self) -> u64 {
@@ -129,19 +141,77 @@ pub fn table10(
         wall_seconds: 0.0,
     };
     for scheme in schemes {
-        let job = LinearConfig {
-            world: config.world,
-            features: FeatureConfig::thesis(config.repr),
-            params,
-            protocol: config.protocol,
-            use_action_mask: true,
-            curriculum: scheme,
-        };
+        let job = config.job(scheme, params);
         table.results.push(linear::train(&job, &preset, progress)?);
         table.wall_seconds = start.elapsed().as_secs_f64();
         on_row(&table);
     }
     Ok(table)
+}
+
+/// Run `run` of row `row` (of [`Table10Config::schemes`]) alone, as [`table10`] runs it: a
+/// table's runs spread over processes or machines, gathered by [`table10_from_runs`].
+pub fn table10_run(
+    config: &Table10Config,
+    row: usize,
+    run: usize,
+) -> Result<RunResult, LinearError> {
+    let (_, params) = linear::resolve_preset(&config.preset, config.world.frame, config.repr)?;
+    let schemes = config.schemes();
+    let scheme = *schemes
+        .get(row)
+        .ok_or_else(|| invalid(format!("no row {row} in a table of {} rows", schemes.len())))?;
+    if run >= config.protocol.runs {
+        return Err(invalid(format!(
+            "no run {run} in rows of {} runs",
+            config.protocol.runs
+        )));
+    }
+    linear::train_run(&config.job(scheme, params), run)
+}
+
+fn invalid(reason: String) -> LinearError {
+    LinearError::Learner(linear_rl::Error::InvalidProtocol(reason))
+}
+
+/// The table of the runs [`table10_run`] made, row by row in [`Table10Config::schemes`]
+/// order (a prefix of the rows: a partial table); the same as [`table10`]'s but for the wall
+/// times, `wall_seconds` being the caller's.
+pub fn table10_from_runs(
+    config: &Table10Config,
+    rows: Vec<Vec<RunResult>>,
+    wall_seconds: f64,
+) -> Result<Table10, LinearError> {
+    let (preset, params) = linear::resolve_preset(&config.preset, config.world.frame, config.repr)?;
+    let schemes = config.schemes();
+    if rows.len() > schemes.len() {
+        return Err(invalid(format!(
+            "{} rows of runs for a table of {} rows",
+            rows.len(),
+            schemes.len()
+        )));
+    }
+    if let Some(runs) = rows.iter().find(|r| r.len() != config.protocol.runs) {
+        return Err(invalid(format!(
+            "a row of {} runs in a table of {} runs a row",
+            runs.len(),
+            config.protocol.runs
+        )));
+    }
+    let results = schemes
+        .iter()
+        .zip(rows)
+        .map(|(&scheme, runs)| {
+            let row_seconds = runs.iter().map(|r| r.wall_seconds).sum();
+            linear::report(&config.job(scheme, params), &preset, runs, row_seconds)
+        })
+        .collect();
+    Ok(Table10 {
+        repr: config.repr.name().into(),
+        results,
+        rows_planned: schemes.len(),
+        wall_seconds,
+    })
 }
 
 fn strategy_number(strategy: Strategy) -> u8 {
@@ -174,6 +244,23 @@ fn thesis_row(repr: &str, scheme: &Scheme) -> Option<&'static Table10Row> {
     thesis::table_10(repr)
         .iter()
         .find(|r| r.strategy == strategy && r.metric == metric && r.n_source == n_source)
+}
+
+/// A row's name in file names and run keys: `regular`, `strategy-2-15`, `strategy-3-cos-15`.
+#[must_use]
+pub fn scheme_key(scheme: &Scheme) -> String {
+    match scheme {
+        None => "regular".into(),
+        Some(c) if c.strategy.uses_similarity() => {
+            format!(
+                "{}-{}-{}",
+                c.strategy.name(),
+                c.similarity.name(),
+                c.n_source
+            )
+        }
+        Some(c) => format!("{}-{}", c.strategy.name(), c.n_source),
+    }
 }
 
 fn scheme_label(scheme: &Scheme) -> (String, &'static str, String) {
@@ -330,6 +417,48 @@ pub fn table10_markdown(table: &Table10, command: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn runs_made_one_by_one_give_the_table_of_a_whole_run() {
+        let config = Table10Config {
+            n_sources: vec![2],
+            strategies: vec![Strategy::RandomSet],
+            protocol: Protocol {
+                steps: 600,
+                eval_points: 2,
+                eval_episodes: 3,
+                runs: 2,
+                seed: 5,
+                ..Protocol::default()
+            },
+            ..Table10Config::default()
+        };
+        let whole = table10(&config, &|| {}, &mut |_| {}).unwrap();
+        let rows = (0..2)
+            .map(|row| {
+                (0..2)
+                    .map(|run| table10_run(&config, row, run).unwrap())
+                    .collect()
+            })
+            .collect();
+        let gathered = table10_from_runs(&config, rows, 0.0).unwrap();
+        let untimed = |t: &Table10| {
+            let mut v = serde_json::to_value(t).unwrap();
+            v["wall_seconds"] = 0.into();
+            for r in v["results"].as_array_mut().unwrap() {
+                r["wall_seconds"] = 0.into();
+                r["run_wall_seconds_mean"] = 0.into();
+                for run in r["runs"].as_array_mut().unwrap() {
+                    run["wall_seconds"] = 0.into();
+                }
+            }
+            v
+        };
+        assert_eq!(untimed(&gathered), untimed(&whole));
+        assert!(table10_run(&config, 2, 0).is_err());
+        assert!(table10_run(&config, 0, 2).is_err());
+        assert!(table10_from_runs(&config, vec![vec![]], 0.0).is_err());
+    }
 
     #[test]
     fn every_default_row_has_a_thesis_value() {

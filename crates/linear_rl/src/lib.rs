@@ -62,6 +62,7 @@ pub use error::{Error, RunError};
 pub use features::{Dimension, FeatureConfig, FeatureMap, FsrConfig, RbfConfig, Repr};
 pub use presets::{thesis_preset, thesis_preset_names};
 pub use protocol::{
-    Protocol, RunResult, Summary, mean_sem, r_global, run, run_split, train, train_split,
+    Protocol, RunResult, Summary, mean_sem, r_global, run, run_seed, run_split, summarise, train,
+    train_split,
 };
 pub use search::{SearchConfig, SearchResult, SearchSpace, Trial, random_search};

@@ -207,19 +207,25 @@ where
     let runs = (0..protocol.runs)
         .into_par_iter()
         .map(|r| {
-            let seed = derive_seed(protocol.seed, &[r as u64]);
             run_split(
                 make_learning_env,
                 make_eval_env,
                 features,
                 params,
                 protocol,
-                seed,
+                run_seed(protocol, r),
                 progress,
             )
         })
         .collect::<Result<Vec<_>, _>>()?;
     Ok(summarise(protocol, runs))
+}
+
+/// The seed of run `r` of `protocol` (see [`train`]): running run `r` alone with it gives the
+/// run [`train`] gives, so runs can be spread over processes or machines.
+#[must_use]
+pub fn run_seed(protocol: &Protocol, r: usize) -> u64 {
+    derive_seed(protocol.seed, &[r as u64])
 }
 
 /// One learning run with the streams of `seed` (see [`train`]).
@@ -386,7 +392,9 @@ pub fn mean_sem(values: &[f64]) -> (f64, f64) {
     (mean, (var / n).sqrt())
 }
 
-fn summarise(protocol: &Protocol, runs: Vec<RunResult>) -> Summary {
+/// The summary of `protocol`'s runs, in run order, as [`train`] makes it.
+#[must_use]
+pub fn summarise(protocol: &Protocol, runs: Vec<RunResult>) -> Summary {
     let eval_steps = protocol.eval_steps();
     let curve = |get: fn(&RunResult) -> &Vec<f64>| -> (Vec<f64>, Vec<f64>) {
         (0..eval_steps.len())

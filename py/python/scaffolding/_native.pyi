@@ -58,6 +58,9 @@ __all__ = [
     "read_glances",
     "score_curve",
     "set_num_threads",
+    "table10_report",
+    "table10_rows",
+    "table10_run",
     "train_linear",
     "write_glances",
 ]
@@ -258,6 +261,11 @@ def score_curve(
     success: list[float],
     success_threshold: float,
 ) -> tuple[float, int | None]: ...
+def table10_rows(spec: dict[str, Any]) -> list[str]: ...
+def table10_run(spec: dict[str, Any], row: int, run: int) -> dict[str, Any]: ...
+def table10_report(
+    spec: dict[str, Any], rows: list[list[dict[str, Any]]], wall_seconds: float, command: str
+) -> tuple[str, str]: ...
 
 @final
 class CurriculumSampler:

@@ -1,0 +1,155 @@
+"""Tab. 10.1/10.2 and Fig. 10.3/10.4: the linear learner's skill-transfer table, run by run
+through the executor (local processes or a Ray cluster), next to the thesis' numbers.
+
+    python -m scaffolding.experiments table-10 --learner fsr --runs 20 --jobs 2 --out DIR
+    python -m scaffolding.experiments table-10 --learner rbf --ray auto --out DIR --resume
+
+The table is `scaffolding experiment table-10`'s: its rows, every run and the report come from
+the Rust package (``_native.table10_rows``, ``table10_run``, ``table10_report``), so the two
+commands give the same numbers; this one spreads the runs over processes or machines and keeps
+each finished run in ``DIR/runs``. With ``--out`` it writes ``table-10-LEARNER.md``, ``.json``
+and ``.png`` (the fastest rows' curves).
+"""
+
+from __future__ import annotations
+
+import json
+import shlex
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+from scaffolding import _cli, _native
+from scaffolding._common import atomic_write
+from scaffolding.experiments import _executor
+
+
+@dataclass
+class TableArgs(_executor.ExecutionArgs):
+    """The flags of `scaffolding experiment table-10`, and how to run them."""
+
+    learner: Literal["fsr", "rbf"] = "fsr"
+    """the learner's representation: fsr (Tab. 10.1) or rbf (Tab. 10.2)"""
+    runs: int = 20
+    """independent runs of every row"""
+    steps: int = 500_000
+    """learning steps per run (source-task steps included)"""
+    eval_points: int = 25
+    """evaluation points"""
+    eval_episodes: int = 100
+    """greedy evaluation episodes per point"""
+    seed: int = 0
+    """master seed"""
+    preset: str = "auto"
+    """parameters of every run (see ``scaffolding train-linear --help``)"""
+    n_source: str = "1,15,25,50,100,5000"
+    """numbers of source tasks, comma-separated"""
+    strategies: str = "strategy-1,strategy-2,strategy-3,strategy-4"
+    """strategies, comma-separated"""
+    metrics: str = "cos,pearson"
+    """metrics of strategies 3 and 4, comma-separated"""
+    cluster_samples: int = 10_000
+    """source tasks sampled for the clustering of strategies 3 and 4"""
+    out: Path | None = None
+    """directory for the runs and ``table-10-LEARNER.md``, ``.json`` and ``.png``"""
+    force: bool = False
+    """replace the results of an earlier table in ``--out``"""
+
+
+@dataclass(frozen=True)
+class Table10Run:
+    """Run ``run`` of row ``row`` of the table ``spec``."""
+
+    spec: dict[str, Any]
+    row: int
+    run: int
+
+
+def train(args: Table10Run) -> dict[str, Any]:
+    """One run, single-threaded, as `scaffolding experiment table-10` runs it."""
+    return _native.table10_run(args.spec, args.row, args.run)
+
+
+def spec(options: TableArgs) -> dict[str, Any]:
+    """The table's settings as the Rust package reads them."""
+
+    def names(text: str) -> list[str]:
+        return [n.strip() for n in text.split(",") if n.strip()]
+
+    try:
+        n_sources = [int(n) for n in names(options.n_source)]
+    except ValueError as e:
+        raise _cli.UsageError(f"--n-source takes comma-separated counts: {e}") from e
+    return {
+        "learner": options.learner,
+        "n_sources": n_sources,
+        "strategies": names(options.strategies),
+        "metrics": names(options.metrics),
+        "steps": options.steps,
+        "eval_points": options.eval_points,
+        "eval_episodes": options.eval_episodes,
+        "runs": options.runs,
+        "seed": options.seed,
+        "preset": options.preset,
+        "cluster_samples": options.cluster_samples,
+    }
+
+
+def _check(options: TableArgs) -> str | None:
+    for name in ("runs", "steps", "eval_points", "eval_episodes", "cluster_samples"):
+        if getattr(options, name) < 1:
+            return f"--{name.replace('_', '-')} must be at least 1"
+    return None
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """Runs the table."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    module = "scaffolding.experiments table-10"
+    options = _cli.parse(TableArgs, args, module=module, doc=__doc__, check=_check)
+    stem = f"table-10-{options.learner}"
+    outputs = (f"{stem}.md", f"{stem}.json", f"{stem}.png")
+    _executor.check(options, options.out, outputs, force=options.force)
+    settings = spec(options)
+    if any(n < 1 for n in settings["n_sources"]):
+        raise _cli.UsageError("--n-source counts must be at least 1")
+    rows = _native.table10_rows(settings)  # also checks the settings before any run
+    plan = [
+        _executor.Run(f"{key}-r{r}", f"{key}, run {r}", Table10Run(settings, row, r))
+        for row, key in enumerate(rows)
+        for r in range(options.runs)
+    ]
+    started = time.monotonic()
+    results = _executor.execute(
+        train,
+        plan,
+        options,
+        out=options.out,
+        describe=lambda r: f"R_global {r['r_global']:.2f}",
+    )
+    n = options.runs
+    by_row = [results[i * n : (i + 1) * n] for i in range(len(rows))]
+    command = f"python -m {module} {shlex.join(args)}".strip()
+    document, markdown = _native.table10_report(
+        settings, by_row, time.monotonic() - started, command
+    )
+    print(markdown)
+    if options.out is None:
+        return
+    with atomic_write(options.out / f"{stem}.json", "w") as f:
+        f.write(document)
+    with atomic_write(options.out / f"{stem}.md", "w") as f:
+        f.write(markdown)
+    from scaffolding import plots
+
+    try:
+        plots.save(plots.table10_figure(json.loads(document)), options.out / f"{stem}.png")
+    except ImportError as e:
+        print(f"{e}: no plot", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    _cli.run(main)
