@@ -1,6 +1,7 @@
-"""A Ray cluster on the loopback interface for the tests: one head node with two CPUs, token
-authentication with a fresh random token, started with ``ray start --block`` and stopped by
-its process id (``ray stop`` would end every Ray process on the machine).
+"""A Ray cluster on the loopback interface for the tests and ``benches/ray_overhead.py``: one
+head node with the machine's CPUs, token authentication with a fresh random token, started
+with ``ray start --block`` and stopped by its process id (``ray stop`` would end every Ray
+process on the machine).
 
 Ray listens on every interface whatever ``--node-ip-address`` says, so the cluster only starts
 in a private network namespace whose one interface is ``lo``: ``scripts/test`` runs the tests
@@ -23,6 +24,8 @@ from pathlib import Path
 
 #: Seconds the head may take to come up.
 START_TIMEOUT = 90.0
+#: CPUs of the head node: the machine's, so that the cluster can use what local processes can.
+CPUS = os.cpu_count() or 1
 
 
 def isolated() -> bool:
@@ -43,7 +46,7 @@ def ray_command() -> str:
 
 @contextlib.contextmanager
 def cluster() -> Iterator[str]:
-    """Starts the head and yields its address (``127.0.0.1:PORT``), with
+    """Starts the head (:data:`CPUS` CPUs) and yields its address (``127.0.0.1:PORT``), with
     ``RAY_AUTH_TOKEN_PATH`` set in this process for the drivers; stops the head on exit, also
     when the body fails."""
     if not isolated():
@@ -61,7 +64,7 @@ def cluster() -> Iterator[str]:
             "--head",
             "--node-ip-address=127.0.0.1",
             f"--port={port}",
-            "--num-cpus=2",
+            f"--num-cpus={CPUS}",
             "--include-dashboard=false",
             "--disable-usage-stats",
             f"--temp-dir={temp}",
