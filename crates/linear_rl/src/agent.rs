@@ -269,11 +269,16 @@ impl Trace {
         let start = action * self.block;
         if !phi.dense.is_empty() {
             self.dense_blocks[action] = true;
-            for (e, &v) in self.stored[start..start + self.dense_len]
-                .iter_mut()
-                .zip(&phi.dense)
-            {
-                *e = (*e + v * inv).min(limit);
+            let block = self.stored[start..start + self.dense_len].iter_mut();
+            // Two loops, so that Alg. 4's trace (the default) pays nothing for RLPy's clip.
+            if clip {
+                for (e, &v) in block.zip(&phi.dense) {
+                    *e = (*e + v * inv).min(limit);
+                }
+            } else {
+                for (e, &v) in block.zip(&phi.dense) {
+                    *e += v * inv;
+                }
             }
         }
         for &j in &phi.active {
