@@ -251,12 +251,9 @@ class _Store:
                 stored, result = record["args"], record["result"]
             except (ValueError, KeyError, TypeError) as e:
                 raise _cli.UsageError(f"--resume: {path} is not a run's result: {e}") from e
-            if stored != _jsonable(run.args):
-                changed = sorted(
-                    k
-                    for k in set(stored) | set(_jsonable(run.args))
-                    if stored.get(k) != _jsonable(run.args).get(k)
-                )
+            planned = _jsonable(run.args)
+            if stored != planned:
+                changed = sorted(k for k in stored | planned if stored.get(k) != planned.get(k))
                 raise _cli.UsageError(
                     f"--resume: {path} was made with other settings ({', '.join(changed)}); "
                     "give the table's earlier flags, or --force to start afresh"
