@@ -13,6 +13,7 @@ import gymnasium as gym
 import pytest
 
 import scaffolding
+import scaffolding.vector
 
 # What the child process checks: the window is an X11 window of the view's size, and after
 # each step it shows exactly the frame that render_mode="rgb_array" returns.

@@ -47,8 +47,7 @@ class ExecutionArgs:
     jobs: int = 1
     """runs at once on this machine, each in its own process"""
     ray: str | None = None
-    """run on a Ray cluster instead: its address (``HOST:PORT``), or ``auto`` for
-    ``RAY_ADDRESS`` or a running local cluster (needs the ``ray`` extra)"""
+    """run on the Ray cluster at HOST:PORT instead (auto: RAY_ADDRESS or this machine's)"""
     retries: int = 3
     """on Ray, times a run is started again after its worker process died"""
     resume: bool = False
