@@ -30,7 +30,7 @@
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::infotheory::{self, KMeansConfig, MiConfig, Ranked, Voronoi};
 use crate::seeding::derive_seed;
@@ -108,7 +108,7 @@ pub enum RankingError {
 }
 
 /// One frame at one K.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct FrameResult {
     /// Frame name.
     pub frame: String,
@@ -125,7 +125,7 @@ pub struct FrameResult {
 }
 
 /// The ranking of every frame at every K.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Ranking {
     /// Unit of all values.
     pub unit: String,

@@ -54,6 +54,10 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(linear::train_linear, m)?)?;
     m.add_function(wrap_pyfunction!(linear::eval_steps, m)?)?;
     m.add_function(wrap_pyfunction!(linear::score_curve, m)?)?;
+    m.add_function(wrap_pyfunction!(experiments::table9_rows, m)?)?;
+    m.add_function(wrap_pyfunction!(experiments::table9_run, m)?)?;
+    m.add_function(wrap_pyfunction!(experiments::table9_ranking, m)?)?;
+    m.add_function(wrap_pyfunction!(experiments::table9_report, m)?)?;
     m.add_function(wrap_pyfunction!(experiments::table10_rows, m)?)?;
     m.add_function(wrap_pyfunction!(experiments::table10_run, m)?)?;
     m.add_function(wrap_pyfunction!(experiments::table10_report, m)?)?;

@@ -138,3 +138,19 @@ def test_the_linear_table_runs_run_by_run_and_resumes(tmp_path: Path) -> None:
     ]
     with pytest.raises(_cli.UsageError, match="--n-source"):
         table_10.main([*flags, "--n-source", "0", "--out", str(tmp_path / "x")])
+
+
+def test_table_9_runs_its_rows_and_ranking_through_the_executor(tmp_path: Path) -> None:
+    from scaffolding.experiments import table_9
+
+    flags = ["--runs", "2", "--steps", "1000", "--eval-points", "2", "--eval-episodes", "3"]
+    flags += ["--frames", "world,target-tool-goal", "--reprs", "fsr", "--mi-repeats", "2"]
+    flags += ["--mi-samples", "1000", "--mi-transitions", "2000", "--no-progress"]
+    table_9.main([*flags, "--jobs", "2", "--out", str(tmp_path)])
+    table = json.loads((tmp_path / "table-9.json").read_text())
+    assert [r["frame"] for r in table["results"]] == ["world", "target-tool-goal"]
+    assert {r["frame"] for r in table["ranking"]["results"]} >= {"world", "target-tool-goal"}
+    assert "### FSR (Tab. 9.1)" in (tmp_path / "table-9.md").read_text()
+    records = sorted(p.stem for p in (tmp_path / "runs").iterdir())
+    rows = [f"fsr-{frame}-r{r}" for frame in ("target-tool-goal", "world") for r in (0, 1)]
+    assert records == [*rows, "ranking"]

@@ -12,9 +12,9 @@ use std::time::Instant;
 use serde::Serialize;
 
 use super::thesis::{self, Table10Row};
-use super::{footer, mean_se};
+use super::{check_rows, check_run, footer, mean_se};
 use crate::linear::{self, LinearConfig, LinearError, TrainReport};
-use crate::linear_rl::{self, FeatureConfig, Params, Protocol, Repr, RunResult};
+use crate::linear_rl::{FeatureConfig, Params, Protocol, Repr, RunResult};
 use crate::world2d::WorldConfig;
 use curriculum::{CurriculumConfig, Similarity, Strategy};
 
@@ -158,20 +158,8 @@ pub fn table10_run(
 ) -> Result<RunResult, LinearError> {
     let (_, params) = linear::resolve_preset(&config.preset, config.world.frame, config.repr)?;
     let schemes = config.schemes();
-    let scheme = *schemes
-        .get(row)
-        .ok_or_else(|| invalid(format!("no row {row} in a table of {} rows", schemes.len())))?;
-    if run >= config.protocol.runs {
-        return Err(invalid(format!(
-            "no run {run} in rows of {} runs",
-            config.protocol.runs
-        )));
-    }
-    linear::train_run(&config.job(scheme, params), run)
-}
-
-fn invalid(reason: String) -> LinearError {
-    LinearError::Learner(linear_rl::Error::InvalidProtocol(reason))
+    check_run(schemes.len(), config.protocol.runs, row, run)?;
+    linear::train_run(&config.job(schemes[row], params), run)
 }
 
 /// The table of the runs [`table10_run`] made, row by row in [`Table10Config::schemes`]
@@ -184,20 +172,7 @@ pub fn table10_from_runs(
 ) -> Result<Table10, LinearError> {
     let (preset, params) = linear::resolve_preset(&config.preset, config.world.frame, config.repr)?;
     let schemes = config.schemes();
-    if rows.len() > schemes.len() {
-        return Err(invalid(format!(
-            "{} rows of runs for a table of {} rows",
-            rows.len(),
-            schemes.len()
-        )));
-    }
-    if let Some(runs) = rows.iter().find(|r| r.len() != config.protocol.runs) {
-        return Err(invalid(format!(
-            "a row of {} runs in a table of {} runs a row",
-            runs.len(),
-            config.protocol.runs
-        )));
-    }
+    check_rows(schemes.len(), config.protocol.runs, &rows)?;
     let results = schemes
         .iter()
         .zip(rows)
@@ -417,6 +392,7 @@ pub fn table10_markdown(table: &Table10, command: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::experiments::untimed;
 
     #[test]
     fn runs_made_one_by_one_give_the_table_of_a_whole_run() {
@@ -442,18 +418,6 @@ mod tests {
             })
             .collect();
         let gathered = table10_from_runs(&config, rows, 0.0).unwrap();
-        let untimed = |t: &Table10| {
-            let mut v = serde_json::to_value(t).unwrap();
-            v["wall_seconds"] = 0.into();
-            for r in v["results"].as_array_mut().unwrap() {
-                r["wall_seconds"] = 0.into();
-                r["run_wall_seconds_mean"] = 0.into();
-                for run in r["runs"].as_array_mut().unwrap() {
-                    run["wall_seconds"] = 0.into();
-                }
-            }
-            v
-        };
         assert_eq!(untimed(&gathered), untimed(&whole));
         assert!(table10_run(&config, 2, 0).is_err());
         assert!(table10_run(&config, 0, 2).is_err());

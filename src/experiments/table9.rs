@@ -5,9 +5,9 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use super::{footer, mean_se, over, thesis};
+use super::{check_rows, check_run, footer, mean_se, over, thesis};
 use crate::linear::{LinearConfig, LinearError, TrainReport, resolve_preset, train};
-use crate::linear_rl::{FeatureConfig, Protocol, Repr};
+use crate::linear_rl::{FeatureConfig, Protocol, Repr, RunResult};
 use crate::ranking::{Ranking, RankingConfig, rank_action_sets};
 use crate::world2d::{Frame, WorldConfig};
 
@@ -49,6 +49,30 @@ impl Default for Table9Config {
 }
 
 impl Table9Config {
+    /// The rows in run order: every frame for each representation in turn.
+    #[must_use]
+    pub fn rows(&self) -> Vec<(Repr, Frame)> {
+        let frames = |&repr| self.frames.iter().map(move |&frame| (repr, frame));
+        self.reprs.iter().flat_map(frames).collect()
+    }
+
+    /// The `train-linear` job of a row and its preset's label.
+    fn job(&self, (repr, frame): (Repr, Frame)) -> Result<(String, LinearConfig), LinearError> {
+        let (preset, params) = resolve_preset(&self.preset, frame, repr)?;
+        let job = LinearConfig {
+            world: WorldConfig {
+                frame,
+                ..self.world
+            },
+            features: FeatureConfig::thesis(repr),
+            params,
+            protocol: self.protocol,
+            use_action_mask: true,
+            curriculum: None,
+        };
+        Ok((preset, job))
+    }
+
     /// Progress units: one per evaluation point of every run, plus the ranking's.
     #[must_use]
     pub fn work_units(&self) -> u64 {
@@ -73,22 +97,9 @@ pub struct Table9 {
 pub fn table9(config: &Table9Config, progress: &(dyn Fn() + Sync)) -> Result<Table9, LinearError> {
     let start = Instant::now();
     let mut results = Vec::new();
-    for &repr in &config.reprs {
-        for &frame in &config.frames {
-            let (preset, params) = resolve_preset(&config.preset, frame, repr)?;
-            let job = LinearConfig {
-                world: WorldConfig {
-                    frame,
-                    ..config.world
-                },
-                features: FeatureConfig::thesis(repr),
-                params,
-                protocol: config.protocol,
-                use_action_mask: true,
-                curriculum: None,
-            };
-            results.push(train(&job, &preset, progress)?);
-        }
+    for row in config.rows() {
+        let (preset, job) = config.job(row)?;
+        results.push(train(&job, &preset, progress)?);
     }
     let ranking = match &config.ranking {
         Some(r) => Some(rank_action_sets(r, progress)?),
@@ -98,6 +109,49 @@ pub fn table9(config: &Table9Config, progress: &(dyn Fn() + Sync)) -> Result<Tab
         results,
         ranking,
         wall_seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// Run `run` of row `row` (of [`Table9Config::rows`]) alone, as [`table9`] runs it: a table's
+/// runs spread over processes or machines, gathered by [`table9_from_runs`].
+pub fn table9_run(config: &Table9Config, row: usize, run: usize) -> Result<RunResult, LinearError> {
+    let rows = config.rows();
+    check_run(rows.len(), config.protocol.runs, row, run)?;
+    let (_, job) = config.job(rows[row])?;
+    crate::linear::train_run(&job, run)
+}
+
+/// The mutual-information ranking of the table, if it has one, as [`table9`] computes it.
+pub fn table9_ranking(config: &Table9Config) -> Result<Option<Ranking>, LinearError> {
+    config
+        .ranking
+        .as_ref()
+        .map(|r| rank_action_sets(r, &|| {}))
+        .transpose()
+        .map_err(LinearError::from)
+}
+
+/// The table of the runs [`table9_run`] made, row by row (a prefix of the rows), and the
+/// ranking of [`table9_ranking`]; the same as [`table9`]'s but for the wall times,
+/// `wall_seconds` being the caller's.
+pub fn table9_from_runs(
+    config: &Table9Config,
+    rows: Vec<Vec<RunResult>>,
+    ranking: Option<Ranking>,
+    wall_seconds: f64,
+) -> Result<Table9, LinearError> {
+    let planned = config.rows();
+    check_rows(planned.len(), config.protocol.runs, &rows)?;
+    let mut results = Vec::new();
+    for (&row, runs) in planned.iter().zip(rows) {
+        let (preset, job) = config.job(row)?;
+        let row_seconds = runs.iter().map(|r| r.wall_seconds).sum();
+        results.push(crate::linear::report(&job, &preset, runs, row_seconds));
+    }
+    Ok(Table9 {
+        results,
+        ranking,
+        wall_seconds,
     })
 }
 
@@ -243,6 +297,43 @@ pub fn table9_markdown(table: &Table9, command: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::experiments::untimed;
+
+    #[test]
+    fn runs_made_one_by_one_give_the_table_of_a_whole_run() {
+        let config = Table9Config {
+            frames: vec![Frame::World, Frame::TargetToolGoal],
+            reprs: vec![Repr::Fsr],
+            protocol: Protocol {
+                steps: 600,
+                eval_points: 2,
+                eval_episodes: 3,
+                runs: 2,
+                seed: 5,
+                ..Protocol::default()
+            },
+            ranking: Some(RankingConfig {
+                repeats: 2,
+                samples: 300,
+                transitions: 500,
+                cells: vec![20],
+                ..RankingConfig::default()
+            }),
+            ..Table9Config::default()
+        };
+        let whole = table9(&config, &|| {}).unwrap();
+        let rows = (0..2)
+            .map(|row| {
+                (0..2)
+                    .map(|run| table9_run(&config, row, run).unwrap())
+                    .collect()
+            })
+            .collect();
+        let ranking = table9_ranking(&config).unwrap();
+        let gathered = table9_from_runs(&config, rows, ranking, 0.0).unwrap();
+        assert_eq!(untimed(&gathered), untimed(&whole));
+        assert!(table9_run(&config, 2, 0).is_err());
+    }
 
     #[test]
     fn ranks_share_ties() {

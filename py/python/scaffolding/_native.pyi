@@ -58,6 +58,10 @@ __all__ = [
     "read_glances",
     "score_curve",
     "set_num_threads",
+    "table9_ranking",
+    "table9_report",
+    "table9_rows",
+    "table9_run",
     "table10_report",
     "table10_rows",
     "table10_run",
@@ -261,6 +265,16 @@ def score_curve(
     success: list[float],
     success_threshold: float,
 ) -> tuple[float, int | None]: ...
+def table9_rows(spec: dict[str, Any]) -> list[str]: ...
+def table9_run(spec: dict[str, Any], row: int, run: int) -> dict[str, Any]: ...
+def table9_ranking(spec: dict[str, Any]) -> dict[str, Any] | None: ...
+def table9_report(
+    spec: dict[str, Any],
+    rows: list[list[dict[str, Any]]],
+    ranking: dict[str, Any] | None,
+    wall_seconds: float,
+    command: str,
+) -> tuple[str, str]: ...
 def table10_rows(spec: dict[str, Any]) -> list[str]: ...
 def table10_run(spec: dict[str, Any], row: int, run: int) -> dict[str, Any]: ...
 def table10_report(

@@ -20,6 +20,7 @@ from scaffolding import _cli
 
 #: The tables by their command-line name, and the module that runs each.
 TABLES = {
+    "table-9": "table_9",
     "table-10": "table_10",
     "table-10-3": "table_10_3",
     "table-11-1": "table_11_1",

@@ -13,8 +13,6 @@ and ``.png`` (the fastest rows' curves).
 
 from __future__ import annotations
 
-import json
-import shlex
 import sys
 import time
 from collections.abc import Sequence
@@ -23,28 +21,15 @@ from pathlib import Path
 from typing import Any, Literal
 
 from scaffolding import _cli, _native
-from scaffolding._common import atomic_write
-from scaffolding.experiments import _executor
+from scaffolding.experiments import _executor, _rust_tables
 
 
 @dataclass
-class TableArgs(_executor.ExecutionArgs):
+class TableArgs(_rust_tables.ProtocolArgs):
     """The flags of `scaffolding experiment table-10`, and how to run them."""
 
     learner: Literal["fsr", "rbf"] = "fsr"
     """the learner's representation: fsr (Tab. 10.1) or rbf (Tab. 10.2)"""
-    runs: int = 20
-    """independent runs of every row"""
-    steps: int = 500_000
-    """learning steps per run (source-task steps included)"""
-    eval_points: int = 25
-    """evaluation points"""
-    eval_episodes: int = 100
-    """greedy evaluation episodes per point"""
-    seed: int = 0
-    """master seed"""
-    preset: str = "auto"
-    """parameters of every run (see ``scaffolding train-linear --help``)"""
     n_source: str = "1,15,25,50,100,5000"
     """numbers of source tasks, comma-separated"""
     strategies: str = "strategy-1,strategy-2,strategy-3,strategy-4"
@@ -75,34 +60,18 @@ def train(args: Table10Run) -> dict[str, Any]:
 
 def spec(options: TableArgs) -> dict[str, Any]:
     """The table's settings as the Rust package reads them."""
-
-    def names(text: str) -> list[str]:
-        return [n.strip() for n in text.split(",") if n.strip()]
-
-    try:
-        n_sources = [int(n) for n in names(options.n_source)]
-    except ValueError as e:
-        raise _cli.UsageError(f"--n-source takes comma-separated counts: {e}") from e
     return {
         "learner": options.learner,
-        "n_sources": n_sources,
-        "strategies": names(options.strategies),
-        "metrics": names(options.metrics),
-        "steps": options.steps,
-        "eval_points": options.eval_points,
-        "eval_episodes": options.eval_episodes,
-        "runs": options.runs,
-        "seed": options.seed,
-        "preset": options.preset,
+        "n_sources": _rust_tables.counts("--n-source", options.n_source),
+        "strategies": _rust_tables.names(options.strategies),
+        "metrics": _rust_tables.names(options.metrics),
         "cluster_samples": options.cluster_samples,
+        **_rust_tables.protocol(options),
     }
 
 
 def _check(options: TableArgs) -> str | None:
-    for name in ("runs", "steps", "eval_points", "eval_episodes", "cluster_samples"):
-        if getattr(options, name) < 1:
-            return f"--{name.replace('_', '-')} must be at least 1"
-    return None
+    return _rust_tables.below_one(options, "cluster_samples")
 
 
 def main(argv: Sequence[str] | None = None) -> None:
@@ -111,11 +80,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     module = "scaffolding.experiments table-10"
     options = _cli.parse(TableArgs, args, module=module, doc=__doc__, check=_check)
     stem = f"table-10-{options.learner}"
-    outputs = (f"{stem}.md", f"{stem}.json", f"{stem}.png")
-    _executor.check(options, options.out, outputs, force=options.force)
+    _executor.check(options, options.out, _rust_tables.outputs(stem), force=options.force)
     settings = spec(options)
-    if any(n < 1 for n in settings["n_sources"]):
-        raise _cli.UsageError("--n-source counts must be at least 1")
     rows = _native.table10_rows(settings)  # also checks the settings before any run
     plan = [
         _executor.Run(f"{key}-r{r}", f"{key}, run {r}", Table10Run(settings, row, r))
@@ -124,31 +90,14 @@ def main(argv: Sequence[str] | None = None) -> None:
     ]
     started = time.monotonic()
     results = _executor.execute(
-        train,
-        plan,
-        options,
-        out=options.out,
-        describe=lambda r: f"R_global {r['r_global']:.2f}",
+        train, plan, options, out=options.out, describe=lambda r: f"R_global {r['r_global']:.2f}"
     )
     n = options.runs
     by_row = [results[i * n : (i + 1) * n] for i in range(len(rows))]
-    command = f"python -m {module} {shlex.join(args)}".strip()
     document, markdown = _native.table10_report(
-        settings, by_row, time.monotonic() - started, command
+        settings, by_row, time.monotonic() - started, _rust_tables.command("table-10", args)
     )
-    print(markdown)
-    if options.out is None:
-        return
-    with atomic_write(options.out / f"{stem}.json", "w") as f:
-        f.write(document)
-    with atomic_write(options.out / f"{stem}.md", "w") as f:
-        f.write(markdown)
-    from scaffolding import plots
-
-    try:
-        plots.save(plots.table10_figure(json.loads(document)), options.out / f"{stem}.png")
-    except ImportError as e:
-        print(f"{e}: no plot", file=sys.stderr)
+    _rust_tables.write(options.out, stem, document, markdown)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,95 @@
+"""What the tables built by the Rust package (``table-9``, ``table-10``) share when Python's
+executor runs them: the flags of their protocol, their comma-separated flags, the command line
+their reports name, and their files in ``--out`` (``table-N….md``, ``.json`` and the figure),
+written as ``scaffolding experiment … --out`` writes them."""
+
+from __future__ import annotations
+
+import json
+import shlex
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from scaffolding import _cli
+from scaffolding._common import atomic_write
+from scaffolding.experiments import _executor
+
+
+@dataclass
+class ProtocolArgs(_executor.ExecutionArgs):
+    """The protocol flags of `scaffolding experiment table-9/10`, and how to run them."""
+
+    runs: int = 20
+    """independent runs of every row"""
+    steps: int = 500_000
+    """learning steps per run (source-task steps included)"""
+    eval_points: int = 25
+    """evaluation points"""
+    eval_episodes: int = 100
+    """greedy evaluation episodes per point"""
+    seed: int = 0
+    """master seed"""
+    preset: str = "auto"
+    """parameters of every run (see ``scaffolding train-linear --help``)"""
+
+
+def protocol(options: ProtocolArgs) -> dict[str, Any]:
+    """The protocol's part of a table's settings as the Rust package reads them."""
+    names = ("steps", "eval_points", "eval_episodes", "runs", "seed", "preset")
+    return {name: getattr(options, name) for name in names}
+
+
+def below_one(options: object, *names: str) -> str | None:
+    """The first of the protocol's and the ``names`` flags below 1, as a message."""
+    for name in ("runs", "steps", "eval_points", "eval_episodes", *names):
+        if getattr(options, name) < 1:
+            return f"--{name.replace('_', '-')} must be at least 1"
+    return None
+
+
+def names(text: str) -> list[str]:
+    """The entries of a comma-separated flag (``a,b``; empty entries dropped)."""
+    return [n.strip() for n in text.split(",") if n.strip()]
+
+
+def counts(flag: str, text: str) -> list[int]:
+    """The positive counts of a comma-separated flag; :class:`scaffolding._cli.UsageError`
+    otherwise."""
+    try:
+        values = [int(n) for n in names(text)]
+    except ValueError as e:
+        raise _cli.UsageError(f"{flag} takes comma-separated counts: {e}") from e
+    if any(v < 1 for v in values):
+        raise _cli.UsageError(f"{flag} counts must be at least 1")
+    return values
+
+
+def command(table: str, argv: Sequence[str]) -> str:
+    """The command line a report names."""
+    return f"python -m scaffolding.experiments {table} {shlex.join(argv)}".strip()
+
+
+def outputs(stem: str) -> tuple[str, str, str]:
+    """A table's files in ``--out``."""
+    return (f"{stem}.md", f"{stem}.json", f"{stem}.png")
+
+
+def write(out: Path | None, stem: str, document: str, markdown: str) -> None:
+    """Prints the report; with ``out``, writes it, the JSON document and the figure
+    (:func:`scaffolding.plots.figure_from`; skipped with a message without matplotlib)."""
+    print(markdown)
+    if out is None:
+        return
+    with atomic_write(out / f"{stem}.json", "w") as f:
+        f.write(document)
+    with atomic_write(out / f"{stem}.md", "w") as f:
+        f.write(markdown)
+    from scaffolding import plots
+
+    try:
+        plots.save(plots.figure_from(json.loads(document)), out / f"{stem}.png")
+    except ImportError as e:
+        print(f"{e}: no plot", file=sys.stderr)
