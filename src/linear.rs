@@ -16,7 +16,7 @@ use serde::Serialize;
 use crate::envs::{CurriculumEnv, EnvError, WorldEnv};
 use crate::linear_rl::{
     self, FeatureConfig, Params, Protocol, Repr, RunError, RunResult, SearchConfig, SearchResult,
-    Summary,
+    Summary, Trial,
 };
 use crate::ranking::RankingError;
 use crate::world2d::{self, Frame, WorldConfig};
@@ -372,21 +372,142 @@ pub fn report(
     TrainReport::new(config, preset, summary, wall_seconds)
 }
 
+/// A `tune-linear` search, as `tune-linear --out` writes it (best parameters first, so
+/// `--preset FILE` reads them).
+#[derive(Clone, Debug, Serialize)]
+pub struct TuneReport {
+    /// Scenario name.
+    pub scenario: String,
+    /// Frame name.
+    pub frame: String,
+    /// `fsr` or `rbf`.
+    pub repr: String,
+    /// The protocol of every trial.
+    pub protocol: Protocol,
+    /// The search.
+    pub search: SearchConfig,
+    /// The trial with the highest mean R_global (the earliest on ties).
+    pub best: Trial,
+    /// Every trial, in draw order (trial 0 is the `start` parameters, if given).
+    pub trials: Vec<Trial>,
+    /// Wall-clock seconds of the search.
+    pub wall_seconds: f64,
+    #[serde(skip)]
+    best_index: usize,
+}
+
+impl TuneReport {
+    fn new(config: &LinearConfig, search: &SearchConfig, result: SearchResult, wall: f64) -> Self {
+        Self {
+            scenario: config.world.scenario.name().into(),
+            frame: config.world.frame.name().into(),
+            repr: config.features.repr().name().into(),
+            protocol: config.protocol,
+            search: *search,
+            best: result.trials[result.best].clone(),
+            trials: result.trials,
+            wall_seconds: wall,
+            best_index: result.best,
+        }
+    }
+
+    /// The trials as a text table, one line each, the best one marked.
+    #[must_use]
+    pub fn table(&self) -> String {
+        let mut text = format!(
+            "{:>5} {:>7} {:>7} {:>10} {:>6} {:>6} {:>16} {:>8}\n",
+            "trial", "ε", "α₀", "α_B", "γ", "λ", "R_global", "success"
+        );
+        for (i, t) in self.trials.iter().enumerate() {
+            let p = &t.params;
+            let mark = if i == self.best_index {
+                "  <- best"
+            } else {
+                ""
+            };
+            text += &format!(
+                "{:>5} {:>7.3} {:>7.3} {:>10.1} {:>6.3} {:>6.3} {:>8.2} ± {:<5.2} {:>8.2}{mark}\n",
+                i,
+                p.epsilon,
+                p.alpha0,
+                p.alpha_boyan,
+                p.gamma,
+                p.lambda,
+                t.r_global_mean,
+                t.r_global_sem,
+                t.final_success_rate,
+            );
+        }
+        text
+    }
+}
+
 /// Random search for `config`'s world and features (its `params` are ignored unless given
 /// as `search.start`); `progress` is called once per evaluation point of every run.
 pub fn tune(
     config: &LinearConfig,
     search: &SearchConfig,
     progress: &(dyn Fn() + Sync),
-) -> Result<SearchResult, LinearError> {
+) -> Result<TuneReport, LinearError> {
     config.world.validate()?;
-    Ok(linear_rl::random_search(
+    let start = Instant::now();
+    let result = linear_rl::random_search(
         &env_factory(config),
         &config.features,
         search,
         &config.protocol,
         progress,
-    )?)
+    )?;
+    Ok(TuneReport::new(
+        config,
+        search,
+        result,
+        start.elapsed().as_secs_f64(),
+    ))
+}
+
+/// Run `r` of trial `trial` of the search, alone and single-threaded: the run [`tune`]
+/// makes, so a search's runs can be spread over processes or machines and gathered with
+/// [`tune_from_runs`].
+pub fn tune_run(
+    config: &LinearConfig,
+    search: &SearchConfig,
+    trial: usize,
+    r: usize,
+) -> Result<RunResult, LinearError> {
+    let candidates = search.candidates()?;
+    crate::experiments::check_run(candidates.len(), config.protocol.runs, trial, r)?;
+    let config = LinearConfig {
+        params: candidates[trial],
+        ..config.clone()
+    };
+    train_run(&config, r)
+}
+
+/// The search whose trials' runs (in trial and run order, every trial's) were made one by
+/// one with [`tune_run`], as [`tune`] reports it; `wall_seconds` is what the caller measured.
+pub fn tune_from_runs(
+    config: &LinearConfig,
+    search: &SearchConfig,
+    runs: Vec<Vec<RunResult>>,
+    wall_seconds: f64,
+) -> Result<TuneReport, LinearError> {
+    let candidates = search.candidates()?;
+    crate::experiments::check_rows(candidates.len(), config.protocol.runs, &runs)?;
+    if runs.len() != candidates.len() {
+        return Err(linear_rl::Error::InvalidProtocol(format!(
+            "runs of {} trials for a search of {}",
+            runs.len(),
+            candidates.len()
+        ))
+        .into());
+    }
+    let summaries = runs
+        .into_iter()
+        .map(|trial| linear_rl::summarise(&config.protocol, trial))
+        .collect();
+    let result = SearchResult::gather(candidates, summaries);
+    Ok(TuneReport::new(config, search, result, wall_seconds))
 }
 
 #[cfg(test)]
@@ -394,6 +515,42 @@ mod tests {
     use super::*;
     use crate::linear_rl::FsrConfig;
     use crate::world2d::{DISTANCE_DIM, DOMAIN_HALF};
+
+    #[test]
+    fn a_search_made_run_by_run_is_the_search_of_a_whole_run() {
+        let config = LinearConfig {
+            protocol: Protocol {
+                steps: 600,
+                eval_points: 2,
+                eval_episodes: 3,
+                runs: 2,
+                seed: 3,
+                ..Protocol::default()
+            },
+            ..LinearConfig::default()
+        };
+        let search = SearchConfig {
+            trials: 2,
+            start: Some(TUNED),
+            seed: 9,
+            ..SearchConfig::default()
+        };
+        let whole = tune(&config, &search, &|| {}).unwrap();
+        let runs = (0..3)
+            .map(|t| {
+                (0..2)
+                    .map(|r| tune_run(&config, &search, t, r).unwrap())
+                    .collect()
+            })
+            .collect();
+        let gathered = tune_from_runs(&config, &search, runs, whole.wall_seconds).unwrap();
+        let json = |r: &TuneReport| serde_json::to_string(r).unwrap();
+        assert_eq!(json(&gathered), json(&whole));
+        assert_eq!(gathered.table(), whole.table());
+        assert!(tune_run(&config, &search, 3, 0).is_err());
+        assert!(tune_from_runs(&config, &search, vec![vec![]], 0.0).is_err());
+        assert!(tune_from_runs(&config, &search, Vec::new(), 0.0).is_err());
+    }
 
     #[test]
     fn the_feature_ranges_cover_the_domain() {

@@ -1,15 +1,20 @@
-//! The Rust tables, run by Python's executor: the plan (the rows), one run, and the report
-//! of every run's result are the root package's own (`scaffolding::experiments`), so a
-//! table's logic exists once whether it runs in `scaffolding experiment table-9/10` or run by
-//! run in processes or on a Ray cluster.
+//! The Rust tables and the `tune-linear` search, run by Python's executor: the plan (the rows
+//! or trials), one run, and the report of every run's result are the root package's own
+//! (`scaffolding::experiments`, `scaffolding::linear`), so their logic exists once whether
+//! they run in `scaffolding experiment table-9/10` / `tune-linear` or run by run in processes,
+//! on a Ray cluster or on Ray Tune.
 
 use pyo3::prelude::*;
 use scaffolding::experiments::table9::{self, Table9Config};
 use scaffolding::experiments::table10::{self, Table10Config};
-use scaffolding::linear_rl::{Protocol, Repr, RunResult};
+use scaffolding::linear::{self, LinearConfig, TuneReport};
+use scaffolding::linear_rl::{
+    FeatureConfig, Params, Protocol, Repr, RunResult, SearchConfig, SearchSpace,
+};
 use scaffolding::ranking::{Ranking, RankingConfig};
 use serde::Deserialize;
 use serde::de::DeserializeOwned;
+use world2d::WorldConfig;
 
 use crate::errors::{
     Kind, error, from_curriculum, from_learner, from_linear, from_ranking, from_repr, from_world,
@@ -69,6 +74,27 @@ struct Table10Spec {
     cluster_samples: usize,
 }
 
+/// The settings of a `tune-linear` search, as the flags of `scaffolding tune-linear` name
+/// them (a dict in Python).
+#[derive(Deserialize)]
+struct TuneSpec {
+    scenario: String,
+    frame: String,
+    repr: String,
+    no_mask: bool,
+    contact_reward: bool,
+    noise_actions: String,
+    outside_max: Option<f32>,
+    #[serde(flatten)]
+    protocol: ProtocolSpec,
+    trials: usize,
+    search_seed: u64,
+    start: Option<String>,
+    boyan_clock: String,
+    trace: String,
+    truncation: String,
+}
+
 fn depythonized<T: DeserializeOwned>(value: &Bound<'_, PyAny>, what: &str) -> PyResult<T> {
     pythonize::depythonize(value).map_err(|e| error(Kind::InvalidConfig, format!("{what}: {e}")))
 }
@@ -125,6 +151,51 @@ fn table10_config(spec: &Bound<'_, PyAny>) -> PyResult<Table10Config> {
         cluster_samples: spec.cluster_samples,
         ..Table10Config::default()
     })
+}
+
+fn tune_config(spec: &Bound<'_, PyAny>) -> PyResult<(LinearConfig, SearchConfig)> {
+    let spec: TuneSpec = depythonized(spec, "a tune-linear specification")?;
+    let world = WorldConfig {
+        scenario: spec.scenario.parse().map_err(from_world)?,
+        frame: spec.frame.parse().map_err(from_world)?,
+        contact_reward: spec.contact_reward,
+        noise_actions: spec.noise_actions.parse().map_err(from_world)?,
+        outside_max: spec
+            .outside_max
+            .unwrap_or(WorldConfig::default().outside_max),
+        ..WorldConfig::default()
+    };
+    world.validate().map_err(from_world)?;
+    let repr: Repr = spec.repr.parse().map_err(from_repr)?;
+    let start = match &spec.start {
+        Some(preset) => Some(
+            linear::resolve_preset(preset, world.frame, repr)
+                .map_err(from_linear)?
+                .1,
+        ),
+        None => None,
+    };
+    let search = SearchConfig {
+        space: SearchSpace {
+            boyan_clock: spec.boyan_clock.parse().map_err(from_learner)?,
+            trace: spec.trace.parse().map_err(from_learner)?,
+            truncation: spec.truncation.parse().map_err(from_learner)?,
+            ..SearchSpace::default()
+        },
+        trials: spec.trials,
+        start,
+        seed: spec.search_seed,
+    };
+    search.candidates().map_err(from_learner)?;
+    let config = LinearConfig {
+        world,
+        features: FeatureConfig::thesis(repr),
+        params: Params::default(),
+        protocol: spec.protocol.protocol()?,
+        use_action_mask: !spec.no_mask,
+        curriculum: None,
+    };
+    Ok((config, search))
 }
 
 /// The keys of the Table 9 rows in run order (`fsr-world`, …, `rbf-goal-tool`); each row
@@ -225,4 +296,46 @@ pub(crate) fn table10_report(
         document(&table)?,
         table10::table10_markdown(&table, command),
     ))
+}
+
+/// The parameter sets of a `tune-linear` search in trial order (the `start` preset first, if
+/// given), as dicts; each trial has `spec["runs"]` runs.
+#[pyfunction]
+pub(crate) fn tune_trials<'py>(
+    py: Python<'py>,
+    spec: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let (_, search) = tune_config(spec)?;
+    pythonized(py, &search.candidates().map_err(from_learner)?)
+}
+
+/// Run `run` of trial `trial` of a `tune-linear` search, single-threaded; its result as a
+/// dict.
+#[pyfunction]
+pub(crate) fn tune_run<'py>(
+    py: Python<'py>,
+    spec: &Bound<'py, PyAny>,
+    trial: usize,
+    run: usize,
+) -> PyResult<Bound<'py, PyAny>> {
+    let (config, search) = tune_config(spec)?;
+    let result = py
+        .detach(|| linear::tune_run(&config, &search, trial, run))
+        .map_err(from_linear)?;
+    pythonized(py, &result)
+}
+
+/// The search from every trial's runs (trial order): its JSON document, as `scaffolding
+/// tune-linear --out` writes it, and the table of trials it prints.
+#[pyfunction]
+pub(crate) fn tune_report(
+    spec: &Bound<'_, PyAny>,
+    trials: &Bound<'_, PyAny>,
+    wall_seconds: f64,
+) -> PyResult<(String, String)> {
+    let (config, search) = tune_config(spec)?;
+    let runs: Vec<Vec<RunResult>> = depythonized(trials, "the runs of a search")?;
+    let report: TuneReport =
+        linear::tune_from_runs(&config, &search, runs, wall_seconds).map_err(from_linear)?;
+    Ok((document(&report)?, report.table()))
 }

@@ -61,6 +61,9 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(experiments::table10_rows, m)?)?;
     m.add_function(wrap_pyfunction!(experiments::table10_run, m)?)?;
     m.add_function(wrap_pyfunction!(experiments::table10_report, m)?)?;
+    m.add_function(wrap_pyfunction!(experiments::tune_trials, m)?)?;
+    m.add_function(wrap_pyfunction!(experiments::tune_run, m)?)?;
+    m.add_function(wrap_pyfunction!(experiments::tune_report, m)?)?;
     m.add_function(wrap_pyfunction!(recording::read_glances, m)?)?;
     m.add_function(wrap_pyfunction!(recording::write_glances, m)?)?;
     m.add(

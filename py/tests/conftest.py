@@ -15,6 +15,9 @@ import scaffolding
 # every declared render mode) go to SDL's headless driver; test_human_render.py opens a real
 # one on Xvfb in a child process.
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+# No test may attach to a Ray cluster of the machine's by accident: the Ray tests name their
+# own loopback cluster's address.
+os.environ.pop("RAY_ADDRESS", None)
 
 ENV_IDS = sorted(scaffolding.ENV_IDS.values())
 OBS_MODES = ["distance", "image", "both"]

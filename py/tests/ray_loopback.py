@@ -26,6 +26,8 @@ from pathlib import Path
 START_TIMEOUT = 90.0
 #: CPUs of the head node: the machine's, so that the cluster can use what local processes can.
 CPUS = os.cpu_count() or 1
+#: The head's object store: the tests' results are small, and CI's memory is shared.
+OBJECT_STORE_BYTES = 256 * 1024**2
 
 
 def isolated() -> bool:
@@ -68,6 +70,7 @@ def cluster() -> Iterator[str]:
             "--include-dashboard=false",
             "--disable-usage-stats",
             f"--temp-dir={temp}",
+            f"--object-store-memory={OBJECT_STORE_BYTES}",
             "--block",
         ],
         env=env,

@@ -10,7 +10,7 @@ import pytest
 
 pytest.importorskip("torch")
 
-from scaffolding import _cli
+from scaffolding import ScaffoldingError, _cli
 from scaffolding.experiments import _runs, table_12_1, table_c1, thesis
 
 
@@ -154,3 +154,23 @@ def test_table_9_runs_its_rows_and_ranking_through_the_executor(tmp_path: Path) 
     records = sorted(p.stem for p in (tmp_path / "runs").iterdir())
     rows = [f"fsr-{frame}-r{r}" for frame in ("target-tool-goal", "world") for r in (0, 1)]
     assert records == [*rows, "ranking"]
+
+
+def test_the_search_runs_run_by_run_and_its_best_parameters_are_a_preset(tmp_path: Path) -> None:
+    from scaffolding import linear
+    from scaffolding.experiments import tune_linear
+
+    flags = ["--runs", "2", "--steps", "1000", "--eval-points", "2", "--eval-episodes", "3"]
+    flags += ["--trials", "2", "--start", "tuned", "--no-progress"]
+    tune_linear.main([*flags, "--jobs", "2", "--out", str(tmp_path)])
+    search = json.loads((tmp_path / tune_linear.REPORT).read_text())
+    assert len(search["trials"]) == 3 and search["search"]["start"] == search["trials"][0]["params"]
+    assert search["best"] == max(search["trials"], key=lambda t: t["r_global_mean"])
+    records = sorted(p.stem for p in (tmp_path / "runs").iterdir())
+    assert records == [f"trial-{t:02d}-r{r}" for t in range(3) for r in (0, 1)]
+    report = linear.train(preset=str(tmp_path / tune_linear.REPORT), steps=1000, eval_points=1)
+    assert report["params"] == search["best"]["params"]
+    with pytest.raises(ScaffoldingError, match="at least one trial"):
+        tune_linear.main([*flags, "--trials", "0", "--start", "None", "--out", str(tmp_path / "x")])
+    with pytest.raises(_cli.UsageError, match=r"already holds tune-linear\.json"):
+        tune_linear.main([*flags, "--out", str(tmp_path)])

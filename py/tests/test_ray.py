@@ -23,7 +23,7 @@ pytest.importorskip("torch")
 
 import ray_loopback
 from scaffolding import _cli
-from scaffolding.experiments import table_10, table_10_3, table_c1
+from scaffolding.experiments import table_10, table_10_3, table_c1, tune_linear
 
 #: Tab. C.1 at a size that trains for a few seconds a run: four runs, two of them slow.
 HAM = [
@@ -163,3 +163,97 @@ def test_a_killed_driver_resumes_without_redoing_finished_runs(
     assert f"resumed: {len(finished)} of 4 runs already finished" in capsys.readouterr().err
     assert {p: p.stat().st_mtime_ns for p in finished} == finished
     assert results(tmp_path) == local_ham
+
+
+#: A `tune-linear` search of four trials of three runs, each run about a second long.
+SEARCH = [
+    "--runs", "3", "--steps", "20000", "--eval-points", "3", "--eval-episodes", "5",
+    "--trials", "3", "--start", "tuned", "--search-seed", "4", "--no-progress",
+]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def local_search(tmp_path_factory: pytest.TempPathFactory) -> Any:
+    out = tmp_path_factory.mktemp("search")
+    tune_linear.main([*SEARCH, "--jobs", "2", "--out", str(out)])
+    return results(out, tune_linear.REPORT)
+
+
+def tune_reports(out: Path) -> dict[str, list[dict[str, Any]]]:
+    """What every Tune trial of the search in ``out`` reported so far, by trial directory."""
+    trials = out / tune_linear.TUNE / tune_linear.EXPERIMENT
+    reports = {}
+    for result in trials.glob("*/result.json"):
+        lines = result.read_text(encoding="utf-8").splitlines()
+        reports[result.parent.name] = [json.loads(line) for line in lines if line.strip()]
+    return reports
+
+
+def test_a_search_on_ray_tune_equals_the_local_one(
+    address: str, local_search: Any, tmp_path: Path
+) -> None:
+    tune_linear.main([*SEARCH, "--ray", address, "--out", str(tmp_path)])
+    assert results(tmp_path, tune_linear.REPORT) == local_search
+    assert len(local_search["trials"]) == 4
+    reports = tune_reports(tmp_path)
+    assert len(reports) == 4 and all([r["runs"] for r in t] == [1, 2, 3] for t in reports.values())
+
+
+def test_a_tune_trial_whose_worker_is_killed_goes_on_from_its_checkpoint(
+    address: str, local_search: Any, tmp_path: Path
+) -> None:
+    killed: list[int] = []
+
+    def kill_after_first_run() -> None:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline:
+            for reports in tune_reports(tmp_path).values():
+                if reports and reports[-1]["runs"] == 1:
+                    os.kill(reports[-1]["pid"], signal.SIGKILL)
+                    killed.append(reports[-1]["pid"])
+                    return
+            time.sleep(0.02)
+
+    watcher = threading.Thread(target=kill_after_first_run, daemon=True)
+    watcher.start()
+    tune_linear.main([*SEARCH, "--ray", address, "--out", str(tmp_path)])
+    watcher.join()
+    assert len(killed) == 1
+    assert results(tmp_path, tune_linear.REPORT) == local_search
+    (victim,) = [t for t in tune_reports(tmp_path).values() if t[0]["pid"] == killed[0]]
+    # Run 0 was not made again: the new worker reported runs 2 and 3 only.
+    assert [r["runs"] for r in victim] == [1, 2, 3] and victim[1]["pid"] != killed[0]
+
+
+def test_a_search_whose_driver_is_killed_resumes_on_ray_tune(
+    address: str, local_search: Any, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    command = [sys.executable, "-m", "scaffolding.experiments", "tune-linear", *SEARCH]
+    driver = subprocess.Popen([*command, "--ray", address, "--out", str(tmp_path)])
+    deadline = time.monotonic() + 120
+
+    def finished() -> dict[str, list[dict[str, Any]]]:
+        return {k: t for k, t in tune_reports(tmp_path).items() if t and t[-1]["runs"] == 3}
+
+    while not finished() and time.monotonic() < deadline:
+        time.sleep(0.02)
+    time.sleep(0.5)  # Tune saves the search's state when a trial ends
+    driver.kill()
+    driver.wait()
+    before = finished()
+    assert 1 <= len(before) < 4, "the driver was not killed mid-search"
+    tune_linear.main([*SEARCH, "--ray", address, "--out", str(tmp_path), "--resume"])
+    assert "resumed: the search in " in capsys.readouterr().err
+    assert results(tmp_path, tune_linear.REPORT) == local_search
+    after = tune_reports(tmp_path)
+    assert {k: after[k] for k in before} == before, "a finished trial ran again"
+    assert len(after) == 4
+
+
+def test_a_search_resumed_with_other_settings_is_refused(address: str, tmp_path: Path) -> None:
+    small = [*SEARCH, "--steps", "3000", "--trials", "1"]
+    tune_linear.main([*small, "--ray", address, "--out", str(tmp_path)])
+    with pytest.raises(_cli.UsageError, match=r"other settings \(trials\)"):
+        tune_linear.main(
+            [*small, "--trials", "2", "--ray", address, "--out", str(tmp_path), "--resume"]
+        )

@@ -6,8 +6,6 @@ use std::path::PathBuf;
 
 use clap::{Args, Subcommand};
 
-use serde::Serialize;
-
 use clap::builder::TypedValueParser;
 
 use super::output::{Overwrite, check_dir, check_file};
@@ -18,7 +16,7 @@ use scaffolding::experiments::table9::{self, Table9Config};
 use scaffolding::experiments::table10::{self, Table10, Table10Config};
 use scaffolding::linear::{self, LinearConfig, LinearError, PRESET_HELP, TrainReport};
 use scaffolding::linear_rl::{
-    BoyanClock, FeatureConfig, Params, Protocol, Repr, SearchConfig, SearchSpace, TraceMode, Trial,
+    BoyanClock, FeatureConfig, Params, Protocol, Repr, SearchConfig, SearchSpace, TraceMode,
     Truncation,
 };
 use scaffolding::policy;
@@ -535,18 +533,6 @@ fn write_curves(dir: &std::path::Path, report: &TrainReport) -> Result<(), Failu
     write_output(Some(&dir.join(RUNS_FILE)), &runs)
 }
 
-#[derive(Serialize)]
-struct TuneReport<'a> {
-    scenario: &'a str,
-    frame: &'a str,
-    repr: &'a str,
-    protocol: Protocol,
-    search: SearchConfig,
-    best: &'a Trial,
-    trials: &'a [Trial],
-    wall_seconds: f64,
-}
-
 pub(crate) fn tune(args: TuneArgs) -> Result<(), Failure> {
     check_file("--out", &args.out, &["json"], args.force)?;
     let start = match &args.start {
@@ -571,45 +557,14 @@ pub(crate) fn tune(args: TuneArgs) -> Result<(), Failure> {
     };
     let n_trials = (args.trials + usize::from(start.is_some())) as u64;
     let bar = bar("tune-linear", n_trials * args.job.work_units());
-    let clock = std::time::Instant::now();
-    let result = with_threads(args.job.protocol.threads, || {
+    let report = with_threads(args.job.protocol.threads, || {
         linear::tune(&config, &search, &|| bar.inc(1))
     })?
     .map_err(from_linear)?;
     bar.finish_and_clear();
-    let best = &result.trials[result.best];
-    let report = TuneReport {
-        scenario: args.job.scenario.name(),
-        frame: args.job.frame.name(),
-        repr: args.job.repr.name(),
-        protocol: config.protocol,
-        search,
-        best,
-        trials: &result.trials,
-        wall_seconds: clock.elapsed().as_secs_f64(),
-    };
     let json = serde_json::to_string_pretty(&report).map_err(Failure::runtime)? + "\n";
     write_output(Some(&args.out), &json)?;
-    println!(
-        "{:>5} {:>7} {:>7} {:>10} {:>6} {:>6} {:>16} {:>8}",
-        "trial", "ε", "α₀", "α_B", "γ", "λ", "R_global", "success"
-    );
-    for (i, t) in result.trials.iter().enumerate() {
-        let p = &t.params;
-        println!(
-            "{:>5} {:>7.3} {:>7.3} {:>10.1} {:>6.3} {:>6.3} {:>8.2} ± {:<5.2} {:>8.2}{}",
-            i,
-            p.epsilon,
-            p.alpha0,
-            p.alpha_boyan,
-            p.gamma,
-            p.lambda,
-            t.r_global_mean,
-            t.r_global_sem,
-            t.final_success_rate,
-            if i == result.best { "  <- best" } else { "" }
-        );
-    }
+    print!("{}", report.table());
     eprintln!("wrote {}", args.out.display());
     Ok(())
 }

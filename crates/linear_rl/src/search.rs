@@ -7,7 +7,7 @@ use crate::agent::{BoyanClock, Params, TraceMode, Truncation};
 use crate::env::Environment;
 use crate::error::{Error, RunError};
 use crate::features::FeatureConfig;
-use crate::protocol::{Protocol, train};
+use crate::protocol::{Protocol, Summary, train};
 
 /// The ranges parameters are drawn from; every range is `[low, high]`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -145,10 +145,66 @@ pub struct SearchResult {
     pub best: usize,
 }
 
-/// Random search: the `start` parameters (if any), then `trials` parameter sets drawn from
-/// the space, each trained with the full `protocol`. All trials use the same protocol seed,
-/// so they see the same start states and differ only by their parameters. `progress` is
-/// called once per evaluation point of every run of every trial.
+impl SearchConfig {
+    /// The parameter sets a search evaluates, in trial order: `start` (if any), then
+    /// `trials` sets drawn from the space with the search's seed. Refuses a bad space, a bad
+    /// `start` and a search without trials.
+    pub fn candidates(&self) -> Result<Vec<Params>, Error> {
+        self.space.validate()?;
+        if let Some(start) = &self.start {
+            start.validate()?;
+        }
+        if self.trials == 0 && self.start.is_none() {
+            return Err(Error::InvalidProtocol(
+                "a search needs at least one trial".into(),
+            ));
+        }
+        let mut rng = Pcg64Mcg::seed_from_u64(self.seed);
+        Ok(self
+            .start
+            .into_iter()
+            .chain((0..self.trials).map(|_| self.space.sample(&mut rng)))
+            .collect())
+    }
+}
+
+impl SearchResult {
+    /// The search of the `candidates` whose runs `summaries` summarise (one each, in trial
+    /// order), however they were run.
+    ///
+    /// # Panics
+    /// If there are no trials, or not one summary per candidate.
+    #[must_use]
+    pub fn gather(candidates: Vec<Params>, summaries: Vec<Summary>) -> Self {
+        assert_eq!(candidates.len(), summaries.len(), "one summary per trial");
+        let trials: Vec<Trial> = candidates
+            .into_iter()
+            .zip(summaries)
+            .map(|(params, s)| Trial {
+                params,
+                r_global_mean: s.r_global_mean,
+                r_global_sem: s.r_global_sem,
+                steps_to_threshold: s.steps_to_threshold,
+                final_success_rate: s.final_success_rate,
+            })
+            .collect();
+        let best = (0..trials.len())
+            .reduce(|b, i| {
+                if trials[i].r_global_mean > trials[b].r_global_mean {
+                    i
+                } else {
+                    b
+                }
+            })
+            .expect("at least one trial");
+        Self { trials, best }
+    }
+}
+
+/// Random search: every one of [`SearchConfig::candidates`] trained with the full
+/// `protocol`. All trials use the same protocol seed, so they see the same start states and
+/// differ only by their parameters. `progress` is called once per evaluation point of every
+/// run of every trial.
 pub fn random_search<E, F>(
     make_env: &F,
     features: &FeatureConfig,
@@ -161,41 +217,13 @@ where
     E::Error: Send,
     F: Fn(u64) -> Result<E, E::Error> + Sync,
 {
-    search.space.validate()?;
     protocol.validate()?;
-    if let Some(start) = &search.start {
-        start.validate()?;
-    }
-    if search.trials == 0 && search.start.is_none() {
-        return Err(Error::InvalidProtocol("a search needs at least one trial".into()).into());
-    }
-    let mut rng = Pcg64Mcg::seed_from_u64(search.seed);
-    let candidates: Vec<Params> = search
-        .start
-        .into_iter()
-        .chain((0..search.trials).map(|_| search.space.sample(&mut rng)))
-        .collect();
-    let mut out = Vec::with_capacity(candidates.len());
-    for params in candidates {
-        let s = train(make_env, features, &params, protocol, progress)?;
-        out.push(Trial {
-            params,
-            r_global_mean: s.r_global_mean,
-            r_global_sem: s.r_global_sem,
-            steps_to_threshold: s.steps_to_threshold,
-            final_success_rate: s.final_success_rate,
-        });
-    }
-    let best = (0..out.len())
-        .reduce(|b, i| {
-            if out[i].r_global_mean > out[b].r_global_mean {
-                i
-            } else {
-                b
-            }
-        })
-        .expect("at least one trial");
-    Ok(SearchResult { trials: out, best })
+    let candidates = search.candidates()?;
+    let summaries = candidates
+        .iter()
+        .map(|params| train(make_env, features, params, protocol, progress))
+        .collect::<Result<_, _>>()?;
+    Ok(SearchResult::gather(candidates, summaries))
 }
 
 #[cfg(test)]

@@ -66,6 +66,9 @@ __all__ = [
     "table10_rows",
     "table10_run",
     "train_linear",
+    "tune_report",
+    "tune_run",
+    "tune_trials",
     "write_glances",
 ]
 
@@ -279,6 +282,11 @@ def table10_rows(spec: dict[str, Any]) -> list[str]: ...
 def table10_run(spec: dict[str, Any], row: int, run: int) -> dict[str, Any]: ...
 def table10_report(
     spec: dict[str, Any], rows: list[list[dict[str, Any]]], wall_seconds: float, command: str
+) -> tuple[str, str]: ...
+def tune_trials(spec: dict[str, Any]) -> list[dict[str, Any]]: ...
+def tune_run(spec: dict[str, Any], trial: int, run: int) -> dict[str, Any]: ...
+def tune_report(
+    spec: dict[str, Any], trials: list[list[dict[str, Any]]], wall_seconds: float
 ) -> tuple[str, str]: ...
 
 @final

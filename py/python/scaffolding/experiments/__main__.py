@@ -28,6 +28,7 @@ TABLES = {
     "fig-11-6": "fig_11_6",
     "table-12-1": "table_12_1",
     "table-c1": "table_c1",
+    "tune-linear": "tune_linear",
 }
 
 

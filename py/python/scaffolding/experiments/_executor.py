@@ -18,6 +18,7 @@ with the finished runs kept, as it would stop a single run.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import logging
@@ -171,10 +172,38 @@ def _local_runs(
         pool.shutdown(cancel_futures=True)
 
 
-def _pinned_threads(cpus: int) -> dict[str, str]:
+def pinned_threads(cpus: int) -> dict[str, str]:
     """Thread counts of a run's libraries (OpenMP, MKL, our rayon pool)."""
     n = str(max(cpus, 1))
     return {"OMP_NUM_THREADS": n, "MKL_NUM_THREADS": n, "RAYON_NUM_THREADS": n}
+
+
+@contextlib.contextmanager
+def ray_session(address: str, *, extra: str = "ray", threads: int | None = None) -> Iterator[Any]:
+    """The ``ray`` module, connected to the cluster at ``address`` (``auto``: ``RAY_ADDRESS``,
+    else a cluster started on this machine with `ray start`) until the block ends. With
+    ``threads``, every task of the session runs with that many library threads. A missing
+    ``extra`` or cluster raises :class:`scaffolding._cli.UsageError`."""
+    try:
+        import ray
+    except ImportError as e:
+        raise _cli.UsageError(
+            f"--ray needs the {extra} extra (pip install 'scaffolding[{extra}]'): {e}"
+        ) from e
+    runtime_env = None if threads is None else {"env_vars": pinned_threads(threads)}
+    try:
+        ray.init(
+            address=address,
+            logging_level=logging.WARNING,
+            log_to_driver=False,
+            runtime_env=runtime_env,
+        )
+    except ConnectionError as e:
+        raise _cli.UsageError(f"--ray {address}: no Ray cluster there: {e}") from e
+    try:
+        yield ray
+    finally:
+        ray.shutdown()
 
 
 def _ray_runs(
@@ -182,21 +211,11 @@ def _ray_runs(
 ) -> Outcomes[A]:
     """One Ray task per run on the cluster at ``options.ray``, as they end. A task whose worker
     dies is retried ``options.retries`` times; a Python exception is not retried."""
-    try:
-        import ray
-    except ImportError as e:
-        raise _cli.UsageError(
-            f"--ray needs the ray extra (pip install 'scaffolding[ray]'): {e}"
-        ) from e
-    try:
-        # "auto": RAY_ADDRESS, else a cluster started on this machine with `ray start`.
-        ray.init(address=options.ray, logging_level=logging.WARNING, log_to_driver=False)
-    except ConnectionError as e:
-        raise _cli.UsageError(f"--ray {options.ray}: no Ray cluster there: {e}") from e
-    try:
+    assert options.ray is not None
+    with ray_session(options.ray) as ray:
         # A run that wants more cores than any node has (8 RAA3C workers on a 2-core node)
         # takes a whole node and oversubscribes it, rather than waiting for ever.
-        nodes = ray.nodes()  # type: ignore[no-untyped-call]
+        nodes = ray.nodes()
         largest = max((n["Resources"].get("CPU", 0) for n in nodes if n["Alive"]), default=1)
         remote = ray.remote(train)
         tasks = {
@@ -205,7 +224,7 @@ def _ray_runs(
                 max_retries=options.retries,
                 retry_exceptions=False,
                 name=f"scaffolding:{run.key}",
-                runtime_env={"env_vars": _pinned_threads(run.cpus)},
+                runtime_env={"env_vars": pinned_threads(run.cpus)},
             ).remote(run.args): run
             for run in plan
         }
@@ -219,8 +238,6 @@ def _ray_runs(
                     yield run, e.cause if isinstance(e.cause, BaseException) else e
                 except ray.exceptions.RayError as e:
                     yield run, e
-    finally:
-        ray.shutdown()
 
 
 class _Store:

@@ -1,7 +1,8 @@
-"""What the tables built by the Rust package (``table-9``, ``table-10``) share when Python's
-executor runs them: the flags of their protocol, their comma-separated flags, the command line
-their reports name, and their files in ``--out`` (``table-N….md``, ``.json`` and the figure),
-written as ``scaffolding experiment … --out`` writes them."""
+"""What the tables and the search built by the Rust package (``table-9``, ``table-10``,
+``tune-linear``) share when Python's executor runs them: the flags of their protocol, their
+comma-separated flags, the command line their reports name, and the tables' files in ``--out``
+(``table-N….md``, ``.json`` and the figure), written as ``scaffolding experiment … --out``
+writes them."""
 
 from __future__ import annotations
 
@@ -19,11 +20,11 @@ from scaffolding.experiments import _executor
 
 
 @dataclass
-class ProtocolArgs(_executor.ExecutionArgs):
-    """The protocol flags of `scaffolding experiment table-9/10`, and how to run them."""
+class RunArgs(_executor.ExecutionArgs):
+    """The protocol flags of the linear learners' runs, and how to run them."""
 
     runs: int = 20
-    """independent runs of every row"""
+    """independent runs of every row (of every trial of a search)"""
     steps: int = 500_000
     """learning steps per run (source-task steps included)"""
     eval_points: int = 25
@@ -32,14 +33,21 @@ class ProtocolArgs(_executor.ExecutionArgs):
     """greedy evaluation episodes per point"""
     seed: int = 0
     """master seed"""
+
+
+@dataclass
+class ProtocolArgs(RunArgs):
+    """The protocol flags of `scaffolding experiment table-9/10`, and how to run them."""
+
     preset: str = "auto"
     """parameters of every run (see ``scaffolding train-linear --help``)"""
 
 
-def protocol(options: ProtocolArgs) -> dict[str, Any]:
-    """The protocol's part of a table's settings as the Rust package reads them."""
+def protocol(options: RunArgs) -> dict[str, Any]:
+    """The protocol's part of a table's or search's settings as the Rust package reads them
+    (with the parameters' preset of a table)."""
     names = ("steps", "eval_points", "eval_episodes", "runs", "seed", "preset")
-    return {name: getattr(options, name) for name in names}
+    return {name: getattr(options, name) for name in names if hasattr(options, name)}
 
 
 def below_one(options: object, *names: str) -> str | None:
