@@ -214,7 +214,7 @@ def test_shared_adam_is_one_state_for_every_worker() -> None:
         assert float(state["step"]) == 6.0
         assert all(t.is_shared() for t in state.values())
     # The same as six steps of one plain Adam (the gradients are all equal).
-    plain = torch.optim.Adam(reference.parameters(), lr=0.1, foreach=False)
+    plain = torch.optim.Adam(reference.parameters(), lr=0.1, fused=True)
     for _ in range(6):
         for p in reference.parameters():
             p.grad = torch.ones_like(p)
