@@ -567,8 +567,7 @@ def learning_rate(args: Args, episodes: int) -> float:
 class SharedAdam(torch.optim.Adam):
     """Adam whose whole state — both moment estimates and the step count of every parameter —
     is created at once in shared memory, so that every worker's step updates one state. The
-    fused implementation updates it in place, as the others do, four times faster on the CPU
-    (the step of 3.2 M parameters is otherwise a quarter of an update's time)."""
+    fused implementation updates it in place, as the others do, four times faster on the CPU."""
 
     def __init__(self, params: Any, lr: float) -> None:
         super().__init__(params, lr=lr, fused=True)
