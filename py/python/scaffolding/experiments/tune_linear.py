@@ -28,6 +28,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from statistics import mean
 from typing import Any, Literal
 
 from scaffolding import _cli, _native
@@ -139,7 +140,8 @@ def tune_trial(config: dict[str, Any]) -> None:
         runs.append(_native.tune_run(settings, trial, r))
         with tempfile.TemporaryDirectory() as directory:
             (Path(directory) / "runs.json").write_text(json.dumps(runs), encoding="utf-8")
-            metrics = {"runs": len(runs), "r_global": runs[-1]["r_global"]}
+            scores = [run["r_global"] for run in runs]
+            metrics = {"runs": len(runs), "r_global": scores[-1], "r_global_mean": mean(scores)}
             tune.report(metrics, checkpoint=tune.Checkpoint.from_directory(directory))
 
 
@@ -219,9 +221,10 @@ def _progress(tune: Any, total: int, enabled: bool) -> Any:
             self.bar.update()
 
         def on_trial_complete(self, iteration: int, trials: Any, trial: Any, **info: Any) -> None:
-            result = trial.last_result
-            line = f"trial {trial.config['trial']}: {result.get('runs', 0)} runs"
-            self.bar.write(line, file=sys.stderr)
+            result, number = trial.last_result, trial.config["trial"]
+            if "r_global_mean" in result:
+                line = f"trial {number}: R_global {result['r_global_mean']:.2f}"
+                self.bar.write(f"{line} (mean of {result['runs']} runs)", file=sys.stderr)
 
         def on_experiment_end(self, trials: Any, **info: Any) -> None:
             self.bar.close()
