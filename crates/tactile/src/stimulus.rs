@@ -256,7 +256,7 @@ mod tests {
         };
         let [flat, edge, cylinder, groove] = STIMULI.map(|p| second(&p, 0.0));
         assert_eq!(flat, 0.0);
-        assert!(edge < -1.0, "the edge is a kink: {edge}");
+        assert!((edge + 1.0 / EDGE_RADIUS).abs() < 0.02, "{edge}");
         assert!((cylinder + 1.0 / 15.0).abs() < 1e-3, "{cylinder}");
         assert!((groove - 1.0 / 10.0).abs() < 2e-3, "{groove}");
         // The features stand on a board 40 mm down, the groove's channel is 10 mm deep.
@@ -271,8 +271,9 @@ mod tests {
     fn planes_are_one_quad_and_kinks_stay_in_the_mesh() {
         let flat = Stimulus::new(&STIMULI[0], 0);
         assert_eq!(flat.mesh.indices().len(), 2 + 4);
+        // The board, a face, four chords of the rounded edge, a face, the board; the walls.
         let edge = Stimulus::new(&STIMULI[1], 1);
-        assert_eq!(edge.mesh.indices().len(), 2 * 4 + 4);
+        assert_eq!(edge.mesh.indices().len(), 2 * 8 + 4);
         assert!(
             edge.mesh
                 .vertices()
