@@ -113,8 +113,8 @@ impl Default for ControllerConfig {
             // Twice what a full-pad flat contact carries at the threshold (256 × 0.05), so a
             // normal glance never trips it.
             max_force: 25.6,
-            // Far below every surface the pad can meet (the boards lie 40 mm below the zone's
-            // origin, and a tilted pad's centre rides up to 32 mm above its lowest taxel).
+            // Far below every surface (the lowest lies 8.5 mm below the zone's origin, and a
+            // tilted pad's centre rides up to 32 mm above its lowest taxel).
             stroke_end: -BLOCK_DEPTH + 10.0,
         }
     }

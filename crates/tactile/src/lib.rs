@@ -34,14 +34,13 @@
 //!   first, so a step that trips both counts as failed. Events are detected on the
 //!   noise-free pressure; the returned reading then gets the sensor's noise and
 //!   quantisation.
-//! - **Stimuli** ([`STIMULI`]): a plane, and three features as wide as the exploration zone
-//!   standing 40 mm above a board: a 60° ridge (the edge), a 30 mm bar topped by a half-cylinder
-//!   of radius 15 mm, and a 30 mm bar with a 10 mm deep channel in its top. A tilted 80 mm pad
-//!   meets each feature at another taxel column (apex, tangent point, a land's corner) and the
-//!   plane with its lowest row, so one glance mostly tells them apart; where a feature lies
-//!   under the pad's raised half the pad's rim meets the board and the glance says little. The
-//!   best pose-aware classifier of one noisy glance ([`Simulator::one_glance_separability`])
-//!   scores about 0.96 with the patch model.
+//! - **Stimuli** ([`STIMULI`]): a plane, a 12° roof edge, a convex and a concave cylinder
+//!   (radius 100 mm), all through the zone's centre line and within ±8.5 mm over the zone, so
+//!   they differ by surface shape, not height. A tilted 80 mm pad often meets each of them
+//!   with its lowest row only: the best pose-aware classifier of one noisy glance
+//!   ([`Simulator::one_glance_separability`]) scores 0.87 with the patch model and 0.93 with
+//!   the point model, but most of that rests on differences below what a learner picks up
+//!   (the HAM reaches 0.43 and 0.69 with one glance; thesis 0.85).
 //! - **Sensing at taxel centres.** The patch model samples the foam at the taxel centres;
 //!   half a pitch of foam around the array is not sampled, so at steep tilts (beyond about
 //!   atan(2 · foam thickness / pitch) on a plane) the housing's edge touches first and the

@@ -6,10 +6,9 @@ use parry3d::shape::TriMesh;
 use crate::error::{Error, Result};
 
 /// Half-width of an exploration zone (mm): the pose coordinate x ∈ [−1, 1] spans
-/// [−`ZONE_HALF_WIDTH`, `ZONE_HALF_WIDTH`]. The zone is the width of the objects' features
-/// (30 mm) plus a margin, so even the most tilted pad (whose footprint reaches 80 mm · cos 0.3π / 2
-/// ≈ 23.5 mm to either side of its centre) always lies over part of the feature.
-pub const ZONE_HALF_WIDTH: f32 = 20.0;
+/// [−`ZONE_HALF_WIDTH`, `ZONE_HALF_WIDTH`], so at x = ±1 the zone's centre lies under the
+/// border of the Myrmex pad.
+pub const ZONE_HALF_WIDTH: f32 = 40.0;
 /// Half-width of every stimulus block across its zone (mm); wider than the zone plus half a
 /// pad, so the pad never hangs over the block's side.
 pub(crate) const BLOCK_HALF_WIDTH: f32 = 90.0;
@@ -20,27 +19,16 @@ pub(crate) const BLOCK_DEPTH: f32 = 80.0;
 /// Distance between neighbouring zone origins along the world's x axis (mm).
 pub(crate) const ZONE_SPACING: f32 = 250.0;
 
-/// Height of the shaped features above their board (mm). A tilted pad touches a feature
-/// before its rim reaches the board at most poses, but not at all: where the feature lies
-/// under the pad's raised half, the rim meets the board and the glance says little.
-const FEATURE_HEIGHT: f32 = 40.0;
-/// Half-width of the cylinder's and the groove's bar (mm).
-const BAR_HALF_WIDTH: f32 = 15.0;
-/// Slope of the edge's faces: tan 60°, steeper than the largest tilt (54°), so a tilted pad
-/// meets the edge itself rather than a face.
-const EDGE_SLOPE: f32 = 1.732_050_8;
-/// Radius to which the edge is rounded (mm), as a machined edge is. A sharp 60° edge lying
-/// between two taxel columns would reach the housing, 3 mm behind the foam, before the taxels
-/// 2.5 mm either side of it read anything (the foam is sampled at the taxel centres).
-const EDGE_RADIUS: f32 = 2.0;
-/// Radius of the groove's channel (mm): 20 mm wide and 10 mm deep, between two 5 mm lands.
-const CHANNEL_RADIUS: f32 = 10.0;
+/// Slope of the edge's two faces: 12°, tan 12° ≈ 0.2126, so the faces fall by 8.5 mm over
+/// the zone's half-width, as the round profiles do.
+const EDGE_SLOPE: f32 = 0.212_556_56;
+/// Radius of curvature of the convex and the concave profile (mm).
+const RADIUS: f32 = 100.0;
 
 /// A stimulus: a name and a height profile `h(x)` (mm, zone frame) extruded along y.
 ///
-/// The profile is sampled every millimetre and at its `kinks` (where its slope jumps; a step
-/// is two kinks 1 µm apart), so sharp features stay sharp in the mesh; collinear samples are
-/// merged.
+/// The profile is sampled every millimetre and at its `kinks` (where its slope jumps),
+/// so sharp features stay sharp in the mesh; collinear samples are merged.
 #[derive(Clone, Copy, Debug)]
 pub struct Profile {
     /// Name, as the CLI and Python spell it.
@@ -53,51 +41,29 @@ pub struct Profile {
     pub kinks: &'static [f32],
 }
 
-/// Spacing of the profile samples (mm): chords of the 10 mm arcs then deviate from the arc
-/// by 0.0125 mm, a quarter of the 0.05 mm first-contact compression.
+/// Spacing of the profile samples (mm): chords of the 100 mm arcs then deviate from the arc
+/// by 0.00125 mm, far below the 0.05 mm first-contact compression.
 const SAMPLE_STEP: f32 = 1.0;
 
 fn flat(_: f32) -> f32 {
     0.0
 }
 fn edge(x: f32) -> f32 {
-    let r = EDGE_RADIUS;
-    // The rounding's arc meets each face where their slopes agree.
-    let (sin, cos) = EDGE_SLOPE.atan().sin_cos();
-    let a = x.abs();
-    if a <= r * sin {
-        (r * r - a * a).sqrt() - r
-    } else {
-        (r * cos - r - EDGE_SLOPE * (a - r * sin)).max(-FEATURE_HEIGHT)
-    }
-}
-/// The bar's profile: `top(|x|)` over the bar, the board beside it.
-fn on_bar(x: f32, top: impl Fn(f32) -> f32) -> f32 {
-    if x.abs() <= BAR_HALF_WIDTH {
-        top(x.abs())
-    } else {
-        -FEATURE_HEIGHT
-    }
+    -EDGE_SLOPE * x.abs()
 }
 fn cylinder(x: f32) -> f32 {
-    let r = BAR_HALF_WIDTH;
-    on_bar(x, |a| (r * r - a * a).max(0.0).sqrt() - r)
+    (RADIUS * RADIUS - x * x).sqrt() - RADIUS
 }
 fn groove(x: f32) -> f32 {
-    let r = CHANNEL_RADIUS;
-    on_bar(x, |a| if a < r { -(r * r - a * a).sqrt() } else { 0.0 })
+    RADIUS - (RADIUS * RADIUS - x * x).sqrt()
 }
 
-/// The steps of the bars' sides, 1 µm wide.
-const BAR_SIDES: [f32; 4] = [-15.001, -15.0, 15.0, 15.001];
-
-/// The four objects, in zone order, modelled on the Modular Haptic Stimulus Board (thesis
-/// Fig. 12.3): a plane, and three features 30–49 mm across standing 40 mm above a board, each
-/// with its highest point at height 0. The features are as wide as the zone and about half as
-/// wide as the 80 mm pad, so their shapes differ at the pad's scale: a
-/// tilted pad meets the edge at its apex, the cylinder where its surface is parallel to the
-/// pad, and the groove at a land's corner, each in another taxel column, while a plane is met
-/// by the pad's lowest rim. Add a stimulus by adding a row.
+/// The four objects of the Modular Haptic Stimulus Board kind (thesis Fig. 12.3), in zone
+/// order: blocks whose top surface follows one curvature profile across the zone (and
+/// continues level beyond it), each through the zone's centre line at height 0. The three
+/// shaped ones fall or rise by about 8.5 mm over the zone's half-width, so the objects differ
+/// by the shape of their surface, not by its height.
+/// Add a stimulus by adding a row.
 pub const STIMULI: [Profile; 4] = [
     Profile {
         name: "flat",
@@ -107,27 +73,24 @@ pub const STIMULI: [Profile; 4] = [
     },
     Profile {
         name: "edge",
-        description: "a ridge of two planes sloping down at 60°, meeting in a straight edge \
-                      along y at x = 0 (rounded to 2 mm), 40 mm above the board: zero \
-                      curvature except at the edge",
+        description: "a roof of two planes sloping down at 12°, meeting in a straight edge \
+                      along y at x = 0: zero curvature except at the edge",
         height: edge,
-        // Where the faces meet the board.
-        kinks: &[-24.2487, 24.2487],
+        kinks: &[0.0],
     },
     Profile {
         name: "cylinder",
-        description: "a 30 mm wide bar, 40 mm above the board, topped by a convex half-cylinder \
-                      of radius 15 mm along y: constant curvature 1/15 mm⁻¹",
+        description: "a convex circular cylinder of radius 100 mm, axis along y under x = 0: \
+                      constant curvature 0.01 mm⁻¹",
         height: cylinder,
-        kinks: &BAR_SIDES,
+        kinks: &[],
     },
     Profile {
         name: "groove",
-        description: "a 30 mm wide bar, 40 mm above the board, with a concave channel of radius \
-                      10 mm along y cut 10 mm deep into its flat top: curvature −1/10 mm⁻¹ \
-                      between two flat 5 mm lands",
+        description: "a concave circular cylinder of radius 100 mm, axis along y above x = 0: \
+                      constant curvature −0.01 mm⁻¹",
         height: groove,
-        kinks: &[-15.001, -15.0, -10.0, 10.0, 15.0, 15.001],
+        kinks: &[],
     },
 ];
 
@@ -158,11 +121,15 @@ impl Stimulus {
             .map(|k| -BLOCK_HALF_WIDTH + k as f32 * SAMPLE_STEP)
             .take_while(|&x| x < BLOCK_HALF_WIDTH)
             .chain(profile.kinks.iter().copied())
-            .chain([BLOCK_HALF_WIDTH])
+            .chain([-ZONE_HALF_WIDTH, ZONE_HALF_WIDTH, BLOCK_HALF_WIDTH])
             .collect();
         xs.sort_by(f32::total_cmp);
         xs.dedup_by(|a, b| (*a - *b).abs() < 1e-4);
-        let mut heights: Vec<f32> = xs.iter().map(|&x| (profile.height)(x)).collect();
+        // Beyond the zone the block continues level at the profile's height at the zone's rim.
+        let mut heights: Vec<f32> = xs
+            .iter()
+            .map(|&x| (profile.height)(x.clamp(-ZONE_HALF_WIDTH, ZONE_HALF_WIDTH)))
+            .collect();
         merge_collinear(&mut xs, &mut heights);
         let top = heights.iter().copied().fold(f32::MIN, f32::max);
 
@@ -210,9 +177,7 @@ fn merge_collinear(xs: &mut Vec<f32>, zs: &mut Vec<f32>) {
     let mut kept = vec![0];
     for k in 1..xs.len() - 1 {
         let last = *kept.last().expect("starts with the first sample");
-        // Heights up to 80 mm carry f32 rounding of a few µm, so slopes over 1 mm that agree
-        // to 1e-4 lie on one line.
-        if (slope(last, k) - slope(k, k + 1)).abs() >= 1e-4 {
+        if (slope(last, k) - slope(k, k + 1)).abs() >= 1e-6 {
             kept.push(k);
         }
     }
@@ -241,39 +206,30 @@ mod tests {
     }
 
     #[test]
-    fn profiles_peak_at_zero_and_differ_in_curvature() {
+    fn profiles_pass_through_the_zone_centre_and_differ_in_curvature() {
         for p in &STIMULI {
-            let top = (-90..=90)
-                .map(|x| (p.height)(x as f32))
-                .fold(f32::MIN, f32::max);
-            assert_eq!(top, 0.0, "{}", p.name);
+            assert_eq!((p.height)(0.0), 0.0, "{}", p.name);
             // Symmetric about the centre line.
-            assert_eq!((p.height)(-7.0), (p.height)(7.0), "{}", p.name);
+            assert_eq!((p.height)(-17.0), (p.height)(17.0), "{}", p.name);
         }
         let second = |p: &Profile, x: f32| {
-            let h = 0.5;
+            let h = 1.0;
             ((p.height)(x + h) - 2.0 * (p.height)(x) + (p.height)(x - h)) / (h * h)
         };
-        let [flat, edge, cylinder, groove] = STIMULI.map(|p| second(&p, 0.0));
-        assert_eq!(flat, 0.0);
-        assert!((edge + 1.0 / EDGE_RADIUS).abs() < 0.02, "{edge}");
-        assert!((cylinder + 1.0 / 15.0).abs() < 1e-3, "{cylinder}");
-        assert!((groove - 1.0 / 10.0).abs() < 2e-3, "{groove}");
-        // The features stand on a board 40 mm down, the groove's channel is 10 mm deep.
-        for p in &STIMULI[1..] {
-            assert_eq!((p.height)(50.0), -FEATURE_HEIGHT, "{}", p.name);
-        }
-        assert_eq!(self::groove(0.0), -CHANNEL_RADIUS);
-        assert_eq!(self::groove(12.0), 0.0);
+        let curvatures: Vec<f32> = STIMULI.iter().map(|p| second(p, 20.0)).collect();
+        assert_eq!(curvatures[0], 0.0);
+        assert!(curvatures[1].abs() < 1e-4);
+        assert!((curvatures[2] + 0.0104).abs() < 1e-3, "{curvatures:?}");
+        assert!((curvatures[3] - 0.0104).abs() < 1e-3, "{curvatures:?}");
+        assert!((edge(40.0) + 8.5).abs() < 0.1 && (cylinder(40.0) + 8.35).abs() < 0.1);
     }
 
     #[test]
     fn planes_are_one_quad_and_kinks_stay_in_the_mesh() {
         let flat = Stimulus::new(&STIMULI[0], 0);
         assert_eq!(flat.mesh.indices().len(), 2 + 4);
-        // The board, a face, four chords of the rounded edge, a face, the board; the walls.
         let edge = Stimulus::new(&STIMULI[1], 1);
-        assert_eq!(edge.mesh.indices().len(), 2 * 8 + 4);
+        assert_eq!(edge.mesh.indices().len(), 2 * 4 + 4);
         assert!(
             edge.mesh
                 .vertices()

@@ -72,12 +72,8 @@ fn nearest_pose_lookup_agrees_with_brute_force() {
 }
 
 /// The best one-glance classifier that knows the pose and the noise model scores between 0.85
-/// and 0.97 on fresh noisy glances at random poses with the patch model (the datasets'
-/// default): one glance mostly tells the objects apart, but not always. The point model puts
-/// its blobs at the contact points' exact positions, weighted by the contact normals, so its
-/// imprints of two objects differ by fractions of a converter level wherever their surfaces
-/// differ at all, and this classifier separates them almost always (0.9998); that figure is
-/// checked to tell them apart and printed. Print the figures with
+/// and 0.97 on fresh noisy glances at random poses, with either contact model: one glance
+/// mostly tells the objects apart, but not always. Print the figures with
 /// `cargo test --release -p tactile --test dataset separability -- --nocapture`.
 #[test]
 fn one_glance_separability_is_in_range() {
@@ -96,11 +92,7 @@ fn one_glance_separability_is_in_range() {
             s.glances,
             s.identical_poses
         );
-        let range = match model {
-            Model::Patch => 0.85..=0.97,
-            Model::Point => 0.85..=1.0,
-        };
-        assert!(range.contains(&s.accuracy), "{model:?}: {s:?}");
+        assert!((0.85..=0.97).contains(&s.accuracy), "{model:?}: {s:?}");
     }
 }
 
@@ -108,8 +100,8 @@ fn one_glance_separability_is_in_range() {
 /// peak-normalised noise-free imprint (what the HAM sees) differs from every other object's at
 /// that pose by at least 0.6 in Euclidean norm, a tie among `t` such objects scoring `1/t`.
 /// Unlike the separability above it ignores differences too fine for a learner to pick up, and
-/// it tracked the HAM's one-glance accuracy on the earlier, gentler stimuli (0.40 / 0.69
-/// against 0.43 / 0.69) and on the current ones (patch 0.89 against the HAM's 0.9). Run with
+/// it tracked the HAM's one-glance accuracy on the current stimuli (0.40 / 0.69 against
+/// 0.43 / 0.69). Run with
 /// `cargo test --release -p tactile --test dataset coarse -- --ignored --nocapture`.
 #[test]
 #[ignore = "a design figure, printed, not asserted"]

@@ -108,8 +108,8 @@ fn patch_model_images_a_level_edge_as_a_line() {
 
 #[test]
 fn patch_model_moves_the_line_with_the_pose() {
-    // At x = 0.5 the edge lies 10 mm (two pitches) left of the pad's centre.
-    let g = glance(&simulator(Model::Patch, true), "edge", 0.5, 0.0);
+    // At x = 0.25 the edge lies 10 mm (two pitches) left of the pad's centre.
+    let g = glance(&simulator(Model::Patch, true), "edge", 0.25, 0.0);
     let active = active(&g);
     let columns = active_columns(&active);
     assert!(columns.len() <= 3 && columns.contains(&5), "{columns:?}");
@@ -152,12 +152,12 @@ fn curved_level_glances_image_symmetrically() {
     assert_close(&cylinder.pressure, &mirrored_x(&cylinder));
     assert_close(&cylinder.pressure, &mirrored_y(&cylinder));
     assert_eq!(active_columns(&active(&cylinder)), vec![7, 8]);
-    // The groove is met by its two lands, either side of its channel (taxels at ±12.5 mm).
+    // The concave groove is met by the pad's two borders.
     let groove = glance(&sim, "groove", 0.0, 0.0);
     assert_close(&groove.pressure, &mirrored_x(&groove));
     assert_close(&groove.pressure, &mirrored_y(&groove));
     let columns = active_columns(&active(&groove));
-    assert_eq!(columns, vec![5, 10]);
+    assert!(columns.contains(&0) && columns.contains(&15) && !columns.contains(&8));
 }
 
 #[test]
@@ -185,9 +185,9 @@ fn normal_contact_is_a_tactile_event_just_past_the_threshold() {
 
 #[test]
 fn free_descent_ends_without_contact() {
-    // A level glance whose stroke ends 10 mm above the plane never reaches it.
+    // A stroke that ends 10 mm above the plateau never reaches the stimulus.
     let controller = ControllerConfig {
-        stroke_end: 10.0,
+        stroke_end: 10.0 + 40.0 * PHI_MAX.sin(),
         ..ControllerConfig::default()
     };
     for model in Model::ALL {
