@@ -60,7 +60,7 @@ pub(crate) struct GlanceArgs {
     #[arg(long, allow_negative_numbers = true)]
     phi: f32,
     /// Contact model: patch (every taxel follows its own penetration, edges image as lines)
-    /// or point (the thesis' Gaussians around a few contact points).
+    /// or point (the thesis' Gaussians around two contact points).
     #[arg(long, value_enum, default_value = "patch")]
     model: ModelArg,
     /// Seed of the reading noise.
@@ -93,7 +93,7 @@ pub(crate) struct RecordArgs {
     #[arg(long, value_delimiter = ',')]
     objects: Vec<String>,
     /// Contact model: patch (every taxel follows its own penetration, edges image as lines)
-    /// or point (the thesis' Gaussians around a few contact points).
+    /// or point (the thesis' Gaussians around two contact points).
     #[arg(long, value_enum, default_value = "patch")]
     model: ModelArg,
     /// Seed of the reading noise.

@@ -171,8 +171,9 @@ struct Load {
 enum Contact {
     /// Per taxel, the vertical gap to the object below it (infinite when the ray misses).
     Patch { gaps: Vec<f32> },
-    /// Contact points of the pad's manifold: position on the pad in taxel units, the descent
-    /// at which the point touches, and how much its compression grows per mm of descent.
+    /// The two contact points of the pad's manifold touched first: position on the pad in
+    /// taxel units, the descent at which the point touches, and how much its compression grows
+    /// per mm of descent.
     Point { points: Vec<(f32, f32, f32, f32)> },
 }
 
@@ -398,7 +399,7 @@ impl Simulator {
             shape,
             &stimulus.zone,
             Vector::ZERO,
-            &stimulus.mesh,
+            &stimulus.shape,
             options,
         ) {
             Ok(Some(hit)) => hit.time_of_impact,
@@ -416,7 +417,7 @@ impl Simulator {
                     .map(|&(u, v)| {
                         let origin = probe.transform_point(Vector::new(u, v, 0.0));
                         stimulus
-                            .mesh
+                            .shape
                             .cast_ray(&stimulus.zone, &Ray::new(origin, down), stroke, true)
                             .unwrap_or(f32::INFINITY)
                     })
@@ -447,7 +448,7 @@ impl Simulator {
         let found = DefaultQueryDispatcher.contact_manifolds(
             &pad.inv_mul(&stimulus.zone),
             &self.pad,
-            &stimulus.mesh,
+            &stimulus.shape,
             prediction.min(stroke),
             &mut manifolds,
             &mut workspace,
@@ -457,7 +458,7 @@ impl Simulator {
         }
         let local_down = pad.rotation.inverse() * down;
         // Moving the pad down by s closes a gap along the normal by s · (n · down).
-        let points = manifolds
+        let mut points = manifolds
             .iter()
             .map(|m| (m, m.local_n1.dot(local_down)))
             .filter(|&(_, rate)| rate > 0.0)
@@ -471,7 +472,10 @@ impl Simulator {
                     )
                 })
             })
-            .collect();
+            .collect::<Vec<_>>();
+        // The thesis' simulator reports two contact points at a time: keep the two touched first.
+        points.sort_by(|a, b| a.2.total_cmp(&b.2));
+        points.truncate(2);
         Contact::Point { points }
     }
 

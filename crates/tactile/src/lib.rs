@@ -19,9 +19,12 @@
 //!   pressure is `stiffness × compression` spread over its neighbours by a small Gaussian
 //!   kernel (the foam). Every taxel touching an edge is pressed, so an edge images as a line.
 //!   [`Model::Point`] is the thesis' model: parry's contact manifold between the pad and the
-//!   object (taken where a shape cast finds the first touch) gives a few points, each
-//!   spreading a Gaussian weighted by its normal force; on an edge the manifold is a clipped
-//!   segment, two points, two blobs (Fig. 12.2b).
+//!   object (taken where a shape cast finds the first touch) gives contact points, of which
+//!   the two touched first each spread a Gaussian weighted by its normal force. The thesis'
+//!   simulator (ODE with libccd) reports two points at a time (§12.1.1), and more points
+//!   would image the curvature within a tenth of a millimetre of the first touch, which the
+//!   foam does not resolve. On an edge the manifold is a clipped segment: two points, two
+//!   blobs (Fig. 12.2b).
 //! - **Geometry once per glance.** Gaps (patch) or contact points with their approach rates
 //!   (point), and the descent at which the housing touches, are computed once; the descent
 //!   is then 1-D: each step evaluates compression from the descent alone. For the rigid,

@@ -14,8 +14,9 @@ pub enum Model {
     /// then the foam spreads the pressure to its neighbours: an edge images as a line.
     #[default]
     Patch,
-    /// The thesis' model: a Gaussian around each contact point of the pad–object contact
-    /// manifold, weighted by the point's normal force; an edge gives at most two blobs.
+    /// The thesis' model: a Gaussian around each of the two contact points of the pad–object
+    /// contact manifold touched first, weighted by the point's normal force; an edge gives at
+    /// most two blobs.
     Point,
 }
 

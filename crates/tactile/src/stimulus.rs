@@ -1,7 +1,7 @@
 //! The stimulus objects: 1-D height profiles extruded along y, one per exploration zone.
 
 use parry3d::math::{Pose, Vector};
-use parry3d::shape::TriMesh;
+use parry3d::shape::{Compound, SharedShape, Triangle};
 
 use crate::error::{Error, Result};
 
@@ -142,17 +142,23 @@ pub fn object_index(name: &str) -> Result<usize> {
         })
 }
 
-/// A stimulus placed in its exploration zone: the block as a triangle mesh in the zone frame,
-/// and the zone frame's pose in the world.
+/// A stimulus placed in its exploration zone: its board and its feature as one compound
+/// shape in the zone frame, and the zone frame's pose in the world.
 pub(crate) struct Stimulus {
-    pub(crate) mesh: TriMesh,
+    pub(crate) shape: Compound,
     pub(crate) zone: Pose,
     /// Highest point of the profile (mm, zone frame).
     pub(crate) top: f32,
 }
 
 impl Stimulus {
-    /// Builds the block of `profile` in zone `index` (zones lie side by side along world x).
+    /// Builds the block of `profile` in zone `index` (zones lie side by side along world x):
+    /// a board at the profile's lowest height, and the feature above it as triangles.
+    ///
+    /// The board is one cuboid of the same size under every object, so a pad resting on the
+    /// board meets the same face, with the same contact manifold, whatever stands beside it;
+    /// as part of a mesh its triangulation would depend on the feature and move the point
+    /// model's contact points.
     pub(crate) fn new(profile: &Profile, index: usize) -> Self {
         let mut xs: Vec<f32> = (0..)
             .map(|k| -BLOCK_HALF_WIDTH + k as f32 * SAMPLE_STEP)
@@ -163,41 +169,48 @@ impl Stimulus {
         xs.sort_by(f32::total_cmp);
         xs.dedup_by(|a, b| (*a - *b).abs() < 1e-4);
         let mut heights: Vec<f32> = xs.iter().map(|&x| (profile.height)(x)).collect();
+        let board = heights.iter().copied().fold(f32::MAX, f32::min);
+        // A kink given to four decimals lies up to a few µm off the board: snap it on.
+        for z in &mut heights {
+            if *z - board < 1e-3 {
+                *z = board;
+            }
+        }
         merge_collinear(&mut xs, &mut heights);
         let top = heights.iter().copied().fold(f32::MIN, f32::max);
 
-        // Each profile segment is one quad spanning the block's whole length, so a flat face
-        // is one pair of triangles and a contact manifold sees the edge as a single segment.
+        let half_height = (board + BLOCK_DEPTH) / 2.0;
+        let mut parts = vec![(
+            Pose::translation(0.0, 0.0, board - half_height),
+            SharedShape::cuboid(BLOCK_HALF_WIDTH, BLOCK_HALF_LENGTH, half_height),
+        )];
+        // Each profile segment above the board is one quad spanning the block's whole length,
+        // so a flat face is one pair of triangles and a contact manifold sees the edge as a
+        // single segment.
         let (y0, y1) = (-BLOCK_HALF_LENGTH, BLOCK_HALF_LENGTH);
-        let mut vertices = Vec::with_capacity(2 * xs.len() + 4);
-        for (&x, &z) in xs.iter().zip(&heights) {
-            vertices.push(Vector::new(x, y0, z));
-            vertices.push(Vector::new(x, y1, z));
+        for k in 0..xs.len() - 1 {
+            let (z0, z1) = (heights[k], heights[k + 1]);
+            if z0 == board && z1 == board {
+                continue;
+            }
+            let a = Vector::new(xs[k], y0, z0);
+            let b = Vector::new(xs[k], y1, z0);
+            let c = Vector::new(xs[k + 1], y0, z1);
+            let d = Vector::new(xs[k + 1], y1, z1);
+            for triangle in [Triangle::new(a, c, d), Triangle::new(a, d, b)] {
+                parts.push((Pose::IDENTITY, SharedShape::new(triangle)));
+            }
         }
-        let mut indices = Vec::with_capacity(2 * xs.len() + 4);
-        for k in 0..xs.len() as u32 - 1 {
-            let (a, b, c, d) = (2 * k, 2 * k + 1, 2 * k + 2, 2 * k + 3);
-            indices.push([a, c, d]);
-            indices.push([a, d, b]);
-        }
-        // The two side walls, down to the block's base.
-        let last = 2 * (xs.len() as u32 - 1);
-        let base = vertices.len() as u32;
-        for x in [-BLOCK_HALF_WIDTH, BLOCK_HALF_WIDTH] {
-            vertices.push(Vector::new(x, y0, -BLOCK_DEPTH));
-            vertices.push(Vector::new(x, y1, -BLOCK_DEPTH));
-        }
-        indices.push([base, 0, 1]);
-        indices.push([base, 1, base + 1]);
-        indices.push([base + 2, last + 1, last]);
-        indices.push([base + 2, base + 3, last + 1]);
-        let mesh = TriMesh::new(vertices, indices).expect("a block mesh has triangles");
         let zone = Pose::translation(
             (index as f32 - (STIMULI.len() as f32 - 1.0) / 2.0) * ZONE_SPACING,
             0.0,
             0.0,
         );
-        Self { mesh, zone, top }
+        Self {
+            shape: Compound::new(parts),
+            zone,
+            top,
+        }
     }
 }
 
@@ -268,17 +281,22 @@ mod tests {
     }
 
     #[test]
-    fn planes_are_one_quad_and_kinks_stay_in_the_mesh() {
+    fn boards_are_one_cuboid_and_kinks_stay_in_the_feature() {
         let flat = Stimulus::new(&STIMULI[0], 0);
-        assert_eq!(flat.mesh.indices().len(), 2 + 4);
-        // The board, a face, four chords of the rounded edge, a face, the board; the walls.
+        assert_eq!(flat.shape.shapes().len(), 1);
+        // The board; two triangles for each face and for each of four chords of the rounded
+        // edge.
         let edge = Stimulus::new(&STIMULI[1], 1);
-        assert_eq!(edge.mesh.indices().len(), 2 * 8 + 4);
-        assert!(
-            edge.mesh
-                .vertices()
-                .iter()
-                .any(|v| v.x == 0.0 && v.z == 0.0)
+        let parts = edge.shape.shapes();
+        assert_eq!(parts.len(), 1 + 2 * 6);
+        let board = parts[0].1.as_cuboid().expect("the board is a cuboid");
+        assert_eq!(
+            parts[0].0.translation.z + board.half_extents.z,
+            -FEATURE_HEIGHT
         );
+        assert!(parts[1..].iter().any(|(_, t)| {
+            let t = t.as_triangle().expect("the feature is triangles");
+            [t.a, t.b, t.c].iter().any(|v| v.x == 0.0 && v.z == 0.0)
+        }));
     }
 }

@@ -72,12 +72,8 @@ fn nearest_pose_lookup_agrees_with_brute_force() {
 }
 
 /// The best one-glance classifier that knows the pose and the noise model scores between 0.85
-/// and 0.97 on fresh noisy glances at random poses with the patch model (the datasets'
-/// default): one glance mostly tells the objects apart, but not always. The point model puts
-/// its blobs at the contact points' exact positions, weighted by the contact normals, so its
-/// imprints of two objects differ by fractions of a converter level wherever their surfaces
-/// differ at all, and this classifier separates them almost always (0.9998); that figure is
-/// checked to tell them apart and printed. Print the figures with
+/// and 0.97 on fresh noisy glances at random poses, with either contact model: one glance
+/// mostly tells the objects apart, but not always. Print the figures with
 /// `cargo test --release -p tactile --test dataset separability -- --nocapture`.
 #[test]
 fn one_glance_separability_is_in_range() {
@@ -96,11 +92,7 @@ fn one_glance_separability_is_in_range() {
             s.glances,
             s.identical_poses
         );
-        let range = match model {
-            Model::Patch => 0.85..=0.97,
-            Model::Point => 0.85..=1.0,
-        };
-        assert!(range.contains(&s.accuracy), "{model:?}: {s:?}");
+        assert!((0.85..=0.97).contains(&s.accuracy), "{model:?}: {s:?}");
     }
 }
 

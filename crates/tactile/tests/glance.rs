@@ -1,6 +1,7 @@
 //! Imprints and events of single glances: the edge images as a line with the patch model and
-//! as at most two blobs with the point model, flat and curved stimuli image symmetrically, and
-//! the controller reports each event where it should.
+//! as at most two blobs with the point model, which images two contact points and a rim on a
+//! board as on the plane, flat and curved stimuli image symmetrically, and the controller
+//! reports each event where it should.
 
 use tactile::{
     ControllerConfig, Error, Event, Glance, Model, PHI_MAX, SensorConfig, SensorPose, Simulator,
@@ -126,6 +127,41 @@ fn point_model_images_a_level_edge_as_at_most_two_blobs() {
     // No line: no column is active along half its length.
     for c in 0..N {
         assert!((0..N).filter(|&r| active[r * N + c]).count() < 8);
+    }
+}
+
+/// The thesis' simulator reports two contact points at a time, and so does the point model:
+/// a level pad on the plane, whose manifold holds the pad's four corners, images two of them.
+#[test]
+fn point_model_images_at_most_two_contact_points() {
+    let sim = simulator(Model::Point, false);
+    assert_eq!(blobs(&active(&glance(&sim, "flat", 0.3, 0.0))), 2);
+    for object in ["flat", "edge", "cylinder", "groove"] {
+        for (x, phi) in [(0.0, 0.0), (-0.6, 0.4), (0.7, -0.9), (1.0, PHI_MAX)] {
+            let count = blobs(&active(&glance(&sim, object, x, phi)));
+            assert!(count <= 2, "{object} at ({x}, {phi}): {count} blobs");
+        }
+    }
+}
+
+/// Where a tilted pad's rim meets the board beside a feature, the point model images what it
+/// images on the plane: every board is the same face, whatever stands on it.
+#[test]
+fn a_rim_on_the_board_images_as_on_the_plane() {
+    let sim = simulator(Model::Point, false);
+    let on_plane = glance(&sim, "flat", -0.8, -PHI_MAX);
+    assert_eq!(on_plane.event, Event::Tactile);
+    for object in ["edge", "cylinder"] {
+        let g = glance(&sim, object, -0.8, -PHI_MAX);
+        assert_eq!(g.event, Event::Tactile);
+        let gap = g
+            .pressure
+            .iter()
+            .zip(&on_plane.pressure)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f32::max);
+        // A tenth of a converter level: the rounding of heights 40 mm apart.
+        assert!(gap < 2.5e-5, "{object}: {gap}");
     }
 }
 

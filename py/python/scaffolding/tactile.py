@@ -74,7 +74,7 @@ class Simulator:
     """Haptic glances onto the stimulus objects with the Myrmex sensor's defaults.
 
     ``model`` is ``"patch"`` (every taxel follows its own penetration, so an edge images as a
-    line) or ``"point"`` (the thesis' Gaussians around a few contact points). With
+    line) or ``"point"`` (the thesis' Gaussians around two contact points). With
     ``noise=False`` readings are noise-free and not quantised; otherwise each glance gets a
     few levels of Gaussian noise and is quantised to 4096 levels, drawn from a stream seeded
     by ``seed``: the same seed gives the same sequence of readings.
