@@ -100,8 +100,8 @@ fn one_glance_separability_is_in_range() {
 /// peak-normalised noise-free imprint (what the HAM sees) differs from every other object's at
 /// that pose by at least 0.6 in Euclidean norm, a tie among `t` such objects scoring `1/t`.
 /// Unlike the separability above it ignores differences too fine for a learner to pick up, and
-/// it tracked the HAM's one-glance accuracy on the current stimuli (0.40 / 0.69 against
-/// 0.43 / 0.69). Run with
+/// it tracked the HAM's one-glance accuracy on the earlier, gentler stimuli (0.40 / 0.69
+/// against 0.43 / 0.69) and on the current ones (patch 0.89 against the HAM's 0.9). Run with
 /// `cargo test --release -p tactile --test dataset coarse -- --ignored --nocapture`.
 #[test]
 #[ignore = "a design figure, printed, not asserted"]

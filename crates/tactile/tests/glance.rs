@@ -1,6 +1,7 @@
 //! Imprints and events of single glances: the edge images as a line with the patch model and
-//! as at most two blobs with the point model, flat and curved stimuli image symmetrically, and
-//! the controller reports each event where it should.
+//! as at most two blobs with the point model, which images two contact points and a rim on a
+//! board as on the plane, flat and curved stimuli image symmetrically, and the controller
+//! reports each event where it should.
 
 use tactile::{
     ControllerConfig, Error, Event, Glance, Model, PHI_MAX, SensorConfig, SensorPose, Simulator,
@@ -108,8 +109,8 @@ fn patch_model_images_a_level_edge_as_a_line() {
 
 #[test]
 fn patch_model_moves_the_line_with_the_pose() {
-    // At x = 0.25 the edge lies 10 mm (two pitches) left of the pad's centre.
-    let g = glance(&simulator(Model::Patch, true), "edge", 0.25, 0.0);
+    // At x = 0.5 the edge lies 10 mm (two pitches) left of the pad's centre.
+    let g = glance(&simulator(Model::Patch, true), "edge", 0.5, 0.0);
     let active = active(&g);
     let columns = active_columns(&active);
     assert!(columns.len() <= 3 && columns.contains(&5), "{columns:?}");
@@ -126,6 +127,41 @@ fn point_model_images_a_level_edge_as_at_most_two_blobs() {
     // No line: no column is active along half its length.
     for c in 0..N {
         assert!((0..N).filter(|&r| active[r * N + c]).count() < 8);
+    }
+}
+
+/// The thesis' simulator reports two contact points at a time, and so does the point model:
+/// a level pad on the plane, whose manifold holds the pad's four corners, images two of them.
+#[test]
+fn point_model_images_at_most_two_contact_points() {
+    let sim = simulator(Model::Point, false);
+    assert_eq!(blobs(&active(&glance(&sim, "flat", 0.3, 0.0))), 2);
+    for object in ["flat", "edge", "cylinder", "groove"] {
+        for (x, phi) in [(0.0, 0.0), (-0.6, 0.4), (0.7, -0.9), (1.0, PHI_MAX)] {
+            let count = blobs(&active(&glance(&sim, object, x, phi)));
+            assert!(count <= 2, "{object} at ({x}, {phi}): {count} blobs");
+        }
+    }
+}
+
+/// Where a tilted pad's rim meets the board beside a feature, the point model images what it
+/// images on the plane: every board is the same face, whatever stands on it.
+#[test]
+fn a_rim_on_the_board_images_as_on_the_plane() {
+    let sim = simulator(Model::Point, false);
+    let on_plane = glance(&sim, "flat", -0.8, -PHI_MAX);
+    assert_eq!(on_plane.event, Event::Tactile);
+    for object in ["edge", "cylinder"] {
+        let g = glance(&sim, object, -0.8, -PHI_MAX);
+        assert_eq!(g.event, Event::Tactile);
+        let gap = g
+            .pressure
+            .iter()
+            .zip(&on_plane.pressure)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f32::max);
+        // A tenth of a converter level: the rounding of heights 40 mm apart.
+        assert!(gap < 2.5e-5, "{object}: {gap}");
     }
 }
 
@@ -152,12 +188,12 @@ fn curved_level_glances_image_symmetrically() {
     assert_close(&cylinder.pressure, &mirrored_x(&cylinder));
     assert_close(&cylinder.pressure, &mirrored_y(&cylinder));
     assert_eq!(active_columns(&active(&cylinder)), vec![7, 8]);
-    // The concave groove is met by the pad's two borders.
+    // The groove is met by its two lands, either side of its channel (taxels at ±12.5 mm).
     let groove = glance(&sim, "groove", 0.0, 0.0);
     assert_close(&groove.pressure, &mirrored_x(&groove));
     assert_close(&groove.pressure, &mirrored_y(&groove));
     let columns = active_columns(&active(&groove));
-    assert!(columns.contains(&0) && columns.contains(&15) && !columns.contains(&8));
+    assert_eq!(columns, vec![5, 10]);
 }
 
 #[test]
@@ -185,9 +221,9 @@ fn normal_contact_is_a_tactile_event_just_past_the_threshold() {
 
 #[test]
 fn free_descent_ends_without_contact() {
-    // A stroke that ends 10 mm above the plateau never reaches the stimulus.
+    // A level glance whose stroke ends 10 mm above the plane never reaches it.
     let controller = ControllerConfig {
-        stroke_end: 10.0 + 40.0 * PHI_MAX.sin(),
+        stroke_end: 10.0,
         ..ControllerConfig::default()
     };
     for model in Model::ALL {
