@@ -121,6 +121,48 @@ def test_learned_q_converges_to_the_chain_values() -> None:
     assert torch.allclose(q[:, :2], expected, atol=0.03), q
 
 
+@pytest.mark.parametrize("huber", [True, False])
+def test_the_hand_written_gradient_is_autograds(huber: bool) -> None:
+    """:func:`dqn.learn` backpropagates by hand; its gradient must be the one autograd gives
+    for the same loss, dead units, masked and terminal next states included."""
+    torch.manual_seed(1)
+    network = dqn.QNetwork(11, hidden=(16, 16, 16))
+    with torch.no_grad():
+        network.hidden[0].bias[:4] = -100.0  # four units that never fire
+    target = dqn.QNetwork(11, hidden=(16, 16, 16))
+    batch_size = 7
+    obs, next_obs = torch.rand(batch_size, 11), torch.rand(batch_size, 11)
+    next_mask = torch.rand(batch_size, 11) < 0.5
+    next_mask[0] = False  # a dead end
+    batch = (
+        obs,
+        torch.randint(11, (batch_size,)),
+        torch.randn(batch_size) * 3,  # errors beyond the Huber loss's quadratic part
+        next_obs,
+        torch.tensor([True, False, False, True, False, False, False]),
+        next_mask,
+    )
+    reference = dqn.QNetwork(11, hidden=(16, 16, 16))
+    reference.load_state_dict(network.state_dict())
+    y = dqn.td_target(batch[2], batch[4], target(next_obs).detach(), next_mask, 0.9)
+    q = reference(obs).gather(1, batch[1].unsqueeze(1)).squeeze(1)
+    expected_loss = (torch.nn.functional.smooth_l1_loss if huber else torch.nn.functional.mse_loss)(
+        q, y
+    )
+    expected_loss.backward()  # type: ignore[no-untyped-call, unused-ignore]
+
+    # A plain gradient step of size 1 makes the gradient the parameters' change.
+    before = {k: v.clone() for k, v in network.state_dict().items()}
+    optimizer = torch.optim.SGD(network.parameters(), lr=1.0)
+    loss = dqn.learn(network, target, optimizer, batch, 0.9, huber=huber)
+    assert torch.allclose(loss, expected_loss)
+    for name, p in reference.named_parameters():
+        assert p.grad is not None
+        change = before[name] - network.state_dict()[name]
+        assert torch.allclose(change, p.grad, rtol=1e-5, atol=1e-7), name
+        assert float(p.grad.abs().sum()) > 0, name
+
+
 def test_network_layout_and_the_one_hot_enters_after_the_last_hidden_layer() -> None:
     network = dqn.QNetwork(11)
     shapes = {k: tuple(v.shape) for k, v in network.state_dict().items()}

@@ -261,11 +261,37 @@ class QNetwork(nn.Module):
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         """Q-values ``(B, n_actions)`` of observations s_dist ``(B, 11)``."""
+        q: torch.Tensor = self.head(self.layer_inputs(obs)[-1])
+        return q
+
+    def layer_inputs(self, obs: torch.Tensor) -> list[torch.Tensor]:
+        """The input of each layer (the hidden layers', then the head's) in the forward pass
+        of ``obs``."""
         h = obs[:, :CONTINUOUS]
+        inputs = [h]
         for layer in self.hidden:
             h = F.relu(layer(h))
-        q: torch.Tensor = self.head(torch.cat([h, obs[:, CONTINUOUS:]], dim=1))
-        return q
+            inputs.append(h)
+        inputs[-1] = torch.cat([h, obs[:, CONTINUOUS:]], dim=1)
+        return inputs
+
+    def write_gradient(self, inputs: Sequence[torch.Tensor], grad_q: torch.Tensor) -> None:
+        """Writes into each parameter's ``.grad`` the gradient of a loss whose gradient with
+        respect to the Q-values of the forward pass with :meth:`layer_inputs` ``inputs`` is
+        ``grad_q``. Backpropagation by hand: at this network's size and a minibatch of 32,
+        autograd's bookkeeping costs a third of a learning step; the floats are autograd's."""
+        layers = [*self.hidden, self.head]
+        grad = grad_q
+        for i in reversed(range(len(layers))):
+            layer, x = layers[i], inputs[i]
+            if layer.weight.grad is None:
+                layer.weight.grad = torch.zeros_like(layer.weight)
+                layer.bias.grad = torch.zeros_like(layer.bias)
+            torch.mm(grad.t(), x, out=layer.weight.grad)
+            torch.sum(grad, dim=0, out=layer.bias.grad)
+            if i:
+                width = layers[i - 1].out_features
+                grad = torch.mm(grad, layer.weight[:, :width]).mul_(x[:, :width] > 0)
 
 
 def _allowed(mask: torch.Tensor) -> torch.Tensor:
@@ -308,10 +334,16 @@ def learn(
     obs, action, reward, next_obs, terminated, next_mask = batch
     with torch.no_grad():
         y = td_target(reward, terminated, target(next_obs), next_mask, gamma)
-    q = network(obs).gather(1, action.unsqueeze(1)).squeeze(1)
-    loss = F.smooth_l1_loss(q, y) if huber else F.mse_loss(q, y)
-    optimizer.zero_grad(set_to_none=True)
-    loss.backward()  # type: ignore[no-untyped-call, unused-ignore]
+        inputs = network.layer_inputs(obs)
+        q = network.head(inputs[-1])
+        chosen = action.unsqueeze(1)
+        q_taken = q.gather(1, chosen).squeeze(1)
+        error = q_taken - y
+        # d loss / d Q(s, a) of the mean Huber (smooth L1, β = 1) or squared error.
+        grad = error.clamp(-1.0, 1.0) if huber else 2.0 * error
+        grad_q = torch.zeros_like(q).scatter_(1, chosen, grad.div_(len(y)).unsqueeze(1))
+        network.write_gradient(inputs, grad_q)
+        loss = F.smooth_l1_loss(q_taken, y) if huber else F.mse_loss(q_taken, y)
     optimizer.step()
     return loss
 
