@@ -163,6 +163,41 @@ def test_the_hand_written_gradient_is_autograds(huber: bool) -> None:
         assert float(p.grad.abs().sum()) > 0, name
 
 
+def _never(*args: object) -> None:
+    raise AssertionError("called")
+
+
+def test_the_learning_steps_adam_is_torchs_fused_adam(monkeypatch: pytest.MonkeyPatch) -> None:
+    """:func:`dqn.learn` calls the fused Adam's kernel directly; the parameters and the
+    optimiser's state must stay those of ``optimizer.step()``, step after step."""
+    torch.manual_seed(2)
+    networks = [dqn.QNetwork(11, hidden=(16, 16, 16)) for _ in range(2)]
+    networks[1].load_state_dict(networks[0].state_dict())
+    target = dqn.QNetwork(11, hidden=(16, 16, 16))
+    optimizers = [torch.optim.Adam(n.parameters(), lr=1e-2, fused=True) for n in networks]
+    rng = np.random.default_rng(0)
+    buffer = dqn.ReplayBuffer(64, 11, 11)
+    for _ in range(64):
+        obs = rng.random(11, dtype=np.float32)
+        buffer.add(
+            obs, int(rng.integers(11)), float(rng.normal()), obs, False, rng.random(11) < 0.5
+        )
+    for i in range(5):
+        batch = buffer.sample(rng, 8)
+        dqn.learn(networks[0], target, optimizers[0], batch, 0.9)
+        if i == 0:  # the state exists now: from here on the kernel is called directly
+            monkeypatch.setattr(optimizers[0], "step", _never)
+        with monkeypatch.context() as plain:  # the reference: the optimiser's own step
+            plain.setattr(dqn, "_step", lambda optimizer: optimizer.step())
+            dqn.learn(networks[1], target, optimizers[1], batch, 0.9)
+    for a, b in zip(networks[0].parameters(), networks[1].parameters(), strict=True):
+        assert torch.equal(a, b)
+        assert torch.equal(
+            optimizers[0].state[a]["exp_avg_sq"], optimizers[1].state[b]["exp_avg_sq"]
+        )
+        assert float(optimizers[0].state[a]["step"]) == 5.0
+
+
 def test_network_layout_and_the_one_hot_enters_after_the_last_hidden_layer() -> None:
     network = dqn.QNetwork(11)
     shapes = {k: tuple(v.shape) for k, v in network.state_dict().items()}

@@ -344,8 +344,52 @@ def learn(
         grad_q = torch.zeros_like(q).scatter_(1, chosen, grad.div_(len(y)).unsqueeze(1))
         network.write_gradient(inputs, grad_q)
         loss = F.smooth_l1_loss(q_taken, y) if huber else F.mse_loss(q_taken, y)
-    optimizer.step()
+    _step(optimizer)
     return loss
+
+
+#: Options of a fused Adam that :func:`_step`'s direct call does not handle.
+_UNHANDLED_ADAM = ("amsgrad", "maximize", "decoupled_weight_decay", "capturable", "differentiable")
+
+
+def _step(optimizer: torch.optim.Optimizer) -> None:
+    """``optimizer.step()``. For a fused Adam past its first step (which creates its state),
+    the fused kernel is called as ``Optimizer.step`` calls it, without its hooks, profiler
+    scope and grouping of tensors by device: those cost a tenth of a learning step here. The
+    same kernel on the same tensors gives the same floats."""
+    groups = optimizer.param_groups
+    group = groups[0]
+    if not (
+        isinstance(optimizer, torch.optim.Adam)
+        and len(groups) == 1
+        and group["fused"]
+        and not any(group[option] for option in _UNHANDLED_ADAM)
+        and optimizer.state
+    ):
+        optimizer.step()
+        return
+    params = group["params"]
+    states = [optimizer.state[p] for p in params]
+    steps = [state["step"] for state in states]
+    beta1, beta2 = group["betas"]
+    torch._foreach_add_(steps, 1)
+    torch._fused_adam_(
+        params,
+        [p.grad for p in params],
+        [state["exp_avg"] for state in states],
+        [state["exp_avg_sq"] for state in states],
+        [],
+        steps,
+        lr=group["lr"],
+        beta1=beta1,
+        beta2=beta2,
+        weight_decay=group["weight_decay"],
+        eps=group["eps"],
+        amsgrad=False,
+        maximize=False,
+        grad_scale=None,
+        found_inf=None,
+    )
 
 
 def export_policy(
