@@ -75,6 +75,35 @@ def test_resume_runs_only_the_missing_runs(
     assert "resumed: 2 of 3 runs already finished" in capsys.readouterr().err
 
 
+@dataclass
+class Checkpointed:
+    """The arguments of a toy run of an agent that checkpoints."""
+
+    x: int
+    resume: bool = False
+
+
+def test_resume_continues_the_runs_under_way_and_stores_their_planned_arguments(
+    tmp_path: Path,
+) -> None:
+    runs = [_executor.Run(f"x{x}", f"x = {x}", Checkpointed(x)) for x in (1, 2)]
+    told: dict[int, bool] = {}
+
+    def train(args: Checkpointed) -> dict[str, Any]:
+        told[args.x] = args.resume
+        return {"y": args.x}
+
+    _executor.execute(train, runs[:1], quiet(), out=tmp_path, describe=describe)
+    assert told == {1: False}
+    _executor.execute(train, runs, quiet(resume=True), out=tmp_path, describe=describe)
+    assert told == {1: False, 2: True}
+    record = json.loads((tmp_path / "runs" / "x2.json").read_text())
+    assert record["args"] == {"x": 2, "resume": False}
+    # The records match the plan: a third resume finds both finished.
+    results = _executor.execute(train, runs, quiet(resume=True), out=tmp_path, describe=describe)
+    assert [r["y"] for r in results] == [1, 2]
+
+
 def test_a_failed_run_stops_no_other_and_is_named(tmp_path: Path) -> None:
     with pytest.raises(_executor.RunsFailed) as failed:
         _executor.execute(

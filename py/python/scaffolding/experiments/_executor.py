@@ -9,16 +9,19 @@ depend on the backend, on ``--jobs`` or on the order runs finish in.
 
 With ``--out``, each run's result is written to ``runs/KEY.json`` (with the run's arguments)
 as soon as it finishes; ``--resume`` keeps the results an interrupted table left there and
-runs only the rest. A run that fails (an exception, or on Ray a worker that died more often
-than ``--retries``) does not stop the others: when every run has ended, :class:`RunsFailed`
-names the failed runs and the finished ones stay on disk. Bad input found by a run (a
-:class:`scaffolding.ScaffoldingError`, an ``OSError``, a usage error) stops the table at once,
-with the finished runs kept, as it would stop a single run.
+runs only the rest, continuing a run it left under way from the checkpoint in the run's logdir
+where the agent writes one (its arguments have ``resume``; it continues bit for bit). A run
+that fails (an exception, or on Ray a worker that died more often than ``--retries``) does not
+stop the others: when every run has ended, :class:`RunsFailed` names the failed runs and the
+finished ones stay on disk. Bad input found by a run (a :class:`scaffolding.ScaffoldingError`,
+an ``OSError``, a usage error) stops the table at once, with the finished runs kept, as it
+would stop a single run.
 """
 
 from __future__ import annotations
 
 import contextlib
+import copy
 import dataclasses
 import json
 import logging
@@ -52,7 +55,8 @@ class ExecutionArgs:
     retries: int = 3
     """on Ray, times a run is started again after its worker process died"""
     resume: bool = False
-    """keep the runs an interrupted table finished in ``--out`` and run only the rest"""
+    """keep the runs an interrupted table finished in ``--out``, run only the rest, and
+    continue those it left under way from their checkpoints"""
     progress: bool = True
     """show a progress bar over the runs on standard error"""
 
@@ -112,6 +116,9 @@ def execute(
     if store is not None and options.resume:
         results = store.finished(plan)
     pending = [r for r in plan if r.key not in results]
+    if options.resume:
+        pending = [_continuing(r) for r in pending]
+    planned = {r.key: r for r in plan}
     bar = _cli.progress(len(plan), "runs", enabled=options.progress, initial=len(results))
     if results:
         bar.write(f"resumed: {len(results)} of {len(plan)} runs already finished", file=sys.stderr)
@@ -127,7 +134,7 @@ def execute(
                 bar.write(f"{run.label}: failed: {_cli.message(outcome)}", file=sys.stderr)
                 continue
             if store is not None:
-                store.save(run, outcome)
+                store.save(planned[run.key], outcome)
             results[run.key] = outcome
             wall = outcome.get("wall_seconds")
             timing = "" if wall is None else f" ({wall:.0f} s)"
@@ -170,6 +177,16 @@ def _local_runs(
     finally:
         # A table stopped early waits for the runs under way only.
         pool.shutdown(cancel_futures=True)
+
+
+def _continuing(run: Run[A]) -> Run[A]:
+    """``run``, told to continue from its logdir's checkpoint if its agent takes ``resume``
+    (one that finds none starts afresh)."""
+    if not hasattr(run.args, "resume"):
+        return run
+    args: Any = copy.copy(run.args)
+    args.resume = True
+    return dataclasses.replace(run, args=args)
 
 
 def pinned_threads(cpus: int) -> dict[str, str]:
