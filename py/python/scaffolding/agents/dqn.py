@@ -279,7 +279,8 @@ class QNetwork(nn.Module):
         """Writes into each parameter's ``.grad`` the gradient of a loss whose gradient with
         respect to the Q-values of the forward pass with :meth:`layer_inputs` ``inputs`` is
         ``grad_q``. Backpropagation by hand: at this network's size and a minibatch of 32,
-        autograd's bookkeeping costs a third of a learning step; the floats are autograd's."""
+        autograd's bookkeeping costs about a quarter of a learning step; the floats are
+        autograd's."""
         layers = [*self.hidden, self.head]
         grad = grad_q
         for i in reversed(range(len(layers))):
