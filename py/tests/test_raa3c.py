@@ -122,6 +122,47 @@ def test_replay_at_the_stored_locations_reproduces_the_acting_pass() -> None:
     assert bool((acted.location_log_prob != 0).all())
 
 
+def cell_by_cell(model: Any, images: Any, locations: Any) -> tuple[Any, Any]:
+    """The network as Fig. 5.1 draws it, glimpse by glimpse through torch's own LSTM cells:
+    the action logits (all allowed) and Σ log p of the given locations."""
+    batch, glimpses = images.shape[0], locations.shape[1]
+    states = [(torch.zeros(batch, n), torch.zeros(batch, n)) for n in raa3c.LSTM_UNITS]
+    small = torch.nn.functional.adaptive_avg_pool2d(images[:, None], model.shape.context_size)
+    start = torch.relu(model.context(small.flatten(1)))
+    states[model.shape.context_init - 1] = (start, start)
+    log_prob = torch.zeros(batch)
+    for s in range(glimpses):
+        x = locations[:, s]
+        states[0] = model.lstm1(model.glimpse(raa3c.glimpse(images, x, 0.8), x), states[0])
+        states[1] = model.lstm2(torch.relu(states[0][0]), states[1])
+        states[2] = model.lstm3(torch.relu(states[1][0]).detach(), states[2])
+        if s + 1 < glimpses:
+            mu, sigma = model.location(states[2][0])
+            log_prob = log_prob + raa3c.location_log_prob(locations[:, s + 1], mu, sigma).sum(1)
+    return model.policy(torch.relu(states[1][0])), log_prob
+
+
+@pytest.mark.parametrize("context_init", [1, 3])
+def test_the_layer_by_layer_replay_has_the_cell_by_cell_gradient(context_init: int) -> None:
+    model = small_model(context_init=context_init)
+    images = torch.rand(5, IMAGE, IMAGE)
+    masks = torch.ones(5, 10, dtype=torch.bool)
+    locations = torch.rand(5, 3, 2) * 2 - 1
+    weights = torch.rand(5, 10)
+
+    def gradients(logits: Any, log_prob: Any) -> list[Any]:
+        model.zero_grad(set_to_none=True)
+        ((weights * logits.log_softmax(1)).sum() + (log_prob * weights[:, 0]).sum()).backward()
+        return [p.grad for p in model.parameters() if p.grad is not None]
+
+    replay = model(images, masks, torch.Generator(), locations)
+    ours = gradients(replay.logits, replay.location_log_prob)
+    theirs = gradients(*cell_by_cell(model, images, locations))
+    assert len(ours) == len(theirs) == len(list(model.parameters())) - 2  # not the value head
+    for a, b in zip(ours, theirs, strict=True):
+        torch.testing.assert_close(a, b, rtol=1e-4, atol=1e-6)
+
+
 def test_only_the_location_loss_reaches_lstm3_and_the_context() -> None:
     model = small_model()
     images = torch.rand(2, IMAGE, IMAGE)

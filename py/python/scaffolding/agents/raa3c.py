@@ -406,6 +406,37 @@ class LocationNetwork(nn.Module):
         return torch.tanh(self.mu(x)), F.softplus(self.sigma(x)) + self.sigma_min
 
 
+_State = tuple[torch.Tensor, torch.Tensor] | None
+"""An LSTM's (h, c), ``None`` when zero."""
+
+
+def _project(cell: nn.LSTMCell, inputs: torch.Tensor) -> torch.Tensor:
+    """The input's part of ``cell``'s gates, both biases included."""
+    return F.linear(inputs, cell.weight_ih, cell.bias_ih + cell.bias_hh)
+
+
+def _lstm_step(
+    cell: nn.LSTMCell, projected: torch.Tensor, state: _State
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """``cell``'s step (gates i, f, g, o, as :class:`torch.nn.LSTMCell`) from its
+    :func:`_project`-ed input; a zero state's products are skipped."""
+    gates = projected if state is None else projected + F.linear(state[0], cell.weight_hh)
+    i, f, g, o = gates.chunk(4, dim=1)
+    c = torch.sigmoid(i) * torch.tanh(g)
+    if state is not None:
+        c = c + torch.sigmoid(f) * state[1]
+    return torch.sigmoid(o) * torch.tanh(c), c
+
+
+def _lstm_layer(cell: nn.LSTMCell, inputs: torch.Tensor, state: _State, steps: int) -> torch.Tensor:
+    """``cell``'s outputs h over ``steps`` glimpses of ``inputs`` (rows glimpse-major)."""
+    outputs = []
+    for projected in _project(cell, inputs).chunk(steps):
+        state = _lstm_step(cell, projected, state)
+        outputs.append(state[0])
+    return torch.cat(outputs)
+
+
 @dataclass
 class Forward:
     """One forward pass over a batch of images."""
@@ -457,43 +488,85 @@ class RAA3C(nn.Module):
         ``masks`` ``(B, actions)`` (all of them where none is allowed) and the value. The
         locations are drawn (the first uniformly) unless ``locations`` ``(B, S, 2)`` gives
         them; their log-probabilities are those of the distribution they are drawn from."""
-        batch = images.shape[0]
-        states = [(torch.zeros(batch, units), torch.zeros(batch, units)) for units in LSTM_UNITS]
+        if locations is None:
+            top, locations, log_prob, sigma = self._act(images, generator)
+        else:
+            top, log_prob, sigma = self._replay(images, locations)
+        allowed = masks | ~masks.any(dim=1, keepdim=True)
+        return Forward(
+            self.policy(top).masked_fill(~allowed, -math.inf),
+            self.value(top).squeeze(1),
+            locations,
+            log_prob,
+            sigma,
+        )
+
+    def _starts(self, images: torch.Tensor) -> list[_State]:
+        """Each LSTM's state before the first glimpse: the context network's output for the
+        one it starts, zero (``None``) for the others."""
+        states: list[_State] = [None, None, None]
         if self.context is not None:
             small = F.adaptive_avg_pool2d(images[:, None], self.shape.context_size)
             start = F.relu(self.context(small.flatten(1)))
             states[self.shape.context_init - 1] = (start, start)
-        drawn = [uniform_location(batch, generator) if locations is None else locations[:, 0]]
-        log_prob = images.new_zeros(batch)
-        sigmas = []
+        return states
+
+    def _act(
+        self, images: torch.Tensor, generator: torch.Generator
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+        """The glimpses one after the other, each location drawn from LSTM 3's state after
+        the previous glimpse: LSTM 2's last features (after the ReLU), the locations
+        ``(B, S, 2)``, Σ log p and the mean σ."""
+        batch = images.shape[0]
+        states = self._starts(images)
+        drawn = [uniform_location(batch, generator)]
+        log_prob, sigmas = images.new_zeros(batch), []
         for s in range(self.shape.glimpses):
             features = self.glimpse(glimpse(images, drawn[s], self.shape.eta), drawn[s])
-            h1, c1 = self.lstm1(features, states[0])
-            h2, c2 = self.lstm2(F.relu(h1), states[1])
-            # The location loss stops after LSTM 3: it reads LSTM 2 detached.
-            h3, c3 = self.lstm3(F.relu(h2).detach(), states[2])
-            states = [(h1, c1), (h2, c2), (h3, c3)]
+            h1, c1 = _lstm_step(self.lstm1, _project(self.lstm1, features), states[0])
+            h2, c2 = _lstm_step(self.lstm2, _project(self.lstm2, F.relu(h1)), states[1])
+            states[0], states[1] = (h1, c1), (h2, c2)
             if s + 1 == self.shape.glimpses:
                 break
             if self.shape.random_locations:
-                given = None if locations is None else locations[:, s + 1]
-                drawn.append(uniform_location(batch, generator) if given is None else given)
+                drawn.append(uniform_location(batch, generator))
                 continue
+            # The location loss stops after LSTM 3: it reads LSTM 2 detached.
+            h3, c3 = _lstm_step(self.lstm3, _project(self.lstm3, F.relu(h2).detach()), states[2])
+            states[2] = (h3, c3)
             mu, sigma = self.location(h3)
-            x = (
-                sample_location(mu.detach(), sigma.detach(), generator)
-                if locations is None
-                else locations[:, s + 1]
-            )
-            drawn.append(x)
-            log_prob = log_prob + location_log_prob(x, mu, sigma).sum(1)
+            drawn.append(sample_location(mu.detach(), sigma.detach(), generator))
+            log_prob = log_prob + location_log_prob(drawn[-1], mu, sigma).sum(1)
             sigmas.append(sigma.detach().mean(1))
-        top = F.relu(states[1][0])
-        allowed = masks | ~masks.any(dim=1, keepdim=True)
-        logits = self.policy(top).masked_fill(~allowed, -math.inf)
         sigma_mean = torch.stack(sigmas).mean(0) if sigmas else images.new_zeros(batch)
-        return Forward(
-            logits, self.value(top).squeeze(1), torch.stack(drawn, dim=1), log_prob, sigma_mean
+        return F.relu(h2), torch.stack(drawn, dim=1), log_prob, sigma_mean
+
+    def _replay(
+        self, images: torch.Tensor, locations: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """:meth:`_act`'s function at the given locations, computed layer by layer: with every
+        location known, the glimpse network, each LSTM's input product and the location
+        network run once over all glimpses (rows glimpse-major), and only the recurrent
+        products go glimpse by glimpse."""
+        batch, glimpses = images.shape[0], self.shape.glimpses
+        starts = self._starts(images)
+        rows = locations.transpose(0, 1).flatten(0, 1)
+        patches = torch.cat(
+            [glimpse(images, locations[:, s], self.shape.eta) for s in range(glimpses)]
+        )
+        h1 = _lstm_layer(self.lstm1, self.glimpse(patches, rows), starts[0], glimpses)
+        h2 = F.relu(_lstm_layer(self.lstm2, F.relu(h1), starts[1], glimpses))
+        top = h2[-batch:]
+        if self.shape.random_locations or glimpses == 1:
+            return top, images.new_zeros(batch), images.new_zeros(batch)
+        # Glimpse s's LSTM 3 state places glimpse s + 1; the last glimpse places none.
+        h3 = _lstm_layer(self.lstm3, h2[:-batch].detach(), starts[2], glimpses - 1)
+        mu, sigma = self.location(h3)
+        log_prob = location_log_prob(rows[batch:], mu, sigma).sum(1)
+        return (
+            top,
+            log_prob.view(glimpses - 1, batch).sum(0),
+            sigma.detach().view(glimpses - 1, batch, 2).mean((0, 2)),
         )
 
 
@@ -766,10 +839,14 @@ def _episode(
     updates, total, length, lr = 0, 0.0, 0, 0.0
     terminated = truncated = False
     check_finite(obs, f"the first observation of episode {episode}", 0)
+    ahead: Forward | None = None  # the pass over ``obs`` made for a bootstrap, which then acts
     while not (terminated or truncated):
         image, mask = image_tensor(obs), mask_tensor(info)
-        with torch.no_grad():
-            out = local(image, mask, generator)
+        if ahead is None:
+            with torch.no_grad():
+                out = local(image, mask, generator)
+        else:
+            out, ahead = ahead, None
         action = sample_action(out.logits, generator)
         obs, reward, terminated, truncated, info = env.step(action)
         check_finite(obs, f"the observation of episode {episode}", length + 1)
@@ -785,8 +862,10 @@ def _episode(
             continue
         bootstrap = 0.0
         if not terminated:
+            # The local model changes only between episodes: this pass is the next step's.
             with torch.no_grad():
-                bootstrap = float(local(image_tensor(obs), mask_tensor(info), generator).value)
+                ahead = local(image_tensor(obs), mask_tensor(info), generator)
+            bootstrap = float(ahead.value)
         replay = local(torch.cat(images), torch.cat(masks), generator, torch.cat(locations))
         losses = hybrid_loss(replay, torch.tensor(actions), torch.tensor(rewards), bootstrap, args)
         local.zero_grad(set_to_none=True)
