@@ -58,17 +58,27 @@ class Trainer:
 
     module: str
     args: tuple[str, ...]
+    length: tuple[str, str]
+    """the flag and value of a run that lasts some seconds and checkpoints every tenth of it"""
+    short: str
+    """the value of that flag for the shortest run that writes a checkpoint"""
     checkpoint: str = "checkpoint.pt"
     """the checkpoint's file name inside the logdir"""
     parameters: str = "model"
     """the checkpoint entry holding the trained parameters"""
 
-    def command(self, logdir: Path, *, resume: bool = False, kill_at_write: int = 0) -> list[str]:
-        """The command line; with ``kill_at_write`` the run dies in that atomic write."""
+    def command(
+        self, logdir: Path, *, resume: bool = False, kill_at_write: int = 0, short: bool = False
+    ) -> list[str]:
+        """The command line; with ``kill_at_write`` the run dies in that atomic write, with
+        ``short`` it is the shortest run that writes a checkpoint."""
         head = [sys.executable, "-m", self.module]
         if kill_at_write:
             head = [sys.executable, "-c", _KILL_IN_WRITE, self.module]
-        return [*head, *self.args, "--logdir", str(logdir), *(["--resume"] if resume else [])]
+        flag, value = self.length
+        length = [flag, self.short if short else value]
+        resuming = ["--resume"] if resume else []
+        return [*head, *self.args, *length, "--logdir", str(logdir), *resuming]
 
 
 def _environment(kill_at_write: int = 0) -> dict[str, str]:
@@ -78,11 +88,11 @@ def _environment(kill_at_write: int = 0) -> dict[str, str]:
 
 
 def run(
-    trainer: Trainer, logdir: Path, *, resume: bool = False
+    trainer: Trainer, logdir: Path, *, resume: bool = False, short: bool = False
 ) -> subprocess.CompletedProcess[str]:
     """Runs the trainer to its end."""
     return subprocess.run(
-        trainer.command(logdir, resume=resume),
+        trainer.command(logdir, resume=resume, short=short),
         capture_output=True,
         text=True,
         timeout=600,
@@ -157,9 +167,10 @@ def assert_resumes_like_an_uninterrupted_run(trainer: Trainer, tmp: Path, seed: 
 
 def assert_damaged_checkpoints_are_refused(trainer: Trainer, tmp: Path) -> None:
     """A checkpoint cut short, overwritten in its middle or emptied makes ``--resume`` exit
-    with status 2 and a one-line error naming the file, and leaves the file as it was."""
+    with status 2 and a one-line error naming the file, and leaves the file as it was. The
+    checkpoint is that of the trainer's shortest run: the refusal happens before any step."""
     logdir = tmp / "run"
-    done = run(trainer, logdir)
+    done = run(trainer, logdir, short=True)
     assert done.returncode == 0, done.stderr
     path = logdir / trainer.checkpoint
     good = path.read_bytes()
@@ -174,7 +185,7 @@ def assert_damaged_checkpoints_are_refused(trainer: Trainer, tmp: Path) -> None:
     }
     for what, damaged in damages.items():
         path.write_bytes(damaged)
-        done = run(trainer, logdir, resume=True)
+        done = run(trainer, logdir, resume=True, short=True)
         assert done.returncode == 2, (what, done.returncode, done.stderr)
         assert str(path) in done.stderr and "Traceback" not in done.stderr, (what, done.stderr)
         assert path.read_bytes() == damaged, f"{what}: the damaged checkpoint was replaced"

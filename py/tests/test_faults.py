@@ -32,30 +32,28 @@ _DQN = (
 )
 _RAA3C = "--glimpses 1 --workers 1 --eval-every 1000 --eval-episodes 1 --sync-every 3"
 
-#: One line per trainer: a run of a few seconds that writes a checkpoint every tenth of it.
+#: One line per trainer: a run of a few seconds that writes a checkpoint every tenth of it,
+#: and the length of its shortest run that writes one.
 TRAINERS = {
     "ham": Trainer(
         "scaffolding.agents.ham",
-        (
-            *_HAM.split(),
-            "--steps",
-            "400",
-            "--checkpoint-every",
-            "40",
-            "--threads",
-            "1",
-            "--no-progress",
-        ),
+        (*_HAM.split(), "--checkpoint-every", "40", "--threads", "1", "--no-progress"),
+        length=("--steps", "400"),
+        short="40",
     ),
     "dqn": Trainer(
         "scaffolding.agents.dqn",
-        (*_DQN.split(), "--steps", "2000", "--checkpoint-every", "200", "--no-progress"),
+        (*_DQN.split(), "--checkpoint-every", "200", "--no-progress"),
+        length=("--steps", "2000"),
+        short="200",
         parameters="network",
     ),
     # One worker: with several, the interleaving of their updates is the operating system's.
     "raa3c": Trainer(
         "scaffolding.agents.raa3c",
-        (*_RAA3C.split(), "--episodes", "8", "--checkpoint-every", "1", "--no-progress"),
+        (*_RAA3C.split(), "--checkpoint-every", "1", "--no-progress"),
+        length=("--episodes", "8"),
+        short="1",
     ),
 }
 

@@ -25,6 +25,9 @@ import ray_loopback
 from scaffolding import _cli
 from scaffolding.experiments import table_10, table_10_3, table_c1, tune_linear
 
+#: One loopback cluster serves every test of this module, so they run in one test process.
+pytestmark = pytest.mark.xdist_group("ray")
+
 #: Tab. C.1 at a size that trains for a few seconds a run: four runs, two of them slow.
 HAM = [
     "--dataset", "synthetic", "--steps", "300", "--repeats", "2", "--glances", "2",

@@ -7,6 +7,7 @@ mod cli;
 mod cli_conventions;
 mod cli_tactile;
 mod common;
+mod fuzz_corpus;
 mod goldens;
 mod linear_pipeline;
 mod linear_policy;
