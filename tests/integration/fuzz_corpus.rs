@@ -8,8 +8,11 @@ use std::path::{Path, PathBuf};
 #[path = "../../fuzz/src/lib.rs"]
 mod properties;
 
+/// A fuzz target's property: it returns or panics.
+type Property = fn(&[u8]);
+
 /// The targets and their properties; `every_fuzz_target_is_replayed` keeps the list whole.
-const TARGETS: [(&str, fn(&[u8])); 5] = [
+const TARGETS: [(&str, Property); 5] = [
     ("mcap", properties::mcap),
     ("npz_transitions", properties::npz_transitions),
     ("tactile_dataset", properties::tactile_dataset),
