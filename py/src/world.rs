@@ -358,29 +358,35 @@ impl PyWorld {
         result.map_err(from_world)
     }
 
-    /// Pickling: the whole state through serde, so the copy has exactly the same future.
-    fn __reduce__<'py>(
-        slf: &Bound<'py, Self>,
-    ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyBytes>,))> {
-        let py = slf.py();
-        let this = slf.borrow();
+    /// The whole state as bytes (versioned, through serde): [`World::from_state`] rebuilds a
+    /// world with exactly the same future. Data, not a pickle: checkpoints hold these bytes.
+    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
         let state = State {
-            world: this.world.clone(),
-            encoding: this.encoding,
+            world: self.world.clone(),
+            encoding: self.encoding,
         };
         let bytes = world2d::state::encode(&state, STATE_VERSION).map_err(from_world)?;
-        let constructor = slf.get_type().getattr(intern!(py, "_from_state"))?;
-        Ok((constructor, (PyBytes::new(py, &bytes),)))
+        Ok(PyBytes::new(py, &bytes))
     }
 
-    /// Rebuilds a world from `__reduce__`'s bytes.
+    /// Rebuilds a world from [`World::state`]'s bytes; bytes that are not such a state raise
+    /// `InvalidStateError`.
     #[classmethod]
-    fn _from_state(_cls: &Bound<'_, PyType>, state: &[u8]) -> PyResult<Self> {
+    fn from_state(_cls: &Bound<'_, PyType>, state: &[u8]) -> PyResult<Self> {
         let state: State =
             world2d::state::decode(state, STATE_VERSION, "world").map_err(from_world)?;
         Ok(Self {
             world: state.world,
             encoding: state.encoding,
         })
+    }
+
+    /// Pickling through [`World::state`], so the copy has exactly the same future.
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyBytes>,))> {
+        let py = slf.py();
+        let constructor = slf.get_type().getattr(intern!(py, "from_state"))?;
+        Ok((constructor, (slf.borrow().state(py)?,)))
     }
 }

@@ -93,6 +93,43 @@ def test_pickle_round_trip_keeps_the_future(env_id: str, obs: str) -> None:
             assert same(resets[0], resets[1]) and same(resets[0], resets[2])
 
 
+@pytest.mark.parametrize("obs", OBS_MODES)
+def test_state_dict_round_trip_keeps_the_future(env_id: str, obs: str) -> None:
+    """The state as data (no pickle) restores into a fresh environment of the same
+    arguments, which then continues exactly as the original, its resets included."""
+    env = gym.make(env_id, obs=obs)
+    rollout(env, seed=3, steps=37)
+    restored = gym.make(env_id, obs=obs)
+    restored.reset()  # for gym.make's order-enforcing wrapper
+    restored.unwrapped.load_state_dict(env.unwrapped.state_dict())  # type: ignore[attr-defined]
+    actions = np.random.default_rng(0).integers(0, env.action_space.n, size=150)  # type: ignore[attr-defined]
+    for a in actions:
+        results = [e.step(int(a)) for e in (env, restored)]
+        assert same(results[0], results[1])
+        if results[0][2] or results[0][3]:
+            assert same(env.reset(), restored.reset())
+
+
+def test_a_state_of_other_arguments_or_bad_data_is_refused_and_changes_nothing(
+    env_id: str,
+) -> None:
+    env = gym.make(env_id).unwrapped
+    env.reset(seed=1)
+    before = env.state_dict()  # type: ignore[attr-defined]
+    other = gym.make(env_id, goal_reward=3.0).unwrapped.state_dict()  # type: ignore[attr-defined]
+    bad: list[object] = [
+        other,
+        {**before, "world": before["world"][:-3]},
+        {**before, "np_random": {"bit_generator": "MT19937"}},
+        {"world": 7},
+        b"not a dict",
+    ]
+    for state in bad:
+        with pytest.raises(scaffolding.InvalidStateError):
+            env.load_state_dict(state)  # type: ignore[attr-defined]
+        assert env.state_dict() == before  # type: ignore[attr-defined]
+
+
 def test_corrupt_pickled_state_is_rejected() -> None:
     world = gym.make("scaffolding/SingleObject-v0").unwrapped.world  # type: ignore[attr-defined]
     constructor, (state,) = world.__reduce__()

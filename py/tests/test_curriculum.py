@@ -85,6 +85,47 @@ def test_a_seeded_reset_restarts_the_curriculum() -> None:
     assert first == again
 
 
+def test_state_dict_round_trip_keeps_the_curriculums_future() -> None:
+    def make() -> SkillTransfer[Any, Any]:
+        world = scaffolding.envs.ExtensionOfReachEnv()
+        return SkillTransfer(world, strategy="strategy-4", n_source=3, cluster_samples=200)
+
+    env = make()
+    env.reset(seed=5)
+    for step in range(400):  # into the source tasks, some solved, some cut short
+        _, _, terminated, truncated, _ = env.step(np.int64(step % 11))
+        if terminated or truncated:
+            env.reset()
+    restored = make()
+    restored.load_state_dict(env.state_dict())
+    assert restored.state_dict() == env.state_dict()
+    for step in range(600):
+        a, b = env.step(np.int64(step % 7)), restored.step(np.int64(step % 7))
+        assert np.array_equal(a[0], b[0]) and a[1:4] == b[1:4]
+        if a[2] or a[3]:
+            (obs_a, info_a), (obs_b, info_b) = env.reset(), restored.reset()
+            assert np.array_equal(obs_a, obs_b)
+            assert info_a["source_remaining"] == info_b["source_remaining"]
+
+
+def test_a_curriculum_state_of_other_settings_or_bad_data_is_refused() -> None:
+    world = scaffolding.envs.ExtensionOfReachEnv()
+    env = SkillTransfer(world, strategy="strategy-2", n_source=3)
+    env.reset(seed=1)
+    before = env.state_dict()
+    other = SkillTransfer(scaffolding.envs.ExtensionOfReachEnv(), strategy="strategy-1")
+    for bad in (
+        other.state_dict(),
+        {**before, "outcomes": [1, 0]},
+        {**before, "curriculum_seed": -1},
+        {k: v for k, v in before.items() if k != "solved"},
+        {**before, "env": {"world": b"\x00"}},
+    ):
+        with pytest.raises(scaffolding.InvalidStateError):
+            env.load_state_dict(bad)
+        assert env.state_dict() == before
+
+
 @pytest.mark.filterwarnings("ignore:.*is different from the unwrapped version")
 @pytest.mark.parametrize("metric", METRICS)
 def test_gymnasium_check_env(metric: str) -> None:

@@ -83,6 +83,44 @@ def test_masked_td_target_maximises_over_the_next_allowed_actions() -> None:
     assert y.tolist() == [2.0, 1.0, 5.0]
 
 
+@pytest.mark.parametrize(("truncation", "expected"), [("terminal", 1.0), ("bootstrap", 2.0)])
+def test_a_step_at_the_step_limit_ends_the_return_only_as_alg_5_does(
+    truncation: str, expected: float
+) -> None:
+    """Alg. 5: "if goal achieved or end of episode then terminal" (δ = r); bootstrapping
+    treats the step limit as no part of the task."""
+    assert dqn.ends_return(True, False, truncation)  # the goal ends it either way
+    assert not dqn.ends_return(False, False, truncation)
+    ended = torch.tensor([dqn.ends_return(False, True, truncation)])
+    y = dqn.td_target(
+        torch.tensor([1.0]), ended, torch.tensor([[2.0, 4.0]]), torch.tensor([[True, False]]), 0.5
+    )
+    assert y.tolist() == [expected]  # r = 1, γ·max over the allowed = 0.5·2
+
+
+def test_the_losses_and_their_gradients_are_the_hand_computed_ones() -> None:
+    q = torch.tensor([1.0, 0.0, 3.0, -2.0])
+    y = torch.tensor([0.5, 0.0, 0.0, 0.0])  # errors 0.5, 0, 3, -2
+    value, grad = dqn.td_loss(q.clone(), y, "mse")
+    assert float(value) == pytest.approx((0.25 + 0 + 9 + 4) / 4)
+    assert grad.tolist() == pytest.approx([2 * 0.5 / 4, 0.0, 2 * 3 / 4, 2 * -2 / 4])
+    # Huber (β = 1): e²/2 within |e| ≤ 1, |e| − 1/2 beyond; the gradient is e clipped to ±1.
+    value, grad = dqn.td_loss(q.clone(), y, "huber")
+    assert float(value) == pytest.approx((0.125 + 0 + 2.5 + 1.5) / 4)
+    assert grad.tolist() == pytest.approx([0.5 / 4, 0.0, 1 / 4, -1 / 4])
+
+
+def test_the_presets_set_the_two_choices_and_a_flag_overrides_its_preset() -> None:
+    def choices(*flags: str) -> tuple[object, object]:
+        args = dqn.with_preset(dqn.parse_args(list(flags)))
+        return args.loss, args.truncation
+
+    assert choices() == ("mse", "terminal")  # Alg. 5 as written is the default
+    assert choices("--preset", "tuned") == ("huber", "bootstrap")
+    assert choices("--preset", "tuned", "--loss", "mse") == ("mse", "bootstrap")
+    assert choices("--truncation", "bootstrap") == ("mse", "bootstrap")
+
+
 def _chain_obs(state: int) -> np.ndarray:
     obs = np.zeros(11, dtype=np.float32)
     obs[state] = 1.0  # the state as a one-hot among the distances
@@ -121,8 +159,8 @@ def test_learned_q_converges_to_the_chain_values() -> None:
     assert torch.allclose(q[:, :2], expected, atol=0.03), q
 
 
-@pytest.mark.parametrize("huber", [True, False])
-def test_the_hand_written_gradient_is_autograds(huber: bool) -> None:
+@pytest.mark.parametrize("loss", ["huber", "mse"])
+def test_the_hand_written_gradient_is_autograds(loss: str) -> None:
     """:func:`dqn.learn` backpropagates by hand; its gradient must be the one autograd gives
     for the same loss, dead units, masked and terminal next states included."""
     torch.manual_seed(1)
@@ -146,16 +184,15 @@ def test_the_hand_written_gradient_is_autograds(huber: bool) -> None:
     reference.load_state_dict(network.state_dict())
     y = dqn.td_target(batch[2], batch[4], target(next_obs).detach(), next_mask, 0.9)
     q = reference(obs).gather(1, batch[1].unsqueeze(1)).squeeze(1)
-    expected_loss = (torch.nn.functional.smooth_l1_loss if huber else torch.nn.functional.mse_loss)(
-        q, y
-    )
+    functional = torch.nn.functional
+    expected_loss = (functional.smooth_l1_loss if loss == "huber" else functional.mse_loss)(q, y)
     expected_loss.backward()  # type: ignore[no-untyped-call, unused-ignore]
 
     # A plain gradient step of size 1 makes the gradient the parameters' change.
     before = {k: v.clone() for k, v in network.state_dict().items()}
     optimizer = torch.optim.SGD(network.parameters(), lr=1.0)
-    loss = dqn.learn(network, target, optimizer, batch, 0.9, huber=huber)
-    assert torch.allclose(loss, expected_loss)
+    value = dqn.learn(network, target, optimizer, batch, 0.9, loss=loss)
+    assert torch.allclose(value, expected_loss)
     for name, p in reference.named_parameters():
         assert p.grad is not None
         change = before[name] - network.state_dict()[name]
@@ -322,6 +359,8 @@ def test_resuming_with_other_arguments_is_refused(tmp_path: Path) -> None:
     [
         (["--curriculum", "strategy-9"], "--curriculum must be"),
         (["--metric", "euclid"], "--metric must be"),
+        (["--preset", "paper"], "--preset"),
+        (["--truncation", "never"], "--truncation"),
         (["--steps", "0"], "--steps must be at least 1"),
         (["--gamma", "1.5"], "must lie in [0, 1]"),
         (["--resume"], "--resume needs --logdir"),
@@ -376,3 +415,37 @@ def test_table_runs_and_writes_its_outputs(tmp_path: Path) -> None:
     again = cli(*flags, module="scaffolding.experiments.table_10_3")
     assert again.returncode == 2 and "--force" in again.stderr
     assert (tmp_path / "table.md").read_text() == table
+
+
+class _CreatesAFile:
+    """Unpickled, creates the file ``path``: what a crafted checkpoint could carry."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+
+    def __reduce__(self) -> tuple[object, tuple[str, str]]:
+        return open, (str(self.path), "w")
+
+
+@pytest.mark.parametrize("as_tensor", [True, False])
+def test_resuming_from_a_checkpoint_with_a_pickled_environment_runs_no_code(
+    tmp_path: Path, as_tensor: bool
+) -> None:
+    """The environment field holds a pickle that would create a file (as a uint8 tensor, the
+    way earlier versions stored the environment, or as bytes): ``--resume`` refuses the
+    checkpoint in one line that names it, and the file is not created."""
+    import pickle
+
+    run = [*SMALL, "--steps", "300", "--logdir", str(tmp_path)]
+    result_of(cli(*run))
+    checkpoint = tmp_path / dqn.CHECKPOINT
+    state = dqn.load_checkpoint(checkpoint)
+    marker = tmp_path / "created-by-the-pickle"
+    payload = pickle.dumps(_CreatesAFile(marker))
+    state["env"] = torch.frombuffer(bytearray(payload), dtype=torch.uint8) if as_tensor else payload
+    dqn.save_checkpoint(state, checkpoint)
+    done = cli(*run, "--resume")
+    assert done.returncode == 2, done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and str(checkpoint) in lines[0], done.stderr
+    assert not marker.exists()

@@ -32,13 +32,15 @@ steps of its learning run, so it works with Stable-Baselines3 or any other learn
 
 from __future__ import annotations
 
-from typing import Any, SupportsFloat
+from collections.abc import Mapping
+from typing import Any, Protocol, SupportsFloat, cast
 
 import gymnasium as gym
 import numpy as np
 from gymnasium.core import ActType, ObsType
 
 from scaffolding import _native
+from scaffolding._native import InvalidStateError
 from scaffolding.infotheory import _count, _name, _seed
 
 STRATEGIES = ("strategy-1", "strategy-2", "strategy-3", "strategy-4")
@@ -145,21 +147,87 @@ class SkillTransfer(
         }
         return obs, info
 
+    def state_dict(self) -> dict[str, Any]:
+        """The curriculum's whole state and the wrapped environment's (its own
+        ``state_dict``) as plain data, for checkpoints that hold no pickle;
+        :meth:`load_state_dict` continues from it exactly."""
+        return {
+            "env": _state_of(self.env).state_dict(),
+            "settings": dict(self._settings),
+            "curriculum_seed": self._curriculum_seed,
+            "source": self._source,
+            "solved": self._solved,
+            "source_episodes": self._source_episodes,
+            "outcomes": list(self._outcomes),
+        }
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        """Continues from :meth:`state_dict`'s data, taken from a curriculum with the same
+        settings over the same environment. Anything else raises
+        :class:`scaffolding.InvalidStateError` and leaves the curriculum as it was."""
+        if not isinstance(state, Mapping) or state.get("settings") != self._settings:
+            raise InvalidStateError(f"not the state of a curriculum with {self._settings}")
+        try:
+            seed, episodes, outcomes = (
+                state[k] for k in ("curriculum_seed", "source_episodes", "outcomes")
+            )
+            source, solved = state["source"], state["solved"]
+        except KeyError as e:
+            raise InvalidStateError(f"a curriculum state without {e}") from e
+        if not (
+            _is_int(seed, 2**64)
+            and _is_int(episodes, 2**63)
+            and isinstance(outcomes, list)
+            and all(isinstance(b, bool) for b in [*outcomes, source, solved])
+        ):
+            raise InvalidStateError("a curriculum state with a malformed field")
+        sampler = self._replayed(seed, outcomes, source)
+        _state_of(self.env).load_state_dict(state["env"])
+        self._sampler, self._curriculum_seed = sampler, seed
+        self._source, self._solved = source, solved
+        self._source_episodes, self._outcomes = episodes, list(outcomes)
+
     def __getstate__(self) -> dict[str, Any]:
         # The native sampler does not pickle; its seed and the outcomes rebuild it.
         return {k: v for k, v in self.__dict__.items() if k != "_sampler"}
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
-        self._sampler = _native.CurriculumSampler(**self._settings, seed=self._curriculum_seed)
-        for solved in self._outcomes:
-            self._sampler.next_task()
-            self._sampler.report(solved)
-        if self._source:
-            self._sampler.next_task()
+        self._sampler = self._replayed(self._curriculum_seed, self._outcomes, self._source)
+
+    def _replayed(self, seed: int, outcomes: list[bool], source: bool) -> _native.CurriculumSampler:
+        """A sampler from ``seed`` that has seen the source episodes ``outcomes`` and, if
+        ``source``, started the next."""
+        sampler = _native.CurriculumSampler(**self._settings, seed=seed)
+        for solved in outcomes:
+            sampler.next_task()
+            sampler.report(solved)
+        if source:
+            sampler.next_task()
+        return sampler
 
     def step(self, action: ActType) -> tuple[ObsType, SupportsFloat, bool, bool, dict[str, Any]]:
         """A step of the wrapped environment; ``terminated`` marks the task solved."""
         obs, reward, terminated, truncated, info = self.env.step(action)
         self._solved = self._solved or bool(terminated)
         return obs, reward, terminated, truncated, {**info, "source_task": self._source}
+
+
+class _Stateful(Protocol):
+    def state_dict(self) -> dict[str, Any]: ...
+    def load_state_dict(self, state: Mapping[str, Any]) -> None: ...
+
+
+def _state_of(env: object) -> _Stateful:
+    """``env`` if it has ``state_dict`` and ``load_state_dict`` (the environments of this
+    package do), else a :class:`TypeError`."""
+    if not (hasattr(env, "state_dict") and hasattr(env, "load_state_dict")):
+        raise TypeError(
+            f"{type(env).__name__} has no state_dict: wrap an environment of this package"
+        )
+    return cast(_Stateful, env)
+
+
+def _is_int(value: object, bound: int) -> bool:
+    """Whether ``value`` is an ``int`` (not a ``bool``) in [0, ``bound``)."""
+    return type(value) is int and 0 <= value < bound

@@ -7,6 +7,7 @@ Three classes, one per scenario of §8.4, registered as ``scaffolding/SingleObje
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any, ClassVar, SupportsFloat
 
 import gymnasium as gym
@@ -23,7 +24,7 @@ from scaffolding._common import (
     rust_seed,
     with_env_arguments,
 )
-from scaffolding._native import RENDER_SIZE, World
+from scaffolding._native import RENDER_SIZE, InvalidStateError, World
 from scaffolding._window import Window
 
 if TYPE_CHECKING:
@@ -140,6 +141,33 @@ class ScaffoldingEnv(gym.Env[Observation, np.int64]):
         if self._window is not None:
             self._window.close()
             self._window = None
+
+    def state_dict(self) -> dict[str, Any]:
+        """The whole state as plain data, for checkpoints that hold no pickle: the native
+        world's :meth:`~scaffolding._native.World.state` bytes and the state of
+        ``np_random``. :meth:`load_state_dict` continues from it exactly."""
+        return {"world": self._world.state(), "np_random": self.np_random.bit_generator.state}
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        """Continues from :meth:`state_dict`'s data, taken from an environment of the same
+        scenario and arguments. Anything else raises :class:`scaffolding.InvalidStateError`
+        and leaves the environment as it was."""
+        if not isinstance(state, Mapping) or not isinstance(state.get("world"), bytes):
+            raise InvalidStateError("not the state of an environment of this package")
+        world = World.from_state(state["world"])
+        if (world.scenario, world.arguments) != (self._world.scenario, self._world.arguments):
+            raise InvalidStateError(
+                f"the state is of a {world.scenario} world with the arguments "
+                f"{world.arguments}, not of this environment's"
+            )
+        # Checked on a fresh generator of the same kind, so that a bad state changes nothing.
+        generator = self.np_random.bit_generator
+        try:
+            type(generator)().state = state["np_random"]
+        except (TypeError, ValueError, KeyError) as e:
+            raise InvalidStateError(f"not the state of a {type(generator).__name__}: {e}") from e
+        generator.state = state["np_random"]
+        self._world = world
 
     @property
     def world(self) -> World:

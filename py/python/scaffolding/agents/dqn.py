@@ -7,9 +7,20 @@ last layer's features, and a linear head gives one Q-value per action. He-normal
 zero biases. Learning is DQN's: experience replay (E = 10⁵ transitions, learning from
 E_start = 5·10³ on, one minibatch of 32 per step), a target network copied every τ = 200
 steps, Adam with the constant α = 2.5·10⁻⁴, γ = 0.95, ε-greedy exploration with ε decaying
-linearly from 1 to 0.1 over 5·10⁵ steps (the defaults are Tab. B.9's). The TD error enters a
-Huber loss (``--loss mse`` for the squared error). Episodes cut short by the step limit
-bootstrap from their last state; only reaching the goal ends a return.
+linearly from 1 to 0.1 over 5·10⁵ steps (the defaults are Tab. B.9's).
+
+Two choices make the learner, each a flag, both set by ``--preset`` (:data:`PRESETS`):
+
+* ``--loss``: the squared TD error [δ − Q(s, a)]² of Alg. 5 (``mse``; §2.6.1's mean-squared
+  Bellman error), or the Huber loss of Mnih et al.'s DQN (``huber``, smooth L1 with β = 1);
+* ``--truncation``: an episode ended by the step limit is terminal, δ = r, as Alg. 5 writes
+  ("if goal achieved or end of episode then terminal": ``terminal``), or bootstraps from its
+  last state as a time limit that is no part of the task should (``bootstrap``; Pardo et
+  al., 2018).
+
+``--preset thesis`` (the default) is Alg. 5 as written: ``mse`` and ``terminal``.
+``--preset tuned`` is ``huber`` and ``bootstrap``, a stronger learner in our world
+(``docs/results/table-10-3.md``). A flag given beside a preset overrides it.
 
 The action masks A(s) (``info["action_mask"]``) are honoured everywhere: exploration draws
 among the allowed actions, greedy choices take the best allowed action (ties to the lowest
@@ -31,9 +42,10 @@ SkillTransfer` (§7, Tab. 10.3): its source-task steps are steps of the run.
 The run writes TensorBoard scalars (``train/loss``, ``train/epsilon``,
 ``train/episode_return``, ``eval/mean_return``, ``eval/success_rate``) when ``tensorboard`` is
 installed, a checkpoint ``DIR/checkpoint.pt`` (written atomically, with the replay buffer, the
-optimiser, the environment and every random stream: ``--resume`` continues bit for bit; it
-holds the pickled environment, so open only checkpoints you trust), the greedy policy
-``DIR/policy/``, and prints one JSON object, also saved as ``DIR/result.json``.
+optimiser, the environment and every random stream: ``--resume`` continues bit for bit), the
+greedy policy ``DIR/policy/``, and prints one JSON object, also saved as ``DIR/result.json``.
+The checkpoint holds tensors and plain values only, the environment as its own state data
+(:meth:`scaffolding.envs.ScaffoldingEnv.state_dict`): opening one runs no code.
 
 The exported policy (format ``scaffolding-policy``, version 1), read by the Rust policy
 runtime and by :func:`load_policy`:
@@ -62,10 +74,9 @@ import itertools
 import json
 import math
 import os
-import pickle
 import random
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -153,8 +164,12 @@ class Args:
     """steps over which ε decays linearly (ε-decay stop)"""
     hidden: tuple[int, ...] = (256, 256, 256)
     """units of the fully connected layers on the distances"""
-    loss: Literal["huber", "mse"] = "huber"
-    """loss of the TD error: Huber (smooth L1) or squared"""
+    preset: Literal["thesis", "tuned"] = "thesis"
+    """thesis: Alg. 5 (squared error, step limit terminal); tuned: Huber, bootstrap at the limit"""
+    loss: Literal["mse", "huber"] | None = None
+    """loss of the TD error, squared or Huber; None: the preset's"""
+    truncation: Literal["terminal", "bootstrap"] | None = None
+    """the step limit ends the return (terminal) or bootstraps (bootstrap); None: the preset's"""
     eval_points: int = 25
     """evaluation points, evenly spaced over the run"""
     eval_episodes: int = 100
@@ -171,6 +186,24 @@ class Args:
     """torch intra-op threads (0: leave torch's default)"""
     progress: bool = True
     """show a progress bar on standard error"""
+
+
+#: The learner's two choices (``loss``, ``truncation``) of each ``--preset``.
+PRESETS: dict[str, dict[str, str]] = {
+    "thesis": {"loss": "mse", "truncation": "terminal"},
+    "tuned": {"loss": "huber", "truncation": "bootstrap"},
+}
+
+
+def with_preset(args: Args) -> Args:
+    """``args`` with ``loss`` and ``truncation`` set from the preset where they are not
+    given."""
+    preset = PRESETS[args.preset]
+    return dataclasses.replace(
+        args,
+        loss=args.loss or preset["loss"],  # type: ignore[arg-type]
+        truncation=args.truncation or preset["truncation"],  # type: ignore[arg-type]
+    )
 
 
 #: Fields that may differ between a checkpointed run and its resumption.
@@ -228,8 +261,12 @@ def check_args(args: Args) -> str | None:
         return f"--metric must be one of {', '.join(METRICS)}"
     if args.frame not in _native.FRAMES:
         return f"--frame must be one of {', '.join(_native.FRAMES)}"
-    if args.loss not in ("huber", "mse"):
+    if args.preset not in PRESETS:
+        return f"--preset must be one of {', '.join(PRESETS)}, got {args.preset!r}"
+    if args.loss not in (None, "huber", "mse"):
         return f"--loss must be huber or mse, got {args.loss!r}"
+    if args.truncation not in (None, "terminal", "bootstrap"):
+        return f"--truncation must be terminal or bootstrap, got {args.truncation!r}"
     if not (math.isfinite(args.learning_rate) and args.learning_rate > 0):
         return "--learning-rate must be finite and positive"
     unit = ("gamma", "epsilon_start", "epsilon_end", "success_threshold")
@@ -311,6 +348,12 @@ def masked_max(q: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
     return q.masked_fill(~_allowed(mask), -math.inf).amax(dim=1)
 
 
+def ends_return(terminated: bool, truncated: bool, truncation: str) -> bool:
+    """Whether a transition's TD target is its reward alone: where the goal is reached, and
+    at the step limit with ``truncation="terminal"`` (Alg. 5)."""
+    return terminated or (truncated and truncation == "terminal")
+
+
 def td_target(
     reward: torch.Tensor,
     terminated: torch.Tensor,
@@ -318,8 +361,18 @@ def td_target(
     next_mask: torch.Tensor,
     gamma: float,
 ) -> torch.Tensor:
-    """r + γ·max_{a′ ∈ A(s′)} Q⁻(s′, a′), without the bootstrap where the episode terminated."""
+    """r + γ·max_{a′ ∈ A(s′)} Q⁻(s′, a′), without the bootstrap where ``terminated`` (see
+    :func:`ends_return`)."""
     return reward + gamma * (~terminated).to(reward.dtype) * masked_max(next_q, next_mask)
+
+
+def td_loss(q_taken: torch.Tensor, y: torch.Tensor, loss: str) -> tuple[torch.Tensor, torch.Tensor]:
+    """The mean loss of the TD errors Q(s, a) − y (``"mse"``: squared; ``"huber"``: smooth
+    L1 with β = 1) and its gradient with respect to ``q_taken``."""
+    error = q_taken - y
+    if loss == "huber":
+        return F.smooth_l1_loss(q_taken, y), error.clamp(-1.0, 1.0).div_(len(y))
+    return F.mse_loss(q_taken, y), (2.0 * error).div_(len(y))
 
 
 def learn(
@@ -328,25 +381,21 @@ def learn(
     optimizer: torch.optim.Optimizer,
     batch: Sequence[torch.Tensor],
     gamma: float,
-    huber: bool = True,
+    loss: str = "mse",
 ) -> torch.Tensor:
-    """One gradient step on a minibatch (obs, action, reward, next_obs, terminated,
-    next_mask) towards the target network's TD targets; returns the loss."""
-    obs, action, reward, next_obs, terminated, next_mask = batch
+    """One gradient step on a minibatch (obs, action, reward, next_obs, ends_return,
+    next_mask) towards the target network's TD targets with the loss ``loss`` (see
+    :func:`td_loss`); returns the loss."""
+    obs, action, reward, next_obs, ended, next_mask = batch
     with torch.no_grad():
-        y = td_target(reward, terminated, target(next_obs), next_mask, gamma)
+        y = td_target(reward, ended, target(next_obs), next_mask, gamma)
         inputs = network.layer_inputs(obs)
         q = network.head(inputs[-1])
         chosen = action.unsqueeze(1)
-        q_taken = q.gather(1, chosen).squeeze(1)
-        error = q_taken - y
-        # d loss / d Q(s, a) of the mean Huber (smooth L1, β = 1) or squared error.
-        grad = error.clamp(-1.0, 1.0) if huber else 2.0 * error
-        grad_q = torch.zeros_like(q).scatter_(1, chosen, grad.div_(len(y)).unsqueeze(1))
-        network.write_gradient(inputs, grad_q)
-        loss = F.smooth_l1_loss(q_taken, y) if huber else F.mse_loss(q_taken, y)
+        value, grad = td_loss(q.gather(1, chosen).squeeze(1), y, loss)
+        network.write_gradient(inputs, torch.zeros_like(q).scatter_(1, chosen, grad.unsqueeze(1)))
     _step(optimizer)
-    return loss
+    return value
 
 
 #: Options of a fused Adam that :func:`_step`'s direct call does not handle.
@@ -470,13 +519,14 @@ class ReplayBuffer:
         self.next_obs = np.zeros((capacity, obs_size), dtype=np.float32)
         self.action = np.zeros(capacity, dtype=np.int64)
         self.reward = np.zeros(capacity, dtype=np.float32)
-        self.terminated = np.zeros(capacity, dtype=np.bool_)
+        self.ended = np.zeros(capacity, dtype=np.bool_)
+        """whether each transition's TD target is its reward alone (:func:`ends_return`)"""
         self.next_mask = np.zeros((capacity, n_actions), dtype=np.bool_)
         self.capacity = capacity
         self.size = 0
         self.position = 0
 
-    _ARRAYS = ("obs", "action", "reward", "next_obs", "terminated", "next_mask")
+    _ARRAYS = ("obs", "action", "reward", "next_obs", "ended", "next_mask")
 
     def add(
         self,
@@ -484,7 +534,7 @@ class ReplayBuffer:
         action: int,
         reward: float,
         next_obs: npt.NDArray[np.float32],
-        terminated: bool,
+        ended: bool,
         next_mask: npt.NDArray[np.bool_],
     ) -> None:
         """Stores one transition, over the oldest once full."""
@@ -493,14 +543,14 @@ class ReplayBuffer:
         self.action[i] = action
         self.reward[i] = reward
         self.next_obs[i] = next_obs
-        self.terminated[i] = terminated
+        self.ended[i] = ended
         self.next_mask[i] = next_mask
         self.position = (i + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
 
     def sample(self, rng: np.random.Generator, batch: int) -> tuple[torch.Tensor, ...]:
         """``batch`` transitions drawn uniformly with replacement, as tensors (obs, action,
-        reward, next_obs, terminated, next_mask)."""
+        reward, next_obs, ended, next_mask)."""
         i = rng.integers(self.size, size=batch)
         return tuple(torch.from_numpy(getattr(self, name)[i]) for name in self._ARRAYS)
 
@@ -592,7 +642,6 @@ class Run:
 
     def state(self, args: Args) -> dict[str, Any]:
         """The checkpoint contents."""
-        env = pickle.dumps(self.env)
         return {
             "args": dataclasses.asdict(args),
             "step": self.step,
@@ -606,7 +655,7 @@ class Run:
             "target": self.target.state_dict(),
             "optimizer": self.optimizer.state_dict(),
             "buffer": self.buffer.state(),
-            "env": torch.frombuffer(bytearray(env), dtype=torch.uint8),
+            "env": self.env.state_dict(),
             "obs": torch.from_numpy(self.obs.copy()),
             "mask": torch.from_numpy(self.mask.copy()),
             "numpy": self.rng.bit_generator.state,
@@ -618,6 +667,8 @@ class Run:
         """Continues from the checkpoint ``path`` (holding ``state``) of a run with the same
         arguments."""
         saved = state["args"]
+        if not isinstance(saved, dict):
+            raise CheckpointError(f"{path}: not a checkpoint of this trainer (no arguments)")
         changed = [
             k
             for k, v in dataclasses.asdict(args).items()
@@ -627,11 +678,20 @@ class Run:
             raise CheckpointError(
                 f"{path}: the checkpoint was made with other arguments: {changed}"
             )
+        try:
+            self._restore(state)
+        except (KeyError, TypeError, ValueError, AttributeError, RuntimeError) as e:
+            # InvalidStateError is a ValueError: a damaged environment state lands here too.
+            raise CheckpointError(f"{path}: not a checkpoint of this trainer ({e})") from e
+
+    def _restore(self, state: Mapping[str, Any]) -> None:
+        """:meth:`restore` of checked arguments; the environment first, since it checks its
+        data most closely."""
+        self.env.load_state_dict(state["env"])
         self.network.load_state_dict(state["network"])
         self.target.load_state_dict(state["target"])
         self.optimizer.load_state_dict(state["optimizer"])
         self.buffer.restore(state["buffer"])
-        self.env = pickle.loads(state["env"].numpy().tobytes())
         self.obs = state["obs"].numpy().copy()
         self.mask = state["mask"].numpy().copy()
         self.rng.bit_generator.state = state["numpy"]
@@ -677,7 +737,7 @@ def train(args: Args) -> dict[str, Any]:
     if problem:
         raise ValueError(problem)
     with _subnormals_flushed():
-        return _train(args)
+        return _train(with_preset(args))
 
 
 @contextlib.contextmanager
@@ -738,10 +798,11 @@ def _train(args: Args) -> dict[str, Any]:
         if args.resume and checkpoint.exists():
             run.restore(load_checkpoint(checkpoint, _CHECKPOINT_KEYS), args, checkpoint)
     first_step = run.step
+    loss, truncation = args.loss, args.truncation
+    assert loss is not None and truncation is not None, "train() sets them from the preset"
     eval_steps = _native.eval_steps(steps=args.steps, eval_points=args.eval_points)
     eval_seed = _seed_of(args.seed, _EVAL_ENV)
     writer = _writer(args.logdir)
-    huber = args.loss == "huber"
     progress = _cli.progress(args.steps, "dqn", enabled=args.progress, initial=run.step)
     try:
         while run.step < args.steps:
@@ -760,16 +821,17 @@ def _train(args: Args) -> dict[str, Any]:
             check_finite(next_obs, "the observation", t + 1)
             check_finite(float(reward), "the reward", t + 1)
             next_mask = np.asarray(info["action_mask"], dtype=bool)
-            buffer.add(obs, action, float(reward), next_obs, terminated, next_mask)
+            ended = ends_return(terminated, truncated, truncation)
+            buffer.add(obs, action, float(reward), next_obs, ended, next_mask)
             run.step = t = t + 1
             run.episode_return += float(reward)
             run.source_steps += run.source
 
             if t > args.learning_starts:
                 batch = buffer.sample(rng, args.batch_size)
-                loss = learn(network, target, optimizer, batch, args.gamma, huber)
+                value = learn(network, target, optimizer, batch, args.gamma, loss)
                 if writer is not None and t % _LOG_EVERY == 0:
-                    writer.add_scalar("train/loss", float(loss), t)
+                    writer.add_scalar("train/loss", float(value), t)
             if t % args.target_update == 0:
                 target.load_state_dict(network.state_dict())
 
@@ -819,6 +881,9 @@ def _train(args: Args) -> dict[str, Any]:
         "seed": args.seed,
         "frame": args.frame,
         "curriculum": args.curriculum,
+        "preset": args.preset,
+        "loss": args.loss,
+        "truncation": args.truncation,
         "metric": args.metric if args.curriculum in ("strategy-3", "strategy-4") else None,
         "n_source": args.n_source if args.curriculum != "none" else 0,
         "r_global": r_global,

@@ -11,7 +11,9 @@ key`` (the default) is regular learning, every strategy at the thesis' best N_so
 Strategy 3 (cos) at N_source 5000; ``--rows all`` is every row of Tab. 10.3. Run ``r`` of every
 row has the seed ``--seed + r``; the runs are independent processes (``--jobs`` at a time, one
 torch thread each), so the table does not depend on ``--jobs``. R_global and the steps to 80 %
-follow the linear learners' protocol (see :mod:`scaffolding.agents.dqn`). With ``--out`` the
+follow the linear learners' protocol (see :mod:`scaffolding.agents.dqn`). ``--preset`` is the
+learner's (:data:`scaffolding.agents.dqn.PRESETS`): ``thesis`` (Alg. 5 as written, the default)
+or ``tuned``; the table names it. With ``--out`` the
 runs' directories, ``table.md``, ``results.json`` and ``curves.png`` (regular learning, the
 fastest Strategy 1 row and the fastest row) are written there.
 """
@@ -23,7 +25,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -65,6 +67,8 @@ class TableArgs(_executor.ExecutionArgs):
     """source tasks sampled for the clustering of strategies 3 and 4"""
     seed: int = 9001
     """seed of the first run of every row (run ``r`` uses ``seed + r``)"""
+    preset: Literal["thesis", "tuned"] = "thesis"
+    """the learner: thesis (Alg. 5 as written) or tuned (see scaffolding.agents.dqn)"""
     out: Path | None = None
     """directory for the runs, ``table.md``, ``results.json`` and ``curves.png``"""
     force: bool = False
@@ -142,6 +146,7 @@ def _run(options: TableArgs, row: Row, r: int) -> _executor.Run[dqn.Args]:
             eval_episodes=options.eval_episodes,
             threads=1,
             progress=False,
+            preset=options.preset,
         ),
     )
 
@@ -173,6 +178,7 @@ def summarise(options: TableArgs, row: Row, runs: Sequence[dict[str, Any]]) -> d
         if strategy == "none"
         else {"strategy": strategy, "similarity": metric, "n_source": n_source},
         "protocol": {
+            "preset": options.preset,
             "steps": options.steps,
             "eval_points": options.eval_points,
             "eval_episodes": options.eval_episodes,
@@ -241,6 +247,8 @@ def markdown(summaries: Sequence[dict[str, Any]], options: TableArgs, wall: floa
         f"({options.eval_episodes} greedy Extension-of-Reach episodes each) during "
         f"{options.steps} learning steps, source-task steps included; mean ± standard error "
         f"over {runs} runs (seeds {options.seed}…{options.seed + runs - 1}); thesis: 20 runs. "
+        f"The learner: the {options.preset!r} preset of scaffolding.agents.dqn "
+        f"({', '.join(f'{k} {v}' for k, v in dqn.PRESETS[options.preset].items())}). "
         "Steps to 80 %: first evaluation point where the mean success rate reaches 0.8. "
         f"Source steps: mean learning steps spent on source tasks. Wall time {wall:.0f} s."
     )
