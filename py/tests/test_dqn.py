@@ -449,3 +449,42 @@ def test_resuming_from_a_checkpoint_with_a_pickled_environment_runs_no_code(
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and str(checkpoint) in lines[0], done.stderr
     assert not marker.exists()
+
+
+def test_another_gymnasium_environment_trains_and_exports_its_policy(tmp_path: Path) -> None:
+    run = ["--env-id", "CartPole-v1", "--steps", "600", "--learning-starts", "100"]
+    run += ["--eval-points", "2", "--eval-episodes", "3", "--hidden", "16", "--no-progress"]
+    result = result_of(cli(*run, "--logdir", str(tmp_path)))
+    assert result["env_id"] == "CartPole-v1" and result["frame"] is None
+    # CartPole's `terminated` is a fall: no success rate, only returns.
+    assert result["final_success_rate"] is None and result["steps_to_threshold"] is None
+    assert all(p["reward"] >= 8 for p in result["curve"])  # type: ignore[attr-defined]
+    network, card = dqn.load_policy(tmp_path / dqn.POLICY)
+    assert card["scenario"] == "CartPole-v1" and card["observation"]["kind"] == "box"
+    assert network(torch.zeros(5, 4)).shape == (5, 2)
+    assert not (tmp_path / dqn.CHECKPOINT).exists()  # its state would need a pickle
+
+
+def test_another_environments_action_mask_is_honoured() -> None:
+    assert dqn.action_mask({}, (2, 3)).all()
+    assert dqn.action_mask({"action_mask": np.array([1, 0], np.int8)}, (2,)).tolist() == [
+        True,
+        False,
+    ]
+    # SingleObject through gym.make gives masks in its infos, as another package's might.
+    args = dqn.parse_args([*SMALL, "--steps", "300", "--env-id", "scaffolding/SingleObject-v0"])
+    assert dqn.train(args)["steps"] == 300
+
+
+@pytest.mark.parametrize(
+    ("flags", "message"),
+    [
+        (["--env-id", "NoSuchEnv-v0"], "--env-id NoSuchEnv-v0"),
+        (["--env-id", "Pendulum-v1"], "Discrete actions"),
+        (["--env-id", "CartPole-v1", "--curriculum", "strategy-1"], "--curriculum need"),
+        (["--env-id", "CartPole-v1", "--resume", "--logdir", "somewhere"], "pickling"),
+    ],
+)
+def test_an_unsuitable_environment_exits_with_status_2(flags: list[str], message: str) -> None:
+    done = cli(*flags, "--steps", "50", "--eval-points", "1", "--no-progress")
+    assert done.returncode == 2 and message in done.stderr and "Traceback" not in done.stderr

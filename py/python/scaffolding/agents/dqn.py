@@ -38,6 +38,18 @@ SkillTransfer` (§7, Tab. 10.3): its source-task steps are steps of the run.
     python -m scaffolding.agents.dqn --steps 500000 --seed 1 --logdir runs/dqn
     python -m scaffolding.agents.dqn --steps 500000 --seed 1 --logdir runs/s3 \\
         --curriculum strategy-3 --metric cos --n-source 100
+    python -m scaffolding.agents.dqn --env-id CartPole-v1 --steps 100000 --preset tuned \\
+        --gamma 0.99 --buffer-size 10000 --learning-starts 10000 --batch-size 128 \\
+        --target-update 500 --epsilon-end 0.05 --epsilon-decay-steps 50000 --hidden 120 84
+
+``--env-id ID`` trains on any registered Gymnasium environment with a flat ``Box``
+observation and ``Discrete`` actions, as cleanrl's ``--env-id`` does. The network is then
+fully connected on the whole observation (no one-hot part); ``info["action_mask"]`` is
+honoured where the environment gives one; the evaluation plays the greedy episodes on
+``gym.make_vec`` of it. Success rates and the steps to the threshold are Extension-of-Reach's
+only (another environment's ``terminated`` need not be a success: CartPole's is a fall), and
+there is no ``--curriculum`` and no checkpoint (its state could not be saved without pickling
+it).
 
 The run writes TensorBoard scalars (``train/loss``, ``train/epsilon``,
 ``train/episode_return``, ``eval/mean_return``, ``eval/success_rate``) when ``tensorboard`` is
@@ -81,6 +93,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
+import gymnasium as gym
 import numpy as np
 import numpy.typing as npt
 import torch
@@ -134,6 +147,8 @@ class Args:
     """seed of every random stream (weights, exploration, replay, environments)"""
     logdir: str | None = None
     """directory for TensorBoard scalars, the checkpoint, the policy and ``result.json``"""
+    env_id: str = "scaffolding/ExtensionOfReach-v0"
+    """any registered Gymnasium environment with a flat Box observation and Discrete actions"""
     frame: str = "target-tool-goal"
     """the action set (coordinate frame of the move actions)"""
     curriculum: str = "none"
@@ -187,6 +202,9 @@ class Args:
     progress: bool = True
     """show a progress bar on standard error"""
 
+
+#: The environment of Fig. 8.8's network, the native evaluation and the curricula.
+OWN_ENV = Args.env_id
 
 #: The learner's two choices (``loss``, ``truncation``) of each ``--preset``.
 PRESETS: dict[str, dict[str, str]] = {
@@ -274,6 +292,11 @@ def check_args(args: Args) -> str | None:
         return f"{', '.join('--' + n.replace('_', '-') for n in unit)} must lie in [0, 1]"
     if args.resume and args.logdir is None:
         return "--resume needs --logdir"
+    if args.env_id != OWN_ENV and (args.resume or args.curriculum != "none"):
+        return (
+            f"--resume and --curriculum need --env-id {OWN_ENV}: another environment's state "
+            "cannot be checkpointed without pickling it, and the curricula are its tasks"
+        )
     return None
 
 
@@ -283,13 +306,22 @@ def check_args(args: Args) -> str | None:
 
 class QNetwork(nn.Module):
     """Fig. 8.8: the distances through rectified layers, the one-hot location joined to the
-    last layer's features, a linear head with one Q-value per action."""
+    last layer's features, a linear head with one Q-value per action. An observation is
+    ``continuous`` entries, then ``one_hot`` (for an environment of ``--env-id``: all of its
+    entries, none one-hot)."""
 
-    def __init__(self, n_actions: int, hidden: Sequence[int] = (256, 256, 256)) -> None:
+    def __init__(
+        self,
+        n_actions: int,
+        hidden: Sequence[int] = (256, 256, 256),
+        continuous: int = CONTINUOUS,
+        one_hot: int = ONE_HOT,
+    ) -> None:
         super().__init__()
-        widths = [CONTINUOUS, *hidden]
+        self.continuous, self.one_hot = continuous, one_hot
+        widths = [continuous, *hidden]
         self.hidden = nn.ModuleList(nn.Linear(a, b) for a, b in itertools.pairwise(widths))
-        self.head = nn.Linear(widths[-1] + ONE_HOT, n_actions)
+        self.head = nn.Linear(widths[-1] + one_hot, n_actions)
         for name, p in self.named_parameters():
             if name.endswith("bias"):
                 nn.init.zeros_(p)
@@ -304,12 +336,12 @@ class QNetwork(nn.Module):
     def layer_inputs(self, obs: torch.Tensor) -> list[torch.Tensor]:
         """The input of each layer (the hidden layers', then the head's) in the forward pass
         of ``obs``."""
-        h = obs[:, :CONTINUOUS]
+        h = obs[:, : self.continuous]
         inputs = [h]
         for layer in self.hidden:
             h = F.relu(layer(h))
             inputs.append(h)
-        inputs[-1] = torch.cat([h, obs[:, CONTINUOUS:]], dim=1)
+        inputs[-1] = torch.cat([h, obs[:, self.continuous :]], dim=1)
         return inputs
 
     def write_gradient(self, inputs: Sequence[torch.Tensor], grad_q: torch.Tensor) -> None:
@@ -446,33 +478,38 @@ def export_policy(
     directory: str | os.PathLike[str],
     network: QNetwork,
     *,
-    frame: str,
+    frame: str | None,
     env: dict[str, Any],
+    scenario: str = SCENARIO,
 ) -> Path:
     """Writes ``directory/model.safetensors`` and ``directory/card.json`` (the format of the
-    module docs), each atomically; returns ``directory``."""
+    module docs), each atomically; returns ``directory``. For an environment of ``--env-id``
+    the card's ``scenario`` is its id, its ``observation`` of kind ``"box"`` and its actions
+    the indices."""
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
     tensors = {
         k: v.detach().to(torch.float32).contiguous() for k, v in network.state_dict().items()
     }
     n_actions = network.head.out_features
+    continuous, one_hot = network.continuous, network.one_hot
+    own = scenario == SCENARIO
     card = {
         "format": POLICY_FORMAT,
         "version": POLICY_VERSION,
         "architecture": "dqn",
-        "scenario": SCENARIO,
+        "scenario": scenario,
         "frame": frame,
         "env": env,
         "observation": {
-            "kind": "distance",
-            "size": CONTINUOUS + ONE_HOT,
-            "continuous": CONTINUOUS,
-            "one_hot": ONE_HOT,
+            "kind": "distance" if own else "box",
+            "size": continuous + one_hot,
+            "continuous": continuous,
+            "one_hot": one_hot,
         },
         "hidden": [layer.out_features for layer in network.hidden],
         "n_actions": n_actions,
-        "actions": list(ACTIONS[:n_actions]),
+        "actions": list(ACTIONS[:n_actions]) if own else [str(a) for a in range(n_actions)],
     }
     with atomic_write(out / "model.safetensors") as f:
         f.write(save(tensors))
@@ -500,7 +537,13 @@ def load_policy(directory: str | os.PathLike[str]) -> tuple[QNetwork, dict[str, 
     ):
         raise PolicyError(f"{path}: not a {POLICY_FORMAT} version {POLICY_VERSION} dqn card")
     try:
-        network = QNetwork(int(card["n_actions"]), [int(h) for h in card["hidden"]])
+        observation = card.get("observation", {})
+        network = QNetwork(
+            int(card["n_actions"]),
+            [int(h) for h in card["hidden"]],
+            int(observation.get("continuous", CONTINUOUS)),
+            int(observation.get("one_hot", ONE_HOT)),
+        )
         network.load_state_dict(tensors)
     except (KeyError, TypeError, ValueError, RuntimeError) as e:
         raise PolicyError(f"{path}: the weights do not match the card: {e}") from e
@@ -571,9 +614,12 @@ class ReplayBuffer:
 # Environments and evaluation
 
 
-def make_env(args: Args) -> ExtensionOfReachEnv | SkillTransfer[Any, Any]:
-    """The learning environment: Extension-of-Reach, through the curriculum if there is one.
-    Not made with ``gym.make``: its checker wrappers would cost time on every step."""
+def make_env(args: Args) -> Any:
+    """The learning environment: Extension-of-Reach, through the curriculum if there is one,
+    or the environment of ``--env-id`` (see :func:`make_foreign_env`). Ours is not made with
+    ``gym.make``: its checker wrappers would cost time on every step."""
+    if args.env_id != OWN_ENV:
+        return make_foreign_env(args.env_id)
     env = ExtensionOfReachEnv(frame=args.frame)
     if args.curriculum == "none":
         return env
@@ -586,11 +632,44 @@ def make_env(args: Args) -> ExtensionOfReachEnv | SkillTransfer[Any, Any]:
     )
 
 
-def evaluate(network: QNetwork, env: ExtensionOfReachVectorEnv, seed: int) -> tuple[float, float]:
-    """Mean return and success rate of one greedy episode in each world of ``env``, started
-    from the seed ``seed``: one forward pass per step for all worlds."""
+def make_foreign_env(env_id: str, num_envs: int = 0) -> Any:
+    """``gym.make(env_id)`` (or ``gym.make_vec`` of ``num_envs``) with float32 observations;
+    a :class:`scaffolding._cli.UsageError` unless it is registered and has a flat ``Box``
+    observation and ``Discrete`` actions."""
+    try:
+        if num_envs:
+            envs = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="sync")
+            return gym.wrappers.vector.DtypeObservation(envs, np.float32)
+        env = gym.make(env_id)
+    except gym.error.Error as e:
+        raise _cli.UsageError(f"--env-id {env_id}: {e}") from e
+    obs_space, action_space = env.observation_space, env.action_space
+    if not (
+        isinstance(obs_space, gym.spaces.Box)
+        and len(obs_space.shape) == 1
+        and isinstance(action_space, gym.spaces.Discrete)
+    ):
+        raise _cli.UsageError(
+            f"--env-id {env_id}: the DQN needs a flat Box observation and Discrete actions, "
+            f"not {obs_space} and {action_space}"
+        )
+    return gym.wrappers.DtypeObservation(env, np.float32)
+
+
+def action_mask(info: Mapping[str, Any], shape: tuple[int, ...]) -> npt.NDArray[np.bool_]:
+    """``info["action_mask"]`` as bools, or every action allowed where the environment gives
+    no mask."""
+    mask = info.get("action_mask")
+    return np.ones(shape, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
+
+
+def evaluate(network: QNetwork, env: Any, seed: int) -> tuple[float, float]:
+    """Mean return and success rate (the share of episodes that terminated) of one greedy
+    episode in each world of the vector environment ``env``, started from the seed ``seed``:
+    one forward pass per step for all worlds."""
     obs, info = env.reset(seed=seed)
-    mask = np.asarray(info["action_mask"], dtype=bool)
+    n_actions = network.head.out_features
+    mask = action_mask(info, (env.num_envs, n_actions))
     active = np.ones(env.num_envs, dtype=bool)
     returns = np.zeros(env.num_envs)
     solved = np.zeros(env.num_envs, dtype=bool)
@@ -602,7 +681,7 @@ def evaluate(network: QNetwork, env: ExtensionOfReachVectorEnv, seed: int) -> tu
             returns += np.where(active, reward, 0.0)
             solved |= active & terminated
             active &= ~(terminated | truncated)
-            mask = np.asarray(info["action_mask"], dtype=bool)
+            mask = action_mask(info, (env.num_envs, n_actions))
     return float(returns.mean()), float(solved.mean())
 
 
@@ -768,12 +847,18 @@ def _train(args: Args) -> dict[str, Any]:
     env = make_env(args)
     obs, info = env.reset(seed=_seed_of(args.seed, _LEARN_ENV))
     check_finite(obs, "the observation of the first reset", 0)
-    eval_env = ExtensionOfReachVectorEnv(num_envs=args.eval_episodes, frame=args.frame, copy=False)
-    world = env.unwrapped
-    assert isinstance(world, ExtensionOfReachEnv)
-    env_arguments = dict(world.world.arguments)
-    n_actions = world.world.n_actions
-    network = QNetwork(n_actions, args.hidden)
+    own = args.env_id == OWN_ENV
+    if own:
+        eval_env = ExtensionOfReachVectorEnv(
+            num_envs=args.eval_episodes, frame=args.frame, copy=False
+        )
+        world = env.unwrapped.world
+        env_arguments, n_actions = dict(world.arguments), world.n_actions
+        network = QNetwork(n_actions, args.hidden)
+    else:
+        eval_env = make_foreign_env(args.env_id, args.eval_episodes)
+        env_arguments, n_actions = {"id": args.env_id}, int(env.action_space.n)
+        network = QNetwork(n_actions, args.hidden, continuous=len(obs), one_hot=0)
     target = copy.deepcopy(network)
     # Fused: one pass over all parameters instead of eight operations per tensor.
     optimizer = torch.optim.Adam(network.parameters(), lr=args.learning_rate, fused=True)
@@ -786,7 +871,7 @@ def _train(args: Args) -> dict[str, Any]:
         env,
         rng,
         obs,
-        np.asarray(info["action_mask"], dtype=bool),
+        action_mask(info, (n_actions,)),
         source=bool(info.get("source_task", False)),
         episodes=1,
         source_episodes=int(info.get("source_task", False)),
@@ -794,9 +879,10 @@ def _train(args: Args) -> dict[str, Any]:
     logdir = Path(args.logdir) if args.logdir is not None else None
     if logdir is not None:
         logdir.mkdir(parents=True, exist_ok=True)
-        checkpoint = logdir / CHECKPOINT
-        if args.resume and checkpoint.exists():
-            run.restore(load_checkpoint(checkpoint, _CHECKPOINT_KEYS), args, checkpoint)
+    # Only our environments save their state without pickling it (see check_args).
+    checkpoint = logdir / CHECKPOINT if logdir is not None and own else None
+    if args.resume and checkpoint is not None and checkpoint.exists():
+        run.restore(load_checkpoint(checkpoint, _CHECKPOINT_KEYS), args, checkpoint)
     first_step = run.step
     loss, truncation = args.loss, args.truncation
     assert loss is not None and truncation is not None, "train() sets them from the preset"
@@ -820,7 +906,7 @@ def _train(args: Args) -> dict[str, Any]:
             next_obs, reward, terminated, truncated, info = run.env.step(action)
             check_finite(next_obs, "the observation", t + 1)
             check_finite(float(reward), "the reward", t + 1)
-            next_mask = np.asarray(info["action_mask"], dtype=bool)
+            next_mask = action_mask(info, (n_actions,))
             ended = ends_return(terminated, truncated, truncation)
             buffer.add(obs, action, float(reward), next_obs, ended, next_mask)
             run.step = t = t + 1
@@ -840,7 +926,7 @@ def _train(args: Args) -> dict[str, Any]:
                     writer.add_scalar("train/episode_return", run.episode_return, t)
                 run.obs, info = run.env.reset()
                 check_finite(run.obs, "the observation of a reset", t)
-                run.mask = np.asarray(info["action_mask"], dtype=bool)
+                run.mask = action_mask(info, (n_actions,))
                 run.source = bool(info.get("source_task", False))
                 run.source_episodes += run.source
                 run.episodes += 1
@@ -850,22 +936,28 @@ def _train(args: Args) -> dict[str, Any]:
 
             if len(run.curve) < len(eval_steps) and t == eval_steps[len(run.curve)]:
                 mean_return, success = evaluate(network, eval_env, eval_seed)
-                run.curve.append({"step": t, "reward": mean_return, "success": success})
+                # Another environment's `terminated` need not be a success (CartPole's falls).
+                run.curve.append(
+                    {"step": t, "reward": mean_return, "success": success if own else None}
+                )
                 if writer is not None:
                     writer.add_scalar("eval/mean_return", mean_return, t)
-                    writer.add_scalar("eval/success_rate", success, t)
+                    if own:
+                        writer.add_scalar("eval/success_rate", success, t)
                 progress.set_postfix(R=f"{mean_return:.2f}", success=f"{success:.2f}")
             if t % _LOG_EVERY == 0 or t == args.steps:
                 progress.update(t - progress.n)
                 if writer is not None:
                     writer.add_scalar("train/epsilon", eps, t)
-            if logdir is not None and t % args.checkpoint_every == 0 and t < args.steps:
-                save_checkpoint(run.state(args), logdir / CHECKPOINT)
+            if checkpoint is not None and t % args.checkpoint_every == 0 and t < args.steps:
+                save_checkpoint(run.state(args), checkpoint)
     finally:
         progress.close()
     if logdir is not None:
-        save_checkpoint(run.state(args), logdir / CHECKPOINT)
-        export_policy(logdir / POLICY, network, frame=args.frame, env=env_arguments)
+        if checkpoint is not None:
+            save_checkpoint(run.state(args), checkpoint)
+        frame, scenario = (args.frame, SCENARIO) if own else (None, args.env_id)
+        export_policy(logdir / POLICY, network, frame=frame, env=env_arguments, scenario=scenario)
     if writer is not None:
         writer.close()
     wall = time.monotonic() - started
@@ -873,13 +965,14 @@ def _train(args: Args) -> dict[str, Any]:
         steps=args.steps,
         eval_points=args.eval_points,
         reward=[p["reward"] for p in run.curve],
-        success=[p["success"] for p in run.curve],
+        success=[p["success"] or 0.0 for p in run.curve],
         success_threshold=args.success_threshold,
     )
     result = {
         "steps": run.step,
         "seed": args.seed,
-        "frame": args.frame,
+        "env_id": args.env_id,
+        "frame": args.frame if own else None,
         "curriculum": args.curriculum,
         "preset": args.preset,
         "loss": args.loss,
@@ -887,7 +980,7 @@ def _train(args: Args) -> dict[str, Any]:
         "metric": args.metric if args.curriculum in ("strategy-3", "strategy-4") else None,
         "n_source": args.n_source if args.curriculum != "none" else 0,
         "r_global": r_global,
-        "steps_to_threshold": steps_to_threshold,
+        "steps_to_threshold": steps_to_threshold if own else None,
         "final_success_rate": run.curve[-1]["success"],
         "curve": run.curve,
         "episodes": run.episodes,
