@@ -41,6 +41,28 @@ pub enum LoggedError {
         /// The cause.
         source: io::Error,
     },
+    /// An entry of the archive fails its CRC-32 or cannot be decompressed.
+    #[error("{path}: the entry `{entry}` is damaged ({reason})")]
+    Damaged {
+        /// The file.
+        path: String,
+        /// The archive's entry (`state.npy`, …).
+        entry: String,
+        /// What the zip reader found.
+        reason: String,
+    },
+    /// The arrays do not have one row per transition each.
+    #[error("{path}: array `{name}` has {rows} rows, the other arrays {others}")]
+    Rows {
+        /// The file.
+        path: String,
+        /// The array that differs from the others.
+        name: &'static str,
+        /// Its rows.
+        rows: u64,
+        /// The other arrays' rows.
+        others: u64,
+    },
     /// A required array is missing.
     #[error("{path}: missing array `{name}` (need state, action, next_state, action_set)")]
     Missing {
@@ -249,19 +271,73 @@ pub struct Transitions {
     pub action_set: Vec<u32>,
 }
 
+/// Checks every entry of the zip archive `reader` against its CRC-32 (by reading it to the
+/// end, where the zip reader compares them), then rewinds it.
+fn check_entries(mut reader: impl Read + Seek, path: &str) -> Result<(), LoggedError> {
+    let io_err = |source| LoggedError::Io {
+        path: path.to_owned(),
+        source,
+    };
+    let mut archive = zip::ZipArchive::new(&mut reader).map_err(|e| io_err(e.into()))?;
+    for i in 0..archive.len() {
+        let mut entry = archive.by_index(i).map_err(|e| io_err(e.into()))?;
+        let entry_name = entry.name().to_owned();
+        io::copy(&mut entry, &mut io::sink()).map_err(|e| LoggedError::Damaged {
+            path: path.to_owned(),
+            entry: entry_name,
+            reason: e.to_string(),
+        })?;
+    }
+    drop(archive);
+    reader.rewind().map_err(io_err)?;
+    Ok(())
+}
+
+/// The number of rows every array of a transitions file must have: the one that all but one
+/// of the four have, the other named in the error (or `action`'s where no three agree).
+fn common_rows(arrays: &[(&'static str, &Array)], path: &str) -> Result<u64, LoggedError> {
+    let rows = |a: &Array| a.shape.first().copied().unwrap_or(0);
+    let count = |n: u64| arrays.iter().filter(|(_, a)| rows(a) == n).count();
+    let n = arrays
+        .iter()
+        .map(|(_, a)| rows(a))
+        .find(|&n| count(n) >= arrays.len() - 1)
+        .unwrap_or(rows(arrays[0].1));
+    match arrays.iter().find(|(_, a)| rows(a) != n) {
+        Some(&(name, a)) => Err(LoggedError::Rows {
+            path: path.to_owned(),
+            name,
+            rows: rows(a),
+            others: n,
+        }),
+        None => Ok(n),
+    }
+}
+
 /// Reads the transitions of an `.npz` archive from `reader`; `path` names it in errors.
-pub fn read_transitions(reader: impl Read + Seek, path: &str) -> Result<Transitions, LoggedError> {
+pub fn read_transitions(
+    mut reader: impl Read + Seek,
+    path: &str,
+) -> Result<Transitions, LoggedError> {
+    check_entries(&mut reader, path)?;
     let mut archive = NpzArchive::new(reader).map_err(|source| LoggedError::Io {
         path: path.to_owned(),
         source,
     })?;
-    let action = ids(
-        read_array(&mut archive, path, "action")?,
-        None,
+    let arrays = ["action", "action_set", "state", "next_state"]
+        .map(|name| read_array(&mut archive, path, name).map(|a| (name, a)));
+    let [action, action_set, state, next_state] = arrays;
+    let (action, action_set, state, next_state) = (action?, action_set?, state?, next_state?);
+    let n = common_rows(
+        &[
+            (action.0, &action.1),
+            (action_set.0, &action_set.1),
+            (state.0, &state.1),
+            (next_state.0, &next_state.1),
+        ],
         path,
-        "action",
     )?;
-    let n = action.len() as u64;
+    let action = ids(action.1, Some(n), path, "action")?;
     if n == 0 {
         return Err(LoggedError::Invalid {
             path: path.to_owned(),
@@ -269,19 +345,9 @@ pub fn read_transitions(reader: impl Read + Seek, path: &str) -> Result<Transiti
             problem: "no transitions".into(),
         });
     }
-    let action_set = ids(
-        read_array(&mut archive, path, "action_set")?,
-        Some(n),
-        path,
-        "action_set",
-    )?;
-    let state = states(read_array(&mut archive, path, "state")?, n, path, "state")?;
-    let next_state = states(
-        read_array(&mut archive, path, "next_state")?,
-        n,
-        path,
-        "next_state",
-    )?;
+    let action_set = ids(action_set.1, Some(n), path, "action_set")?;
+    let state = states(state.1, n, path, "state")?;
+    let next_state = states(next_state.1, n, path, "next_state")?;
     Ok(Transitions {
         state,
         action,

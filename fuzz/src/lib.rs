@@ -43,12 +43,20 @@ pub fn mcap(bytes: &[u8]) {
 }
 
 /// The `.npz` reader of logged transitions (`rank-actions --transitions`): any bytes are
-/// transitions or a `LoggedError`; small readable ones are also ranked, which checks the
+/// transitions or a `LoggedError`; an archive it accepts has every entry intact (each reads to
+/// its end with its CRC-32 matching); small readable ones are also ranked, which checks the
 /// arrays against each other.
 pub fn npz_transitions(bytes: &[u8]) {
     let Ok(t) = read_transitions(Cursor::new(bytes), "fuzz.npz") else {
         return;
     };
+    let mut archive = zip::ZipArchive::new(Cursor::new(bytes)).expect("an accepted zip archive");
+    for i in 0..archive.len() {
+        let mut entry = archive.by_index(i).expect("an entry of an accepted archive");
+        let name = entry.name().to_owned();
+        std::io::copy(&mut entry, &mut std::io::sink())
+            .unwrap_or_else(|e| panic!("accepted with a damaged entry {name}: {e}"));
+    }
     if t.action.len() <= 64 {
         let _ = rank_transitions(
             &t.state,

@@ -178,7 +178,9 @@ pub(crate) fn from_logged(err: scaffolding::logged::LoggedError) -> PyErr {
     use scaffolding::logged::LoggedError as E;
     match err {
         E::Io { .. } => error(Kind::TransitionsFile, err.to_string()),
-        E::Missing { .. } | E::Invalid { .. } => error(Kind::InvalidData, err.to_string()),
+        E::Damaged { .. } | E::Rows { .. } | E::Missing { .. } | E::Invalid { .. } => {
+            error(Kind::InvalidData, err.to_string())
+        }
         E::Info(err) => from_info(err),
     }
 }

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import io
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -92,6 +93,27 @@ def test_a_closed_pipe_ends_quietly_with_status_141() -> None:
     assert stderr == b""
 
 
+#: Every ``python -m`` command line of the package.
+COMMANDS = [
+    *ENTRY_POINTS,
+    "scaffolding.agents.dqn",
+    "scaffolding.agents.raa3c",
+    *(
+        f"scaffolding.experiments.{name}"
+        for name in ("table_9", "table_10", "table_10_3", "table_11_1", "fig_11_5", "tune_linear")
+    ),
+]
+
+
+@pytest.mark.parametrize("module", COMMANDS)
+def test_help_is_plain_text(module: str) -> None:
+    """No reStructuredText markup (````x````, ``:class:`…```) reaches a terminal."""
+    shown = cli(module, "--help")
+    assert shown.returncode == 0, shown.stderr
+    markup = re.findall(r"``|:[a-z]+:`", shown.stdout)
+    assert not markup, shown.stdout
+
+
 @pytest.mark.parametrize("module", ENTRY_POINTS)
 def test_every_help_shows_the_defaults_and_debug(module: str) -> None:
     shown = cli(module, "--help")
@@ -160,9 +182,9 @@ def test_one_entry_point_runs_every_table_by_name() -> None:
 
 def test_table_outputs_are_checked_before_any_run(tmp_path: Path) -> None:
     table = "scaffolding.experiments.table_12_1"
-    refused(cli(table, "--out", str(tmp_path / "missing" / "dir")), "error: --out")
     a_file = tmp_path / "file"
     a_file.write_text("keep")
+    refused(cli(table, "--out", str(a_file / "missing" / "dir")), "error: --out")
     refused(cli(table, "--out", str(a_file)), "error: --out")
     done = tmp_path / "done"
     done.mkdir()
@@ -188,6 +210,15 @@ def test_ham_logdir_with_a_run_needs_resume_or_force(tmp_path: Path) -> None:
     assert resumed.returncode == 0, resumed.stderr
     assert json.loads(resumed.stdout)["steps"] == 4
     refused(cli(*run, "--logdir", str(logdir / "result.json" / "x")), "error: --logdir")
+
+
+def test_a_run_directory_is_created_with_its_parents(tmp_path: Path) -> None:
+    """As cleanrl's and TensorBoard's: ``--logdir runs/ham`` in a fresh checkout just works."""
+    run = ["scaffolding.agents.ham", "--steps", "2", "--eval-batches", "1", "--threads", "1"]
+    logdir = tmp_path / "runs" / "nested" / "ham"
+    done = cli(*run, "--no-progress", "--logdir", str(logdir))
+    assert done.returncode == 0, done.stderr
+    assert (logdir / "result.json").is_file()
 
 
 def test_plot_outputs_are_checked(tmp_path: Path) -> None:

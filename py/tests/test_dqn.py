@@ -62,6 +62,12 @@ def result_of(done: subprocess.CompletedProcess[str]) -> dict[str, object]:
     return result
 
 
+def test_the_frame_choices_are_the_worlds_frames() -> None:
+    import typing
+
+    assert list(typing.get_args(dqn.Frame)) == list(dqn._native.FRAMES)
+
+
 def test_masked_greedy_choice_takes_the_best_allowed_action() -> None:
     q = torch.tensor([[1.0, 5.0, 3.0, 3.0], [2.0, 2.0, 1.0, 0.0], [0.0, 4.0, 9.0, 1.0]])
     mask = torch.tensor(
@@ -357,12 +363,14 @@ def test_resuming_with_other_arguments_is_refused(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("flags", "message"),
     [
-        (["--curriculum", "strategy-9"], "--curriculum must be"),
-        (["--metric", "euclid"], "--metric must be"),
+        (["--curriculum", "strategy-9"], "'--curriculum'. Expected one of"),
+        (["--metric", "euclid"], "'--metric'. Expected one of"),
+        (["--frame", "polar"], "'--frame'. Expected one of"),
         (["--preset", "paper"], "--preset"),
         (["--truncation", "never"], "--truncation"),
+        (["--gamma", "1.5"], "error: --gamma must lie in [0, 1], got 1.5"),
+        (["--epsilon-end", "-1"], "error: --epsilon-end must lie in [0, 1], got -1.0"),
         (["--steps", "0"], "--steps must be at least 1"),
-        (["--gamma", "1.5"], "must lie in [0, 1]"),
         (["--resume"], "--resume needs --logdir"),
         (["--n-source", "500", "--cluster-samples", "100"], "--cluster-samples"),
     ],

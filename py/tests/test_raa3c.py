@@ -381,7 +381,7 @@ def test_bad_arguments_exit_with_status_2(tmp_path: Path) -> None:
         ["--video", "x.mp4"],
         ["--play", str(tmp_path / "missing")],
         ["--logdir", str(tmp_path / "run")],  # holds a result: --resume or --force
-        ["--logdir", str(tmp_path / "no" / "parent")],
+        ["--logdir", str(tmp_path / "run" / "result.json" / "x")],  # under a file
     ):
         with pytest.raises(SystemExit) as e:
             _cli.run(raa3c.main, argv)

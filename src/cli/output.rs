@@ -44,7 +44,8 @@ pub(crate) fn check_recording(flag: &str, path: &Path, force: Overwrite) -> Resu
 }
 
 /// Checks that `dir`, given to `flag`, can receive `files`: it is a writable directory or can
-/// be created in one, and none of `files` exists in it unless `force` is on.
+/// be created with its missing parents in its nearest existing ancestor (as cleanrl's and
+/// TensorBoard's run directories are), and none of `files` exists in it unless `force` is on.
 pub(crate) fn check_dir(
     flag: &str,
     dir: &Path,
@@ -63,7 +64,10 @@ pub(crate) fn check_dir(
             dir.display()
         )))
     } else {
-        check_directory(flag, dir, parent(dir))
+        // A relative path's last ancestor is "", which does not exist: the working directory.
+        let ancestor = dir.ancestors().skip(1).find(|a| a.exists());
+        let ancestor = ancestor.unwrap_or(Path::new("."));
+        check_directory(flag, dir, ancestor)
     }
 }
 
@@ -79,6 +83,9 @@ fn parent(path: &Path) -> &Path {
 /// asks the file system itself rather than guessing from permission bits).
 fn check_directory(flag: &str, path: &Path, dir: &Path) -> Result<(), Failure> {
     let bad = |why: String| Failure::Usage(format!("{flag} {}: {why}", path.display()));
+    if dir.exists() && !dir.is_dir() {
+        return Err(bad(format!("{} is not a directory", dir.display())));
+    }
     if !dir.is_dir() {
         return Err(bad(format!(
             "the directory {} does not exist",

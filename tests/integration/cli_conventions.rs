@@ -134,11 +134,14 @@ fn bad_output_paths_are_refused_before_any_work() {
     let dir = scratch("bad-outputs");
     let missing = dir.join("missing");
     let jpg = dir.join("x.jpg");
+    // A run directory is created with its parents, unless an ancestor is a file.
+    let blocked = dir.join("a-file");
+    std::fs::write(&blocked, b"").unwrap();
     let (md, policy, log, t9) = (
         missing.join("r.md"),
-        missing.join("policy"),
-        missing.join("log"),
-        missing.join("t9"),
+        blocked.join("policy"),
+        blocked.join("runs").join("log"),
+        blocked.join("t9"),
     );
     // Each would run for minutes to hours if the check came after the work.
     let cases: Vec<(Vec<&str>, String)> = vec![
@@ -190,25 +193,25 @@ fn bad_output_paths_are_refused_before_any_work() {
         (
             vec!["train-linear", "--save-policy", path(&policy)],
             format!(
-                "error: --save-policy {}: the directory {} does not exist",
-                missing.join("policy").display(),
-                missing.display()
+                "error: --save-policy {}: {} is not a directory",
+                policy.display(),
+                blocked.display()
             ),
         ),
         (
             vec!["train-linear", "--logdir", path(&log)],
             format!(
-                "error: --logdir {}: the directory {} does not exist",
-                missing.join("log").display(),
-                missing.display()
+                "error: --logdir {}: {} is not a directory",
+                log.display(),
+                blocked.display()
             ),
         ),
         (
             vec!["experiment", "table-9", "--out", path(&t9)],
             format!(
-                "error: --out {}: the directory {} does not exist",
-                missing.join("t9").display(),
-                missing.display()
+                "error: --out {}: {} is not a directory",
+                t9.display(),
+                blocked.display()
             ),
         ),
     ];
@@ -216,6 +219,25 @@ fn bad_output_paths_are_refused_before_any_work() {
         refused(args, first);
     }
     assert!(!missing.exists());
+    let nested = dir.join("runs").join("nested").join("ttg");
+    let out = scaffolding(&[
+        "train-linear",
+        "--steps",
+        "200",
+        "--eval-points",
+        "1",
+        "--eval-episodes",
+        "1",
+        "--runs",
+        "1",
+        "--save-policy",
+        path(&nested),
+    ]);
+    assert!(out.status.success(), "{}", first_line(&out));
+    assert!(
+        nested.is_dir(),
+        "the run directory and its parents were not created"
+    );
     assert!(!jpg.exists());
     for name in [
         "ranking.csv",

@@ -277,3 +277,82 @@ fn malformed_files_give_typed_errors() {
         Err(LoggedError::Invalid { name: "state", .. })
     ));
 }
+
+/// Writes `arrays` (name, values as 1-D int64) uncompressed, as `numpy.savez` does.
+fn write_stored(path: &Path, arrays: &[(&str, &[i64])]) {
+    let mut npz = npyz::npz::NpzWriter::create(path).unwrap();
+    let stored =
+        zip::write::FileOptions::default().compression_method(zip::CompressionMethod::Stored);
+    for (name, data) in arrays {
+        npz.array::<i64>(name, stored)
+            .unwrap()
+            .default_dtype()
+            .shape(&[data.len() as u64])
+            .begin_nd()
+            .unwrap()
+            .extend(data.iter().copied())
+            .unwrap();
+    }
+}
+
+#[test]
+fn the_array_whose_rows_differ_is_the_one_named() {
+    let dir = crate::common::scratch("logged-rows");
+    let path = dir.join("rows.npz");
+    let hundred: Vec<i64> = (0..100).map(|i| i % 3).collect();
+    write_stored(
+        &path,
+        &[
+            ("state", &hundred),
+            ("next_state", &hundred),
+            ("action", &hundred[..99]),
+            ("action_set", &hundred),
+        ],
+    );
+    let err = rank_logged(&path, &[10], 1, &MiConfig::default(), 0).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            LoggedError::Rows {
+                name: "action",
+                rows: 99,
+                others: 100,
+                ..
+            }
+        ),
+        "{err}"
+    );
+    assert!(
+        err.to_string()
+            .contains("array `action` has 99 rows, the other arrays 100")
+    );
+}
+
+#[test]
+fn an_entry_that_fails_its_crc_is_refused_by_name() {
+    let dir = crate::common::scratch("logged-crc");
+    let path = dir.join("flipped.npz");
+    let states: Vec<i64> = (0..64).map(|i| i % 5).collect();
+    let actions: Vec<i64> = (0..64).map(|i| i % 2).collect();
+    let sets = vec![0; 64];
+    write_stored(
+        &path,
+        &[
+            ("state", &states),
+            ("next_state", &states),
+            ("action", &actions),
+            ("action_set", &sets),
+        ],
+    );
+    assert!(rank_logged(&path, &[10], 1, &MiConfig::default(), 0).is_ok());
+    // One flipped bit in the data of state.npy, the first entry: the archive stays readable.
+    let mut bytes = std::fs::read(&path).unwrap();
+    let magic = bytes.windows(6).position(|w| w == b"\x93NUMPY").unwrap();
+    bytes[magic + 128 + 17] ^= 0x40;
+    std::fs::write(&path, &bytes).unwrap();
+    let err = rank_logged(&path, &[10], 1, &MiConfig::default(), 0).unwrap_err();
+    assert!(
+        matches!(&err, LoggedError::Damaged { entry, .. } if entry == "state.npy"),
+        "{err}"
+    );
+}

@@ -29,6 +29,7 @@ Outputs are checked before any computation starts: :func:`check_output` for a fi
 from __future__ import annotations
 
 import os
+import re
 import sys
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
@@ -50,6 +51,7 @@ __all__ = [
     "description",
     "message",
     "parse",
+    "plain",
     "progress",
     "run",
 ]
@@ -73,10 +75,22 @@ class Failure(Exception):
     was kept); :func:`run` reports it in one line with exit status 1."""
 
 
+def plain(text: str) -> str:
+    """reStructuredText's inline markup as a terminal shows it: ````x```` as x,
+    ``:class:`~a.b.C``` as C, ``:func:`a.b``` as a.b."""
+    text = re.sub(r"``(.+?)``", r"\1", text, flags=re.DOTALL)
+    return re.sub(r":[a-z]+:`~?([^`<]+?)(?: <[^`]+>)?`", _role_text, text)
+
+
+def _role_text(match: re.Match[str]) -> str:
+    target = match.group(1)
+    return target.rsplit(".", 1)[-1] if match.group(0).split("`", 1)[1].startswith("~") else target
+
+
 def description(doc: str | None) -> str:
-    """A command line's help text: the first paragraph of its module's docstring and how to
-    see tracebacks."""
-    first = (doc or "").strip().split("\n\n")[0]
+    """A command line's help text: the first paragraph of its module's docstring (in
+    :func:`plain` text) and how to see tracebacks."""
+    first = plain((doc or "").strip().split("\n\n")[0])
     return (
         f"{first}\n\nErrors are one line on standard error (exit status 2); "
         "--debug shows the traceback."
@@ -179,12 +193,17 @@ def check_output(path: Path, suffixes: Iterable[str], *, force: bool, flag: str 
 
 
 def _directory_checked(directory: Path, flag: str) -> None:
+    """An output directory is fine if it is a writable directory, or if its nearest existing
+    ancestor is one: the run creates it with its parents, as cleanrl's and TensorBoard's do."""
     if directory.exists():
         if not directory.is_dir():
             raise UsageError(f"{flag} {str(directory)!r} is a file, not a directory")
         _writable_directory(directory, flag)
-    else:
-        _writable_directory(directory.parent, f"{flag} {str(directory)!r}")
+        return
+    ancestor = next((p for p in directory.parents if p.exists()), Path("."))
+    if not ancestor.is_dir():
+        raise UsageError(f"{flag} {str(directory)!r}: {str(ancestor)!r} is a file, not a directory")
+    _writable_directory(ancestor, f"{flag} {str(directory)!r}")
 
 
 def check_output_dir(directory: Path, outputs: Iterable[str], *, force: bool) -> None:

@@ -404,7 +404,7 @@ class PlotArgs:
     out: Path
     """the image to write (.png, .svg or .pdf)"""
     force: bool = False
-    """replace an existing ``--out``"""
+    """replace an existing --out"""
     repr: Literal["fsr", "rbf"] | None = None
     """table-9.json: only this representation"""
     rows: Literal["fastest", "all"] = "fastest"

@@ -137,6 +137,15 @@ ACTIONS = (
 )
 
 
+Frame = Literal[
+    "world", "tool-fixpoint", "target-tool-goal", "tool-centroid", "target-tool", "goal-tool"
+]
+"""The action sets of §8.3.1 (``scaffolding._native.FRAMES``), as choices of ``--frame``."""
+
+Curriculum = Literal["none", "strategy-1", "strategy-2", "strategy-3", "strategy-4"]
+"""``none`` or a strategy of :data:`scaffolding.curriculum.STRATEGIES`."""
+
+
 @dataclass
 class Args:
     """The arguments of one DQN run (defaults: Tab. B.9 and the protocol of §10.1.1)."""
@@ -146,15 +155,15 @@ class Args:
     seed: int = 1
     """seed of every random stream (weights, exploration, replay, environments)"""
     logdir: str | None = None
-    """directory for TensorBoard scalars, the checkpoint, the policy and ``result.json``"""
+    """directory for TensorBoard scalars, the checkpoint, the policy and result.json"""
     env_id: str = "scaffolding/ExtensionOfReach-v0"
     """any registered Gymnasium environment with a flat Box observation and Discrete actions"""
-    frame: str = "target-tool-goal"
+    frame: Frame = "target-tool-goal"
     """the action set (coordinate frame of the move actions)"""
-    curriculum: str = "none"
-    """skill-transfer strategy: ``none`` or ``strategy-1`` … ``strategy-4`` (§7.1)"""
-    metric: str = "cos"
-    """similarity of strategies 3 and 4: ``cos`` (eq. 7.1) or ``pearson`` (eq. 7.2)"""
+    curriculum: Curriculum = "none"
+    """skill-transfer strategy: none or strategy-1 … strategy-4 (§7.1)"""
+    metric: Literal["cos", "pearson"] = "cos"
+    """similarity of strategies 3 and 4: cos (eq. 7.1) or pearson (eq. 7.2)"""
     n_source: int = 100
     """source tasks to solve before the target task (N_source)"""
     cluster_samples: int = 10_000
@@ -174,7 +183,7 @@ class Args:
     epsilon_start: float = 1.0
     """exploration rate ε at the first step"""
     epsilon_end: float = 0.1
-    """exploration rate ε from ``epsilon_decay_steps`` on"""
+    """exploration rate ε from epsilon_decay_steps on"""
     epsilon_decay_steps: int = 500_000
     """steps over which ε decays linearly (ε-decay stop)"""
     hidden: tuple[int, ...] = (256, 256, 256)
@@ -194,9 +203,9 @@ class Args:
     checkpoint_every: int = 50_000
     """steps between checkpoints (one is always written at the end)"""
     resume: bool = False
-    """continue from ``logdir``'s checkpoint if there is one"""
+    """continue from logdir's checkpoint if there is one"""
     force: bool = False
-    """start afresh in a ``logdir`` that holds an earlier run's checkpoint, result or policy"""
+    """start afresh in a logdir that holds an earlier run's checkpoint, result or policy"""
     threads: int = 1
     """torch intra-op threads (0: leave torch's default)"""
     progress: bool = True
@@ -287,9 +296,9 @@ def check_args(args: Args) -> str | None:
         return f"--truncation must be terminal or bootstrap, got {args.truncation!r}"
     if not (math.isfinite(args.learning_rate) and args.learning_rate > 0):
         return "--learning-rate must be finite and positive"
-    unit = ("gamma", "epsilon_start", "epsilon_end", "success_threshold")
-    if not all(0 <= getattr(args, n) <= 1 for n in unit):
-        return f"{', '.join('--' + n.replace('_', '-') for n in unit)} must lie in [0, 1]"
+    for name in ("gamma", "epsilon_start", "epsilon_end", "success_threshold"):
+        if not 0 <= getattr(args, name) <= 1:
+            return f"--{name.replace('_', '-')} must lie in [0, 1], got {getattr(args, name)}"
     if args.resume and args.logdir is None:
         return "--resume needs --logdir"
     if args.env_id != OWN_ENV and (args.resume or args.curriculum != "none"):

@@ -75,7 +75,7 @@ class Args:
     """The arguments of one HAM run (defaults: Tab. B.12 and §12.3)."""
 
     dataset: str = "synthetic"
-    """glance data: an MCAP file, an ``.npz`` of its arrays, or ``synthetic``"""
+    """glance data: an MCAP file, an .npz of its arrays, or synthetic"""
     glances: int = 3
     """haptic glances per classification (the first at a random pose)"""
     steps: int = 10_000
@@ -83,13 +83,13 @@ class Args:
     seed: int = 1
     """seed of every random stream (weights, objects, poses)"""
     logdir: str | None = None
-    """directory for TensorBoard scalars, the checkpoint and ``result.json``"""
+    """directory for TensorBoard scalars, the checkpoint and result.json"""
     batch_size: int = 64
     """objects per training batch, drawn uniformly"""
     learning_rate: float = 8e-4
     """initial learning rate α0"""
     lr_decay: float = 0.97
-    """learning rate decay factor δ, applied every ``lr_decay_steps`` steps"""
+    """learning rate decay factor δ, applied every lr_decay_steps steps"""
     lr_decay_steps: int = 800
     """steps T between two decays of the learning rate"""
     lr_min: float = 1e-6
@@ -103,7 +103,7 @@ class Args:
     memory: int = 256
     """units of the memory (LSTM hidden state)"""
     core: Literal["lstm", "mlp"] = "lstm"
-    """memory network: ``lstm``, or ``mlp`` (rectified recurrence without gates)"""
+    """memory network: lstm, or mlp (rectified recurrence without gates)"""
     random_locations: bool = False
     """draw every glance uniformly at random (the π_rloc ablation)"""
     sigma_min: float = 0.05
@@ -116,15 +116,15 @@ class Args:
     eval_batches: int = 100
     """fresh batches per accuracy evaluation"""
     live_eval: bool = False
-    """also evaluate the final model on the live simulator (``accuracy_live``)"""
+    """also evaluate the final model on the live simulator (accuracy_live)"""
     live_batches: int = 20
     """batches of the live evaluation"""
     checkpoint_every: int = 1000
     """steps between checkpoints (one is always written at the end)"""
     resume: bool = False
-    """continue from ``logdir``'s checkpoint if there is one"""
+    """continue from logdir's checkpoint if there is one"""
     force: bool = False
-    """start afresh in a ``logdir`` that holds an earlier run's checkpoint and result"""
+    """start afresh in a logdir that holds an earlier run's checkpoint and result"""
     threads: int = 0
     """torch intra-op threads (0: leave torch's default)"""
     progress: bool = True
@@ -331,13 +331,13 @@ class Rollout:
     """One batch of glance sequences."""
 
     logits: list[torch.Tensor]
-    """classifier logits ``(B, objects)`` after each glance"""
+    """classifier logits (B, objects) after each glance"""
     baselines: list[torch.Tensor]
-    """baseline ``(B,)`` after each glance"""
+    """baseline (B,) after each glance"""
     log_probs: list[torch.Tensor]
-    """log N(l; μ, σ) ``(B,)`` of each drawn location (glances 2..S)"""
+    """log N(l; μ, σ) (B,) of each drawn location (glances 2..S)"""
     locations: list[torch.Tensor] = field(default_factory=list)
-    """the location ``(B, 2)`` of each glance"""
+    """the location (B, 2) of each glance"""
 
 
 def rollout(

@@ -145,13 +145,13 @@ class Args:
     seed: int = 1
     """seed of every random stream (weights, workers, evaluation)"""
     logdir: str | None = None
-    """directory for TensorBoard scalars, the checkpoint, the policy and ``result.json``"""
+    """directory for TensorBoard scalars, the checkpoint, the policy and result.json"""
     workers: int = 8
     """asynchronous workers, each a process with one torch thread"""
     random_locations: bool = False
     """every glimpse at a uniformly random location, no location loss (π_rloc)"""
     context_size: Literal["10", "20", "40", "none"] = "40"
-    """side of the downscaled image the context network reads, or ``none`` (zero state)"""
+    """side of the downscaled image the context network reads, or none (zero state)"""
     context_init: Literal["lstm1", "lstm2", "lstm3"] = "lstm3"
     """the LSTM whose initial state the context network sets"""
     eta: float = 0.8
@@ -160,7 +160,7 @@ class Args:
     learning_rate: float = 1e-5
     """initial learning rate α0"""
     lr_decay: float = 0.99
-    """learning rate decay factor δ, applied every ``lr_decay_episodes`` episodes"""
+    """learning rate decay factor δ, applied every lr_decay_episodes episodes"""
     lr_decay_episodes: int = 5
     """episodes T between two decays of the learning rate"""
     lr_min: float = 1e-8
@@ -188,17 +188,17 @@ class Args:
     checkpoint_every: int = 200
     """training episodes between checkpoints (one is always written at the end)"""
     resume: bool = False
-    """continue from ``logdir``'s checkpoint if there is one"""
+    """continue from logdir's checkpoint if there is one"""
     force: bool = False
-    """start afresh in a ``logdir`` that holds an earlier run's checkpoint, result or policy"""
+    """start afresh in a logdir that holds an earlier run's checkpoint, result or policy"""
     progress: bool = True
     """show a progress bar on standard error"""
     play: str | None = None
-    """instead of training: run the policy of this run directory (or its ``policy/``)"""
+    """instead of training: run the policy of this run directory (or its policy/)"""
     video: str | None = None
-    """with ``--play``: the MP4 or GIF to write (a PNG strip of the first step beside it)"""
+    """with --play: the MP4 or GIF to write (a PNG strip of the first step beside it)"""
     play_episodes: int = 1
-    """with ``--play``: episodes to show"""
+    """with --play: episodes to show"""
 
 
 #: Fields that may differ between a checkpointed run and its resumption.
@@ -442,15 +442,15 @@ class Forward:
     """One forward pass over a batch of images."""
 
     logits: torch.Tensor
-    """masked action logits ``(B, actions)`` (−inf where not allowed)"""
+    """masked action logits (B, actions) (−inf where not allowed)"""
     value: torch.Tensor
-    """V̂ ``(B,)``"""
+    """V̂ (B,)"""
     locations: torch.Tensor
-    """the glimpse locations ``(B, S, 2)``"""
+    """the glimpse locations (B, S, 2)"""
     location_log_prob: torch.Tensor
-    """Σ_s log p(x_s) ``(B,)`` over the drawn locations (0 with random locations)"""
+    """Σ_s log p(x_s) (B,) over the drawn locations (0 with random locations)"""
     sigma: torch.Tensor
-    """mean σ of the drawn locations ``(B,)`` (0 with random locations or one glimpse)"""
+    """mean σ of the drawn locations (B,) (0 with random locations or one glimpse)"""
 
 
 class RAA3C(nn.Module):
@@ -726,7 +726,7 @@ class Shared:
     lock: Any
     """held while the master model or the optimiser is read or written"""
     started: Any
-    """episodes claimed (a ``multiprocessing.Value``)"""
+    """episodes claimed (a multiprocessing.Value)"""
     finished: Any
     """episodes finished"""
     env_steps: Any
@@ -987,7 +987,7 @@ class Progress:
     curve: list[dict[str, Any]] = field(default_factory=list)
     """⟨R⟩ of the evaluations"""
     windows: list[dict[str, Any]] = field(default_factory=list)
-    """⟨R⟩ of each ``--window`` training episodes"""
+    """⟨R⟩ of each --window training episodes"""
     pending: list[float] = field(default_factory=list)
     """rewards of the training episodes since the last window"""
 
@@ -1228,9 +1228,9 @@ class Frame:
     image: npt.NDArray[np.float32]
     """the 84 × 84 agent image"""
     centres: list[tuple[float, float]]
-    """the glimpse centres so far in this step, ``(col, row)`` pixels"""
+    """the glimpse centres so far in this step, (col, row) pixels"""
     patches: npt.NDArray[np.float32]
-    """the current glimpse: fine and coarse 10 × 10 patches ``(2, 10, 10)``"""
+    """the current glimpse: fine and coarse 10 × 10 patches (2, 10, 10)"""
     caption: str
 
 

@@ -55,7 +55,7 @@ class ExecutionArgs:
     retries: int = 3
     """on Ray, times a run is started again after its worker process died"""
     resume: bool = False
-    """keep the runs an interrupted table finished in ``--out``, run only the rest, and
+    """keep the runs an interrupted table finished in --out, run only the rest, and
     continue those it left under way from their checkpoints"""
     progress: bool = True
     """show a progress bar over the runs on standard error"""
@@ -83,13 +83,13 @@ class Run(Generic[A]):
     """One run of a table: ``train(args)`` on ``cpus`` cores."""
 
     key: str
-    """its name, unique within the table: ``runs/KEY.json`` in ``--out``"""
+    """its name, unique within the table: runs/KEY.json in --out"""
     label: str
     """how progress lines name it"""
     args: A
-    """the dataclass of arguments of the agent's ``train``"""
+    """the dataclass of arguments of the agent's train"""
     cpus: int = 1
-    """cores it uses (its Ray task's ``num_cpus`` and thread counts)"""
+    """cores it uses (its Ray task's num_cpus and thread counts)"""
 
 
 class RunsFailed(_cli.Failure):

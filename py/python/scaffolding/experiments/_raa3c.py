@@ -25,11 +25,11 @@ class Raa3cTableArgs(_executor.ExecutionArgs):
     workers: int = 8
     """asynchronous workers per run"""
     seed: int = 1
-    """seed of the first repeat (repeat ``r`` uses ``seed + r``)"""
+    """seed of the first repeat (repeat r uses seed + r)"""
     out: Path | None = None
-    """directory for the runs, ``table.md``, ``results.json`` and the figure"""
+    """directory for the runs, table.md, results.json and the figure"""
     force: bool = False
-    """replace the results of an earlier table in ``--out``"""
+    """replace the results of an earlier table in --out"""
     eval_every: int = 800
     """episodes between two evaluations of ⟨R⟩ (thesis: 11 points of 8000)"""
     eval_episodes: int = 100

@@ -59,15 +59,15 @@ class TableArgs(_executor.ExecutionArgs):
     repeats: int = 3
     """runs per cell (thesis: 10)"""
     dataset: str = "synthetic"
-    """glance data: an MCAP file, an ``.npz`` of its arrays, or ``synthetic``"""
+    """glance data: an MCAP file, an .npz of its arrays, or synthetic"""
     out: Path | None = None
-    """directory for the runs, ``table.md``, ``results.json`` and the plot"""
+    """directory for the runs, table.md, results.json and the plot"""
     force: bool = False
-    """replace the results of an earlier table in ``--out``"""
+    """replace the results of an earlier table in --out"""
     steps: int = 10_000
     """training steps per run"""
     seed: int = 1
-    """seed of the first repeat (repeat ``r`` uses ``seed + r``)"""
+    """seed of the first repeat (repeat r uses seed + r)"""
     threads: int = 0
     """torch intra-op threads per run (0: leave torch's default)"""
     eval_every: int = 500

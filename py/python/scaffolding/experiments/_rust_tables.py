@@ -40,7 +40,7 @@ class ProtocolArgs(RunArgs):
     """The protocol flags of `scaffolding experiment table-9/10`, and how to run them."""
 
     preset: str = "auto"
-    """parameters of every run (see ``scaffolding train-linear --help``)"""
+    """parameters of every run (see scaffolding train-linear --help)"""
 
 
 def protocol(options: RunArgs) -> dict[str, Any]:

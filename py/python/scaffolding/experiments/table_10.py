@@ -39,9 +39,9 @@ class TableArgs(_rust_tables.ProtocolArgs):
     cluster_samples: int = 10_000
     """source tasks sampled for the clustering of strategies 3 and 4"""
     out: Path | None = None
-    """directory for the runs and ``table-10-LEARNER.md``, ``.json`` and ``.png``"""
+    """directory for the runs and table-10-LEARNER.md, .json and .png"""
     force: bool = False
-    """replace the results of an earlier table in ``--out``"""
+    """replace the results of an earlier table in --out"""
 
 
 @dataclass(frozen=True)

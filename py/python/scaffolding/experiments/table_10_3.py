@@ -25,7 +25,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, cast
 
 import numpy as np
 
@@ -54,7 +54,7 @@ class TableArgs(_executor.ExecutionArgs):
     """The arguments of the table."""
 
     rows: str = "key"
-    """``key``, ``all`` or a comma-separated list of rows (see above)"""
+    """key, all or a comma-separated list of rows (see above)"""
     runs: int = 5
     """runs per row (thesis: 20)"""
     steps: int = 500_000
@@ -66,13 +66,13 @@ class TableArgs(_executor.ExecutionArgs):
     cluster_samples: int = 10_000
     """source tasks sampled for the clustering of strategies 3 and 4"""
     seed: int = 9001
-    """seed of the first run of every row (run ``r`` uses ``seed + r``)"""
+    """seed of the first run of every row (run r uses seed + r)"""
     preset: Literal["thesis", "tuned"] = "thesis"
     """the learner: thesis (Alg. 5 as written) or tuned (see scaffolding.agents.dqn)"""
     out: Path | None = None
-    """directory for the runs, ``table.md``, ``results.json`` and ``curves.png``"""
+    """directory for the runs, table.md, results.json and curves.png"""
     force: bool = False
-    """replace the results of an earlier table in ``--out``"""
+    """replace the results of an earlier table in --out"""
 
 
 #: The files of a table in ``--out`` (beside its runs' logdirs).
@@ -138,8 +138,9 @@ def _run(options: TableArgs, row: Row, r: int) -> _executor.Run[dqn.Args]:
             steps=options.steps,
             seed=options.seed + r,
             logdir=None if options.out is None else str(options.out / key),
-            curriculum=row[0],
-            metric=row[1] or "cos",
+            # parse_row has checked both names.
+            curriculum=cast(dqn.Curriculum, row[0]),
+            metric=cast(Literal["cos", "pearson"], row[1] or "cos"),
             n_source=row[2],
             cluster_samples=max(options.cluster_samples, row[2]),
             eval_points=options.eval_points,

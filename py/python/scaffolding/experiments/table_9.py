@@ -43,9 +43,9 @@ class TableArgs(_rust_tables.ProtocolArgs):
     mi_transitions: int = 100_000
     """transitions counted per frame for the ranking"""
     out: Path | None = None
-    """directory for the runs and ``table-9.md``, ``.json`` and ``.png``"""
+    """directory for the runs and table-9.md, .json and .png"""
     force: bool = False
-    """replace the results of an earlier table in ``--out``"""
+    """replace the results of an earlier table in --out"""
 
 
 @dataclass(frozen=True)

@@ -74,9 +74,9 @@ class SearchArgs(_rust_tables.RunArgs):
     truncation: Literal["terminal", "bootstrap"] = "terminal"
     """the end of an episode cut by the step limit in every trial"""
     out: Path
-    """directory for ``tune-linear.json`` and the runs (``runs/``, or Ray Tune's ``tune/``)"""
+    """directory for tune-linear.json and the runs (runs/, or Ray Tune's tune/)"""
     force: bool = False
-    """replace the search an earlier command left in ``--out``"""
+    """replace the search an earlier command left in --out"""
 
 
 @dataclass(frozen=True)
