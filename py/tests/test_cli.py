@@ -140,7 +140,10 @@ def test_ham_reports_bad_datasets_in_one_line(tmp_path: Path) -> None:
     )
     broken = tmp_path / "broken.npz"
     broken.write_bytes(b"not a zip")
-    refused(cli("scaffolding.agents.ham", "--dataset", str(broken)), "error: ")
+    refused(cli("scaffolding.agents.ham", "--dataset", str(broken)), f"error: {broken}")
+    corrupt = tmp_path / "corrupt.mcap"
+    corrupt.write_bytes(b"\x89MCAP0\r\n" + bytes(range(256)) * 4)
+    refused(cli("scaffolding.agents.ham", "--dataset", str(corrupt)), f"error: {corrupt}: ")
     # The traceback on request.
     debug = cli("scaffolding.agents.ham", "--dataset", str(episodes), "--debug")
     assert debug.returncode == 1 and "Traceback" in debug.stderr

@@ -13,6 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import scaffolding
+
 torch = pytest.importorskip("torch")
 pytest.importorskip("safetensors")
 # The machines that run these tests are small and shared: one thread is faster there.
@@ -49,10 +51,12 @@ SMALL = [
 ]
 
 
-def cli(*argv: str, module: str = "scaffolding.agents.dqn") -> subprocess.CompletedProcess[str]:
+def cli(
+    *argv: str, module: str = "scaffolding.agents.dqn", timeout: float = 300
+) -> subprocess.CompletedProcess[str]:
     """Runs a CLI in a new process."""
     return subprocess.run(
-        [sys.executable, "-m", module, *argv], capture_output=True, text=True, timeout=300
+        [sys.executable, "-m", module, *argv], capture_output=True, text=True, timeout=timeout
     )
 
 
@@ -323,6 +327,17 @@ def test_a_foreign_directory_is_not_a_policy(tmp_path: Path) -> None:
     (tmp_path / "card.json").write_text(json.dumps({**card, "hidden": [128, 128, 128]}))
     with pytest.raises(dqn.PolicyError, match="do not match"):
         dqn.load_policy(tmp_path)
+    with pytest.raises(dqn.PolicyError, match="no such policy directory"):
+        dqn.load_policy(tmp_path / "nothing")
+
+
+def test_a_truncated_weights_file_is_a_policy_error_naming_the_directory(tmp_path: Path) -> None:
+    dqn.export_policy(tmp_path, dqn.QNetwork(11), frame="world", env={})
+    weights = tmp_path / "model.safetensors"
+    weights.write_bytes(weights.read_bytes()[:1000])
+    with pytest.raises(dqn.PolicyError, match=f"{tmp_path} is not a readable policy") as e:
+        dqn.load_policy(tmp_path)
+    assert isinstance(e.value, scaffolding.ScaffoldingError)  # one line on the command lines
 
 
 def test_a_short_run_writes_its_result_checkpoint_and_policy(tmp_path: Path) -> None:
@@ -496,3 +511,24 @@ def test_another_environments_action_mask_is_honoured() -> None:
 def test_an_unsuitable_environment_exits_with_status_2(flags: list[str], message: str) -> None:
     done = cli(*flags, "--steps", "50", "--eval-points", "1", "--no-progress")
     assert done.returncode == 2 and message in done.stderr and "Traceback" not in done.stderr
+
+
+#: CartPole-v1 settings in the manner of cleanrl's dqn.py (chosen on seeds 1–3).
+CARTPOLE = [
+    "--env-id", "CartPole-v1", "--steps", "100000", "--preset", "tuned", "--gamma", "0.99",
+    "--buffer-size", "10000", "--learning-starts", "10000", "--batch-size", "128",
+    "--target-update", "500", "--epsilon-end", "0.05", "--epsilon-decay-steps", "50000",
+    "--hidden", "120", "84", "--eval-points", "10", "--eval-episodes", "100", "--no-progress",
+]  # fmt: skip
+
+
+@pytest.mark.full
+def test_cartpole_is_solved_within_100k_steps() -> None:
+    """A mean greedy return ≥ 195 over 100 episodes at an evaluation point within 10⁵ steps,
+    on seeds 101–105 (not used to choose the settings), in at least 4 of the 5."""
+    best = []
+    for seed in range(101, 106):
+        result = result_of(cli(*CARTPOLE, "--seed", str(seed), timeout=1800))
+        best.append(max(p["reward"] for p in result["curve"]))  # type: ignore[attr-defined]
+    print("best mean greedy return per seed:", best)
+    assert sum(b >= 195 for b in best) >= 4, best

@@ -350,6 +350,21 @@ def test_resume_restores_the_master_model_and_adam_exactly(
         raa3c.restore(saved, tiny(logdir, glimpses=3), model, optimizer, raa3c.Progress())
 
 
+def test_a_damaged_policy_is_a_policy_error(tmp_path: Path) -> None:
+    from scaffolding.agents.policies import PolicyError
+
+    raa3c.export_policy(small_model(glimpses=2), tmp_path / "policy")
+    card = tmp_path / "policy" / "card.json"
+    meta = json.loads(card.read_text())
+    card.write_text(json.dumps({**meta, "n_actions": meta["n_actions"] + 2}))
+    with pytest.raises(PolicyError, match="do not match the card"):
+        raa3c.load_policy(tmp_path)
+    weights = tmp_path / "policy" / "model.safetensors"
+    weights.write_bytes(weights.read_bytes()[:500])
+    with pytest.raises(PolicyError, match="not a readable policy"):
+        raa3c.load_policy(tmp_path)
+
+
 def test_video_and_strip(tmp_path: Path) -> None:
     imageio = pytest.importorskip("imageio.v2")
     raa3c.export_policy(small_model(glimpses=2), tmp_path / "policy")

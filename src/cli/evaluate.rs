@@ -37,6 +37,12 @@ pub(crate) fn run(args: EvaluateArgs) -> Result<(), Failure> {
     if let Some(path) = &args.run.record {
         check_recording("--record", path, args.run.force)?;
     }
+    if !args.policy.is_dir() {
+        return Err(Failure::Usage(format!(
+            "--policy {}: no such directory",
+            args.policy.display()
+        )));
+    }
     if args.policy.join(CARD_FILE).is_file() {
         linear(&args)
     } else {

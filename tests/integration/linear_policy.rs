@@ -164,6 +164,13 @@ fn a_saved_policy_has_its_card_and_runs_greedily() {
     );
     let out = scaffolding(&["world", "rollout", "--policy", path(&dir.join("nothing"))]);
     assert_eq!(out.status.code(), Some(2));
+    let nothing = dir.join("nothing");
+    let out = scaffolding(&["evaluate", "--policy", path(&nothing)]);
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr).trim(),
+        format!("error: --policy {}: no such directory", nothing.display())
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

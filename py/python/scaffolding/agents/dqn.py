@@ -98,7 +98,7 @@ import numpy as np
 import numpy.typing as npt
 import torch
 import torch.nn.functional as F
-from safetensors.torch import load_file, save
+from safetensors.torch import save
 from torch import nn
 
 from scaffolding import _cli, _native
@@ -106,6 +106,7 @@ from scaffolding._common import atomic_write
 from scaffolding._native import CheckpointError
 from scaffolding.agents.checkpoints import load_checkpoint, save_checkpoint
 from scaffolding.agents.finite import check_finite
+from scaffolding.agents.policies import FORMAT, VERSION, PolicyError, read_policy
 from scaffolding.curriculum import METRICS, STRATEGIES, SkillTransfer
 from scaffolding.envs import ExtensionOfReachEnv
 from scaffolding.vector import ExtensionOfReachVectorEnv
@@ -113,8 +114,6 @@ from scaffolding.vector import ExtensionOfReachVectorEnv
 CHECKPOINT = "checkpoint.pt"
 RESULT = "result.json"
 POLICY = "policy"
-POLICY_FORMAT = "scaffolding-policy"
-POLICY_VERSION = 1
 SCENARIO = "extension-of-reach"
 
 #: s_dist (eq. 8.1): six distances, then the one-hot picking location.
@@ -504,8 +503,8 @@ def export_policy(
     continuous, one_hot = network.continuous, network.one_hot
     own = scenario == SCENARIO
     card = {
-        "format": POLICY_FORMAT,
-        "version": POLICY_VERSION,
+        "format": FORMAT,
+        "version": VERSION,
         "architecture": "dqn",
         "scenario": scenario,
         "frame": frame,
@@ -527,24 +526,11 @@ def export_policy(
     return out
 
 
-class PolicyError(ValueError):
-    """A policy directory that is not one :func:`export_policy` writes."""
-
-
 def load_policy(directory: str | os.PathLike[str]) -> tuple[QNetwork, dict[str, Any]]:
-    """The network and card of a policy written by :func:`export_policy`."""
+    """The network and card of a policy written by :func:`export_policy`; anything else is a
+    :class:`PolicyError`."""
     path = Path(directory)
-    try:
-        card: dict[str, Any] = json.loads((path / "card.json").read_text(encoding="utf-8"))
-        tensors = load_file(path / "model.safetensors")
-    except (OSError, ValueError) as e:
-        raise PolicyError(f"{path} is not a readable policy directory: {e}") from e
-    if (card.get("format"), card.get("version"), card.get("architecture")) != (
-        POLICY_FORMAT,
-        POLICY_VERSION,
-        "dqn",
-    ):
-        raise PolicyError(f"{path}: not a {POLICY_FORMAT} version {POLICY_VERSION} dqn card")
+    card, tensors = read_policy(path, "dqn")
     try:
         observation = card.get("observation", {})
         network = QNetwork(
@@ -554,7 +540,7 @@ def load_policy(directory: str | os.PathLike[str]) -> tuple[QNetwork, dict[str, 
             int(observation.get("one_hot", ONE_HOT)),
         )
         network.load_state_dict(tensors)
-    except (KeyError, TypeError, ValueError, RuntimeError) as e:
+    except (KeyError, TypeError, ValueError, AttributeError, RuntimeError) as e:
         raise PolicyError(f"{path}: the weights do not match the card: {e}") from e
     return network, card
 

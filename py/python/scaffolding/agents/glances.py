@@ -35,7 +35,7 @@ from typing import Any, ClassVar, Protocol
 import numpy as np
 import numpy.typing as npt
 
-from scaffolding._native import InvalidDataError
+from scaffolding._native import InvalidDataError, RecordingError
 from scaffolding.tactile import PHI_MAX, GlanceFile, PoseIndex, normalised_pose
 
 __all__ = [
@@ -136,8 +136,14 @@ class RecordedSource:
 
     @classmethod
     def from_mcap(cls, path: str | os.PathLike[str]) -> RecordedSource:
-        """Opens an MCAP glance file with :class:`scaffolding.tactile.GlanceFile`."""
-        data = GlanceFile(path)
+        """Opens an MCAP glance file with :class:`scaffolding.tactile.GlanceFile`; a file it
+        cannot read raises the same error, with the file's name."""
+        try:
+            data = GlanceFile(path)
+        except RecordingError as e:
+            if os.fspath(path) in str(e):
+                raise
+            raise type(e)(f"{os.fspath(path)}: {e}") from e
         return cls(
             data.pressure,
             data.poses,

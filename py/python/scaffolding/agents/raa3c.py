@@ -120,6 +120,7 @@ from scaffolding._common import atomic_write
 from scaffolding._native import CheckpointError, ScaffoldingError
 from scaffolding.agents.checkpoints import load_checkpoint, save_checkpoint
 from scaffolding.agents.finite import check_finite
+from scaffolding.agents.policies import FORMAT, VERSION, PolicyError, read_policy
 
 CHECKPOINT = "checkpoint.pt"
 RESULT = "result.json"
@@ -896,8 +897,8 @@ def card(model: RAA3C, env: gym.Env[Any, Any]) -> dict[str, Any]:
     s = model.shape
     arguments = dict(env.unwrapped.world.arguments)  # type: ignore[attr-defined]
     return {
-        "format": "scaffolding-policy",
-        "version": 1,
+        "format": FORMAT,
+        "version": VERSION,
         "architecture": "raa3c",
         "env": {"id": ENV_ID, "scenario": "tool-centered", "arguments": arguments},
         "frame": arguments["frame"],
@@ -935,33 +936,25 @@ def export_policy(model: RAA3C, directory: Path) -> None:
 
 
 def load_policy(directory: Path) -> RAA3C:
-    """The network of an exported policy (``directory`` or ``directory/policy``)."""
-    from safetensors.torch import load_file
-
+    """The network of an exported policy (``directory`` or ``directory/policy``); anything
+    else is a :class:`scaffolding.agents.policies.PolicyError`."""
     if (directory / POLICY / "card.json").exists():
         directory = directory / POLICY
-    path = directory / "card.json"
+    meta, tensors = read_policy(directory, "raa3c")
     try:
-        meta = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as e:
-        raise ValueError(f"{path}: not a policy card ({e})") from e
-    if (meta.get("format"), meta.get("version"), meta.get("architecture")) != (
-        "scaffolding-policy",
-        1,
-        "raa3c",
-    ):
-        raise ValueError(f"{path}: not a version 1 raa3c policy card")
-    shape = Shape(
-        int(meta["n_actions"]),
-        int(meta["glimpses"]),
-        float(meta["eta"]),
-        int(meta["context_size"]),
-        int(meta["context_init"]),
-        bool(meta["random_locations"]),
-        float(meta["sigma_min"]),
-    )
-    model = RAA3C(shape)
-    model.load_state_dict(load_file(directory / "model.safetensors"))
+        shape = Shape(
+            int(meta["n_actions"]),
+            int(meta["glimpses"]),
+            float(meta["eta"]),
+            int(meta["context_size"]),
+            int(meta["context_init"]),
+            bool(meta["random_locations"]),
+            float(meta["sigma_min"]),
+        )
+        model = RAA3C(shape)
+        model.load_state_dict(tensors)
+    except (KeyError, TypeError, ValueError, AttributeError, RuntimeError) as e:
+        raise PolicyError(f"{directory}: the weights do not match the card: {e}") from e
     return model
 
 
