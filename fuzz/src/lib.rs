@@ -52,7 +52,9 @@ pub fn npz_transitions(bytes: &[u8]) {
     };
     let mut archive = zip::ZipArchive::new(Cursor::new(bytes)).expect("an accepted zip archive");
     for i in 0..archive.len() {
-        let mut entry = archive.by_index(i).expect("an entry of an accepted archive");
+        let mut entry = archive
+            .by_index(i)
+            .expect("an entry of an accepted archive");
         let name = entry.name().to_owned();
         std::io::copy(&mut entry, &mut std::io::sink())
             .unwrap_or_else(|e| panic!("accepted with a damaged entry {name}: {e}"));
