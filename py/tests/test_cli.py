@@ -265,3 +265,34 @@ def test_progress_off_a_terminal_is_plain_lines(monkeypatch: pytest.MonkeyPatch)
     with _cli.progress(5, "runs", enabled=False) as bar:
         bar.update(5)
     assert stderr.getvalue() == ""
+
+
+@pytest.mark.parametrize(
+    "run",
+    [
+        ["scaffolding.agents.ham", "--steps", "2", "--eval-batches", "1", "--threads", "1"],
+        [
+            "scaffolding.agents.dqn",
+            "--steps",
+            "60",
+            "--learning-starts",
+            "20",
+            "--hidden",
+            "8",
+            "--eval-points",
+            "1",
+            "--eval-episodes",
+            "1",
+        ],
+    ],
+)
+def test_agents_take_a_device(run: list[str]) -> None:
+    """``--device auto|cpu|cuda`` as Stable-Baselines3's agents take it; ``auto`` is the CPU
+    where torch sees no GPU, and ``cuda`` there is a one-line error."""
+    import torch
+
+    done = cli(*run, "--device", "cpu", "--no-progress")
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout.strip().splitlines()[-1])["device"] == "cpu"
+    if not torch.cuda.is_available():
+        refused(cli(*run, "--device", "cuda", "--no-progress"), "error: --device cuda: ")

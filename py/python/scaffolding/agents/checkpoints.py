@@ -50,7 +50,8 @@ def load_checkpoint(path: Path, keys: tuple[str, ...] = ()) -> dict[str, Any]:
     if data[: len(MAGIC)] != MAGIC or hashlib.sha256(payload).digest() != data[len(MAGIC) : _HEAD]:
         raise CheckpointError(f"{path}: damaged, cut short or not a checkpoint (bad checksum)")
     try:
-        state: object = torch.load(io.BytesIO(payload), weights_only=True)
+        # On the CPU: a run on a GPU resumes on a machine without one.
+        state: object = torch.load(io.BytesIO(payload), weights_only=True, map_location="cpu")
     except Exception as err:  # torch raises RuntimeError, EOFError or UnpicklingError
         raise CheckpointError(f"{path}: not a readable checkpoint ({err})") from err
     if not isinstance(state, dict):

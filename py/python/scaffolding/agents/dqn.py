@@ -105,6 +105,7 @@ from scaffolding import _cli, _native
 from scaffolding._common import atomic_write
 from scaffolding._native import CheckpointError
 from scaffolding.agents.checkpoints import load_checkpoint, save_checkpoint
+from scaffolding.agents.devices import Device, resolve
 from scaffolding.agents.finite import check_finite
 from scaffolding.agents.policies import FORMAT, VERSION, PolicyError, read_policy
 from scaffolding.curriculum import METRICS, STRATEGIES, SkillTransfer
@@ -207,6 +208,8 @@ class Args:
     """start afresh in a logdir that holds an earlier run's checkpoint, result or policy"""
     threads: int = 1
     """torch intra-op threads (0: leave torch's default)"""
+    device: Device = "auto"
+    """where the networks run: auto (the GPU if torch sees one), cpu or cuda"""
     progress: bool = True
     """show a progress bar on standard error"""
 
@@ -234,7 +237,7 @@ def with_preset(args: Args) -> Args:
 
 #: Fields that may differ between a checkpointed run and its resumption.
 #: ``steps`` is not among them: the evaluation points depend on it.
-_RESUMABLE = {"resume", "force", "threads", "progress", "logdir", "checkpoint_every"}
+_RESUMABLE = {"resume", "force", "threads", "progress", "logdir", "checkpoint_every", "device"}
 
 #: What a checkpoint holds (:meth:`Run.state`).
 _CHECKPOINT_KEYS = (
@@ -497,7 +500,7 @@ def export_policy(
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
     tensors = {
-        k: v.detach().to(torch.float32).contiguous() for k, v in network.state_dict().items()
+        k: v.detach().to("cpu", torch.float32).contiguous() for k, v in network.state_dict().items()
     }
     n_actions = network.head.out_features
     continuous, one_hot = network.continuous, network.one_hot
@@ -586,11 +589,13 @@ class ReplayBuffer:
         self.position = (i + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
 
-    def sample(self, rng: np.random.Generator, batch: int) -> tuple[torch.Tensor, ...]:
+    def sample(
+        self, rng: np.random.Generator, batch: int, device: torch.device | None = None
+    ) -> tuple[torch.Tensor, ...]:
         """``batch`` transitions drawn uniformly with replacement, as tensors (obs, action,
-        reward, next_obs, ended, next_mask)."""
+        reward, next_obs, ended, next_mask) on ``device`` (default: the CPU)."""
         i = rng.integers(self.size, size=batch)
-        return tuple(torch.from_numpy(getattr(self, name)[i]) for name in self._ARRAYS)
+        return tuple(torch.from_numpy(getattr(self, name)[i]).to(device) for name in self._ARRAYS)
 
     def state(self) -> dict[str, Any]:
         """The contents, for a checkpoint."""
@@ -664,13 +669,15 @@ def evaluate(network: QNetwork, env: Any, seed: int) -> tuple[float, float]:
     one forward pass per step for all worlds."""
     obs, info = env.reset(seed=seed)
     n_actions = network.head.out_features
+    device = network.head.weight.device
     mask = action_mask(info, (env.num_envs, n_actions))
     active = np.ones(env.num_envs, dtype=bool)
     returns = np.zeros(env.num_envs)
     solved = np.zeros(env.num_envs, dtype=bool)
     with torch.no_grad():
         while active.any():
-            actions = masked_argmax(network(torch.from_numpy(obs)), torch.from_numpy(mask))
+            q = network(torch.from_numpy(obs).to(device))
+            actions = masked_argmax(q, torch.from_numpy(mask).to(device)).cpu()
             obs, reward, terminated, truncated, info = env.step(actions.numpy())
             # A world whose episode ended is reset by its next step: count its first only.
             returns += np.where(active, reward, 0.0)
@@ -854,6 +861,8 @@ def _train(args: Args) -> dict[str, Any]:
         eval_env = make_foreign_env(args.env_id, args.eval_episodes)
         env_arguments, n_actions = {"id": args.env_id}, int(env.action_space.n)
         network = QNetwork(n_actions, args.hidden, continuous=len(obs), one_hot=0)
+    device = resolve(args.device)
+    network.to(device)
     target = copy.deepcopy(network)
     # Fused: one pass over all parameters instead of eight operations per tensor.
     optimizer = torch.optim.Adam(network.parameters(), lr=args.learning_rate, fused=True)
@@ -896,8 +905,8 @@ def _train(args: Args) -> dict[str, Any]:
                 action = int(pool[rng.integers(len(pool))])
             else:
                 with torch.no_grad():
-                    q = network(torch.from_numpy(obs).unsqueeze(0))
-                    action = int(masked_argmax(q, torch.from_numpy(mask).unsqueeze(0)))
+                    q = network(torch.from_numpy(obs).unsqueeze(0).to(device))
+                    action = int(masked_argmax(q, torch.from_numpy(mask).unsqueeze(0).to(device)))
             next_obs, reward, terminated, truncated, info = run.env.step(action)
             check_finite(next_obs, "the observation", t + 1)
             check_finite(float(reward), "the reward", t + 1)
@@ -909,7 +918,7 @@ def _train(args: Args) -> dict[str, Any]:
             run.source_steps += run.source
 
             if t > args.learning_starts:
-                batch = buffer.sample(rng, args.batch_size)
+                batch = buffer.sample(rng, args.batch_size, device)
                 value = learn(network, target, optimizer, batch, args.gamma, loss)
                 if writer is not None and t % _LOG_EVERY == 0:
                     writer.add_scalar("train/loss", float(value), t)
@@ -970,6 +979,7 @@ def _train(args: Args) -> dict[str, Any]:
         "frame": args.frame if own else None,
         "curriculum": args.curriculum,
         "preset": args.preset,
+        "device": str(device),
         "loss": args.loss,
         "truncation": args.truncation,
         "metric": args.metric if args.curriculum in ("strategy-3", "strategy-4") else None,

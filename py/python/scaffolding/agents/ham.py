@@ -56,6 +56,7 @@ from scaffolding import _cli
 from scaffolding._common import atomic_write
 from scaffolding._native import CheckpointError, InvalidConfigError
 from scaffolding.agents.checkpoints import load_checkpoint, save_checkpoint
+from scaffolding.agents.devices import Device, resolve
 from scaffolding.agents.finite import check_finite
 from scaffolding.agents.glances import (
     PHI_MAX,
@@ -127,6 +128,8 @@ class Args:
     """start afresh in a logdir that holds an earlier run's checkpoint and result"""
     threads: int = 0
     """torch intra-op threads (0: leave torch's default)"""
+    device: Device = "auto"
+    """where the network runs: auto (the GPU if torch sees one), cpu or cuda"""
     progress: bool = True
     """show a progress bar on standard error"""
 
@@ -152,6 +155,7 @@ _RESUMABLE = {
     "live_eval",
     "live_batches",
     "threads",
+    "device",
     "progress",
     "logdir",
 }
@@ -239,7 +243,7 @@ class Memory(nn.Module):
 
     def initial(self, batch: int) -> State:
         """The zero state of a batch."""
-        zeros = torch.zeros(batch, self.units)
+        zeros = torch.zeros(batch, self.units, device=next(self.parameters()).device)
         return zeros, zeros
 
     def forward(self, features: torch.Tensor, state: State) -> tuple[torch.Tensor, State]:
@@ -352,8 +356,10 @@ def rollout(
     """Runs ``glances`` glances onto the objects ``labels``: the first at a random pose, the
     others where the location network (or, ``random_locations``, chance) sends them. A glance
     image with a NaN or infinity raises :class:`scaffolding.NonFiniteInputError` naming the
-    training ``step``."""
+    training ``step``. The locations are drawn on the CPU, whatever the model's device, so
+    that a run's random stream does not depend on it."""
     batch = len(labels)
+    device = model.classifier.weight.device
     location = uniform_location(batch, generator)
     state = model.memory.initial(batch)
     out = Rollout([], [], [], [])
@@ -361,7 +367,8 @@ def rollout(
         out.locations.append(location)
         images = source.glance(labels, sensor_pose(location))
         check_finite(images, f"the pressure images of glance {s + 1}", step)
-        h, state = model.memory(model.tactile(pressure_input(images), location), state)
+        features = model.tactile(pressure_input(images).to(device), location.to(device))
+        h, state = model.memory(features, state)
         out.logits.append(model.classifier(h))
         out.baselines.append(model.baseline(h.detach()).squeeze(1))
         if s + 1 == glances:
@@ -370,8 +377,8 @@ def rollout(
             location = uniform_location(batch, generator)
             continue
         mu, sigma = model.location(h.detach())
-        location = sample_in_range(mu.detach(), sigma.detach(), generator)
-        out.log_probs.append(gaussian_log_prob(location, mu, sigma).sum(1))
+        location = sample_in_range(mu.detach().cpu(), sigma.detach().cpu(), generator)
+        out.log_probs.append(gaussian_log_prob(location.to(device), mu, sigma).sum(1))
     return out
 
 
@@ -433,7 +440,7 @@ def evaluate(
         for _ in range(batches):
             labels = rng.integers(len(source.objects), size=args.batch_size)
             out = rollout(model, source, labels, args.glances, generator, args.random_locations)
-            y = torch.from_numpy(labels)
+            y = torch.from_numpy(labels).to(model.classifier.weight.device)
             for s, logits in enumerate(out.logits):
                 correct[s] += float((logits.argmax(1) == y).sum())
     return [float(c) / (batches * args.batch_size) for c in correct]
@@ -560,7 +567,8 @@ def train(
     rng = np.random.default_rng(args.seed)
     generator = torch.Generator().manual_seed(args.seed)
 
-    model = HAM(len(source.objects), args)
+    device = resolve(args.device)
+    model = HAM(len(source.objects), args).to(device)
     run = Run(model, make_optimizer(model, args), rng, generator)
     logdir = Path(args.logdir) if args.logdir is not None else None
     if logdir is not None:
@@ -578,7 +586,7 @@ def train(
             out = rollout(
                 model, source, labels, args.glances, generator, args.random_locations, run.step
             )
-            losses = hybrid_loss(out, torch.from_numpy(labels), args.beta)
+            losses = hybrid_loss(out, torch.from_numpy(labels).to(device), args.beta)
             total = losses.total()
             if not bool(torch.isfinite(total)):
                 raise FloatingPointError(f"the loss is not finite at step {run.step}: {losses}")
@@ -636,6 +644,7 @@ def train(
         "accuracy_live": accuracy_live,
         "curve": run.curve,
         "parameters": sum(p.numel() for p in model.parameters()),
+        "device": str(device),
         "wall_seconds": time.monotonic() - started,
     }
     if logdir is not None:
