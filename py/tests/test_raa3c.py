@@ -390,6 +390,8 @@ def test_video_and_strip(tmp_path: Path) -> None:
 def test_bad_arguments_exit_with_status_2(tmp_path: Path) -> None:
     (tmp_path / "run").mkdir()
     (tmp_path / "run" / "result.json").write_text("{}")
+    (tmp_path / "old.mp4").write_text("an earlier video")
+    (tmp_path / "strip.png").write_text("an earlier strip")
     for argv in (
         ["--glimpses", "0"],
         ["--eta", "1.5"],
@@ -397,10 +399,17 @@ def test_bad_arguments_exit_with_status_2(tmp_path: Path) -> None:
         ["--play", str(tmp_path / "missing")],
         ["--logdir", str(tmp_path / "run")],  # holds a result: --resume or --force
         ["--logdir", str(tmp_path / "run" / "result.json" / "x")],  # under a file
+        # The video's name, directory and an earlier video are checked before any playback.
+        ["--play", str(tmp_path / "run"), "--video", str(tmp_path / "x.avi")],
+        ["--play", str(tmp_path / "run"), "--video", str(tmp_path / "no" / "x.mp4")],
+        ["--play", str(tmp_path / "run"), "--video", str(tmp_path / "old.mp4")],
+        ["--play", str(tmp_path / "run"), "--video", str(tmp_path / "strip.gif")],
     ):
         with pytest.raises(SystemExit) as e:
             _cli.run(raa3c.main, argv)
         assert e.value.code == 2, argv
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["old.mp4", "run", "strip.png"]
+    assert (tmp_path / "old.mp4").read_text() == "an earlier video"
 
 
 @pytest.mark.parametrize(

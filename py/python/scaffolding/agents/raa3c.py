@@ -230,6 +230,11 @@ def parse_args(argv: Sequence[str] | None = None) -> Args:
     if args.logdir is not None and args.play is None:
         outputs = (CHECKPOINT, RESULT, POLICY)
         _cli.check_logdir(Path(args.logdir), outputs, force=args.force, resume=args.resume)
+    if args.video is not None:
+        # Both files, before the playback: a video and the PNG strip beside it.
+        video = Path(args.video)
+        _cli.check_output(video, VIDEO_SUFFIXES, force=args.force, flag="--video")
+        _cli.check_output(video.with_suffix(".png"), (".png",), force=args.force, flag="--video")
     return args
 
 
@@ -1288,16 +1293,19 @@ def draw_frame(frame: Frame) -> npt.NDArray[np.uint8]:
     return np.asarray(canvas)
 
 
+#: The video formats of ``--video``: MP4 by imageio-ffmpeg, GIF by Pillow.
+VIDEO_SUFFIXES = (".mp4", ".gif")
+
+
 def write_video(pictures: Sequence[npt.NDArray[np.uint8]], video: Path, glimpses: int) -> None:
     """Writes the pictures as a video at 4 frames a second (MP4 by imageio-ffmpeg or GIF by
-    Pillow, after ``video``'s suffix) and the first step's ``glimpses`` pictures side by side
-    as a PNG strip beside it (``video`` with the suffix ``.png``), each file atomically."""
+    Pillow, after ``video``'s suffix) and then the first step's ``glimpses`` pictures side by
+    side as a PNG strip beside it (``video`` with the suffix ``.png``), each file atomically."""
     import imageio.v2 as imageio
     from PIL import Image
 
-    strip = np.concatenate(list(pictures[:glimpses]), axis=1)
-    with atomic_write(video.with_suffix(".png")) as f:
-        Image.fromarray(strip).save(f, format="PNG")
+    if video.suffix not in VIDEO_SUFFIXES:
+        raise ValueError(f"{video}: the video must be one of {', '.join(VIDEO_SUFFIXES)}")
     # The encoders write to a named file: a temporary one beside, renamed when complete.
     tmp = video.with_name(f".{video.stem}.tmp{video.suffix}")
     # 4 frames a second: ffmpeg takes a rate, Pillow a duration per frame (ms).
@@ -1313,6 +1321,9 @@ def write_video(pictures: Sequence[npt.NDArray[np.uint8]], video: Path, glimpses
         os.replace(tmp, video)
     finally:
         tmp.unlink(missing_ok=True)
+    strip = np.concatenate(list(pictures[:glimpses]), axis=1)
+    with atomic_write(video.with_suffix(".png")) as f:
+        Image.fromarray(strip).save(f, format="PNG")
 
 
 def play(args: Args) -> dict[str, Any]:
