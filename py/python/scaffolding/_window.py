@@ -4,6 +4,7 @@ as Gymnasium's Box2D environments show theirs."""
 from __future__ import annotations
 
 import os
+import sys
 from typing import Any
 
 import numpy as np
@@ -16,11 +17,17 @@ class Window:
 
     def __init__(self, size: int, fps: int, title: str) -> None:
         os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+        if sys.platform.startswith("linux") and not (
+            os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+        ):
+            # No display to show a window on (a server, CI; Gymnasium's check_env probes
+            # "human" there too): SDL's dummy driver, instead of its probing noise.
+            os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
         try:
             import pygame
         except ImportError as e:
             raise DependencyNotInstalled(
-                'render_mode="human" needs pygame: pip install "scaffolding[human]"'
+                'render_mode="human" needs pygame (a dependency of scaffolding): pip install pygame'
             ) from e
         self._pygame: Any = pygame
         pygame.display.init()

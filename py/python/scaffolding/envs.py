@@ -45,7 +45,7 @@ class ScaffoldingEnv(gym.Env[Observation, np.int64]):
     * ``render_mode`` (``None``, ``"human"`` or ``"rgb_array"``): the 300 × 300 × 3 view for
       people, returned by ``render()`` or, ``"human"``, shown in a pygame window after every
       reset and step at ``metadata["render_fps"]`` frames per second (as Gymnasium's Box2D
-      environments do; ``pip install "scaffolding[human]"``).
+      environments do).
 
     Every argument is keyword-only. Invalid arguments raise
     :class:`scaffolding.InvalidConfigError` (unknown frame names
