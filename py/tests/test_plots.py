@@ -152,6 +152,61 @@ def test_the_command_writes_a_png_and_rejects_other_json(tmp_path: Path) -> None
     assert "not a figure's data" in bad.stderr
 
 
+def test_one_runs_result_draws_its_curve() -> None:
+    dqn = {"seed": 3, "curve": [{"step": s, "reward": s / 10, "success": 0.5} for s in (1, 2)]}
+    figure = plots.figure_from(dqn)
+    assert [p.title for p in figure.rows[0]] == ["DQN: ⟨R⟩", "DQN: success rate"]
+    assert figure.rows[0][0].curves[0].mean == [0.1, 0.2]
+    cartpole = {
+        **dqn,
+        "env_id": "CartPole-v1",
+        "curve": [{"step": 1, "reward": 9.0, "success": None}],
+    }
+    assert [p.title for p in plots.figure_from(cartpole).rows[0]] == ["DQN: ⟨R⟩"]
+    ham = {
+        "seed": 1,
+        "glances": 2,
+        "dataset": "synthetic",
+        "curve": [{"step": 10, "accuracy": 0.4}],
+    }
+    assert plots.figure_from(ham).rows[0][0].curves[0].label == "2 glances"
+    raa3c = {"seed": 1, "glimpses": 6, "curve": [{"episode": 5, "mean_reward": 0.3, "sem": 0.1}]}
+    assert plots.figure_from(raa3c).rows[0][0].curves[0].sem == [0.1]
+
+
+def test_a_ranking_draws_each_frame_against_k() -> None:
+    results = [
+        {"frame": f, "cells": k, "mean": m, "sem": 0.01}
+        for k in (100, 1000)
+        for f, m in (("world", 1.0 + k / 1000), ("target-tool-goal", 1.5 + k / 1000))
+    ]
+    figure = plots.figure_from({"unit": "bits", "estimator": "plug-in", "results": results})
+    curves = figure.rows[0][0].curves
+    assert [c.label for c in curves] == ["world", "target-tool-goal"]
+    assert curves[1].steps == [100, 1000] and curves[1].mean == [1.6, 2.5]
+
+
+def test_a_train_linear_curve_csv_draws_its_curves() -> None:
+    text = "step,reward_mean,reward_sem,success_mean,success_sem,runs\n1000,1,0.5,0.1,0.05,4\n"
+    figure = plots.csv_figure(text, "run")
+    assert figure.rows[0][0].curves[0].mean == [1.0] and figure.rows[0][1].curves[0].sem == [0.05]
+    with pytest.raises(ValueError, match=r"curve\.csv"):
+        plots.csv_figure("a,b\n1,2\n", "run")
+
+
+def test_a_binary_file_is_one_line_of_error(tmp_path: Path) -> None:
+    data = tmp_path / "weights.bin"
+    data.write_bytes(bytes(range(256)))
+    bad = subprocess.run(
+        [sys.executable, "-m", "scaffolding.plots", str(data), "--out", str(tmp_path / "x.png")],
+        check=False,
+        capture_output=True,
+        text=True,
+    )
+    assert bad.returncode == 2 and bad.stderr.count("\n") == 1, bad.stderr
+    assert "not a text file" in bad.stderr and not (tmp_path / "x.png").exists()
+
+
 def test_importing_the_package_does_not_import_matplotlib() -> None:
     code = "import sys, scaffolding, scaffolding.plots; assert 'matplotlib' not in sys.modules"
     subprocess.run([sys.executable, "-c", code], check=True)

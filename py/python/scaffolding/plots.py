@@ -18,7 +18,11 @@ What a file holds is read from its content:
   Fig. 12.5): accuracy per glance count (and policy) beside the thesis' final accuracy, when
   the runs had the thesis' setup (the file's ``thesis_differences`` is empty).
 * an RAA3C ``results.json`` (``python -m scaffolding.experiments.table_11_1``, ``fig_11_5``,
-  ``fig_11_6``; Fig. 11.3–11.6): ⟨R⟩ over the training episodes per cell.
+  ``fig_11_6``; Fig. 11.3–11.6): ⟨R⟩ over the training episodes per cell;
+* one run's ``result.json`` (``--logdir`` of ``python -m scaffolding.agents.dqn``, ``ham`` or
+  ``raa3c``): its evaluation curve;
+* ``curve.csv`` (``scaffolding train-linear --logdir``): its learning curves;
+* a ``scaffolding rank-actions --format json`` ranking: ⟨M⟩ of each frame against K.
 
 A linear learner's figure has two panels over learning steps: ⟨R⟩ and the success rate with
 the protocol's threshold (80 %), mean ± standard error over runs. Importing this module does
@@ -27,6 +31,8 @@ not import matplotlib (the ``torch`` and ``test`` extras install it); drawing do
 
 from __future__ import annotations
 
+import csv
+import io
 import json
 import math
 from collections.abc import Sequence
@@ -287,8 +293,87 @@ def raa3c_figure(results: dict[str, Any]) -> Figure:
     return Figure(f"RAA3C on Tool-Centered ({results['raa3c']})", [panels])
 
 
+def run_figure(result: dict[str, Any]) -> Figure:
+    """The evaluation curve of one agent run's ``result.json``."""
+    curve = result["curve"]
+    if "accuracy" in curve[0]:
+        steps = [p["step"] for p in curve]
+        line = Curve(
+            f"{result['glances']} glances",
+            steps,
+            [p["accuracy"] for p in curve],
+            [0.0] * len(curve),
+        )
+        panels = [
+            Panel(
+                "HAM: accuracy",
+                "training steps",
+                "accuracy of the final classification",
+                [line],
+                ylim=(0.0, 1.0),
+            )
+        ]
+        return Figure(f"HAM on {result['dataset']}, seed {result['seed']}", [panels])
+    if "mean_reward" in curve[0]:
+        episodes = [p["episode"] for p in curve]
+        line = Curve(
+            f"{result['glimpses']} glimpses",
+            episodes,
+            [p["mean_reward"] for p in curve],
+            [p["sem"] for p in curve],
+        )
+        panels = [Panel("RAA3C: ⟨R⟩", "training episodes", RETURN, [line])]
+        return Figure(f"RAA3C on Tool-Centered, seed {result['seed']}", [panels])
+    steps = [p["step"] for p in curve]
+    zero = [0.0] * len(curve)
+    label = f"seed {result['seed']}"
+    panels = [
+        Panel("DQN: ⟨R⟩", STEPS, RETURN, [Curve(label, steps, [p["reward"] for p in curve], zero)])
+    ]
+    if curve[0]["success"] is not None:
+        success = Curve(label, steps, [p["success"] for p in curve], zero)
+        panels.append(Panel("DQN: success rate", STEPS, SUCCESS, [success], ylim=(0.0, 1.0)))
+    return Figure(f"DQN on {result.get('env_id', 'scaffolding/ExtensionOfReach-v0')}", [panels])
+
+
+def ranking_figure(ranking: dict[str, Any]) -> Figure:
+    """⟨M⟩ of each frame against the number of cells K, ± its standard error over repeats."""
+    frames: dict[str, list[dict[str, Any]]] = {}
+    for r in ranking["results"]:
+        frames.setdefault(r["frame"], []).append(r)
+    curves = [
+        Curve(frame, [r["cells"] for r in rs], [r["mean"] for r in rs], [r["sem"] for r in rs])
+        for frame, rs in frames.items()
+    ]
+    unit = ranking["unit"]
+    panel = Panel(
+        f"⟨M⟩ per action set ({ranking['estimator']})", "cells K", f"⟨M⟩ ({unit})", curves
+    )
+    return Figure("Mutual information of the action sets (rank-actions)", [[panel]])
+
+
+def csv_figure(text: str, name: str) -> Figure:
+    """The learning curves of a ``train-linear --logdir`` ``curve.csv``."""
+    rows = list(csv.DictReader(io.StringIO(text)))
+    columns = ("step", "reward_mean", "reward_sem", "success_mean", "success_sem", "runs")
+    if not rows or any(c not in rows[0] for c in columns):
+        raise ValueError(f"not a train-linear curve.csv: expected the columns {', '.join(columns)}")
+    report: dict[str, Any] = {c: [float(r[c]) for r in rows] for c in columns[1:5]}
+    report.update(eval_steps=[float(r["step"]) for r in rows], protocol={"success_threshold": 0.8})
+    label = f"{int(float(rows[0]['runs']))} runs"
+    return Figure(
+        f"Linear Q(λ) learning curves: {name}", [_learning_panels([report], [label], "linear")]
+    )
+
+
 def figure_from(doc: dict[str, Any], *, repr: str | None = None, rows: str = "fastest") -> Figure:
     """The figure of a JSON document, recognised by its content."""
+    if not isinstance(doc, dict):
+        raise ValueError(f"not a figure's data: a JSON {type(doc).__name__}")
+    if "curve" in doc and "seed" in doc and "runs" not in doc:
+        return run_figure(doc)
+    if "unit" in doc and "results" in doc and "ranking" not in doc:
+        return ranking_figure(doc)
     if "eval_steps" in doc:
         return linear_figure(doc)
     if "rows_planned" in doc:
@@ -300,8 +385,9 @@ def figure_from(doc: dict[str, Any], *, repr: str | None = None, rows: str = "fa
     if "raa3c" in doc:
         return raa3c_figure(doc)
     raise ValueError(
-        "not a figure's data: expected a train-linear --json report, table-9.json, "
-        "table-10-*.json, a HAM or an RAA3C results.json"
+        "not a figure's data: expected a train-linear --json report or curve.csv, "
+        "table-9.json, table-10-*.json, a HAM or an RAA3C results.json, a run's result.json "
+        "or a rank-actions --format json ranking"
     )
 
 
@@ -400,7 +486,7 @@ class PlotArgs:
     """The flags of ``python -m scaffolding.plots``."""
 
     file: Annotated[Path, tyro.conf.Positional]
-    """the figure's data (JSON)"""
+    """the figure's data (JSON, or a train-linear curve.csv)"""
     out: Path
     """the image to write (.png, .svg or .pdf)"""
     force: bool = False
@@ -417,9 +503,15 @@ def main(argv: Sequence[str] | None = None) -> None:
         PlotArgs, argv, module="scaffolding.plots", doc=__doc__, check=lambda _: None
     )
     _cli.check_output(options.out, FORMATS, force=options.force)
-    text = options.file.read_text()
     try:
-        figure = figure_from(json.loads(text), repr=options.repr, rows=options.rows)
+        text = options.file.read_text(encoding="utf-8")
+    except UnicodeDecodeError as e:
+        raise _cli.UsageError(f"{options.file}: not a text file (JSON or CSV): {e}") from e
+    try:
+        if options.file.suffix.lower() == ".csv":
+            figure = csv_figure(text, options.file.parent.name or str(options.file))
+        else:
+            figure = figure_from(json.loads(text), repr=options.repr, rows=options.rows)
     except (ValueError, KeyError, TypeError, IndexError) as e:
         raise _cli.UsageError(f"{options.file}: {e}") from e
     save(figure, options.out)
