@@ -344,6 +344,8 @@ pub(crate) fn print_rollout(summary: &RolloutSummary, json: bool) -> Result<(), 
 #[derive(Serialize)]
 struct Info {
     episodes: usize,
+    /// Actions taken, as `world rollout` and `evaluate` count them: each episode's start
+    /// (its step-0 message) is no step.
     steps: usize,
     terminated: usize,
     truncated: usize,
@@ -378,7 +380,7 @@ fn info(args: InfoArgs) -> Result<(), Failure> {
         |f: fn(&EpisodeSummary) -> f64| episodes.values().map(f).sum::<f64>() / n.max(1) as f64;
     let info = Info {
         episodes: n,
-        steps: steps.len(),
+        steps: episodes.values().map(|e| e.length as usize).sum(),
         terminated: episodes.values().filter(|e| e.terminated).count(),
         truncated: episodes.values().filter(|e| e.truncated).count(),
         mean_episode_length: per_episode(|e| f64::from(e.length)),

@@ -500,7 +500,8 @@ fn recordings_say_what_they_hold() {
     assert!(out.status.success(), "{}", first_line(&out));
     let info: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(info["episodes"], 4);
-    assert_eq!(info["steps"], summary["steps"].as_u64().unwrap() + 4);
+    // Steps are actions in both: an episode's start is a message but no step.
+    assert_eq!(info["steps"], summary["steps"]);
     let mean = info["mean_episode_length"].as_f64().unwrap();
     assert!((mean - summary["mean_episode_length"].as_f64().unwrap()).abs() < 1e-9);
     assert!(
