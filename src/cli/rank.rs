@@ -59,19 +59,18 @@ impl Format {
 
 #[derive(Args)]
 pub(crate) struct RankArgs {
-    /// Scenario of the random walks.
-    #[arg(long, default_value_t = Scenario::ExtensionOfReach,
-          value_parser = one_of::<Scenario>(Scenario::ALL.map(Scenario::name)))]
-    scenario: Scenario,
+    /// Scenario of the random walks (default: extension-of-reach).
+    #[arg(long, value_parser = one_of::<Scenario>(Scenario::ALL.map(Scenario::name)))]
+    scenario: Option<Scenario>,
     /// Frames to rank, comma-separated (default: all six).
     #[arg(long, value_delimiter = ',', value_parser = one_of::<Frame>(Frame::ALL.map(Frame::name)))]
     frames: Option<Vec<Frame>>,
     /// Numbers of Voronoi cells, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "100,1000", value_parser = at_least_one::<usize>)]
     cells: Vec<usize>,
-    /// Placements sampled to build the cells.
-    #[arg(long, default_value_t = 50_000, value_parser = at_least_one::<usize>)]
-    samples: usize,
+    /// Placements sampled to build the cells (default: 50000).
+    #[arg(long, value_parser = at_least_one::<usize>)]
+    samples: Option<usize>,
     /// Transitions counted per frame, or a .npz file of logged transitions of any
     /// environment (arrays `state`, `action`, `next_state`, `action_set`; see the README).
     #[arg(long, default_value = "100000")]
@@ -107,7 +106,44 @@ pub(crate) struct RankArgs {
     compare_thesis: bool,
 }
 
+/// The first value that `values` lists twice.
+fn repeated<T: PartialEq>(values: &[T]) -> Option<&T> {
+    values
+        .iter()
+        .enumerate()
+        .find(|(i, v)| values[..*i].contains(v))
+        .map(|(_, v)| v)
+}
+
+/// What is wrong with flags that parsed each on its own.
+fn check(args: &RankArgs) -> Result<(), Failure> {
+    let usage = |text: String| Err(Failure::Usage(text));
+    if let Some(k) = repeated(&args.cells) {
+        return usage(format!("--cells lists {k} twice"));
+    }
+    if let Some(frame) = args.frames.as_deref().and_then(repeated) {
+        return usage(format!("--frames lists {} twice", frame.name()));
+    }
+    if args.cells.contains(&1) {
+        return usage(
+            "--cells 1: a single cell carries no information (⟨M⟩ = 0 for every action set); \
+             give at least 2"
+                .into(),
+        );
+    }
+    let ours = args.frames.is_some() || args.samples.is_some() || args.scenario.is_some();
+    if matches!(args.transitions, Transitions::File(_)) && ours {
+        return usage(
+            "--frames, --samples and --scenario set up our world's random walks; a \
+             --transitions file brings its own action sets and states"
+                .into(),
+        );
+    }
+    Ok(())
+}
+
 pub(crate) fn run(args: RankArgs) -> Result<(), Failure> {
+    check(&args)?;
     if let Some(path) = &args.out {
         check_file("--out", path, args.format.extensions(), args.force)?;
     }
@@ -128,11 +164,12 @@ pub(crate) fn run(args: RankArgs) -> Result<(), Failure> {
             (ranking, differences)
         }
         Transitions::Count(n) => {
+            let thesis = RankingConfig::default();
             let config = RankingConfig {
-                scenario: args.scenario,
-                frames: args.frames.clone().unwrap_or_else(|| Frame::ALL.to_vec()),
+                scenario: args.scenario.unwrap_or(thesis.scenario),
+                frames: args.frames.clone().unwrap_or(thesis.frames),
                 cells: args.cells.clone(),
-                samples: args.samples,
+                samples: args.samples.unwrap_or(thesis.samples),
                 transitions: *n,
                 repeats: args.repeats,
                 mi,
@@ -157,14 +194,36 @@ pub(crate) fn run(args: RankArgs) -> Result<(), Failure> {
             Comparison::LeftOut(note)
         }
     };
+    let subject = match args.transitions {
+        Transitions::File(_) => Subject::ActionSet,
+        Transitions::Count(_) => Subject::Frame,
+    };
     let text = match args.format {
-        Format::Table => table(&ranking, &comparison),
-        Format::Csv => csv(&ranking, &comparison),
+        Format::Table => table(&ranking, &comparison, subject),
+        Format::Csv => csv(&ranking, &comparison, subject),
         Format::Json => json(&ranking, &comparison, &differences, wall)?,
     };
     write_output(args.out.as_deref(), &text)?;
     eprintln!("ranked in {wall:.1} s");
     Ok(())
+}
+
+/// What a ranking's rows are: our world's frames, or the action sets of a transitions file
+/// (named by their ids).
+#[derive(Clone, Copy)]
+enum Subject {
+    Frame,
+    ActionSet,
+}
+
+impl Subject {
+    /// The table's header of the first column.
+    fn header(self) -> &'static str {
+        match self {
+            Subject::Frame => "frame",
+            Subject::ActionSet => "action set",
+        }
+    }
 }
 
 /// Whether the thesis' values go beside ours.
@@ -194,10 +253,10 @@ fn result<'a>(ranking: &'a Ranking, frame: &str, cells: usize) -> Option<&'a Fra
 /// A Markdown table in the layout of Tab. 9.1: one row per frame, ⟨M⟩ ± SE and rank per K,
 /// frames ordered by their rank at the first K; beside the thesis' values, our rank is marked
 /// † where it differs from the thesis'.
-fn table(ranking: &Ranking, comparison: &Comparison) -> String {
+fn table(ranking: &Ranking, comparison: &Comparison, subject: Subject) -> String {
     let compare = matches!(comparison, Comparison::Thesis);
     let cells = cell_counts(ranking);
-    let mut head = "| frame |".to_owned();
+    let mut head = format!("| {} |", subject.header());
     let mut rule = "| --- |".to_owned();
     for k in &cells {
         write!(head, " ⟨M⟩ {k} cells | rank |").unwrap();
@@ -251,9 +310,9 @@ fn table(ranking: &Ranking, comparison: &Comparison) -> String {
     out
 }
 
-fn csv(ranking: &Ranking, comparison: &Comparison) -> String {
+fn csv(ranking: &Ranking, comparison: &Comparison, subject: Subject) -> String {
     let compare = matches!(comparison, Comparison::Thesis);
-    let mut out = "frame,cells,mean,sem,rank".to_owned();
+    let mut out = format!("{},cells,mean,sem,rank", subject.header().replace(' ', "_"));
     if compare {
         out.push_str(",thesis_mean,thesis_sem,thesis_rank");
     }
@@ -363,7 +422,7 @@ mod tests {
 
     #[test]
     fn beside_the_thesis_differing_ranks_are_marked() {
-        let text = table(&swapped(), &Comparison::Thesis);
+        let text = table(&swapped(), &Comparison::Thesis, Subject::Frame);
         let marked: Vec<&str> = text
             .lines()
             .filter(|l| l.starts_with('|') && l.contains(" †"))
@@ -376,7 +435,7 @@ mod tests {
     #[test]
     fn a_different_setup_prints_no_thesis_column_and_says_why() {
         let note = thesis::left_out_note("Tab. 9.1", &["samples 10 (thesis: 50000)".into()]);
-        let text = table(&swapped(), &Comparison::LeftOut(note));
+        let text = table(&swapped(), &Comparison::LeftOut(note), Subject::Frame);
         assert!(!text.contains("thesis 100"), "{text}");
         assert!(!text.contains('†'));
         assert!(text.contains("differs from its setup in samples 10 (thesis: 50000)."));
@@ -389,7 +448,7 @@ mod tests {
             r.sem = None;
             r.values.truncate(1);
         }
-        let text = table(&ranking, &Comparison::NotAsked);
+        let text = table(&ranking, &Comparison::NotAsked, Subject::Frame);
         assert!(!text.contains('±'), "{text}");
         assert!(text.contains("n = 1 repeat, so no standard error"));
     }

@@ -23,6 +23,36 @@ fn refused(args: &[&str], first: &str) {
 }
 
 #[test]
+fn rank_actions_refuses_what_it_would_ignore_or_repeat() {
+    refused(
+        &["rank-actions", "--cells", "100,100"],
+        "error: --cells lists 100 twice",
+    );
+    refused(
+        &["rank-actions", "--frames", "world,world"],
+        "error: --frames lists world twice",
+    );
+    refused(
+        &["rank-actions", "--cells", "1"],
+        "error: --cells 1: a single cell carries no information (⟨M⟩ = 0 for every action \
+         set); give at least 2",
+    );
+    for flag in [
+        ["--frames", "world"],
+        ["--samples", "500"],
+        ["--scenario", "single-object"],
+    ] {
+        let mut args = vec!["rank-actions", "--transitions", "logged.npz"];
+        args.extend(flag);
+        refused(
+            &args,
+            "error: --frames, --samples and --scenario set up our world's random walks; a \
+             --transitions file brings its own action sets and states",
+        );
+    }
+}
+
+#[test]
 fn numbers_as_people_type_them() {
     // A negative number is a value, so the range check speaks.
     refused(

@@ -356,3 +356,29 @@ fn an_entry_that_fails_its_crc_is_refused_by_name() {
         "{err}"
     );
 }
+
+#[test]
+fn a_ranking_of_logged_transitions_names_its_rows_action_sets() {
+    let dir = crate::common::scratch("logged-header");
+    let path = dir.join("logged.npz");
+    let (s, a, s2, set) = controlled_and_uncontrolled(400);
+    write_npz(&path, &s, 0, &a, &s2, &set);
+    for (format, header) in [("table", "| action set |"), ("csv", "action_set,cells,")] {
+        let out = crate::common::scaffolding(&[
+            "rank-actions",
+            "--transitions",
+            crate::common::path(&path),
+            "--format",
+            format,
+            "--repeats",
+            "1",
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let text = String::from_utf8(out.stdout).unwrap();
+        assert!(text.starts_with(header), "{text}");
+    }
+}
