@@ -157,7 +157,8 @@ class RecordedSource:
     def from_npz(cls, path: str | os.PathLike[str]) -> RecordedSource:
         """Opens an ``.npz`` with arrays ``pressure``, ``poses``, ``labels``, ``objects`` and
         optionally ``model`` and ``sensor`` (as written by
-        ``scaffolding.tactile.GlanceFile.save_npz``). A file that is no such archive raises
+        ``scaffolding.tactile.GlanceFile.save_npz``), as data only (numpy's
+        ``allow_pickle`` stays off). A file that is no such archive raises
         :class:`scaffolding.InvalidDataError`, one that cannot be read ``OSError``."""
         try:
             with np.load(path) as f:
