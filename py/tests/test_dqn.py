@@ -386,7 +386,6 @@ def test_resuming_with_other_arguments_is_refused(tmp_path: Path) -> None:
         (["--gamma", "1.5"], "error: --gamma must lie in [0, 1], got 1.5"),
         (["--epsilon-end", "-1"], "error: --epsilon-end must lie in [0, 1], got -1.0"),
         (["--steps", "0"], "--steps must be at least 1"),
-        (["--train-every", "0"], "--train-every must be at least 1"),
         (["--resume"], "--resume needs --logdir"),
         (["--n-source", "500", "--cluster-samples", "100"], "--cluster-samples"),
     ],

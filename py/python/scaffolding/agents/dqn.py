@@ -174,8 +174,6 @@ class Args:
     """transitions stored before learning starts (E_start)"""
     batch_size: int = 32
     """transitions per minibatch"""
-    train_every: int = 1
-    """environment steps per learning step (Tab. B.9: every step; cleanrl's train_frequency)"""
     target_update: int = 200
     """steps between two copies of the network into the target network (τ)"""
     learning_rate: float = 2.5e-4
@@ -272,7 +270,7 @@ def parse_args(argv: Sequence[str] | None = None) -> Args:
 
 def check_args(args: Args) -> str | None:
     """What is wrong with ``args``, or ``None``."""
-    counts = ("steps", "buffer_size", "batch_size", "train_every", "target_update", "eval_points")
+    counts = ("steps", "buffer_size", "batch_size", "target_update", "eval_points")
     for name in (*counts, "eval_episodes", "checkpoint_every", "epsilon_decay_steps"):
         if getattr(args, name) < 1:
             return f"--{name.replace('_', '-')} must be at least 1"
@@ -919,7 +917,7 @@ def _train(args: Args) -> dict[str, Any]:
             run.episode_return += float(reward)
             run.source_steps += run.source
 
-            if t > args.learning_starts and t % args.train_every == 0:
+            if t > args.learning_starts:
                 batch = buffer.sample(rng, args.batch_size, device)
                 value = learn(network, target, optimizer, batch, args.gamma, loss)
                 if writer is not None and t % _LOG_EVERY == 0:
