@@ -1,11 +1,11 @@
 //! The one place where Rust errors become Python exceptions.
 //!
 //! Every exception derives from `scaffolding.ScaffoldingError`; those that mean "you passed a
-//! bad value" also derive from `ValueError`, a broken physics state from `RuntimeError`, an
-//! unreadable transitions file from `OSError`. The classes are created once, when the module is
-//! imported (`type(name, bases, namespace)`, since a PyO3 exception type can have only one
-//! base), and are importable from `scaffolding` so that pickled exceptions (e.g. from an
-//! `AsyncVectorEnv` worker) unpickle.
+//! bad value" also derive from `ValueError`, a broken physics state or a failed simulator call
+//! from `RuntimeError`, an unreadable transitions file from `OSError`. The classes are created
+//! once, when the module is imported (`type(name, bases, namespace)`, since a PyO3 exception
+//! type can have only one base), and are importable from `scaffolding` so that pickled
+//! exceptions (e.g. from an `AsyncVectorEnv` worker) unpickle.
 
 use pyo3::exceptions::{PyException, PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -83,6 +83,9 @@ exceptions! {
     TransitionsFile: "TransitionsFileError"(Parent::Ours(Kind::Base), Parent::OSError);
     /// A tactile glance pose outside x ∈ [−1, 1], φ ∈ [−0.3π, 0.3π], or not finite.
     InvalidPose: "InvalidPoseError"(Parent::Ours(Kind::Base), Parent::ValueError);
+    /// The tactile simulator failed inside a glance, an internal error at that pose; the
+    /// message names the object, the pose and what failed.
+    Simulator: "SimulatorError"(Parent::Ours(Kind::Base), Parent::RuntimeError);
     /// Base class of the errors reading or writing an MCAP recording.
     Recording: "RecordingError"(Parent::Ours(Kind::Base));
     /// A recording that cannot be opened, read, written or renamed.
@@ -193,6 +196,7 @@ pub(crate) fn from_tactile(err: scaffolding::tactile::Error) -> PyErr {
         E::PoseOutOfRange { .. } => Kind::InvalidPose,
         E::ObjectIndex { .. } | E::InvalidConfig(_) => Kind::InvalidConfig,
         E::NoGlances { .. } => Kind::InvalidData,
+        E::Simulator { .. } => Kind::Simulator,
         // `tactile::Error` is non-exhaustive: a later variant is at least a ScaffoldingError.
         _ => Kind::Base,
     };

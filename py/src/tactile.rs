@@ -5,7 +5,8 @@ use numpy::ndarray::Array2;
 use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2};
 use pyo3::prelude::*;
 use scaffolding::tactile::{
-    ControllerConfig, Model, PoseIndex, STIMULI, SensorConfig, SensorPose, Simulator, object_index,
+    ControllerConfig, Model, PoseIndex, STIMULI, SensorConfig, SensorPose, Simulator, catch_panic,
+    object_index,
 };
 
 use crate::errors::{Kind, error, from_tactile};
@@ -33,7 +34,8 @@ impl PyTactileSimulator {
         Ok(Self { sim })
     }
 
-    /// One haptic glance: the reading as a `(taxels, taxels)` float32 array and the event.
+    /// One haptic glance: the reading as a `(taxels, taxels)` float32 array and the event; a
+    /// panic inside the simulator raises `SimulatorError` naming the pose.
     #[pyo3(signature = (object, x, phi, *, seed))]
     fn glance<'py>(
         &self,
@@ -46,7 +48,7 @@ impl PyTactileSimulator {
         let object = object_index(object).map_err(from_tactile)?;
         let pose = SensorPose::new(x, phi).map_err(from_tactile)?;
         let glance = py
-            .detach(|| self.sim.glance(object, pose, seed))
+            .detach(|| catch_panic(object, pose, || self.sim.glance(object, pose, seed)))
             .map_err(from_tactile)?;
         let n = self.sim.sensor().taxels;
         let image = Array2::from_shape_vec((n, n), glance.pressure).expect("n × n taxels");

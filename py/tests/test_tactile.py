@@ -87,6 +87,17 @@ def test_bad_glances_raise_typed_errors(args: tuple[Any, Any, Any], error: type)
     assert issubclass(error, ValueError) and issubclass(error, scaffolding.ScaffoldingError)
 
 
+def test_a_failed_simulator_call_has_its_own_error_class() -> None:
+    # Raised when a panic inside a glance is caught (crate `tactile`, `catch_panic`, tested
+    # there); the one known pose that panicked now glances.
+    error = scaffolding.SimulatorError
+    assert issubclass(error, scaffolding.ScaffoldingError) and issubclass(error, RuntimeError)
+    assert error.__module__ == "scaffolding" and "SimulatorError" in scaffolding.__all__
+    pose = (-0.6785242557525635, 0.8684793268636724)
+    for model in ("patch", "point"):
+        assert Simulator(model=model).glance("cylinder", *pose)[1] == "tactile"
+
+
 def test_bad_options_raise_typed_errors() -> None:
     with pytest.raises(scaffolding.UnknownNameError):
         Simulator(model="mesh")

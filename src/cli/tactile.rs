@@ -13,8 +13,8 @@ use super::values::at_least_one;
 use super::{Failure, bar, command_line, print_json, with_threads};
 use scaffolding::recording::{Provenance, Recording, write_dataset};
 use scaffolding::tactile::{
-    ControllerConfig, Grid, LEVELS, Model, STIMULI, SensorConfig, SensorPose, Simulator,
-    object_index,
+    ControllerConfig, Error, Grid, LEVELS, Model, STIMULI, SensorConfig, SensorPose, Simulator,
+    catch_panic, object_index,
 };
 
 /// Side of one taxel in the PNG (pixels), so the 16 × 16 image is visible.
@@ -109,6 +109,15 @@ pub(crate) struct RecordArgs {
     force: Overwrite,
 }
 
+/// A failed simulator call: a panic caught inside it exits with 2, as a bad argument does,
+/// since the pose it names is the input the simulator could not take.
+fn simulation_failure(e: Error) -> Failure {
+    match e {
+        Error::Simulator { .. } => Failure::Usage(e.to_string()),
+        e => Failure::runtime(e),
+    }
+}
+
 fn parse_grid(text: &str) -> Result<Grid, String> {
     let parse = |v: &str| v.trim().parse::<usize>().ok().filter(|&n| n >= 2);
     match text
@@ -178,7 +187,7 @@ fn record(args: RecordArgs) -> Result<(), Failure> {
     let dataset = with_threads(args.threads, || {
         sim.dataset_with_progress(grid, &objects, args.seed, &|| progress.inc(1))
     })?
-    .map_err(Failure::runtime)?;
+    .map_err(simulation_failure)?;
     progress.finish_and_clear();
     let progress = bar("write", glances as u64);
     let provenance = Provenance {
@@ -215,9 +224,8 @@ fn glance(args: GlanceArgs) -> Result<(), Failure> {
         ..SensorConfig::default()
     };
     let sim = Simulator::new(sensor, ControllerConfig::default()).map_err(Failure::runtime)?;
-    let g = sim
-        .glance(object, pose, args.seed)
-        .map_err(Failure::runtime)?;
+    let g = catch_panic(object, pose, || sim.glance(object, pose, args.seed))
+        .map_err(simulation_failure)?;
     let n = sim.sensor().taxels;
     if let Some(path) = &args.png {
         let peak = g.pressure.iter().copied().fold(0.0, f32::max);

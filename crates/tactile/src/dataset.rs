@@ -4,6 +4,7 @@ use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::glance::{Event, PHI_MAX, SensorPose, Simulator};
+use crate::guard::catch_panic;
 use crate::pose_index::PoseIndex;
 use crate::stimulus::STIMULI;
 
@@ -87,6 +88,7 @@ impl Simulator {
     }
 
     /// [`Simulator::dataset`], calling `progress` once per finished glance (from any thread).
+    /// A panic inside a glance is returned as [`Error::Simulator`] naming its pose.
     pub fn dataset_with_progress(
         &self,
         grid: Grid,
@@ -102,9 +104,11 @@ impl Simulator {
         let glances = (0..n)
             .into_par_iter()
             .map(|i| {
-                let object = objects[i / grid.len()];
-                let glance =
-                    self.glance_in_stream(object, grid.pose(i % grid.len()), seed, i as u64);
+                let (object, pose) = (objects[i / grid.len()], grid.pose(i % grid.len()));
+                // Caught on the worker thread, where the failing glance's pose is known.
+                let glance = catch_panic(object, pose, || {
+                    self.glance_in_stream(object, pose, seed, i as u64)
+                });
                 progress();
                 glance
             })

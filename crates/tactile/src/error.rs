@@ -44,6 +44,19 @@ pub enum Error {
     /// A model name that is not `patch` or `point`.
     #[error("unknown contact model {0:?}; expected patch or point")]
     UnknownModel(String),
+    /// A panic inside a glance (a bug of the simulator or of its geometry library), caught by
+    /// [`crate::catch_panic`].
+    #[error("the simulator failed on {object} at x = {x}, phi = {phi}: {message}")]
+    Simulator {
+        /// The object's name.
+        object: String,
+        /// The pose's x.
+        x: f32,
+        /// The pose's φ.
+        phi: f32,
+        /// What panicked, and where.
+        message: String,
+    },
 }
 
 /// The crate's result type.

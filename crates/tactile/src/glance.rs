@@ -3,7 +3,6 @@
 use parry3d::math::{Pose, Rot3, Vector};
 use parry3d::query::{
     ContactManifold, DefaultQueryDispatcher, PersistentQueryDispatcher, Ray, RayCast,
-    ShapeCastOptions, cast_shapes,
 };
 use parry3d::shape::Cuboid;
 
@@ -308,7 +307,8 @@ impl Simulator {
             Descend { steps: u32 },
             Retract { event: Event, depth: f32 },
         }
-        let probe = self.probe_pose(stimulus, pose);
+        let local = self.local_probe_pose(pose);
+        let probe = stimulus.zone * local;
         let stroke = self.approach_height - self.controller.stroke_end;
         let step = self.controller.step;
         let mut pressure = vec![0.0; self.sensor.taxel_count()];
@@ -320,8 +320,8 @@ impl Simulator {
             phase = match phase {
                 Phase::Approach => {
                     // At the approach height nothing touches; compute the geometry once.
-                    let c = self.contact(stimulus, &probe, stroke);
-                    housing_touch = self.housing_touch(stimulus, &probe, stroke);
+                    let c = self.contact(stimulus, &probe, &local, stroke);
+                    housing_touch = self.housing_touch(stimulus, &local, stroke);
                     // Before the first step at which any part can touch, nothing changes:
                     // jump there instead of stepping through free space.
                     let first = c.first_touch().min(housing_touch).min(stroke);
@@ -365,13 +365,12 @@ impl Simulator {
         }
     }
 
-    /// The pad's pose (its sensing surface's centre, world frame) at the approach height.
-    fn probe_pose(&self, stimulus: &Stimulus, pose: SensorPose) -> Pose {
-        let local = Pose::from_parts(
+    /// The pad's pose (its sensing surface's centre) in the zone frame at the approach height.
+    fn local_probe_pose(&self, pose: SensorPose) -> Pose {
+        Pose::from_parts(
             Vector::new(pose.x * ZONE_HALF_WIDTH, 0.0, self.approach_height),
             Rot3::from_rotation_y(pose.phi),
-        );
-        stimulus.zone * local
+        )
     }
 
     /// The descent direction: the zone's downward z axis, in the world.
@@ -380,34 +379,35 @@ impl Simulator {
     }
 
     /// Descent at which the housing first touches the object (infinite if never in `stroke`).
-    fn housing_touch(&self, stimulus: &Stimulus, probe: &Pose, stroke: f32) -> f32 {
-        let centre = Vector::new(0.0, 0.0, self.sensor.foam_thickness + HOUSING_HEIGHT / 2.0);
-        self.cast(
-            &self.housing,
-            &(*probe * Pose::from_translation(centre)),
-            stimulus,
-            stroke,
-        )
+    fn housing_touch(&self, stimulus: &Stimulus, local: &Pose, stroke: f32) -> f32 {
+        let centre = self.sensor.foam_thickness + HOUSING_HEIGHT / 2.0;
+        Self::touch(&self.housing, centre, local, stimulus, stroke)
     }
 
-    /// Descent at which `shape` at `pose` first touches the stimulus when moved straight down.
-    fn cast(&self, shape: &Cuboid, pose: &Pose, stimulus: &Stimulus, stroke: f32) -> f32 {
-        let options = ShapeCastOptions::with_max_time_of_impact(stroke);
-        match cast_shapes(
-            pose,
-            Self::down(stimulus),
-            shape,
-            &stimulus.zone,
-            Vector::ZERO,
-            &stimulus.shape,
-            options,
-        ) {
-            Ok(Some(hit)) => hit.time_of_impact,
-            _ => f32::INFINITY,
+    /// Descent at which `shape`, centred `centre` above the sensing surface of the pad at
+    /// `local` (zone frame), first touches the stimulus when moved straight down (infinite if
+    /// never in `stroke`).
+    ///
+    /// The probe only tilts about y, the axis the stimulus is extruded along, so the box meets
+    /// it where its cross section meets the profile, computed exactly in the plane. A shape
+    /// cast would run GJK, whose simplex the parallel edges of box and extrusion make
+    /// degenerate: parry3d then reports touches up to 0.05 mm early, and at some poses fails an
+    /// assertion (`docs/upstream/parry3d-tetrahedron.md`).
+    fn touch(shape: &Cuboid, centre: f32, local: &Pose, stimulus: &Stimulus, stroke: f32) -> f32 {
+        let Vector { x: hx, z: hz, .. } = shape.half_extents;
+        let section = [(-hx, -hz), (hx, -hz), (hx, hz), (-hx, hz)].map(|(x, z)| {
+            let p = local.transform_point(Vector::new(x, 0.0, centre + z));
+            [p.x, p.z]
+        });
+        let descent = stimulus.descent_to_touch(&section);
+        if descent <= stroke {
+            descent
+        } else {
+            f32::INFINITY
         }
     }
 
-    fn contact(&self, stimulus: &Stimulus, probe: &Pose, stroke: f32) -> Contact {
+    fn contact(&self, stimulus: &Stimulus, probe: &Pose, local: &Pose, stroke: f32) -> Contact {
         match self.sensor.model {
             Model::Patch => {
                 let down = Self::down(stimulus);
@@ -424,16 +424,22 @@ impl Simulator {
                     .collect();
                 Contact::Patch { gaps }
             }
-            Model::Point => self.point_contact(stimulus, probe, stroke),
+            Model::Point => self.point_contact(stimulus, probe, local, stroke),
         }
     }
 
     /// The pad's contact manifold with the object, taken where the pad first touches it, with a
     /// prediction margin covering the compressions the descent can still reach.
-    fn point_contact(&self, stimulus: &Stimulus, probe: &Pose, stroke: f32) -> Contact {
+    fn point_contact(
+        &self,
+        stimulus: &Stimulus,
+        probe: &Pose,
+        local: &Pose,
+        stroke: f32,
+    ) -> Contact {
         let slab = Pose::from_translation(Vector::new(0.0, 0.0, self.pad.half_extents.z));
         let pad_at_start = *probe * slab;
-        let touch = self.cast(&self.pad, &pad_at_start, stimulus, stroke);
+        let touch = Self::touch(&self.pad, self.pad.half_extents.z, local, stimulus, stroke);
         if !touch.is_finite() {
             return Contact::Point { points: Vec::new() };
         }

@@ -8,7 +8,8 @@
 //! thesis' 41 × 41 grid per object and the 161 604-glance floating-sensor grid ([`Grid`]);
 //! [`PoseIndex`] finds the recorded glance nearest to a pose (for any recorded poses, the grid's
 //! via [`GridDataset::pose_index`]) and [`Simulator::one_glance_separability`] scores how
-//! distinguishable the objects are from one noisy glance. Geometry comes from parry3d.
+//! distinguishable the objects are from one noisy glance. Geometry comes from parry3d, except
+//! the descent at which the pad or the housing first touches (below).
 //!
 //! The crate does not store datasets in files and knows nothing of learning.
 //!
@@ -19,7 +20,7 @@
 //!   pressure is `stiffness × compression` spread over its neighbours by a small Gaussian
 //!   kernel (the foam). Every taxel touching an edge is pressed, so an edge images as a line.
 //!   [`Model::Point`] is the thesis' model: parry's contact manifold between the pad and the
-//!   object (taken where a shape cast finds the first touch) gives contact points, of which
+//!   object (taken where the pad first touches it) gives contact points, of which
 //!   the two touched first each spread a Gaussian weighted by its normal force. The thesis'
 //!   simulator (ODE with libccd) reports two points at a time (§12.1.1), and more points
 //!   would image the curvature within a tenth of a millimetre of the first touch, which the
@@ -30,6 +31,15 @@
 //!   is then 1-D: each step evaluates compression from the descent alone. For the rigid,
 //!   vertical motion of the glance this is what re-querying the geometry every step would
 //!   give, and free space is skipped up to the first step at which anything can touch.
+//! - **First touch in the plane.** The probe tilts only about y, the axis every stimulus is
+//!   extruded along, so the pad or the housing first touches the object where the box's cross
+//!   section meets the profile: the smallest vertical gap at a vertex of either, exact to
+//!   rounding. parry's shape cast (GJK) of a box whose edges run parallel to the extrusion's
+//!   builds degenerate simplices: it reported touches up to 0.05 mm early and failed an
+//!   assertion at some poses (`docs/upstream/parry3d-tetrahedron.md`).
+//! - **Panics at the edges.** [`catch_panic`] turns a panic inside a glance into
+//!   [`Error::Simulator`] naming the pose, for callers that cannot unwind: the Python bindings,
+//!   the command line, and the workers of [`Simulator::dataset`].
 //! - **Events** (§12.1.2), checked every step in this order: the housing touching the object
 //!   (`Deviation`: a non-sensitive part is pushed off its path, the arm's deviation
 //!   monitor), total force over its limit (`OverForce`), a taxel at the threshold
@@ -60,6 +70,7 @@
 mod dataset;
 mod error;
 mod glance;
+mod guard;
 mod pose_index;
 mod sensor;
 mod separability;
@@ -68,6 +79,7 @@ mod stimulus;
 pub use dataset::{Grid, GridDataset};
 pub use error::{Error, Result};
 pub use glance::{ControllerConfig, Event, Glance, PHI_MAX, SensorPose, Simulator};
+pub use guard::catch_panic;
 pub use pose_index::PoseIndex;
 pub use sensor::{LEVELS, Model, SensorConfig};
 pub use separability::Separability;

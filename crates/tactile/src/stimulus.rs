@@ -143,12 +143,16 @@ pub fn object_index(name: &str) -> Result<usize> {
 }
 
 /// A stimulus placed in its exploration zone: its board and its feature as one compound
-/// shape in the zone frame, and the zone frame's pose in the world.
+/// shape in the zone frame, the zone frame's pose in the world, and the top surface's cross
+/// section.
 pub(crate) struct Stimulus {
     pub(crate) shape: Compound,
     pub(crate) zone: Pose,
     /// Highest point of the profile (mm, zone frame).
     pub(crate) top: f32,
+    /// The top surface across the block as `[x, z]` vertices (mm, zone frame), by increasing
+    /// x: the profile the compound extrudes along y, the board included.
+    outline: Vec<[f32; 2]>,
 }
 
 impl Stimulus {
@@ -210,7 +214,43 @@ impl Stimulus {
             shape: Compound::new(parts),
             zone,
             top,
+            outline: xs.into_iter().zip(heights).map(|(x, z)| [x, z]).collect(),
         }
+    }
+
+    /// How far a convex polygon in the zone's xz plane (`[x, z]` vertices in order) moves down
+    /// before it touches the block; infinite if it lies wholly beside it.
+    ///
+    /// The block is its top surface extruded along y, so a body that is a prism along y and
+    /// overlaps the block in y first touches it where its cross section touches the outline.
+    /// The vertical gap between the polygon's lower side and the outline is piecewise linear
+    /// in x, kinked only under their vertices: its smallest value at a vertex of either is the
+    /// descent. Vertices of the polygon's upper side only give larger gaps.
+    pub(crate) fn descent_to_touch(&self, polygon: &[[f32; 2]]) -> f32 {
+        // z of the segment a–b at x, for a.x ≤ x ≤ b.x.
+        fn along([ax, az]: [f32; 2], [bx, bz]: [f32; 2], x: f32) -> f32 {
+            az + (bz - az) * ((x - ax) / (bx - ax))
+        }
+        let mut descent = f32::INFINITY;
+        for segment in self.outline.windows(2) {
+            let (a, b) = (segment[0], segment[1]);
+            for &[x, z] in polygon {
+                if a[0] <= x && x <= b[0] {
+                    descent = descent.min(z - along(a, b, x));
+                }
+            }
+        }
+        for &[x, z] in &self.outline {
+            for (k, &p) in polygon.iter().enumerate() {
+                let q = polygon[(k + 1) % polygon.len()];
+                let (left, right) = if p[0] <= q[0] { (p, q) } else { (q, p) };
+                // A vertical side spans no x; its ends are vertices, counted above.
+                if left[0] <= x && x <= right[0] && left[0] < right[0] {
+                    descent = descent.min(along(left, right, x) - z);
+                }
+            }
+        }
+        descent
     }
 }
 
@@ -236,6 +276,10 @@ fn merge_collinear(xs: &mut Vec<f32>, zs: &mut Vec<f32>) {
 
 #[cfg(test)]
 mod tests {
+    use parry3d::math::Rot3;
+    use parry3d::query::{Ray, RayCast};
+    use parry3d::shape::Cuboid;
+
     use super::*;
 
     #[test]
@@ -298,5 +342,63 @@ mod tests {
             let t = t.as_triangle().expect("the feature is triangles");
             [t.a, t.b, t.c].iter().any(|v| v.x == 0.0 && v.z == 0.0)
         }));
+    }
+
+    #[test]
+    fn a_tilted_box_touches_where_rays_between_it_and_the_block_are_shortest() {
+        // Boxes as wide as the housing and the floating pad, 3 and 30 mm tall, at poses across
+        // the zone and the tilts.
+        let up = Vector::new(0.0, 0.0, 1.0);
+        for (index, profile) in STIMULI.iter().enumerate() {
+            let stimulus = Stimulus::new(profile, index);
+            for half in [Vector::new(40.0, 40.0, 15.0), Vector::new(20.0, 20.0, 1.5)] {
+                let cuboid = Cuboid::new(half);
+                for k in 0..=40 {
+                    let x = -20.0 + k as f32;
+                    let phi = -0.9 + 0.045 * k as f32;
+                    let pose =
+                        Pose::from_parts(Vector::new(x, 0.0, 60.0), Rot3::from_rotation_y(phi));
+                    let section = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)].map(
+                        |(sx, sz): (f32, f32)| {
+                            let p =
+                                pose.transform_point(Vector::new(sx * half.x, 0.0, sz * half.z));
+                            [p.x, p.z]
+                        },
+                    );
+                    let descent = stimulus.descent_to_touch(&section);
+                    // Down from points of the box's faces (its corners among them), off the
+                    // centre line where the quads' diagonals cross it; up from the outline's
+                    // vertices.
+                    let mut shortest = f32::INFINITY;
+                    for j in 0..=400 {
+                        let t = -1.0 + j as f32 / 200.0;
+                        for (u, w) in [(t, -1.0), (-1.0, t), (1.0, t)] {
+                            let origin =
+                                pose.transform_point(Vector::new(u * half.x, 0.3, w * half.z));
+                            let ray = Ray::new(origin, -up);
+                            if let Some(toi) = stimulus.shape.cast_local_ray(&ray, 1e3, true) {
+                                assert!(
+                                    toi >= descent - 1e-4,
+                                    "{} {x} {phi}: {toi} < {descent}",
+                                    profile.name
+                                );
+                                shortest = shortest.min(toi);
+                            }
+                        }
+                    }
+                    for &[vx, vz] in &stimulus.outline {
+                        let ray = Ray::new(Vector::new(vx, 0.3, vz), up);
+                        if let Some(toi) = cuboid.cast_ray(&pose, &ray, 1e3, true) {
+                            shortest = shortest.min(toi);
+                        }
+                    }
+                    assert!(
+                        (shortest - descent).abs() < 1e-4,
+                        "{} {x} {phi}: {shortest} vs {descent}",
+                        profile.name
+                    );
+                }
+            }
+        }
     }
 }

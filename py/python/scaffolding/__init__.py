@@ -35,7 +35,8 @@ invalid values raise subclasses that are also :class:`ValueError` (``InvalidActi
 ``InvalidPoseError``; a learner's NaN or infinite observation or reward
 ``NonFiniteInputError``; an unreadable training checkpoint ``CheckpointError``), a broken
 physics state raises
-``NonFiniteStateError`` (also a :class:`RuntimeError`), an unreadable transitions file
+``NonFiniteStateError`` and a failed tactile simulator call ``SimulatorError`` (both also
+:class:`RuntimeError`), an unreadable transitions file
 ``TransitionsFileError`` (also an :class:`OSError`); MCAP recordings raise subclasses of
 ``RecordingError`` (see :mod:`scaffolding.tactile`). Bad reset seeds raise Gymnasium's own
 ``gymnasium.error.Error``.
@@ -87,6 +88,7 @@ from scaffolding._native import (
     RecordingFileError,
     RecordingSchemaError,
     ScaffoldingError,
+    SimulatorError,
     TooManyClustersError,
     TransitionsFileError,
     TruncatedRecordingError,
@@ -122,6 +124,7 @@ __all__ = [
     "RecordingFileError",
     "RecordingSchemaError",
     "ScaffoldingError",
+    "SimulatorError",
     "TooManyClustersError",
     "TransitionsFileError",
     "TruncatedRecordingError",

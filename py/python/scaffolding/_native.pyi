@@ -40,6 +40,7 @@ __all__ = [
     "RecordingFileError",
     "RecordingSchemaError",
     "ScaffoldingError",
+    "SimulatorError",
     "TactileSimulator",
     "TooManyClustersError",
     "TransitionsFileError",
@@ -133,6 +134,10 @@ class TransitionsFileError(ScaffoldingError, OSError):
 
 class InvalidPoseError(ScaffoldingError, ValueError):
     """A tactile glance pose outside x ∈ [−1, 1], φ ∈ [−0.3π, 0.3π], or not finite."""
+
+class SimulatorError(ScaffoldingError, RuntimeError):
+    """The tactile simulator failed inside a glance, an internal error at that pose; the message
+    names the object, the pose and what failed."""
 
 class RecordingError(ScaffoldingError):
     """Base class of the errors reading or writing an MCAP recording."""

@@ -108,8 +108,9 @@ class Simulator:
 
         Returns the reading when the glance stopped, a ``(16, 16)`` float32 array in units of
         the sensor's full scale (rows along y, columns along x), and the event's name. Raises
-        ``UnknownNameError`` for an unknown object and ``InvalidPoseError`` for a pose outside
-        its range or not finite.
+        ``UnknownNameError`` for an unknown object, ``InvalidPoseError`` for a pose outside
+        its range or not finite, and ``SimulatorError`` (a ``RuntimeError``) if the simulator
+        fails inside the glance, naming the pose.
         """
         name = _name("object", object)
         pose = (_coordinate("x", x), _coordinate("phi", phi))
