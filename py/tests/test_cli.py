@@ -296,3 +296,9 @@ def test_agents_take_a_device(run: list[str]) -> None:
     assert json.loads(done.stdout.strip().splitlines()[-1])["device"] == "cpu"
     if not torch.cuda.is_available():
         refused(cli(*run, "--device", "cuda", "--no-progress"), "error: --device cuda: ")
+
+
+def test_plain_drops_the_markup_and_keeps_the_words() -> None:
+    text = "``result.json``, :class:`~scaffolding.curriculum.SkillTransfer`, :func:`a.b`"
+    assert _cli.plain(text) == "result.json, SkillTransfer, a.b"
+    assert _cli.plain(":mod:`the plots <scaffolding.plots>`") == "the plots"

@@ -79,12 +79,13 @@ def plain(text: str) -> str:
     """reStructuredText's inline markup as a terminal shows it: ````x```` as x,
     ``:class:`~a.b.C``` as C, ``:func:`a.b``` as a.b."""
     text = re.sub(r"``(.+?)``", r"\1", text, flags=re.DOTALL)
-    return re.sub(r":[a-z]+:`~?([^`<]+?)(?: <[^`]+>)?`", _role_text, text)
+    return re.sub(r":[a-z]+:`(~?)([^`<]+?)(?: <[^`]+>)?`", _role_text, text)
 
 
 def _role_text(match: re.Match[str]) -> str:
-    target = match.group(1)
-    return target.rsplit(".", 1)[-1] if match.group(0).split("`", 1)[1].startswith("~") else target
+    """A role's target, its last component only after ``~``."""
+    short, target = match.groups()
+    return target.rsplit(".", 1)[-1] if short else target
 
 
 def description(doc: str | None) -> str:
