@@ -370,9 +370,45 @@ def test_training_leaves_subnormal_arithmetic_as_it_found_it() -> None:
 
 def test_resuming_with_other_arguments_is_refused(tmp_path: Path) -> None:
     result_of(cli(*SMALL, "--steps", "300", "--logdir", str(tmp_path)))
-    done = cli(*SMALL, "--steps", "600", "--resume", "--logdir", str(tmp_path))
-    assert done.returncode == 2 and "other arguments: ['steps']" in done.stderr
+    done = cli(*SMALL, "--steps", "300", "--gamma", "0.9", "--resume", "--logdir", str(tmp_path))
+    assert done.returncode == 2 and "other arguments: ['gamma']" in done.stderr
     assert "Traceback" not in done.stderr
+
+
+def test_more_steps_extend_a_finished_run_as_if_it_had_been_started_that_long(
+    tmp_path: Path,
+) -> None:
+    first, fresh = tmp_path / "extended", tmp_path / "fresh"
+    result_of(cli(*SMALL, "--steps", "600", "--logdir", str(first)))
+    extended = result_of(cli(*SMALL, "--steps", "1200", "--resume", "--logdir", str(first)))
+    whole = result_of(cli(*SMALL, "--steps", "1200", "--eval-points", "4", "--logdir", str(fresh)))
+    assert [p["step"] for p in extended["curve"]] == [300, 600, 900, 1200]  # type: ignore[index]
+    assert extended["curve"] == whole["curve"]
+    assert extended["r_global"] == whole["r_global"]
+    for a, b in zip(
+        dqn.load_policy(first / dqn.POLICY)[0].parameters(),
+        dqn.load_policy(fresh / dqn.POLICY)[0].parameters(),
+        strict=True,
+    ):
+        assert torch.equal(a, b)
+
+
+@pytest.mark.parametrize(
+    ("steps", "message"),
+    [
+        (["--steps", "300"], "extend a run, not shorten it to --steps 300"),
+        (["--steps", "700"], "extend it to a multiple of 300 steps"),
+        (["--steps", "1200", "--eval-points", "3"], "--eval-points 3 does not continue"),
+    ],
+)
+def test_a_resumption_that_cannot_extend_the_run_is_refused(
+    tmp_path: Path, steps: list[str], message: str
+) -> None:
+    result_of(cli(*SMALL, "--steps", "600", "--logdir", str(tmp_path)))
+    before = (tmp_path / dqn.RESULT).read_bytes()
+    done = cli(*SMALL, *steps, "--resume", "--logdir", str(tmp_path))
+    assert done.returncode == 2 and message in done.stderr and "Traceback" not in done.stderr
+    assert (tmp_path / dqn.RESULT).read_bytes() == before
 
 
 @pytest.mark.parametrize(

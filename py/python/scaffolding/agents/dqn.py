@@ -54,7 +54,8 @@ it).
 The run writes TensorBoard scalars (``train/loss``, ``train/epsilon``,
 ``train/episode_return``, ``eval/mean_return``, ``eval/success_rate``) when ``tensorboard`` is
 installed, a checkpoint ``DIR/checkpoint.pt`` (written atomically, with the replay buffer, the
-optimiser, the environment and every random stream: ``--resume`` continues bit for bit), the
+optimiser, the environment and every random stream: ``--resume`` continues bit for bit, and
+with more ``--steps`` extends a run, finished or not, as if it had been started that long), the
 greedy policy ``DIR/policy/``, and prints one JSON object, also saved as ``DIR/result.json``.
 The checkpoint holds tensors and plain values only, the environment as its own state data
 (:meth:`scaffolding.envs.ScaffoldingEnv.state_dict`): opening one runs no code.
@@ -203,7 +204,7 @@ class Args:
     checkpoint_every: int = 50_000
     """steps between checkpoints (one is always written at the end)"""
     resume: bool = False
-    """continue from logdir's checkpoint if there is one"""
+    """continue from logdir's checkpoint if there is one (with more --steps: extend the run)"""
     force: bool = False
     """start afresh in a logdir that holds an earlier run's checkpoint, result or policy"""
     threads: int = 1
@@ -236,8 +237,9 @@ def with_preset(args: Args) -> Args:
 
 
 #: Fields that may differ between a checkpointed run and its resumption.
-#: ``steps`` is not among them: the evaluation points depend on it.
 _RESUMABLE = {"resume", "force", "threads", "progress", "logdir", "checkpoint_every", "device"}
+#: Fields that a resumption may raise together, as :func:`extended` checks.
+_EXTENSIBLE = {"steps", "eval_points"}
 
 #: What a checkpoint holds (:meth:`Run.state`).
 _CHECKPOINT_KEYS = (
@@ -694,6 +696,35 @@ def epsilon(args: Args, step: int) -> float:
     return args.epsilon_start + fraction * (args.epsilon_end - args.epsilon_start)
 
 
+def extended(args: Args, saved: Mapping[str, Any], path: Path) -> Args:
+    """``args`` for resuming the run of ``saved`` arguments from its checkpoint ``path``:
+    unchanged for the same ``--steps``; for more steps (``--steps 4000 --resume`` on a
+    2000-step run, finished or not), with ``--eval-points`` raised to keep the evaluation
+    spacing where it was left as it was. An extended run then evaluates, learns and ends as a
+    fresh run of those arguments would, since neither the learning nor ε depends on
+    ``--steps``. Raises :class:`CheckpointError` for fewer steps, or for evaluation points
+    that do not continue the saved run's."""
+    steps, points = saved.get("steps"), saved.get("eval_points")
+    if not (isinstance(steps, int) and isinstance(points, int)) or args.steps == steps:
+        return args
+    if args.steps < steps:
+        raise CheckpointError(
+            f"{path}: the checkpointed run has {steps} steps; --resume can extend a run, "
+            f"not shorten it to --steps {args.steps}"
+        )
+    if args.eval_points == points and args.steps * points % steps == 0:
+        args = dataclasses.replace(args, eval_points=args.steps * points // steps)
+    grid = _native.eval_steps(steps=steps, eval_points=points)
+    if _native.eval_steps(steps=args.steps, eval_points=args.eval_points)[:points] != grid:
+        unit = steps // math.gcd(steps, points)
+        raise CheckpointError(
+            f"{path}: --steps {args.steps} --eval-points {args.eval_points} does not continue "
+            f"the evaluation points of the checkpointed {steps}-step run (every "
+            f"{steps / points:g} steps): extend it to a multiple of {unit} steps"
+        )
+    return args
+
+
 def _plain(value: object) -> object:
     """Tuples as lists: a checkpoint may hold either for a tuple argument."""
     return list(value) if isinstance(value, tuple) else value
@@ -744,16 +775,19 @@ class Run:
             "python": random.getstate(),
         }
 
-    def restore(self, state: dict[str, Any], args: Args, path: Path) -> None:
+    def restore(self, state: dict[str, Any], args: Args, path: Path) -> Args:
         """Continues from the checkpoint ``path`` (holding ``state``) of a run with the same
-        arguments."""
+        arguments, or of a shorter one that ``args`` extends (see :func:`extended`); returns
+        the arguments to continue with."""
         saved = state["args"]
         if not isinstance(saved, dict):
             raise CheckpointError(f"{path}: not a checkpoint of this trainer (no arguments)")
+        args = extended(args, saved, path)
+        free = _RESUMABLE | (_EXTENSIBLE if args.steps != saved.get("steps") else set())
         changed = [
             k
             for k, v in dataclasses.asdict(args).items()
-            if k not in _RESUMABLE and _plain(saved.get(k)) != _plain(v)
+            if k not in free and _plain(saved.get(k)) != _plain(v)
         ]
         if changed:
             raise CheckpointError(
@@ -764,6 +798,7 @@ class Run:
         except (KeyError, TypeError, ValueError, AttributeError, RuntimeError) as e:
             # InvalidStateError is a ValueError: a damaged environment state lands here too.
             raise CheckpointError(f"{path}: not a checkpoint of this trainer ({e})") from e
+        return args
 
     def _restore(self, state: Mapping[str, Any]) -> None:
         """:meth:`restore` of checked arguments; the environment first, since it checks its
@@ -886,7 +921,7 @@ def _train(args: Args) -> dict[str, Any]:
     # Only our environments save their state without pickling it (see check_args).
     checkpoint = logdir / CHECKPOINT if logdir is not None and own else None
     if args.resume and checkpoint is not None and checkpoint.exists():
-        run.restore(load_checkpoint(checkpoint, _CHECKPOINT_KEYS), args, checkpoint)
+        args = run.restore(load_checkpoint(checkpoint, _CHECKPOINT_KEYS), args, checkpoint)
     first_step = run.step
     loss, truncation = args.loss, args.truncation
     assert loss is not None and truncation is not None, "train() sets them from the preset"
