@@ -454,6 +454,26 @@ def test_table_rows_parse_and_bad_rows_exit_with_status_2() -> None:
     assert done.returncode == 2 and "unknown row 'strategy-3/50'" in done.stderr
 
 
+def test_the_best_transfer_row_is_compared_with_regular_learning_and_the_thesis() -> None:
+    def row(name: str, r_global: list[float]) -> dict[str, object]:
+        curriculum = None if name == "regular" else {"strategy": name.split("/")[0]}
+        return {
+            "row": name,
+            "curriculum": curriculum,
+            "r_global_mean": float(np.mean(r_global)),
+            "runs": [{"r_global": r} for r in r_global],
+        }
+
+    regular = row("regular", [60.0, 100.0, 140.0])
+    rows = [regular, row("strategy-1/50", [170.0, 180.0]), row("strategy-3/cos/5000", [90.0])]
+    best = table_10_3.best_transfer_ratio(rows)
+    assert best is not None and best["row"] == "strategy-1/50"
+    assert best["ratio"] == pytest.approx(1.75) and best["low"] < 1.75 < best["high"]
+    assert best["thesis"] == pytest.approx(139.33 / 73.61)
+    assert table_10_3.best_transfer_ratio(rows[:1]) is None
+    assert table_10_3.best_transfer_ratio([row("regular", [0.0, 10.0]), rows[1]]) is None
+
+
 def test_table_runs_and_writes_its_outputs(tmp_path: Path) -> None:
     rows = "regular,strategy-2/2"
     flags = ["--rows", rows, "--runs", "2", "--steps", "300", "--eval-points", "2"]
@@ -470,6 +490,7 @@ def test_table_runs_and_writes_its_outputs(tmp_path: Path) -> None:
     )
     table = (tmp_path / "table.md").read_text()
     assert "| regular learning |  | 0 |" in table and "73.61 ± 17.47" in table
+    assert doc["best_transfer_ratio"] == table_10_3.best_transfer_ratio(doc["results"])
     # The table is not replaced without --force, and nothing runs.
     again = cli(*flags, module="scaffolding.experiments.table_10_3")
     assert again.returncode == 2 and "--force" in again.stderr

@@ -105,6 +105,19 @@ def test_one_repeat_shows_n_and_no_standard_error(
     capsys.readouterr()
 
 
+def test_the_bootstrap_interval_of_a_ratio_holds_it_and_is_reproducible() -> None:
+    assert _runs.ratio_interval([2.0, 2.0, 2.0], [1.0, 1.0]) == (2.0, 2.0, 2.0)
+    regular, transfer = [60.0, 80.0, 100.0, 120.0, 140.0], [150.0, 160.0, 170.0, 180.0]
+    ratio, low, high = _runs.ratio_interval(transfer, regular, seed=3)
+    assert ratio == pytest.approx(165 / 100) and low < ratio < high
+    assert (ratio, low, high) == _runs.ratio_interval(transfer, regular, seed=3)
+    # Regular runs of a quarter of the spread, with the same mean: a narrower interval.
+    _, narrow_low, narrow_high = _runs.ratio_interval(transfer, [90.0, 95, 100, 105, 110], seed=3)
+    assert low < narrow_low < ratio < narrow_high < high
+    with pytest.raises(ValueError, match="positive"):
+        _runs.ratio_interval(transfer, [0.0, 10.0])
+
+
 def test_an_error_below_the_last_digit_shows_one_significant_figure() -> None:
     assert _runs.cell([0.999, 0.9992, 0.9994]) == "0.999 ± 0.0001"
     assert _runs.cell([1.0, 1.0, 0.9997]) == "1.000 ± 0.0001"

@@ -145,6 +145,31 @@ def mean_sem(values: Sequence[float]) -> tuple[float, float | None]:
     return mean, math.sqrt(var / n)
 
 
+def ratio_interval(
+    numerator: Sequence[float],
+    denominator: Sequence[float],
+    *,
+    level: float = 0.95,
+    resamples: int = 10_000,
+    seed: int = 0,
+) -> tuple[float, float, float]:
+    """The ratio of the means of two independent sets of runs, and its percentile bootstrap
+    interval at ``level``: each set resampled with replacement on its own, ``resamples``
+    times from a generator seeded with ``seed``, so the interval is reproducible. The
+    denominator's values must be positive (a ratio to a mean of zero has no value)."""
+    import numpy as np
+
+    a, b = np.asarray(numerator, dtype=float), np.asarray(denominator, dtype=float)
+    if not (len(a) and len(b) and (b > 0).all()):
+        raise ValueError("a ratio interval needs runs on both sides, the denominator's positive")
+    rng = np.random.default_rng(seed)
+    means_a = a[rng.integers(len(a), size=(resamples, len(a)))].mean(axis=1)
+    means_b = b[rng.integers(len(b), size=(resamples, len(b)))].mean(axis=1)
+    tail = (1 - level) / 2
+    low, high = np.quantile(means_a / means_b, [tail, 1 - tail])
+    return float(a.mean() / b.mean()), float(low), float(high)
+
+
 def cell(values: Sequence[float | None], digits: int = 3) -> str:
     """``mean ± sem`` of the values, the value alone for one, ``—`` if there are none."""
     present = [v for v in values if v is not None]

@@ -202,6 +202,25 @@ def summarise(options: TableArgs, row: Row, runs: Sequence[dict[str, Any]]) -> d
     }
 
 
+def best_transfer_ratio(summaries: Sequence[dict[str, Any]]) -> dict[str, Any] | None:
+    """R_global of the best transfer row over regular learning's, with the 95 % percentile
+    bootstrap interval over the runs of both (``None`` without both kinds of row, or where a
+    regular run's R_global is not positive)."""
+    regular = [s for s in summaries if s["curriculum"] is None]
+    transfer = [s for s in summaries if s["curriculum"] is not None]
+    if not (regular and transfer) or min(r["r_global"] for r in regular[0]["runs"]) <= 0:
+        return None
+    best = max(transfer, key=lambda s: s["r_global_mean"])
+    ratio, low, high = _runs.ratio_interval(
+        [r["r_global"] for r in best["runs"]], [r["r_global"] for r in regular[0]["runs"]]
+    )
+    reference = thesis.TABLE_10_3.get(parse_row(best["row"]))
+    thesis_ratio = (
+        None if reference is None else reference[0] / thesis.TABLE_10_3[parse_row("regular")][0]
+    )
+    return {"row": best["row"], "ratio": ratio, "low": low, "high": high, "thesis": thesis_ratio}
+
+
 def _steps(steps: int | None) -> str:
     return "–" if steps is None else f"≈ {round(steps / 1000)}k"
 
@@ -253,6 +272,14 @@ def markdown(summaries: Sequence[dict[str, Any]], options: TableArgs, wall: floa
         "Steps to 80 %: first evaluation point where the mean success rate reaches 0.8. "
         f"Source steps: mean learning steps spent on source tasks. Wall time {wall:.0f} s."
     )
+    best = best_transfer_ratio(summaries)
+    if best is not None:
+        legend += (
+            f"\n\nBest transfer row ({best['row']}) against regular learning: "
+            f"{best['ratio']:.2f}× in R_global, 95 % bootstrap interval "
+            f"{best['low']:.2f}–{best['high']:.2f} (10 000 resamples of each row's runs)"
+            + ("." if best["thesis"] is None else f"; thesis, the same row: {best['thesis']:.2f}×.")
+        )
     command = "python -m scaffolding.experiments.table_10_3 " + " ".join(sys.argv[1:])
     return (
         "### DQN (Tab. 10.3)\n\n"
@@ -282,7 +309,13 @@ def main(argv: Sequence[str] | None = None) -> None:
         summarise(options, row, results[i * n : (i + 1) * n]) for i, row in enumerate(rows)
     ]
     wall = time.monotonic() - started
-    doc = {"repr": "dqn", "rows_planned": len(rows), "results": summaries, "wall_seconds": wall}
+    doc = {
+        "repr": "dqn",
+        "rows_planned": len(rows),
+        "results": summaries,
+        "best_transfer_ratio": best_transfer_ratio(summaries),
+        "wall_seconds": wall,
+    }
     _runs.write_outputs(options.out, markdown(summaries, options, wall), doc)
     if options.out is not None:
         from scaffolding import plots
