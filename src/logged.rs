@@ -8,16 +8,26 @@
 //! | array | shape | dtype | meaning |
 //! | --- | --- | --- | --- |
 //! | `state` | `(N, D)` or `(N,)` | float, or integer for already discrete states | the state (sensor vector) before the action |
-//! | `action` | `(N,)` | integer ≥ 0 | the action executed |
+//! | `action` | `(N,)` | integer in `0..A` | the action executed; A = the largest action + 1 is the number of actions, shared by every action set |
 //! | `next_state` | like `state` | like `state` | the state after it |
-//! | `action_set` | `(N,)` | integer ≥ 0 | which action set the transition was logged with |
+//! | `action_set` | `(N,)` | integer ≥ 0 | which action set the transition was logged with; every action set logs every action `0..A` at least once |
+//!
+//! What is checked before anything is ranked, each failure an error that names the entry:
+//! every zip entry against its CRC-32; the four arrays' shapes, dtypes and rows; and the
+//! consistency of `action_set` and `action` (the last column of the table). A random policy
+//! over the actions logs each of them many times; an action set that never logs some action is
+//! what one damaged row leaves (a bogus set id with a single action, or a bogus action value
+//! that no set logs with the actions below it), and ranking it would rank noise.
 //!
 //! Continuous states (float, `(N, D)`) are tessellated as in the thesis: K-Means over all
 //! `state` and `next_state` rows for every requested K, each repeat with another seed. Integer
 //! states `(N,)` are cells already: K and the repeats are then irrelevant and the report has
-//! one value per action set, with K = the number of distinct state ids.
+//! one value per action set, with K = the number of distinct state ids of the file (the state
+//! space the action sets share).
 //!
-//! Each action set is named by its id (`"0"`, `"1"`, …) in the report.
+//! Each action set is named by its id (`"0"`, `"1"`, …) in the report, and each reports the
+//! cells *it* visits (those in which at least one of its transitions starts, the cells that
+//! have an estimate in its ⟨M⟩) beside the shared K, for continuous and integer states alike.
 
 use std::fs::File;
 use std::io::{self, BufReader, Read, Seek};
@@ -27,7 +37,7 @@ use npyz::npz::NpzArchive;
 use npyz::{DType, NpyFile, TypeChar};
 
 use crate::infotheory::{self, KMeansConfig, MiConfig};
-use crate::ranking::Ranking;
+use crate::ranking::{Measured, Ranking};
 use crate::seeding::derive_seed;
 
 /// What can be wrong with a transitions file.
@@ -80,6 +90,33 @@ pub enum LoggedError {
         name: &'static str,
         /// What is wrong.
         problem: String,
+    },
+    /// The `action_set` and `action` entries disagree: an action set never logs some of the
+    /// actions `0..A` (A = the largest action + 1) that the file's actions span. A damaged row
+    /// gives such a file: a bogus set id logs one action, a bogus action value leaves every
+    /// set without the actions up to it.
+    #[error(
+        "{path}: the entries `action_set` and `action` disagree: action set {set} never logs \
+         {} of the {actions} actions 0..{} (first missing: {}); every action set must log \
+         every action; the entry `{entry}` looks damaged",
+        .missing_count,
+        .actions - 1,
+        .missing.iter().map(u64::to_string).collect::<Vec<_>>().join(", ")
+    )]
+    Inconsistent {
+        /// The file.
+        path: String,
+        /// The entry that looks damaged: `action` when no action set logs every action (an
+        /// action value out of line with the others), else `action_set` (a set id out of line).
+        entry: &'static str,
+        /// The first action set that misses actions.
+        set: u32,
+        /// How many actions it misses.
+        missing_count: u64,
+        /// The first few of them, ascending.
+        missing: Vec<u64>,
+        /// A: the number of actions of the file.
+        actions: u64,
     },
     /// Clustering or estimation failed (for example more cells than states).
     #[error(transparent)]
@@ -314,6 +351,56 @@ fn common_rows(arrays: &[(&'static str, &Array)], path: &str) -> Result<u64, Log
     }
 }
 
+/// At most this many missing actions are listed in [`LoggedError::Inconsistent`].
+const MISSING_SHOWN: usize = 3;
+
+/// Checks that every action set logs every action `0..A` (A = the largest action + 1): the
+/// format's consistency of `action_set` and `action`.
+fn check_consistent(action: &[u32], action_set: &[u32], path: &str) -> Result<(), LoggedError> {
+    let Some(&max) = action.iter().max() else {
+        return Ok(());
+    };
+    let actions = u64::from(max) + 1;
+    let mut pairs: Vec<(u32, u32)> = action_set
+        .iter()
+        .copied()
+        .zip(action.iter().copied())
+        .collect();
+    pairs.sort_unstable();
+    pairs.dedup();
+    // The first set that misses actions: (set, how many, the first few).
+    let mut incomplete: Option<(u32, u64, Vec<u64>)> = None;
+    let mut complete = false;
+    for group in pairs.chunk_by(|a, b| a.0 == b.0) {
+        let logged = group.len() as u64;
+        if logged == actions {
+            complete = true;
+        } else if incomplete.is_none() {
+            let logs = |a: u64| {
+                group
+                    .binary_search_by_key(&a, |&(_, x)| u64::from(x))
+                    .is_ok()
+            };
+            let missing = (0..actions)
+                .filter(|&a| !logs(a))
+                .take(MISSING_SHOWN)
+                .collect();
+            incomplete = Some((group[0].0, actions - logged, missing));
+        }
+    }
+    match incomplete {
+        None => Ok(()),
+        Some((set, missing_count, missing)) => Err(LoggedError::Inconsistent {
+            path: path.to_owned(),
+            entry: if complete { "action_set" } else { "action" },
+            set,
+            missing_count,
+            missing,
+            actions,
+        }),
+    }
+}
+
 /// Reads the transitions of an `.npz` archive from `reader`; `path` names it in errors.
 pub fn read_transitions(
     mut reader: impl Read + Seek,
@@ -346,6 +433,7 @@ pub fn read_transitions(
         });
     }
     let action_set = ids(action_set.1, Some(n), path, "action_set")?;
+    check_consistent(&action, &action_set, path)?;
     let state = states(state.1, n, path, "state")?;
     let next_state = states(next_state.1, n, path, "next_state")?;
     Ok(Transitions {
@@ -388,13 +476,14 @@ pub fn rank_transitions(
             return Err(invalid(name, format!("has {len} rows, expected N = {n}")));
         }
     }
+    check_consistent(action, action_set, "transitions")?;
     let n_actions = action.iter().max().map_or(1, |&m| m as usize + 1);
     // The ids that occur, not 0..=max: a file with one id near 2^32 must not make us loop
     // over (or allocate for) ids that never occur.
     let sets = distinct(action_set);
 
-    // per K: (K, values[set][repeat])
-    let per_k: Vec<(usize, Vec<Vec<f64>>)> = match (state, next_state) {
+    // per K: (K, per set: (⟨M⟩ of every repeat, visited cells of every repeat, transitions))
+    let per_k: Vec<(usize, Vec<Measured>)> = match (state, next_state) {
         (States::Discrete(s), States::Discrete(s2)) => {
             let ids = distinct(s.iter().chain(s2));
             let cell = |v: &[u32]| -> Vec<u32> {
@@ -403,13 +492,17 @@ pub fn rank_transitions(
                     .collect()
             };
             let (s, s2, k) = (cell(s), cell(s2), ids.len());
-            vec![(
-                k,
-                per_set(&s, action, &s2, action_set, &sets, k, n_actions, mi)?
-                    .into_iter()
-                    .map(|v| vec![v])
-                    .collect(),
-            )]
+            let measured = per_set(&s, action, &s2, action_set, &sets, k, n_actions, mi)?
+                .into_iter()
+                .zip(&sets)
+                .map(|((m, visited, transitions), id)| Measured {
+                    name: id.to_string(),
+                    values: vec![m],
+                    visited: vec![visited],
+                    transitions,
+                })
+                .collect();
+            vec![(k, measured)]
         }
         (
             States::Continuous { dim, rows },
@@ -423,7 +516,15 @@ pub fn rank_transitions(
                 .iter()
                 .enumerate()
                 .map(|(i, &k)| {
-                    let mut values = vec![Vec::with_capacity(repeats); sets.len()];
+                    let mut measured: Vec<Measured> = sets
+                        .iter()
+                        .map(|id| Measured {
+                            name: id.to_string(),
+                            values: Vec::with_capacity(repeats),
+                            visited: Vec::with_capacity(repeats),
+                            transitions: 0,
+                        })
+                        .collect();
                     for r in 0..repeats as u64 {
                         let config = KMeansConfig {
                             k,
@@ -433,15 +534,14 @@ pub fn rank_transitions(
                         let voronoi = infotheory::kmeans(&all, *dim, &config)?.voronoi();
                         let s = voronoi.assign(rows)?;
                         let s2 = voronoi.assign(rows2)?;
-                        for (set, m) in
-                            per_set(&s, action, &s2, action_set, &sets, k, n_actions, mi)?
-                                .into_iter()
-                                .enumerate()
-                        {
-                            values[set].push(m);
+                        let per = per_set(&s, action, &s2, action_set, &sets, k, n_actions, mi)?;
+                        for (m, (value, visited, transitions)) in measured.iter_mut().zip(per) {
+                            m.values.push(value);
+                            m.visited.push(visited);
+                            m.transitions = transitions;
                         }
                     }
-                    Ok((k, values))
+                    Ok((k, measured))
                 })
                 .collect::<Result<_, LoggedError>>()?
         }
@@ -453,13 +553,8 @@ pub fn rank_transitions(
         }
     };
     let mut ranking = Ranking::new(mi);
-    for (k, values) in per_k {
-        let named = sets
-            .iter()
-            .zip(values)
-            .map(|(id, v)| (id.to_string(), v))
-            .collect();
-        ranking.add(k, named)?;
+    for (k, measured) in per_k {
+        ranking.add(k, measured)?;
     }
     Ok(ranking)
 }
@@ -470,7 +565,8 @@ fn distinct<'a>(values: impl IntoIterator<Item = &'a u32>) -> Vec<u32> {
     set.into_iter().collect()
 }
 
-/// ⟨M⟩ of the transitions of each action set in `ids`.
+/// ⟨M⟩ of the transitions of each action set in `ids`, with the cells each visits and its
+/// number of transitions.
 #[allow(clippy::too_many_arguments)]
 fn per_set(
     s: &[u32],
@@ -481,7 +577,7 @@ fn per_set(
     k: usize,
     n_actions: usize,
     mi: &MiConfig,
-) -> Result<Vec<f64>, LoggedError> {
+) -> Result<Vec<(f64, usize, usize)>, LoggedError> {
     ids.iter()
         .map(|&set| {
             let pick = |v: &[u32]| -> Vec<u32> {
@@ -491,9 +587,10 @@ fn per_set(
                     .map(|(v, _)| *v)
                     .collect()
             };
+            let actions = pick(a);
             let report =
-                infotheory::mutual_information(&pick(s), &pick(a), &pick(s2), k, n_actions, mi)?;
-            Ok(report.mean)
+                infotheory::mutual_information(&pick(s), &actions, &pick(s2), k, n_actions, mi)?;
+            Ok((report.mean, report.visited, actions.len()))
         })
         .collect()
 }

@@ -122,6 +122,41 @@ pub struct FrameResult {
     pub rank: usize,
     /// ⟨M⟩ of every repeat.
     pub values: Vec<f64>,
+    /// Cells visited in every repeat (beside `values`): the cells, of the K, in which at least
+    /// one counted transition starts, i.e. those that have an estimate in ⟨M⟩. For logged
+    /// transitions each action set counts its own.
+    #[serde(default)]
+    pub visited: Vec<usize>,
+    /// Transitions counted per repeat; `transitions / visited` is the mean number of visits
+    /// of a visited cell, what the plug-in estimate of a cell rests on.
+    #[serde(default)]
+    pub transitions: usize,
+}
+
+impl FrameResult {
+    /// Mean number of visited cells over the repeats (`NaN` without repeats).
+    #[must_use]
+    pub fn visited_mean(&self) -> f64 {
+        self.visited.iter().sum::<usize>() as f64 / self.visited.len() as f64
+    }
+
+    /// Mean visits of a visited cell: transitions per visited cell, averaged over the repeats.
+    #[must_use]
+    pub fn visits_per_cell(&self) -> f64 {
+        self.transitions as f64 / self.visited_mean()
+    }
+}
+
+/// One candidate of [`Ranking::add`]: an action set measured at one K in every repeat.
+pub(crate) struct Measured {
+    /// The action set's name.
+    pub(crate) name: String,
+    /// ⟨M⟩ of every repeat.
+    pub(crate) values: Vec<f64>,
+    /// Cells visited in every repeat.
+    pub(crate) visited: Vec<usize>,
+    /// Transitions counted per repeat.
+    pub(crate) transitions: usize,
 }
 
 /// The ranking of every frame at every K.
@@ -177,9 +212,13 @@ pub fn rank_action_sets(
     progress: &(dyn Fn() + Sync),
 ) -> Result<Ranking, RankingError> {
     config.validate()?;
-    // values[k][f][repeat]
+    // values[k][f][repeat], visited[k][f][repeat]
     let mut values =
         vec![vec![Vec::with_capacity(config.repeats); config.frames.len()]; config.cells.len()];
+    let mut visited = values
+        .iter()
+        .map(|v| vec![Vec::new(); v.len()])
+        .collect::<Vec<_>>();
     for repeat in 0..config.repeats as u64 {
         let seed = derive_seed(config.seed, &[repeat]);
         let tessellation = tessellate(config, seed, progress)?;
@@ -200,15 +239,26 @@ pub fn rank_action_sets(
             })
             .collect::<Result<Vec<_>, RankingError>>()?;
         for (f, estimates) in per_frame.into_iter().enumerate() {
-            for (k, m) in estimates.into_iter().enumerate() {
+            for (k, (m, cells)) in estimates.into_iter().enumerate() {
                 values[k][f].push(m);
+                visited[k][f].push(cells);
             }
         }
     }
     let mut ranking = Ranking::new(&config.mi);
-    for (k, per_frame) in values.into_iter().enumerate() {
-        let names = config.frames.iter().map(|f| f.name().to_owned());
-        ranking.add(config.cells[k], names.zip(per_frame).collect())?;
+    for (k, (per_frame, visited)) in values.into_iter().zip(visited).enumerate() {
+        let measured = config
+            .frames
+            .iter()
+            .zip(per_frame.into_iter().zip(visited))
+            .map(|(frame, (values, visited))| Measured {
+                name: frame.name().to_owned(),
+                values,
+                visited,
+                transitions: config.transitions,
+            })
+            .collect();
+        ranking.add(config.cells[k], measured)?;
     }
     Ok(ranking)
 }
@@ -223,33 +273,37 @@ impl Ranking {
         }
     }
 
-    /// Ranks the candidates measured at `cells` cells (name, ⟨M⟩ of every repeat) and appends
-    /// them in rank order.
+    /// Ranks the candidates measured at `cells` cells and appends them in rank order.
     pub(crate) fn add(
         &mut self,
         cells: usize,
-        candidates: Vec<(String, Vec<f64>)>,
+        candidates: Vec<Measured>,
     ) -> Result<(), infotheory::Error> {
+        let named: Vec<(&str, &[f64])> = candidates
+            .iter()
+            .map(|c| (c.name.as_str(), c.values.as_slice()))
+            .collect();
         for Ranked {
             name,
             rank,
             mean,
             std_error,
             ..
-        } in infotheory::rank(&candidates)?
+        } in infotheory::rank(&named)?
         {
-            let values = candidates
+            let measured = candidates
                 .iter()
-                .find(|(n, _)| *n == name)
-                .map(|(_, v)| v.clone())
-                .unwrap_or_default();
+                .find(|c| c.name == name)
+                .expect("a ranked candidate");
             self.results.push(FrameResult {
                 frame: name,
                 cells,
                 mean,
                 sem: std_error,
                 rank,
-                values,
+                values: measured.values.clone(),
+                visited: measured.visited.clone(),
+                transitions: measured.transitions,
             });
         }
         Ok(())
@@ -393,11 +447,12 @@ struct Walk {
 }
 
 impl Walk {
+    /// ⟨M⟩ over the cells of `voronoi`, and how many of them the walk visits.
     fn mean_mutual_information(
         &self,
         voronoi: &Voronoi,
         mi: &MiConfig,
-    ) -> Result<f64, RankingError> {
+    ) -> Result<(f64, usize), RankingError> {
         let cells = voronoi.assign_walk(&self.points)?;
         let (mut s, mut a, mut s2) = (Vec::new(), Vec::new(), Vec::new());
         for &(from, action, to) in &self.transitions {
@@ -407,7 +462,7 @@ impl Walk {
         }
         let report =
             infotheory::mutual_information(&s, &a, &s2, voronoi.len(), self.n_actions, mi)?;
-        Ok(report.mean)
+        Ok((report.mean, report.visited))
     }
 }
 

@@ -44,8 +44,9 @@ pub fn mcap(bytes: &[u8]) {
 
 /// The `.npz` reader of logged transitions (`rank-actions --transitions`): any bytes are
 /// transitions or a `LoggedError`; an archive it accepts has every entry intact (each reads to
-/// its end with its CRC-32 matching); small readable ones are also ranked, which checks the
-/// arrays against each other.
+/// its end with its CRC-32 matching) and consistent `action_set` and `action` entries (every
+/// action set logs every action `0..A`, A = the largest action + 1); small readable ones are
+/// also ranked, which checks the arrays against each other.
 pub fn npz_transitions(bytes: &[u8]) {
     let Ok(t) = read_transitions(Cursor::new(bytes), "fuzz.npz") else {
         return;
@@ -58,6 +59,19 @@ pub fn npz_transitions(bytes: &[u8]) {
         let name = entry.name().to_owned();
         std::io::copy(&mut entry, &mut std::io::sink())
             .unwrap_or_else(|e| panic!("accepted with a damaged entry {name}: {e}"));
+    }
+    let actions = t.action.iter().max().map_or(0, |&m| u64::from(m) + 1);
+    let mut logged: BTreeMap<u32, std::collections::BTreeSet<u32>> = BTreeMap::new();
+    for (&set, &action) in t.action_set.iter().zip(&t.action) {
+        logged.entry(set).or_default().insert(action);
+    }
+    for (set, set_actions) in logged {
+        assert_eq!(
+            set_actions.len() as u64,
+            actions,
+            "accepted action set {set}, which logs {} of the {actions} actions",
+            set_actions.len()
+        );
     }
     if t.action.len() <= 64 {
         let _ = rank_transitions(

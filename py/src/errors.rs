@@ -181,9 +181,11 @@ pub(crate) fn from_logged(err: scaffolding::logged::LoggedError) -> PyErr {
     use scaffolding::logged::LoggedError as E;
     match err {
         E::Io { .. } => error(Kind::TransitionsFile, err.to_string()),
-        E::Damaged { .. } | E::Rows { .. } | E::Missing { .. } | E::Invalid { .. } => {
-            error(Kind::InvalidData, err.to_string())
-        }
+        E::Damaged { .. }
+        | E::Rows { .. }
+        | E::Missing { .. }
+        | E::Invalid { .. }
+        | E::Inconsistent { .. } => error(Kind::InvalidData, err.to_string()),
         E::Info(err) => from_info(err),
     }
 }

@@ -201,7 +201,7 @@ pub(crate) fn mutual_information<'py>(
 }
 
 /// A ranking as the CLI's JSON: `{"unit", "estimator", "results": [{"frame", "cells", "mean",
-/// "sem", "rank", "values"}]}`.
+/// "sem", "rank", "values", "visited", "transitions"}]}`.
 fn ranking_dict<'py>(py: Python<'py>, ranking: &Ranking) -> PyResult<Bound<'py, PyDict>> {
     let results = PyList::empty(py);
     for r in &ranking.results {
@@ -212,6 +212,8 @@ fn ranking_dict<'py>(py: Python<'py>, ranking: &Ranking) -> PyResult<Bound<'py, 
         row.set_item("sem", r.sem)?;
         row.set_item("rank", r.rank)?;
         row.set_item("values", &r.values)?;
+        row.set_item("visited", &r.visited)?;
+        row.set_item("transitions", r.transitions)?;
         results.append(row)?;
     }
     let out = PyDict::new(py);

@@ -265,6 +265,8 @@ fn table(ranking: &Ranking, comparison: &Comparison, subject: Subject) -> String
             write!(head, " thesis {k} | thesis rank |").unwrap();
             rule.push_str(" ---: | ---: |");
         }
+        head.push_str(" visited |");
+        rule.push_str(" ---: |");
     }
     let mut out = format!("{head}\n{rule}\n");
     for first in ranking.results.iter().filter(|r| r.cells == cells[0]) {
@@ -289,16 +291,19 @@ fn table(ranking: &Ranking, comparison: &Comparison, subject: Subject) -> String
                     None => out.push_str(" – | – |"),
                 }
             }
+            write!(out, " {} |", visited(r)).unwrap();
         }
         out.push('\n');
     }
     let repeats = ranking.results.first().map_or(0, |r| r.values.len());
     write!(
         out,
-        "\n⟨M⟩ in {} ({} estimator), {}.",
+        "\n⟨M⟩ in {} ({} estimator), {}. Visited: the cells of the K in which at least one \
+         counted transition starts (mean over the repeats), those that have an estimate; {}.",
         ranking.unit,
         ranking.estimator,
-        over(repeats, "repeat")
+        over(repeats, "repeat"),
+        transitions_note(ranking, subject)
     )
     .unwrap();
     match comparison {
@@ -310,16 +315,61 @@ fn table(ranking: &Ranking, comparison: &Comparison, subject: Subject) -> String
     out
 }
 
+/// The visited cells of a result: their count, or its mean over the repeats where they differ.
+fn visited(r: &FrameResult) -> String {
+    let mean = r.visited_mean();
+    if r.visited.iter().all(|&v| v == r.visited[0]) {
+        r.visited
+            .first()
+            .map_or_else(|| "–".into(), usize::to_string)
+    } else {
+        format!("{mean:.1}")
+    }
+}
+
+/// How many transitions the rows count, for the table's note.
+fn transitions_note(ranking: &Ranking, subject: Subject) -> String {
+    let mut counts: Vec<usize> = ranking.results.iter().map(|r| r.transitions).collect();
+    counts.sort_unstable();
+    counts.dedup();
+    let what = match subject {
+        Subject::Frame => "frame",
+        Subject::ActionSet => "action set",
+    };
+    match counts.as_slice() {
+        [n] => format!("{n} transitions per {what} and repeat"),
+        _ => format!(
+            "{}–{} transitions per {what}",
+            counts.first().unwrap_or(&0),
+            counts.last().unwrap_or(&0)
+        ),
+    }
+}
+
 fn csv(ranking: &Ranking, comparison: &Comparison, subject: Subject) -> String {
     let compare = matches!(comparison, Comparison::Thesis);
-    let mut out = format!("{},cells,mean,sem,rank", subject.header().replace(' ', "_"));
+    let mut out = format!(
+        "{},cells,mean,sem,rank,visited,transitions",
+        subject.header().replace(' ', "_")
+    );
     if compare {
         out.push_str(",thesis_mean,thesis_sem,thesis_rank");
     }
     out.push('\n');
     for r in &ranking.results {
         let sem = r.sem.map(|s| s.to_string()).unwrap_or_default();
-        write!(out, "{},{},{},{},{}", r.frame, r.cells, r.mean, sem, r.rank).unwrap();
+        write!(
+            out,
+            "{},{},{},{},{},{},{}",
+            r.frame,
+            r.cells,
+            r.mean,
+            sem,
+            r.rank,
+            r.visited_mean(),
+            r.transitions
+        )
+        .unwrap();
         if compare {
             match thesis::mutual_information(&r.frame, r.cells) {
                 Some(t) => write!(out, ",{},{},{}", t.value.mean, t.value.sem, t.rank).unwrap(),
@@ -404,6 +454,8 @@ mod tests {
                 sem: Some(0.01),
                 rank: thesis::mutual_information(t.frame, 100).unwrap().rank,
                 values: vec![t.m_100_cells.mean; 3],
+                visited: vec![97, 98, 98],
+                transitions: 100_000,
             })
             .collect();
         for r in &mut results {

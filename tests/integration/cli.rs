@@ -152,7 +152,7 @@ fn rank_actions_writes_tables_and_csv_to_files() {
     assert!(scaffolding(&args).status.success());
     let text = std::fs::read_to_string(&csv).unwrap();
     assert!(
-        text.starts_with("frame,cells,mean,sem,rank\nworld,10,"),
+        text.starts_with("frame,cells,mean,sem,rank,visited,transitions\nworld,10,"),
         "{text}"
     );
     let out = scaffolding(&common);

@@ -382,3 +382,146 @@ fn a_ranking_of_logged_transitions_names_its_rows_action_sets() {
         assert!(text.starts_with(header), "{text}");
     }
 }
+
+/// Issue 39: for integer states the report gave every action set the file-wide count of state
+/// ids ("16 cells" for a set that visited 4). K stays the shared state space; each set
+/// reports the cells it visits itself.
+#[test]
+fn integer_states_report_each_action_sets_own_visited_cells() {
+    let dir = crate::common::scratch("logged-visited");
+    let path = dir.join("visited.npz");
+    let (mut s, mut a, mut s2, mut set) = (vec![], vec![], vec![], vec![]);
+    for i in 0..640 {
+        let action = i % 4;
+        // Set 0 stays among states 0..4, set 1 walks over all 16.
+        for (id, states) in [(0, 4), (1, 16)] {
+            s.push(((i / 4) % states) as f32);
+            a.push(action as i64);
+            s2.push(((i / 4 + action) % states) as f32);
+            set.push(id);
+        }
+    }
+    write_npz(&path, &s, 0, &a, &s2, &set);
+    let ranking = rank_logged(&path, &[100], 1, &MiConfig::default(), 0).unwrap();
+    for r in &ranking.results {
+        assert_eq!(r.cells, 16, "K is the shared state space");
+        assert_eq!(r.transitions, 640);
+    }
+    let visited = |id: &str| {
+        let r = ranking.results.iter().find(|r| r.frame == id).unwrap();
+        r.visited.clone()
+    };
+    assert_eq!(visited("0"), [4]);
+    assert_eq!(visited("1"), [16]);
+    let out = crate::common::scaffolding(&[
+        "rank-actions",
+        "--transitions",
+        crate::common::path(&path),
+        "--repeats",
+        "1",
+    ]);
+    assert!(out.status.success());
+    let table = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        table.contains("| ⟨M⟩ 16 cells | rank | visited |"),
+        "{table}"
+    );
+    let row = |id: &str| {
+        table
+            .lines()
+            .find(|l| l.starts_with(&format!("| {id} |")))
+            .unwrap()
+            .to_owned()
+    };
+    assert!(row("0").ends_with("| 4 |"), "{table}");
+    assert!(row("1").ends_with("| 16 |"), "{table}");
+}
+
+/// Continuous states report the cells each repeat visits, at most K, and the transitions.
+#[test]
+fn our_ranking_reports_visited_cells_per_repeat() {
+    let config = small();
+    let ranking = rank_action_sets(&config, &|| {}).unwrap();
+    for r in &ranking.results {
+        assert_eq!(r.visited.len(), config.repeats);
+        assert!(
+            r.visited.iter().all(|&v| (1..=r.cells).contains(&v)),
+            "{r:?}"
+        );
+        assert_eq!(r.transitions, config.transitions);
+        assert!(r.visits_per_cell() >= config.transitions as f64 / r.cells as f64);
+    }
+}
+
+/// Four action sets over four actions, each logging every action (a consistent file), with
+/// `damage` applied to the arrays (action, action_set) before writing.
+fn consistent_with(dir: &Path, name: &str, damage: impl FnOnce(&mut [i64], &mut [i64])) -> String {
+    let path = dir.join(name);
+    let n = 256;
+    let s: Vec<f32> = (0..n).map(|i| (i % 7) as f32).collect();
+    let s2: Vec<f32> = (0..n).map(|i| ((i + 3) % 7) as f32).collect();
+    let mut a: Vec<i64> = (0..n).map(|i| i % 4).collect();
+    let mut set: Vec<i64> = (0..n).map(|i| (i / 4) % 4).collect();
+    damage(&mut a, &mut set);
+    write_npz(&path, &s, 0, &a, &s2, &set);
+    path.to_str().unwrap().to_owned()
+}
+
+/// Issue 39: a damaged row (a bogus set id such as 4194304001, or a bogus action value) was
+/// ranked as data. Every action set must log every action 0..A; a file that does not is an
+/// error naming the entry, the set and the actions it misses.
+#[test]
+fn action_sets_that_miss_actions_are_refused_naming_the_entry() {
+    let dir = crate::common::scratch("logged-consistent");
+    let rank = |path: &str| rank_logged(Path::new(path), &[10], 1, &MiConfig::default(), 0);
+    let fine = consistent_with(&dir, "fine.npz", |_, _| {});
+    assert!(rank(&fine).is_ok());
+
+    let bogus_set = consistent_with(&dir, "set.npz", |_, set| set[17] = 4_194_304_001);
+    let err = rank(&bogus_set).unwrap_err();
+    assert!(
+        matches!(
+            &err,
+            LoggedError::Inconsistent { entry: "action_set", set: 4_194_304_001, missing_count: 3, missing, actions: 4, .. }
+                if missing == &[0, 2, 3]
+        ),
+        "{err}"
+    );
+    let text = err.to_string();
+    assert!(
+        text.contains("`action_set`") && text.contains("4194304001"),
+        "{text}"
+    );
+
+    let bogus_action = consistent_with(&dir, "action.npz", |a, _| a[9] = 4_194_304_001);
+    let err = rank(&bogus_action).unwrap_err();
+    assert!(
+        matches!(
+            &err,
+            LoggedError::Inconsistent { entry: "action", set: 0, missing, actions: 4_194_304_002, .. }
+                if missing == &[4, 5, 6]
+        ),
+        "{err}"
+    );
+
+    // One set that never logs action 2: its set id is named.
+    let gap = consistent_with(&dir, "gap.npz", |a, set| {
+        for (a, set) in a.iter_mut().zip(set.iter()) {
+            if *set == 3 && *a == 2 {
+                *a = 1;
+            }
+        }
+    });
+    let err = rank(&gap).unwrap_err();
+    assert!(
+        matches!(&err, LoggedError::Inconsistent { entry: "action_set", set: 3, missing, .. } if missing == &[2]),
+        "{err}"
+    );
+
+    for path in [&bogus_set, &bogus_action, &gap] {
+        let out = crate::common::scaffolding(&["rank-actions", "--transitions", path]);
+        assert_eq!(out.status.code(), Some(2), "{path}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(stderr.contains("never logs"), "{stderr}");
+    }
+}
