@@ -30,7 +30,7 @@ _HAM = "--dataset synthetic --glances 2 --batch-size 8 --eval-every 0 --eval-bat
 _DQN = (
     "--learning-starts 300 --buffer-size 2000 --hidden 32 32 32 --eval-points 2 --eval-episodes 4"
 )
-_RAA3C = "--glimpses 1 --workers 1 --eval-every 1000 --eval-episodes 1 --sync-every 3"
+_RAA3C = "--glimpses 1 --workers 2 --eval-points 2 --eval-episodes 1 --sync-every 2"
 
 #: One line per trainer: a run of a few seconds that writes a checkpoint every tenth of it,
 #: and the length of its shortest run that writes one.
@@ -48,7 +48,7 @@ TRAINERS = {
         short="200",
         parameters="network",
     ),
-    # One worker: with several, the interleaving of their updates is the operating system's.
+    # Lockstep workers: asynchronous ones interleave their updates as the system runs them.
     "raa3c": Trainer(
         "scaffolding.agents.raa3c",
         (*_RAA3C.split(), "--checkpoint-every", "1", "--no-progress"),
@@ -141,19 +141,29 @@ def test_dqn_reports_a_non_finite_input_at_the_step_it_enters(
 
 
 @pytest.mark.parametrize("part", ["observation", "reward"])
-def test_raa3c_reports_a_non_finite_input_at_the_step_it_enters(part: str) -> None:
-    args = raa3c.Args(glimpses=2, workers=1, buffer=4)
+@pytest.mark.parametrize("mode", ["lockstep", "async"])
+def test_raa3c_reports_a_non_finite_input_at_the_step_it_enters(part: str, mode: str) -> None:
+    from scaffolding.agents.raa3c import training
+
+    args = raa3c.Args(glimpses=2, workers=2, buffer=4, mode=mode)  # type: ignore[arg-type]
     shape = raa3c.Shape.of(args, 10)
     master = raa3c.RAA3C(shape)
-    counters = [multiprocessing.Value("q", 0) for _ in range(4)]
     optimizer = raa3c.SharedAdam(master.parameters(), args.learning_rate)
-    shared = raa3c.Shared(master, optimizer, multiprocessing.Lock(), *counters, None)
+    entered = f"step 6: the {part} of episode 4 of worker 1 "
+    if mode == "lockstep":
+        lockstep = raa3c.Lockstep(args, master, optimizer, torch.device("cpu"), lambda _: None)
+        lockstep.envs[1] = PoisonedStep(lockstep.envs[1], 6, part, np.nan)
+        with pytest.raises(scaffolding.NonFiniteInputError, match=entered):
+            lockstep.round(4, 5)
+        return
+    counters = [multiprocessing.Array("q", 2), multiprocessing.Value("q", 0)]
+    shared = raa3c.Shared(master, optimizer, multiprocessing.Lock(), *counters, 0, None)
     env = PoisonedStep(raa3c.make_env(), 6, part, np.nan)
     obs, info = env.reset(seed=3)
     generator = torch.Generator().manual_seed(0)
-    entered = f"step 6: the {part} of episode 4 "
+    stats = raa3c.EpisodeStats(worker=1, episode=4)
     with pytest.raises(scaffolding.NonFiniteInputError, match=entered):
-        raa3c._episode(raa3c.RAA3C(shape), env, obs, info, args, shared, generator, 4)
+        training._episode(raa3c.RAA3C(shape), env, obs, info, args, shared, generator, stats)
 
 
 def test_a_workers_own_error_reaches_the_coordinator_as_itself() -> None:

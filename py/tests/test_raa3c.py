@@ -1,5 +1,7 @@
-"""The RAA3C agent (§5.1, §11): glimpses, the location distribution, the hybrid loss, the shared
-Adam, the spawned workers, checkpoints, the exported policy and the video."""
+"""The RAA3C agent (§5.1, §11): glimpses, the location distribution, the hybrid loss, the
+batched acting pass and per-worker gradients of the lockstep workers against the unbatched
+network, the shared Adam, the spawned workers, reproducible lockstep runs, the device,
+checkpoints, the exported policy and the video."""
 
 from __future__ import annotations
 
@@ -222,7 +224,86 @@ def test_learning_rate_schedule() -> None:
     args = raa3c.Args()
     assert raa3c.learning_rate(args, 0) == 1e-5
     assert raa3c.learning_rate(args, 9) == pytest.approx(1e-5 * 0.99)
+    # A worker's own episodes: 1000 of them leave 1.34·10⁻⁶, 8000 the floor.
+    assert raa3c.learning_rate(args, 1000) == pytest.approx(1.34e-6, rel=1e-2)
     assert raa3c.learning_rate(args, 8000) == 1e-8
+
+
+def test_eleven_evaluation_points_count_each_workers_episodes() -> None:
+    assert raa3c.Args().episodes == 8000
+    assert raa3c.evaluation_points(raa3c.Args()) == list(range(0, 8001, 800))
+    assert raa3c.evaluation_points(raa3c.Args(episodes=3, eval_points=2)) == [0, 3]
+    assert raa3c.evaluation_points(raa3c.Args(episodes=5, eval_points=1)) == [5]
+
+
+def worker_buffers(model: Any, lengths: list[int], seed: int) -> list[Any]:
+    """One buffer per worker of the given lengths, acted by ``model`` on random images."""
+    generator = torch.Generator().manual_seed(seed)
+    buffers = []
+    for w, n in enumerate(lengths):
+        buffer = raa3c.Buffer(episode=w)
+        for t in range(n):
+            image = torch.rand(1, IMAGE, IMAGE, generator=generator)
+            mask = torch.ones(1, 10, dtype=torch.bool)
+            mask[0, (w + t) % 10] = False
+            with torch.no_grad():
+                out = model(image, mask, generator)
+            buffer.images.append(image)
+            buffer.masks.append(mask)
+            buffer.locations.append(out.locations)
+            buffer.actions.append(int(torch.randint(0, 10, (), generator=generator)) or 1)
+            buffer.rewards.append(float(t == n - 1) + 0.1 * (t == 0))
+        buffer.bootstrap = 0.0 if w == 1 else 0.3 * w
+        buffers.append(buffer)
+    return buffers
+
+
+def test_the_batched_acting_pass_is_each_workers_own() -> None:
+    model = small_model()
+    images = torch.rand(5, IMAGE, IMAGE)
+    masks = torch.ones(5, 10, dtype=torch.bool)
+    masks[2, :4] = False
+    streams = [torch.Generator().manual_seed(10 + w) for w in range(5)]
+    alone_streams = [torch.Generator().manual_seed(10 + w) for w in range(5)]
+    with torch.no_grad():
+        batched = model(images, masks, streams)
+        actions = raa3c.sample_actions(batched.logits, streams)
+        for w in range(5):
+            alone = model(images[w : w + 1], masks[w : w + 1], [alone_streams[w]])
+            assert raa3c.sample_actions(alone.logits, [alone_streams[w]]) == [actions[w]]
+            torch.testing.assert_close(alone.locations[0], batched.locations[w], atol=1e-5, rtol=0)
+            torch.testing.assert_close(alone.value[0], batched.value[w], atol=1e-5, rtol=0)
+            torch.testing.assert_close(
+                alone.logits.softmax(1)[0], batched.logits.softmax(1)[w], atol=1e-5, rtol=0
+            )
+
+
+@pytest.mark.parametrize(
+    "changes", [{}, {"random_locations": True}, {"context_init": 1, "glimpses": 2}]
+)
+def test_a_batched_per_worker_gradient_is_that_workers_gradient_alone(
+    changes: dict[str, Any],
+) -> None:
+    model = small_model(**changes)
+    args = raa3c.Args(
+        glimpses=model.shape.glimpses,
+        buffer=8,
+        entropy=0.01,
+        **{k: v for k, v in changes.items() if k == "random_locations"},
+    )
+    buffers = worker_buffers(model, [8, 3, 5, 1], seed=4)
+    cpu = torch.device("cpu")
+    grads, losses, _ = raa3c.worker_gradients(model, buffers, args, cpu)
+    for w, buffer in enumerate(buffers):
+        model.zero_grad(set_to_none=True)
+        alone, _ = raa3c.buffer_loss(model, buffer, args, cpu)
+        alone.total(args.entropy).sum().backward()
+        torch.testing.assert_close(losses.total(args.entropy)[w], alone.total(args.entropy)[0])
+        for name, p in model.named_parameters():
+            if p.grad is None:  # not reached by this loss (LSTM 3 with random locations)
+                assert p not in grads[w], name
+            else:
+                torch.testing.assert_close(grads[w][p], p.grad, rtol=1e-4, atol=1e-6, msg=name)
 
 
 def adam_steps(model: Any, optimizer: Any, lock: Any, steps: int) -> None:
@@ -270,7 +351,7 @@ def tiny(logdir: Path, **changes: Any) -> Any:
         glimpses=2,
         workers=2,
         logdir=str(logdir),
-        eval_every=1000,
+        eval_points=2,
         eval_episodes=1,
         checkpoint_every=1,
         window=2,
@@ -281,7 +362,8 @@ def tiny(logdir: Path, **changes: Any) -> Any:
 
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, Any]]:
-    """A 2-worker run, started after the native extension's thread pool ran here."""
+    """A run of 2 asynchronous workers, spawned after the native extension's thread pool ran
+    here."""
     envs = gym.make_vec(
         "scaffolding/ToolCentered-v0", num_envs=64, vectorization_mode="vector_entry_point"
     )
@@ -289,7 +371,7 @@ def run_dir(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, A
     for _ in range(5):
         envs.step(np.zeros(64, dtype=np.int64))
     logdir = tmp_path_factory.mktemp("raa3c")
-    result = raa3c.train(tiny(logdir))
+    result = raa3c.train(tiny(logdir, mode="async"))
     envs.step(np.zeros(64, dtype=np.int64))  # and the pool still works here
     envs.close()
     return logdir, result
@@ -299,7 +381,8 @@ def test_two_spawned_workers_complete_after_the_native_pool_ran(
     run_dir: tuple[Path, dict[str, Any]],
 ) -> None:
     logdir, result = run_dir
-    assert result["episodes"] == 3 and result["env_steps"] >= 3
+    assert result["episodes"] == 3 and result["env_steps"] >= 3 * 2
+    assert result["total_episodes"] == 6 and result["mode"] == "async"
     assert [p["episode"] for p in result["curve"]] == [0, 3]
     assert json.loads((logdir / "result.json").read_text()) == result
     for key in ("glimpses", "best_mean_reward", "wall_seconds", "env_steps_per_second"):
@@ -326,7 +409,7 @@ def test_resume_restores_the_master_model_and_adam_exactly(
 ) -> None:
     logdir, _ = run_dir
     saved = raa3c.load_checkpoint(logdir / "checkpoint.pt")
-    args = tiny(logdir, resume=True)
+    args = tiny(logdir, resume=True, mode="async")
     model = raa3c.RAA3C(raa3c.Shape.of(args, 10))
     model.share_memory()
     optimizer = raa3c.SharedAdam(model.parameters(), args.learning_rate)
@@ -348,6 +431,103 @@ def test_resume_restores_the_master_model_and_adam_exactly(
         assert torch.equal(tensor, again["model"][name]), name
     with pytest.raises(ValueError, match="other arguments"):
         raa3c.restore(saved, tiny(logdir, glimpses=3), model, optimizer, raa3c.Progress())
+
+
+def short_envs(lockstep: Any, steps: int) -> None:
+    """The lockstep workers' environments, with episodes of at most ``steps`` steps."""
+    lockstep.close()
+    lockstep.envs = [
+        gym.make(
+            raa3c.ENV_ID,
+            frame="target-tool-goal",
+            obs="image",
+            normalize_image=True,
+            goal_reward=1.0,
+            contact_reward=True,
+            max_steps=steps,
+        )
+        for _ in lockstep.envs
+    ]
+
+
+DEVICES = ["cpu", *(["cuda"] if torch.cuda.is_available() else [])]
+
+
+@pytest.mark.parametrize("device", DEVICES)
+def test_every_tensor_of_a_lockstep_step_lives_on_the_device(device: str) -> None:
+    """Two workers' episodes of 9 steps (an update of 8 transitions and one of 1), every
+    tensor an operation reads or makes recorded; the learning rate is each worker's own."""
+    from torch.utils._python_dispatch import TorchDispatchMode
+    from torch.utils._pytree import tree_leaves
+
+    seen: set[str] = set()
+
+    class Devices(TorchDispatchMode):
+        def __torch_dispatch__(
+            self, func: Any, types: Any, args: Any = (), kwargs: Any = None
+        ) -> Any:
+            out = func(*args, **(kwargs or {}))
+            for leaf in tree_leaves((args, kwargs, out)):
+                if isinstance(leaf, torch.Tensor) and leaf.dim() > 0:
+                    seen.add(leaf.device.type)
+            return out
+
+    args = raa3c.Args(glimpses=2, workers=2, lr_decay=0.5, lr_decay_episodes=1, progress=False)
+    target = torch.device(device)
+    torch.manual_seed(0)
+    master = raa3c.RAA3C(raa3c.Shape.of(args, 10)).to(target)
+    optimizer = raa3c.SharedAdam(master.parameters(), args.learning_rate)
+    reports: list[dict[str, Any]] = []
+    lockstep = raa3c.Lockstep(args, master, optimizer, target, reports.append)
+    short_envs(lockstep, 9)
+    before = [p.detach().clone() for p in master.parameters()]
+    with Devices():
+        lockstep.round(0, 2)
+    lockstep.close()
+    # Only the random draws and the sampled actions are on the CPU (a row of numbers each,
+    # drawn there so that the streams do not depend on the device); everything else is here.
+    assert device in seen and (seen == {"cpu"} if device == "cpu" else True)
+    assert all(p.device == target for p in master.parameters())
+    assert any(not torch.equal(a, p) for a, p in zip(before, master.parameters(), strict=True))
+    assert sorted((r["worker"], r["episode"]) for r in reports) == [(0, 0), (0, 1), (1, 0), (1, 1)]
+    for r in reports:
+        assert r["learning_rate"] == raa3c.learning_rate(args, r["episode"])
+        assert r["learning_rate"] == 1e-5 * 0.5 ** r["episode"]
+
+
+def lockstep_parameters(logdir: Path, **changes: Any) -> dict[str, bytes]:
+    raa3c.train(tiny(logdir, **changes))
+    state = raa3c.load_checkpoint(logdir / "checkpoint.pt")
+    return {k: v.numpy().tobytes() for k, v in state["model"].items()}
+
+
+def test_a_lockstep_run_is_reproducible_bit_for_bit(tmp_path: Path) -> None:
+    changes = dict(episodes=2, glimpses=1, sync_every=1, eval_episodes=1)
+    first = lockstep_parameters(tmp_path / "a", **changes)
+    assert first == lockstep_parameters(tmp_path / "b", **changes)
+    assert first != lockstep_parameters(tmp_path / "c", **changes, seed=2)
+
+
+@pytest.mark.full
+def test_eight_lockstep_workers_are_reproducible_and_resume_after_a_kill(tmp_path: Path) -> None:
+    """Eight workers, twice the same to the bit, and killed and resumed like one never killed
+    (the fault injection of ``faults.py``)."""
+    from faults import Trainer, assert_resumes_like_an_uninterrupted_run
+
+    changes = dict(episodes=2, glimpses=2, workers=8, sync_every=1, eval_episodes=1)
+    first = lockstep_parameters(tmp_path / "a", **changes)
+    assert first == lockstep_parameters(tmp_path / "b", **changes)
+    trainer = Trainer(
+        "scaffolding.agents.raa3c",
+        (
+            *("--glimpses", "2", "--workers", "8", "--sync-every", "1"),
+            *("--eval-points", "2", "--eval-episodes", "1", "--checkpoint-every", "1"),
+            "--no-progress",
+        ),
+        length=("--episodes", "6"),
+        short="1",
+    )
+    assert_resumes_like_an_uninterrupted_run(trainer, tmp_path / "killed", seed=37)
 
 
 def test_a_damaged_policy_is_a_policy_error(tmp_path: Path) -> None:
@@ -395,6 +575,8 @@ def test_bad_arguments_exit_with_status_2(tmp_path: Path) -> None:
     for argv in (
         ["--glimpses", "0"],
         ["--eta", "1.5"],
+        ["--mode", "async", "--device", "cuda"],  # asynchronous workers are CPU processes
+        ["--mode", "both"],
         ["--video", "x.mp4"],
         ["--play", str(tmp_path / "missing")],
         ["--logdir", str(tmp_path / "run")],  # holds a result: --resume or --force

@@ -7,10 +7,11 @@ import sys
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from scaffolding import _cli
 from scaffolding.agents import raa3c
+from scaffolding.agents.devices import Device
 from scaffolding.experiments import _executor, _runs
 
 
@@ -21,17 +22,23 @@ class Raa3cTableArgs(_executor.ExecutionArgs):
     repeats: int = 4
     """runs per cell (thesis: 4)"""
     episodes: int = 8000
-    """training episodes per run"""
+    """training episodes of each worker per run (§11.1: 8000)"""
     workers: int = 8
-    """asynchronous workers per run"""
+    """workers per run"""
+    mode: Literal["lockstep", "async"] = "lockstep"
+    """the workers in lockstep (batched, reproducible) or asynchronous (the thesis')"""
+    device: Device = "auto"
+    """where a lockstep run's network runs: auto (the GPU if torch sees one), cpu or cuda"""
+    threads: int = 0
+    """torch threads of a lockstep run (0: torch's default; the cores it takes: 2)"""
     seed: int = 1
     """seed of the first repeat (repeat r uses seed + r)"""
     out: Path | None = None
     """directory for the runs, table.md, results.json and the figure"""
     force: bool = False
     """replace the results of an earlier table in --out"""
-    eval_every: int = 800
-    """episodes between two evaluations of ⟨R⟩ (thesis: 11 points of 8000)"""
+    eval_points: int = 11
+    """evaluations of ⟨R⟩ evenly over a run, the first before training (thesis: 11)"""
     eval_episodes: int = 100
     """episodes per evaluation (thesis: 100)"""
 
@@ -49,7 +56,7 @@ def parse(argv: Sequence[str] | None, module: str, doc: str | None) -> Raa3cTabl
 
 
 def _check(options: Raa3cTableArgs) -> str | None:
-    for name in ("repeats", "episodes", "workers", "eval_every", "eval_episodes"):
+    for name in ("repeats", "episodes", "workers", "eval_points", "eval_episodes"):
         if getattr(options, name) < 1:
             return f"--{name.replace('_', '-')} must be at least 1"
     return None
@@ -65,8 +72,8 @@ class Cell:
 
 
 def run(options: Raa3cTableArgs, cells: Sequence[Cell]) -> dict[str, list[dict[str, Any]]]:
-    """The runs of every cell, by tag, through the executor (a run's workers are its
-    cores)."""
+    """The runs of every cell, by tag, through the executor (an asynchronous run's workers
+    are its cores; a lockstep run takes ``--threads`` cores, 2 by default)."""
     plan = [
         _executor.Run(
             f"{c.tag}-r{r}",
@@ -75,13 +82,16 @@ def run(options: Raa3cTableArgs, cells: Sequence[Cell]) -> dict[str, list[dict[s
                 episodes=options.episodes,
                 seed=options.seed + r,
                 workers=options.workers,
+                mode=options.mode,
+                device=options.device,
+                threads=options.threads,
                 logdir=None if options.out is None else str(options.out / f"{c.tag}-r{r}"),
-                eval_every=options.eval_every,
+                eval_points=options.eval_points,
                 eval_episodes=options.eval_episodes,
                 progress=False,
                 **c.overrides,
             ),
-            cpus=options.workers,
+            cpus=options.workers if options.mode == "async" else options.threads or 2,
         )
         for c in cells
         for r in range(options.repeats)
