@@ -476,7 +476,7 @@ pub fn tune_run(
     r: usize,
 ) -> Result<RunResult, LinearError> {
     let candidates = search.candidates()?;
-    crate::experiments::check_run(candidates.len(), config.protocol.runs, trial, r)?;
+    check_run(candidates.len(), config.protocol.runs, trial, r)?;
     let config = LinearConfig {
         params: candidates[trial],
         ..config.clone()
@@ -493,7 +493,7 @@ pub fn tune_from_runs(
     wall_seconds: f64,
 ) -> Result<TuneReport, LinearError> {
     let candidates = search.candidates()?;
-    crate::experiments::check_rows(candidates.len(), config.protocol.runs, &runs)?;
+    check_rows(candidates.len(), config.protocol.runs, &runs)?;
     if runs.len() != candidates.len() {
         return Err(linear_rl::Error::InvalidProtocol(format!(
             "runs of {} trials for a search of {}",
@@ -508,6 +508,47 @@ pub fn tune_from_runs(
         .collect();
     let result = SearchResult::gather(candidates, summaries);
     Ok(TuneReport::new(config, search, result, wall_seconds))
+}
+
+/// Refuses run `run` of row `row` of a table of `rows` rows of `runs` runs each.
+pub(crate) fn check_run(
+    rows: usize,
+    runs: usize,
+    row: usize,
+    run: usize,
+) -> Result<(), LinearError> {
+    if row >= rows {
+        return Err(invalid(format!("no row {row} in a table of {rows} rows")));
+    }
+    if run >= runs {
+        return Err(invalid(format!("no run {run} in rows of {runs} runs")));
+    }
+    Ok(())
+}
+
+/// Refuses gathered runs that are not a prefix of a table's `rows` rows of `runs` runs each.
+pub(crate) fn check_rows<T>(
+    rows: usize,
+    runs: usize,
+    gathered: &[Vec<T>],
+) -> Result<(), LinearError> {
+    if gathered.len() > rows {
+        return Err(invalid(format!(
+            "{} rows of runs for a table of {rows} rows",
+            gathered.len()
+        )));
+    }
+    if let Some(row) = gathered.iter().find(|r| r.len() != runs) {
+        return Err(invalid(format!(
+            "a row of {} runs in a table of {runs} runs a row",
+            row.len()
+        )));
+    }
+    Ok(())
+}
+
+fn invalid(reason: String) -> LinearError {
+    LinearError::Learner(linear_rl::Error::InvalidProtocol(reason))
 }
 
 #[cfg(test)]

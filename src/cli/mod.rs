@@ -7,6 +7,7 @@ use scaffolding::atomic;
 use scaffolding::recording::{ChunkLimits, Provenance, RecordingWriter};
 
 mod evaluate;
+mod experiment;
 mod image;
 mod linear;
 mod output;
@@ -38,7 +39,7 @@ enum Command {
     TuneLinear(linear::TuneArgs),
     /// Reproduce an experiment of the thesis.
     #[command(subcommand)]
-    Experiment(linear::ExperimentCommand),
+    Experiment(experiment::ExperimentCommand),
     /// The mediated-interaction tool-use world.
     #[command(subcommand)]
     World(world::WorldCommand),
@@ -71,7 +72,7 @@ pub(crate) fn run() -> ExitCode {
         Command::RankActions(args) => rank::run(args),
         Command::TrainLinear(args) => linear::train(args),
         Command::TuneLinear(args) => linear::tune(args),
-        Command::Experiment(cmd) => linear::experiment(cmd),
+        Command::Experiment(cmd) => experiment::experiment(cmd),
         Command::World(cmd) => world::run(cmd),
         Command::Tactile(cmd) => tactile::run(cmd),
         Command::Evaluate(args) => evaluate::run(args),

@@ -7,8 +7,7 @@
 //! - [`table9`]: Tab. 9.1/9.2 and Fig. 9.2/9.3, the frames ranked by R_global and by ⟨M⟩.
 //! - [`table10`]: Tab. 10.1/10.2 and Fig. 10.3/10.4, the skill-transfer strategies.
 
-use crate::linear::LinearError;
-use crate::linear_rl::{self, Protocol};
+use crate::linear_rl::Protocol;
 
 pub mod table10;
 pub mod table9;
@@ -56,47 +55,6 @@ fn r_global_legend(p: &Protocol) -> String {
         over(p.runs, "run"),
         10 * p.eval_points,
     )
-}
-
-/// Refuses run `run` of row `row` of a table of `rows` rows of `runs` runs each.
-pub(crate) fn check_run(
-    rows: usize,
-    runs: usize,
-    row: usize,
-    run: usize,
-) -> Result<(), LinearError> {
-    if row >= rows {
-        return Err(invalid(format!("no row {row} in a table of {rows} rows")));
-    }
-    if run >= runs {
-        return Err(invalid(format!("no run {run} in rows of {runs} runs")));
-    }
-    Ok(())
-}
-
-/// Refuses gathered runs that are not a prefix of a table's `rows` rows of `runs` runs each.
-pub(crate) fn check_rows<T>(
-    rows: usize,
-    runs: usize,
-    gathered: &[Vec<T>],
-) -> Result<(), LinearError> {
-    if gathered.len() > rows {
-        return Err(invalid(format!(
-            "{} rows of runs for a table of {rows} rows",
-            gathered.len()
-        )));
-    }
-    if let Some(row) = gathered.iter().find(|r| r.len() != runs) {
-        return Err(invalid(format!(
-            "a row of {} runs in a table of {runs} runs a row",
-            row.len()
-        )));
-    }
-    Ok(())
-}
-
-fn invalid(reason: String) -> LinearError {
-    LinearError::Learner(linear_rl::Error::InvalidProtocol(reason))
 }
 
 /// A table's JSON without its wall times, to compare every other number.

@@ -12,8 +12,8 @@ use std::time::Instant;
 use serde::Serialize;
 
 use super::thesis::{self, Table10Row};
-use super::{check_rows, check_run, footer, mean_se};
-use crate::linear::{self, LinearConfig, LinearError, TrainReport};
+use super::{footer, mean_se};
+use crate::linear::{self, LinearConfig, LinearError, TrainReport, check_rows, check_run};
 use crate::linear_rl::{FeatureConfig, Params, Protocol, Repr, RunResult};
 use crate::world2d::WorldConfig;
 use curriculum::{CurriculumConfig, Similarity, Strategy};

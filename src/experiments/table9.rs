@@ -5,8 +5,10 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use super::{check_rows, check_run, footer, mean_se, over, thesis};
-use crate::linear::{LinearConfig, LinearError, TrainReport, resolve_preset, train};
+use super::{footer, mean_se, over, thesis};
+use crate::linear::{
+    LinearConfig, LinearError, TrainReport, check_rows, check_run, resolve_preset, train,
+};
 use crate::linear_rl::{FeatureConfig, Protocol, Repr, RunResult};
 use crate::ranking::{Ranking, RankingConfig, rank_action_sets};
 use crate::world2d::{Frame, WorldConfig};
