@@ -35,7 +35,8 @@ use serde::{Deserialize, Serialize};
 use crate::infotheory::{self, KMeansConfig, MiConfig, Ranked, Voronoi};
 use crate::seeding::derive_seed;
 use crate::world2d::{
-    DISTANCE_DIM, Frame, Location, Scenario, World, WorldConfig, distance_sensor, sample_placement,
+    DISTANCE_DIM, Frame, Location, RANGE_RADIUS, Scenario, TARGET_RADIUS, TOOL_POINTS, TOOL_RECTS,
+    Task, Vec2, World, WorldConfig, distance_sensor, sample_placement, tool_points,
 };
 
 /// Upper limits that keep the buffers within a few GiB.
@@ -49,6 +50,138 @@ const WALKERS: usize = 16;
 const PLACEMENTS: u64 = 0;
 const KMEANS: u64 = 1;
 const WALKS: u64 = 2;
+
+/// Stream under a repeat's seed of the walks whose states are the placements of
+/// [`Placements::Visited`].
+const VISITED: u64 = 3;
+
+/// The selected locations, in the order of the sensor's one-hot block.
+const LOCATIONS: [Location; 5] = [
+    Location::Home,
+    Location::Target,
+    Location::Tool(0),
+    Location::Tool(1),
+    Location::Tool(2),
+];
+
+/// Where the placements that build the cells are drawn: the readings of §9.1 ("sampled
+/// uniformly over the whole accessible domain") and §4.2 (cells "more concentrated in the
+/// regions which are visited more often").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Placements {
+    /// The target uniform over the walled square, the tool as in every scenario, the selected
+    /// location uniform over all five.
+    #[default]
+    Square,
+    /// What the scenario's rules let a walk reach: the target's centre at most
+    /// [`reach_radius`] from O (where the tool, its selected location inside the interaction
+    /// range, can push it), inside the walls; the tool as in every scenario; the selected
+    /// location uniform over those that can be selected in that placement (home, and the
+    /// target and tool locations inside the range; the target only where the scenario lets it
+    /// be picked).
+    Reach,
+    /// The states a walk does visit: `samples` states of random walks of the scenario (the
+    /// walks of the ranking, with seeds of their own), an equal share from each of the six
+    /// frames, with the selected location the walk had.
+    Visited,
+}
+
+/// How a sensor vector becomes a state (§8.3: the distances and the one-hot selected location
+/// are "uncorrelated").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StateSpace {
+    /// The whole standardised vector clustered into K cells.
+    #[default]
+    Joint,
+    /// The six distances clustered alone into K cells, crossed with the five selected
+    /// locations: 5K states.
+    Crossed,
+}
+
+/// The second axis of Target-Tool and Goal-Tool, "attached to two picking-locations" (§9.1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum ToolAxis {
+    /// From the handle end M1 to the hook tip M3.
+    #[default]
+    #[serde(rename = "m1-m3")]
+    M1M3,
+    /// From M1 to the middle location M2, along the arm.
+    #[serde(rename = "m1-m2")]
+    M1M2,
+}
+
+macro_rules! named {
+    ($ty:ty, $what:literal, [$($variant:ident = $name:literal),+]) => {
+        impl $ty {
+            /// Every reading.
+            pub const ALL: &'static [$ty] = &[$(<$ty>::$variant),+];
+
+            /// The command-line name.
+            #[must_use]
+            pub const fn name(self) -> &'static str {
+                match self {
+                    $(<$ty>::$variant => $name),+
+                }
+            }
+        }
+
+        impl std::str::FromStr for $ty {
+            type Err = RankingError;
+
+            fn from_str(s: &str) -> Result<Self, Self::Err> {
+                Self::ALL.iter().copied().find(|r| r.name() == s).ok_or_else(|| {
+                    let known: Vec<&str> = Self::ALL.iter().map(|r| r.name()).collect();
+                    RankingError::InvalidConfig(format!(
+                        concat!("unknown ", $what, " `{}` (expected one of: {})"),
+                        s,
+                        known.join(", ")
+                    ))
+                })
+            }
+        }
+    };
+}
+
+named!(
+    Placements,
+    "placements",
+    [Square = "square", Reach = "reach", Visited = "visited"]
+);
+named!(
+    StateSpace,
+    "state space",
+    [Joint = "joint", Crossed = "crossed"]
+);
+named!(ToolAxis, "tool axis", [M1M3 = "m1-m3", M1M2 = "m1-m2"]);
+
+/// The readings of a ranking that the thesis leaves open (`docs/results/rank-actions-readings.md`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Readings {
+    /// Where the placements that build the cells are drawn.
+    pub placements: Placements,
+    /// How a sensor vector becomes a state.
+    pub states: StateSpace,
+    /// The second axis of Target-Tool and Goal-Tool.
+    pub tool_axis: ToolAxis,
+}
+
+/// How far from O the Extension-of-Reach rules let the target's centre go: the interaction
+/// range (where the selected location stays), plus the farthest any point of the tool lies
+/// from one of its picking locations, plus the target's radius.
+#[must_use]
+pub fn reach_radius() -> f32 {
+    let span = TOOL_RECTS
+        .iter()
+        .flat_map(|r| {
+            [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)]
+                .map(|(sx, sy)| Vec2::new(r.center.x + sx * r.half.x, r.center.y + sy * r.half.y))
+        })
+        .flat_map(|corner| TOOL_POINTS.map(|p| (corner - p).length()))
+        .fold(0.0f32, f32::max);
+    RANGE_RADIUS + span + TARGET_RADIUS
+}
 
 /// What to rank and how; defaults are the thesis' setup (§9.1).
 #[derive(Clone, Debug)]
@@ -69,6 +202,8 @@ pub struct RankingConfig {
     pub mi: MiConfig,
     /// Seed of everything.
     pub seed: u64,
+    /// The readings the thesis leaves open (placement domain, state space, tool axis).
+    pub readings: Readings,
 }
 
 impl Default for RankingConfig {
@@ -89,6 +224,9 @@ impl Default for RankingConfig {
             // Plug-in estimator in bits, every visited cell counted.
             mi: MiConfig::default(),
             seed: 0,
+            // The whole square, distances and location clustered together, M1 → M3: the
+            // readings measured against each other in docs/results/rank-actions-readings.md.
+            readings: Readings::default(),
         }
     }
 }
@@ -168,6 +306,9 @@ pub struct Ranking {
     pub estimator: String,
     /// Results grouped by K (in the configured order), ranked within each K.
     pub results: Vec<FrameResult>,
+    /// The readings of our world's ranking (absent for logged transitions).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub readings: Option<Readings>,
 }
 
 impl RankingConfig {
@@ -232,7 +373,9 @@ pub fn rank_action_sets(
                 let estimates = tessellation
                     .cells
                     .iter()
-                    .map(|voronoi| walk.mean_mutual_information(voronoi, &config.mi))
+                    .map(|voronoi| {
+                        walk.mean_mutual_information(voronoi, tessellation.crossed, &config.mi)
+                    })
                     .collect::<Result<Vec<_>, _>>()?;
                 progress();
                 Ok(estimates)
@@ -246,6 +389,7 @@ pub fn rank_action_sets(
         }
     }
     let mut ranking = Ranking::new(&config.mi);
+    ranking.readings = Some(config.readings);
     for (k, (per_frame, visited)) in values.into_iter().zip(visited).enumerate() {
         let measured = config
             .frames
@@ -270,6 +414,7 @@ impl Ranking {
             unit: mi.unit.name().to_owned(),
             estimator: mi.estimator.name().to_owned(),
             results: Vec::new(),
+            readings: None,
         }
     }
 
@@ -310,36 +455,22 @@ impl Ranking {
     }
 }
 
-/// Samples placements, standardises their sensor vectors and clusters them into each
-/// requested number of cells.
+/// Samples placements, standardises their sensor vectors and clusters them (the whole vector,
+/// or the distances alone, by the state space) into each requested number of cells.
 fn tessellate(
     config: &RankingConfig,
     seed: u64,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Tessellation, RankingError> {
-    let chunk = 1024;
-    let points: Vec<f32> = (0..config.samples.div_ceil(chunk))
-        .into_par_iter()
-        .flat_map_iter(|c| {
-            let mut rng = Pcg64Mcg::seed_from_u64(derive_seed(seed, &[PLACEMENTS, c as u64]));
-            let n = chunk.min(config.samples - c * chunk);
-            (0..n)
-                .flat_map(move |_| {
-                    let task = sample_placement(&mut rng);
-                    let selected = [
-                        Location::Home,
-                        Location::Target,
-                        Location::Tool(0),
-                        Location::Tool(1),
-                        Location::Tool(2),
-                    ][rng.random_range(0..5)];
-                    distance_sensor(&task, selected)
-                })
-                .collect::<Vec<_>>()
-        })
-        .collect();
+    let points = placements(config, seed)?;
     let scale = Standardizer::fit_blocks(&points, DISTANCE_DIM, &[0..6, 6..DISTANCE_DIM]);
     let points = scale.apply(points);
+    let crossed = config.readings.states == StateSpace::Crossed;
+    let (points, dim) = if crossed {
+        (distances_only(&points), 6)
+    } else {
+        (points, DISTANCE_DIM)
+    };
     let cells = config
         .cells
         .iter()
@@ -350,12 +481,117 @@ fn tessellate(
                 seed: derive_seed(seed, &[KMEANS, i as u64]),
                 ..Default::default()
             };
-            let fitted = infotheory::kmeans(&points, DISTANCE_DIM, &kmeans_config)?;
+            let fitted = infotheory::kmeans(&points, dim, &kmeans_config)?;
             progress();
             Ok(fitted.voronoi())
         })
         .collect::<Result<_, RankingError>>()?;
-    Ok(Tessellation { scale, cells })
+    Ok(Tessellation {
+        scale,
+        cells,
+        crossed,
+    })
+}
+
+/// The six distances of every row of row-major sensor vectors.
+fn distances_only(points: &[f32]) -> Vec<f32> {
+    points
+        .chunks_exact(DISTANCE_DIM)
+        .flat_map(|row| row[..6].iter().copied())
+        .collect()
+}
+
+/// The selected location of a sensor vector, raw or standardised (the one-hot block is
+/// centred and scaled alike, so the selected entry stays the largest): its index in
+/// [`LOCATIONS`].
+fn location_index(row: &[f32]) -> u32 {
+    let flags = &row[6..DISTANCE_DIM];
+    (0..flags.len())
+        .max_by(|&a, &b| flags[a].total_cmp(&flags[b]).then(b.cmp(&a)))
+        .unwrap_or(0) as u32
+}
+
+/// The `config.samples` sensor vectors (raw, row-major) that build the cells of one repeat,
+/// drawn as [`Placements`] says.
+fn placements(config: &RankingConfig, seed: u64) -> Result<Vec<f32>, RankingError> {
+    let placements = config.readings.placements;
+    if placements == Placements::Visited {
+        return visited_states(config, seed);
+    }
+    let chunk = 1024;
+    let reach = reach_radius();
+    let pickable = config.scenario.target_pickable();
+    Ok((0..config.samples.div_ceil(chunk))
+        .into_par_iter()
+        .flat_map_iter(|c| {
+            let mut rng = Pcg64Mcg::seed_from_u64(derive_seed(seed, &[PLACEMENTS, c as u64]));
+            let n = chunk.min(config.samples - c * chunk);
+            (0..n)
+                .flat_map(move |_| match placements {
+                    Placements::Reach => {
+                        let (task, selected) = reach_placement(&mut rng, reach, pickable);
+                        distance_sensor(&task, selected)
+                    }
+                    _ => {
+                        let task = sample_placement(&mut rng);
+                        let selected = LOCATIONS[rng.random_range(0..LOCATIONS.len())];
+                        distance_sensor(&task, selected)
+                    }
+                })
+                .collect::<Vec<_>>()
+        })
+        .collect())
+}
+
+/// A placement of [`Placements::Reach`]: the target's centre at most `reach` from O (and
+/// inside the walls), the selected location uniform over [`selectable`] ones.
+fn reach_placement(rng: &mut impl Rng, reach: f32, target_pickable: bool) -> (Task, Location) {
+    let task = loop {
+        let task = sample_placement(rng);
+        if task.target.position.length() <= reach {
+            break task;
+        }
+    };
+    let choices = selectable(&task, target_pickable);
+    let selected = choices[rng.random_range(0..choices.len())];
+    (task, selected)
+}
+
+/// The locations that can be selected in a placement: home, and the target (where
+/// `target_pickable`) and the tool locations inside the interaction range.
+fn selectable(task: &Task, target_pickable: bool) -> Vec<Location> {
+    let points = tool_points(&task.tool);
+    LOCATIONS
+        .into_iter()
+        .filter(|location| match location {
+            Location::Home => true,
+            Location::Target => target_pickable && task.target.position.length() <= RANGE_RADIUS,
+            Location::Tool(i) => points[usize::from(*i)].length() <= RANGE_RADIUS,
+        })
+        .collect()
+}
+
+/// `config.samples` states of random walks of the scenario, an equal share from each of the
+/// six frames ([`Placements::Visited`]).
+fn visited_states(config: &RankingConfig, seed: u64) -> Result<Vec<f32>, RankingError> {
+    let frames = Frame::ALL;
+    let parts = frames
+        .par_iter()
+        .enumerate()
+        .map(|(f, &frame)| {
+            let share =
+                config.samples / frames.len() + usize::from(f < config.samples % frames.len());
+            let walk_config = RankingConfig {
+                transitions: share.max(WALKERS),
+                ..config.clone()
+            };
+            let mut walk =
+                random_walk(&walk_config, frame, derive_seed(seed, &[VISITED, f as u64]))?;
+            walk.points.truncate(share * DISTANCE_DIM);
+            Ok(walk.points)
+        })
+        .collect::<Result<Vec<_>, RankingError>>()?;
+    Ok(parts.concat())
 }
 
 /// Per-dimension affine map to zero mean and unit variance (dimensions with no spread are
@@ -431,10 +667,11 @@ impl Standardizer {
 }
 
 /// Tessellations of the sensor space: the standardisation and, after it, the Voronoi cells
-/// for every requested K.
+/// for every requested K (of the whole vector, or of the distances when `crossed`).
 struct Tessellation {
     scale: Standardizer,
     cells: Vec<Voronoi>,
+    crossed: bool,
 }
 
 /// Sensor vectors of a random walk (standardised before use) and its transitions as index
@@ -447,27 +684,42 @@ struct Walk {
 }
 
 impl Walk {
-    /// ⟨M⟩ over the cells of `voronoi`, and how many of them the walk visits.
+    /// ⟨M⟩ over the states of `voronoi`'s cells (crossed with the selected location when
+    /// `crossed`: state = 5 × cell + location), and how many of them the walk visits.
     fn mean_mutual_information(
         &self,
         voronoi: &Voronoi,
+        crossed: bool,
         mi: &MiConfig,
     ) -> Result<(f64, usize), RankingError> {
-        let cells = voronoi.assign_walk(&self.points)?;
+        let (cells, n_states) = if crossed {
+            let cells = voronoi.assign_walk(&distances_only(&self.points))?;
+            let states = cells
+                .iter()
+                .zip(self.points.chunks_exact(DISTANCE_DIM))
+                .map(|(&c, row)| c * LOCATIONS.len() as u32 + location_index(row))
+                .collect();
+            (states, voronoi.len() * LOCATIONS.len())
+        } else {
+            (voronoi.assign_walk(&self.points)?, voronoi.len())
+        };
         let (mut s, mut a, mut s2) = (Vec::new(), Vec::new(), Vec::new());
         for &(from, action, to) in &self.transitions {
             s.push(cells[from as usize]);
             a.push(action);
             s2.push(cells[to as usize]);
         }
-        let report =
-            infotheory::mutual_information(&s, &a, &s2, voronoi.len(), self.n_actions, mi)?;
+        let report = infotheory::mutual_information(&s, &a, &s2, n_states, self.n_actions, mi)?;
         Ok((report.mean, report.visited))
     }
 }
 
 /// `config.transitions` transitions of the uniform random policy with `frame`.
 fn random_walk(config: &RankingConfig, frame: Frame, seed: u64) -> Result<Walk, RankingError> {
+    let frame = match config.readings.tool_axis {
+        ToolAxis::M1M3 => frame,
+        ToolAxis::M1M2 => frame.along_arm(),
+    };
     let world_config = WorldConfig {
         scenario: config.scenario,
         frame,
@@ -524,4 +776,133 @@ fn random_walk(config: &RankingConfig, frame: Frame, seed: u64) -> Result<Walk, 
         );
     }
     Ok(walk)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world2d::DOMAIN_HALF;
+
+    fn small(readings: Readings) -> RankingConfig {
+        RankingConfig {
+            cells: vec![4, 30],
+            samples: 3000,
+            transitions: 2000,
+            repeats: 1,
+            readings,
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn reach_placements_lie_in_the_reachable_domain_with_selectable_locations() {
+        let reach = reach_radius();
+        // The tool (5 × 2 units) held at a location inside the range reaches past it.
+        assert!(
+            reach > RANGE_RADIUS + 5.0 && reach < RANGE_RADIUS + 7.0,
+            "{reach}"
+        );
+        let mut rng = Pcg64Mcg::seed_from_u64(3);
+        let (mut outside, mut target_selected) = (0, 0);
+        for _ in 0..4000 {
+            let (task, selected) = reach_placement(&mut rng, reach, true);
+            let p = task.target.position;
+            assert!(p.length() <= reach, "{p:?}");
+            assert!(p.x.abs() <= DOMAIN_HALF && p.y.abs() <= DOMAIN_HALF);
+            assert!(selectable(&task, true).contains(&selected));
+            let at = match selected {
+                Location::Home => Vec2::ZERO,
+                Location::Target => p,
+                Location::Tool(i) => tool_points(&task.tool)[usize::from(i)],
+            };
+            assert!(
+                at.length() <= RANGE_RADIUS,
+                "{selected:?} selected at {at:?}"
+            );
+            outside += usize::from(p.length() > RANGE_RADIUS);
+            target_selected += usize::from(selected == Location::Target);
+        }
+        assert!(
+            outside > 1000 && target_selected > 100,
+            "{outside} {target_selected}"
+        );
+        // Where the target may not be picked, it never is.
+        for _ in 0..500 {
+            let (_, selected) = reach_placement(&mut rng, reach, false);
+            assert_ne!(selected, Location::Target);
+        }
+    }
+
+    #[test]
+    fn every_placement_domain_gives_the_requested_sensor_vectors() {
+        for &placements in Placements::ALL {
+            let config = small(Readings {
+                placements,
+                ..Readings::default()
+            });
+            let points = super::placements(&config, 11).unwrap();
+            assert_eq!(
+                points.len(),
+                config.samples * DISTANCE_DIM,
+                "{placements:?}"
+            );
+            for row in points.chunks_exact(DISTANCE_DIM) {
+                assert!(row[..6].iter().all(|d| d.is_finite() && *d >= 0.0));
+                let flags = &row[6..];
+                assert_eq!(flags.iter().sum::<f32>(), 1.0, "{placements:?}: {row:?}");
+                assert_eq!(flags[location_index(row) as usize], 1.0);
+            }
+        }
+    }
+
+    #[test]
+    fn crossed_states_are_k_distance_cells_times_five_locations() {
+        for (states, bound) in [(StateSpace::Joint, 4), (StateSpace::Crossed, 20)] {
+            let config = small(Readings {
+                states,
+                ..Readings::default()
+            });
+            let seed = derive_seed(config.seed, &[0]);
+            let tessellation = tessellate(&config, seed, &|| {}).unwrap();
+            let cells = &tessellation.cells[0];
+            assert_eq!(cells.len(), 4);
+            let expected_dim = if states == StateSpace::Crossed {
+                6
+            } else {
+                DISTANCE_DIM
+            };
+            assert_eq!(cells.dim(), expected_dim);
+            let mut walk =
+                random_walk(&config, Frame::TargetToolGoal, derive_seed(seed, &[WALKS])).unwrap();
+            walk.points = tessellation.scale.apply(walk.points);
+            let (_, visited) = walk
+                .mean_mutual_information(cells, tessellation.crossed, &config.mi)
+                .unwrap();
+            // Crossed, 4 distance cells give up to 20 states, and a walk that selects every
+            // location visits more than 4 of them.
+            assert!(
+                visited <= bound && (states == StateSpace::Joint || visited > 4),
+                "{states:?}: {visited}"
+            );
+        }
+    }
+
+    #[test]
+    fn readings_parse_from_their_names() {
+        for &p in Placements::ALL {
+            assert_eq!(p.name().parse::<Placements>().unwrap(), p);
+        }
+        for &s in StateSpace::ALL {
+            assert_eq!(s.name().parse::<StateSpace>().unwrap(), s);
+        }
+        for &a in ToolAxis::ALL {
+            assert_eq!(a.name().parse::<ToolAxis>().unwrap(), a);
+        }
+        assert!("disc".parse::<Placements>().is_err());
+        let json = serde_json::to_string(&Readings::default()).unwrap();
+        assert_eq!(
+            json,
+            r#"{"placements":"square","states":"joint","tool_axis":"m1-m3"}"#
+        );
+    }
 }

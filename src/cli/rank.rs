@@ -15,7 +15,10 @@ use super::{Failure, bar, write_output};
 use scaffolding::experiments::{mean_se, over, thesis};
 use scaffolding::infotheory::{Estimator, MiConfig, Unit};
 use scaffolding::logged::rank_logged;
-use scaffolding::ranking::{FrameResult, Ranking, RankingConfig, rank_action_sets};
+use scaffolding::ranking::{
+    FrameResult, Placements, Ranking, RankingConfig, Readings, StateSpace, ToolAxis,
+    rank_action_sets,
+};
 use scaffolding::world2d::{Frame, Scenario};
 
 /// `--transitions`: a count for our world, or a `.npz` file of logged transitions.
@@ -75,6 +78,22 @@ pub(crate) struct RankArgs {
     /// environment (arrays `state`, `action`, `next_state`, `action_set`; see the README).
     #[arg(long, default_value = "100000")]
     transitions: Transitions,
+    /// Where the placements that build the cells are drawn: square (the target anywhere inside
+    /// the walls, the selected location any of the five; the default), reach (the target
+    /// where the scenario's rules let a walk push it, the selected location one that can be
+    /// selected there) or visited (states of random walks of the scenario). See
+    /// docs/results/rank-actions-readings.md.
+    #[arg(long, value_parser = one_of::<Placements>(Placements::ALL.iter().map(|p| p.name())))]
+    placements: Option<Placements>,
+    /// How a sensor vector becomes a state: joint (the whole standardised vector clustered
+    /// into K cells; the default) or crossed (the six distances clustered alone into K cells,
+    /// crossed with the five selected locations: 5K states).
+    #[arg(long, value_parser = one_of::<StateSpace>(StateSpace::ALL.iter().map(|p| p.name())))]
+    states: Option<StateSpace>,
+    /// The second axis of Target-Tool and Goal-Tool: m1-m3 (handle end to hook tip; the
+    /// default) or m1-m2 (along the arm).
+    #[arg(long, value_parser = one_of::<ToolAxis>(ToolAxis::ALL.iter().map(|p| p.name())))]
+    tool_axis: Option<ToolAxis>,
     /// Independent repeats (for a file: K-Means restarts with different seeds).
     #[arg(long, default_value_t = 10, value_parser = at_least_one::<usize>)]
     repeats: usize,
@@ -131,11 +150,17 @@ fn check(args: &RankArgs) -> Result<(), Failure> {
                 .into(),
         );
     }
-    let ours = args.frames.is_some() || args.samples.is_some() || args.scenario.is_some();
+    let ours = args.frames.is_some()
+        || args.samples.is_some()
+        || args.scenario.is_some()
+        || args.placements.is_some()
+        || args.states.is_some()
+        || args.tool_axis.is_some();
     if matches!(args.transitions, Transitions::File(_)) && ours {
         return usage(
-            "--frames, --samples and --scenario set up our world's random walks; a \
-             --transitions file brings its own action sets and states"
+            "--frames, --samples, --scenario, --placements, --states and --tool-axis set up \
+             our world's random walks and cells; a --transitions file brings its own action \
+             sets and states"
                 .into(),
         );
     }
@@ -174,6 +199,11 @@ pub(crate) fn run(args: RankArgs) -> Result<(), Failure> {
                 repeats: args.repeats,
                 mi,
                 seed: args.seed,
+                readings: Readings {
+                    placements: args.placements.unwrap_or_default(),
+                    states: args.states.unwrap_or_default(),
+                    tool_axis: args.tool_axis.unwrap_or_default(),
+                },
             };
             config
                 .validate()
@@ -306,6 +336,20 @@ fn table(ranking: &Ranking, comparison: &Comparison, subject: Subject) -> String
         transitions_note(ranking, subject)
     )
     .unwrap();
+    if let Some(r) = &ranking.readings {
+        let states = match r.states {
+            StateSpace::Joint => "the K cells of the whole vector".to_owned(),
+            StateSpace::Crossed => "K cells of the distances × 5 selected locations".to_owned(),
+        };
+        write!(
+            out,
+            " Readings: placements {}, states {} ({states}), tool axis {}.",
+            r.placements.name(),
+            r.states.name(),
+            r.tool_axis.name()
+        )
+        .unwrap();
+    }
     match comparison {
         Comparison::NotAsked => {}
         Comparison::Thesis => out.push_str(" †: our rank differs from the thesis'."),
@@ -398,6 +442,9 @@ struct JsonReport<'a> {
     unit: &'a str,
     estimator: &'a str,
     results: Vec<JsonRow<'a>>,
+    /// The readings of our world's ranking (absent for a transitions file).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    readings: Option<&'a Readings>,
     /// With `--compare-thesis`: the settings that kept the thesis' values out (empty when
     /// they are beside ours).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -431,6 +478,7 @@ fn json(
         unit: &ranking.unit,
         estimator: &ranking.estimator,
         results,
+        readings: ranking.readings.as_ref(),
         thesis_differences: (!matches!(comparison, Comparison::NotAsked)).then_some(differences),
         wall_seconds: wall,
     };
@@ -469,6 +517,7 @@ mod tests {
             unit: "bits".into(),
             estimator: "plug-in".into(),
             results,
+            readings: None,
         }
     }
 

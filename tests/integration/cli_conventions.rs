@@ -41,13 +41,17 @@ fn rank_actions_refuses_what_it_would_ignore_or_repeat() {
         ["--frames", "world"],
         ["--samples", "500"],
         ["--scenario", "single-object"],
+        ["--placements", "visited"],
+        ["--states", "crossed"],
+        ["--tool-axis", "m1-m2"],
     ] {
         let mut args = vec!["rank-actions", "--transitions", "logged.npz"];
         args.extend(flag);
         refused(
             &args,
-            "error: --frames, --samples and --scenario set up our world's random walks; a \
-             --transitions file brings its own action sets and states",
+            "error: --frames, --samples, --scenario, --placements, --states and --tool-axis set \
+             up our world's random walks and cells; a --transitions file brings its own action \
+             sets and states",
         );
     }
 }

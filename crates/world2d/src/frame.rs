@@ -31,6 +31,12 @@ pub enum Frame {
     TargetTool,
     /// Tool centroid → goal centre, and M1 → M3.
     GoalTool,
+    /// Target-Tool with the other reading of its second axis, M1 → M2 (along the arm): §9.1
+    /// says only "attached to two picking-locations". Not among [`Frame::ALL`]; the ranking's
+    /// `--tool-axis m1-m2` walks with it ([`Frame::along_arm`]).
+    TargetToolAlongArm,
+    /// Goal-Tool with the second axis M1 → M2, as [`Frame::TargetToolAlongArm`].
+    GoalToolAlongArm,
 }
 
 impl Frame {
@@ -54,6 +60,20 @@ impl Frame {
             Frame::ToolCentroid => "tool-centroid",
             Frame::TargetTool => "target-tool",
             Frame::GoalTool => "goal-tool",
+            Frame::TargetToolAlongArm => "target-tool-m1-m2",
+            Frame::GoalToolAlongArm => "goal-tool-m1-m2",
+        }
+    }
+
+    /// The frame with the second tool axis M1 → M2 instead of M1 → M3: Target-Tool and
+    /// Goal-Tool become their along-the-arm readings, the other frames have no such axis and
+    /// stay as they are.
+    #[must_use]
+    pub const fn along_arm(self) -> Frame {
+        match self {
+            Frame::TargetTool => Frame::TargetToolAlongArm,
+            Frame::GoalTool => Frame::GoalToolAlongArm,
+            other => other,
         }
     }
 
@@ -64,6 +84,7 @@ impl Frame {
         let centroid = tool.position;
         let points = tool_points(tool);
         let handle_to_hook = points[2] - points[0];
+        let along_arm = points[1] - points[0];
         let (first, second) = match self {
             Frame::World => (Some(Vec2::X), Some(Vec2::Y)),
             Frame::ToolFixpoint => (Some(tool_x), Some(perp(tool_x))),
@@ -74,6 +95,8 @@ impl Frame {
             }
             Frame::TargetTool => (direction(target - centroid), direction(handle_to_hook)),
             Frame::GoalTool => (direction(-centroid), direction(handle_to_hook)),
+            Frame::TargetToolAlongArm => (direction(target - centroid), direction(along_arm)),
+            Frame::GoalToolAlongArm => (direction(-centroid), direction(along_arm)),
         };
         let first = first.unwrap_or(tool_x);
         [first, second.unwrap_or_else(|| perp(first))]
@@ -109,6 +132,26 @@ mod tests {
 
     fn close(a: Vec2, b: Vec2) -> bool {
         (a - b).length() < 1e-5
+    }
+
+    #[test]
+    fn the_along_arm_readings_take_m1_to_m2_as_second_axis() {
+        let tool = Pose::new(4.0, 1.0, 0.7);
+        let target = Vec2::new(11.0, -2.0);
+        let arm = rotate(Vec2::X, tool.angle);
+        for (frame, arm_frame) in [
+            (Frame::TargetTool, Frame::TargetToolAlongArm),
+            (Frame::GoalTool, Frame::GoalToolAlongArm),
+        ] {
+            assert_eq!(frame.along_arm(), arm_frame);
+            let [a, _] = frame.axes(target, &tool);
+            let [a2, b2] = arm_frame.axes(target, &tool);
+            assert!(close(a, a2) && close(b2, arm), "{frame}");
+        }
+        for frame in [Frame::World, Frame::ToolFixpoint, Frame::TargetToolGoal] {
+            assert_eq!(frame.along_arm(), frame);
+        }
+        assert!(!Frame::ALL.contains(&Frame::TargetToolAlongArm));
     }
 
     #[test]

@@ -44,8 +44,8 @@ pub use env::{DISTANCE_DIM, MAX_ACTIONS, NoiseActions, Step, World, WorldConfig,
 pub use error::Error;
 pub use frame::Frame;
 pub use geometry::{
-    DOMAIN_HALF, GOAL_RADIUS, MIDDLE_POINT, OUTSIDE_MAX, OUTSIDE_MIN, Pose, RANGE_RADIUS,
-    TARGET_RADIUS, TOOL_POINTS, tool_points,
+    DOMAIN_HALF, GOAL_RADIUS, MIDDLE_POINT, OUTSIDE_MAX, OUTSIDE_MIN, Pose, RANGE_RADIUS, Rect,
+    TARGET_RADIUS, TOOL_POINTS, TOOL_RECTS, tool_points,
 };
 pub use math::Vec2;
 pub use render::{AGENT_SIZE, RENDER_SIZE};
