@@ -2,9 +2,12 @@
 learned location policy π_loc and with random locations π_rloc, next to the thesis' numbers.
 
     python -m scaffolding.experiments.table_11_1 --repeats 4 --out DIR
+    python -m scaffolding.experiments.table_11_1 --episodes 1000 --repeats 3 --out DIR
 
-Each cell is the mean ± SEM (and the range) over ``--repeats`` runs of the best evaluated ⟨R⟩
-of a run, as the thesis lists it; the figure shows ⟨R⟩ over the training episodes.
+``--episodes`` counts each worker's episodes (the thesis: 8000); the second line is one eighth
+of the thesis' length. Each cell is the mean ± SEM (and the range) over ``--repeats`` runs of
+the best evaluated ⟨R⟩ of a run, as the thesis lists it; the figure shows ⟨R⟩ over each
+worker's training episodes.
 """
 
 from __future__ import annotations

@@ -273,17 +273,17 @@ def evaluate(
 # What both modes share: an episode's statistics, the coordinator's records
 
 
+_SUMS = ("policy", "location", "value", "entropy", "sigma")
+
+
 @dataclass
 class EpisodeStats:
     """What a training episode reports (losses averaged over its updates)."""
 
     worker: int
     episode: int
-    sums: dict[str, float] = field(
-        default_factory=lambda: (
-            dict.fromkeys(("policy", "location", "value", "entropy"), 0.0) | {"sigma": 0.0}
-        )
-    )
+    sums: dict[str, float] = field(default_factory=lambda: dict.fromkeys(_SUMS, 0.0))
+    """the losses, entropy and σ, summed over the updates"""
     updates: int = 0
     reward: float = 0.0
     length: int = 0
