@@ -336,7 +336,8 @@ fn table(ranking: &Ranking, comparison: &Comparison, subject: Subject) -> String
         transitions_note(ranking, subject)
     )
     .unwrap();
-    if let Some(r) = &ranking.readings {
+    // The readings are named where they are not the default (which the README describes).
+    if let Some(r) = ranking.readings.as_ref().filter(|r| **r != Readings::default()) {
         let states = match r.states {
             StateSpace::Joint => "the K cells of the whole vector".to_owned(),
             StateSpace::Crossed => "K cells of the distances × 5 selected locations".to_owned(),
