@@ -1,5 +1,7 @@
-//! Greedy episodes of a trained policy on the world's batches (feature `torch`), optionally
-//! recorded into MCAP like [`crate::rollout`]'s random episodes.
+//! Episodes of a trained policy on the world's batches (feature `torch`), optionally recorded
+//! into MCAP like [`crate::rollout`]'s random episodes: the DQN greedily on the distance
+//! observation, the RAA3C on the agent image (byte / 255), greedily or with its actions and
+//! glimpse locations drawn ([`Mode`]).
 //!
 //! The run steps `min(episodes, WIDTH)` worlds of [`Batch::new`]`(config, width, seed)` together,
 //! after one [`Batch::reset`] (as a Gymnasium vector environment is reset before its first
@@ -7,21 +9,34 @@
 //! episodes `i, i + width, i + 2·width, …` one after the other (its random stream continuing,
 //! the batch's next-step autoreset starting each), so the episodes depend on the seed and the
 //! episode count only, not on the thread count. A world whose episodes are done idles by
-//! selecting home, which runs no physics. `scaffolding.agents.evaluation` runs the same
-//! episodes from Python.
+//! selecting home, which runs no physics. `scaffolding.agents.evaluation` runs the same DQN
+//! episodes from Python, `py/tests/raa3c_reference.py` the same RAA3C episodes.
+//!
+//! The RAA3C's draws (its first glimpse, and with [`Mode::Sample`] its later glimpses and its
+//! action) are [`policy::uniform`]s of the path `[DRAWS, episode, step, j]` under the seed,
+//! `j` = 0 … 2·S: pair `s` places glimpse `s`, the last one draws the action
+//! ([`policy::sample_action`]). They depend on the episode and the step only, not on the world
+//! or the thread that runs them. Greedy, the action is the best allowed one and the later
+//! glimpses are at the location network's mean μ.
+//!
+//! Threads: the world pool's threads step the worlds; libtorch's intra-op threads run the
+//! forward pass, one after the other, never at once. [`torch_threads`] sizes libtorch's pool
+//! (see its docs for the measurement behind it).
 //!
 //! The digest is SHA-256 (its first 16 hex digits) over every episode in index order: the
 //! number of actions (`u32`, little-endian) and the chosen actions, one byte each.
 
 use std::time::Instant;
 
-use ::policy::Policy;
+use ::policy::{Architecture, Glimpses, Policy, Raa3c, greedy_action, sample_action, uniform};
 use serde::Serialize;
 use sha2::{Digest, Sha256};
 
-use crate::recording::{RecordingWriter, WorldStep};
+use crate::recording::{RecordingWriter, StepGlimpses, WorldStep};
 use crate::rollout::{RecordRolloutError, world_step};
-use crate::world2d::{AGENT_SIZE, Batch, BatchBuffers, DISTANCE_DIM, Error, Step, WorldConfig};
+use crate::world2d::{
+    AGENT_SIZE, Batch, BatchBuffers, DISTANCE_DIM, Error, Step, World, WorldConfig,
+};
 
 /// Worlds stepped together: wide enough that a step's forward pass and thread hand-offs cost
 /// little beside the physics, narrow enough that few worlds idle at the end of a run.
@@ -29,6 +44,45 @@ pub const WIDTH: usize = 256;
 
 /// The `select home` action (index 0 in every scenario): an idle world's action.
 const IDLE_ACTION: u32 = 0;
+
+/// The stream of the RAA3C's draws under the evaluation's seed (see the module docs).
+pub const DRAWS: u64 = 0x5241_4133;
+
+/// How a policy acts.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Mode {
+    /// The best allowed action (the RAA3C's later glimpses at the location network's mean).
+    #[default]
+    Greedy,
+    /// The RAA3C's actions and glimpse locations drawn from its distributions, with the
+    /// seeded uniforms of the module docs (a DQN has no distribution to draw from).
+    Sample,
+}
+
+/// How an evaluation runs, beyond its episodes and seed.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Options {
+    /// Greedy or drawn actions.
+    pub mode: Mode,
+    /// libtorch's intra-op threads; `None`: [`torch_threads`] of the policy and the pool.
+    pub torch_threads: Option<usize>,
+}
+
+/// libtorch's intra-op threads for `policy` beside a world pool of `pool` threads.
+///
+/// The DQN's forward pass over 256 rows is a few small matrix products (about 0.1 ms):
+/// splitting it gains nothing, and libtorch's idle threads spin after each product, taking
+/// the world pool's cores — on a shared machine, where the pool's threads are already short
+/// of cores, that is what made the evaluation collapse (`docs/results/policy-runtime.md`).
+/// It gets one thread. The RAA3C's products (256 rows through layers of 512–2048 units,
+/// S glimpses a step) outweigh the physics, and get the pool's threads.
+#[must_use]
+pub fn torch_threads(policy: &Policy, pool: usize) -> usize {
+    match policy.card().architecture {
+        Architecture::Dqn => 1,
+        Architecture::Raa3c => pool.max(1),
+    }
+}
 
 /// Summary of a greedy evaluation.
 #[derive(Clone, Debug, Serialize)]
@@ -55,14 +109,15 @@ pub struct EvaluationSummary {
     pub digest: String,
 }
 
-/// Runs `episodes` greedy episodes of `policy` in worlds of `config` (see the module docs).
+/// Runs `episodes` episodes of `policy` in worlds of `config` (see the module docs).
 pub fn evaluate(
     policy: &Policy,
     config: WorldConfig,
     episodes: usize,
     seed: u64,
+    options: Options,
 ) -> Result<EvaluationSummary, Error> {
-    run(policy, config, episodes, seed, None).map_err(|e| match e {
+    run(policy, config, episodes, seed, options, None).map_err(|e| match e {
         RecordRolloutError::World(e) => e,
         RecordRolloutError::Recording(_) | RecordRolloutError::Policy(_) => {
             unreachable!("nothing is recorded, and the network's forward pass cannot fail")
@@ -71,16 +126,18 @@ pub fn evaluate(
 }
 
 /// [`evaluate`], writing every step (start states included) with its agent image into
-/// `writer`. Each episode is written whole when it ends, so episodes appear in the order they
-/// end (by step, then world). The summary, digest included, is the same as without recording.
+/// `writer`, and for the RAA3C the glimpses it took on each image. Each episode is written
+/// whole when it ends, so episodes appear in the order they end (by step, then world). The
+/// summary, digest included, is the same as without recording.
 pub fn record_evaluation(
     policy: &Policy,
     config: WorldConfig,
     episodes: usize,
     seed: u64,
+    options: Options,
     writer: &mut RecordingWriter,
 ) -> Result<EvaluationSummary, RecordRolloutError> {
-    run(policy, config, episodes, seed, Some(writer))
+    run(policy, config, episodes, seed, options, Some(writer))
 }
 
 /// One world's episode in progress.
@@ -90,10 +147,17 @@ struct Slot {
     /// Its actions so far.
     actions: Vec<u8>,
     ret: f64,
-    /// Its recorded steps and agent images (when recording).
-    frames: Vec<(WorldStep, Vec<u8>)>,
+    /// Its recorded steps, agent images and the glimpses taken on each (when recording).
+    frames: Vec<Frame>,
     /// The next step resets the world (its episode ended).
     resetting: bool,
+}
+
+struct Frame {
+    step: WorldStep,
+    image: Vec<u8>,
+    /// The RAA3C's glimpse locations `(u, v)` on this image (empty after the last step).
+    glimpses: Vec<[f32; 2]>,
 }
 
 struct Finished {
@@ -102,25 +166,144 @@ struct Finished {
     success: bool,
 }
 
+/// The actor of a run: the DQN on the distances, or the RAA3C on the images.
+enum Actor<'a> {
+    Dqn,
+    Raa3c {
+        net: &'a Raa3c,
+        sample: bool,
+        /// The images as the network reads them (byte / 255).
+        pixels: Vec<f32>,
+        uniforms: Vec<f32>,
+        /// The last forward pass's glimpse locations `(worlds, S, 2)`.
+        locations: Vec<f32>,
+    },
+}
+
+impl Actor<'_> {
+    /// The actions of every world, given its episode and the steps taken in it.
+    fn act(
+        &mut self,
+        policy: &Policy,
+        seed: u64,
+        (distances, images, masks): (&[f32], &[u8], &[bool]),
+        slots: &[Slot],
+    ) -> Vec<u32> {
+        let n = policy.card().n_actions;
+        let Actor::Raa3c {
+            net,
+            sample,
+            pixels,
+            uniforms,
+            locations,
+        } = self
+        else {
+            return policy.greedy(distances, masks);
+        };
+        let count = net.shape().glimpses;
+        for (p, &b) in pixels.iter_mut().zip(images) {
+            *p = f32::from(b) / 255.0;
+        }
+        let per_world = 2 * count + 1;
+        let mut action_draws = Vec::with_capacity(slots.len());
+        uniforms.clear();
+        for slot in slots {
+            let path = |j: usize| {
+                [
+                    DRAWS,
+                    slot.episode as u64,
+                    slot.actions.len() as u64,
+                    j as u64,
+                ]
+            };
+            uniforms.extend((0..2 * count).map(|j| uniform(seed, &path(j))));
+            action_draws.push(uniform(seed, &path(per_world - 1)));
+        }
+        let out = net.forward(
+            pixels,
+            masks,
+            Glimpses::Drawn {
+                uniforms: uniforms.as_slice(),
+                sample: *sample,
+            },
+        );
+        *locations = out.locations;
+        out.probabilities
+            .chunks(n)
+            .zip(out.logits.chunks(n))
+            .zip(masks.chunks(n))
+            .zip(action_draws)
+            .map(|(((p, logits), mask), u)| {
+                let a = if *sample {
+                    sample_action(p, u)
+                } else {
+                    greedy_action(logits, mask)
+                };
+                a as u32
+            })
+            .collect()
+    }
+
+    /// World `i`'s glimpse locations in the last forward pass.
+    fn glimpses(&self, i: usize) -> Vec<[f32; 2]> {
+        match self {
+            Actor::Dqn => Vec::new(),
+            Actor::Raa3c { net, locations, .. } => {
+                let count = net.shape().glimpses;
+                locations[i * count * 2..(i + 1) * count * 2]
+                    .chunks(2)
+                    .map(|xy| [xy[0], xy[1]])
+                    .collect()
+            }
+        }
+    }
+}
+
 fn run(
     policy: &Policy,
     config: WorldConfig,
     episodes: usize,
     seed: u64,
+    options: Options,
     mut writer: Option<&mut RecordingWriter>,
 ) -> Result<EvaluationSummary, RecordRolloutError> {
     if episodes == 0 {
         return Err(Error::InvalidConfig("an evaluation needs at least one episode".into()).into());
     }
     let start = Instant::now();
-    ::policy::set_threads(rayon::current_num_threads());
+    let pool = rayon::current_num_threads();
+    ::policy::set_threads(
+        options
+            .torch_threads
+            .unwrap_or_else(|| torch_threads(policy, pool)),
+    );
     let width = episodes.min(WIDTH);
     let n_actions = config.n_actions();
     let image_len = AGENT_SIZE * AGENT_SIZE;
+    let mut actor = match (policy.raa3c(), options.mode) {
+        (Some(net), mode) => Actor::Raa3c {
+            net,
+            sample: mode == Mode::Sample,
+            pixels: vec![0.0; width * image_len],
+            uniforms: Vec::new(),
+            locations: Vec::new(),
+        },
+        (None, Mode::Greedy) => Actor::Dqn,
+        (None, Mode::Sample) => {
+            return Err(Error::InvalidConfig(format!(
+                "a {} policy acts greedily only; drawn actions need the RAA3C",
+                policy.card().architecture.name()
+            ))
+            .into());
+        }
+    };
+    // The RAA3C's glimpses are recorded with their centres, which need η.
+    let eta = policy.raa3c().map(|net| net.shape().eta as f32);
+    let needs_images = writer.is_some() || matches!(actor, Actor::Raa3c { .. });
     let mut batch = Batch::new(config, width, seed)?;
     batch.reset(&vec![None; width])?;
     let mut distances = vec![0.0; width * DISTANCE_DIM];
-    let mut images = writer.as_ref().map(|_| vec![0u8; width * image_len]);
+    let mut images = needs_images.then(|| vec![0u8; width * image_len]);
     batch.observe(&mut distances, images.as_deref_mut())?;
     let mut slots: Vec<Slot> = (0..width)
         .map(|i| Slot {
@@ -131,11 +314,21 @@ fn run(
             resetting: false,
         })
         .collect();
-    if let Some(images) = &images {
+    let recording = writer.is_some();
+    let frame = |episode: usize,
+                 world: &World,
+                 step: Option<(usize, &Step)>,
+                 images: &Option<Vec<u8>>,
+                 i: usize| Frame {
+        step: world_step(episode as u64, world, step),
+        image: images.as_ref().expect("recorded images")[i * image_len..(i + 1) * image_len]
+            .to_vec(),
+        glimpses: Vec::new(),
+    };
+    if recording {
         for (i, slot) in slots.iter_mut().enumerate() {
-            let world = &batch.worlds()[i];
-            let image = images[i * image_len..(i + 1) * image_len].to_vec();
-            slot.frames.push((world_step(i as u64, world, None), image));
+            let start = frame(i, &batch.worlds()[i], None, &images, i);
+            slot.frames.push(start);
         }
     }
     let mut finished: Vec<Option<Finished>> = (0..episodes).map(|_| None).collect();
@@ -149,10 +342,13 @@ fn run(
         for (mask, world) in masks.chunks_mut(n_actions).zip(batch.worlds()) {
             mask.copy_from_slice(&world.action_mask()[..n_actions]);
         }
-        let mut actions = policy.greedy(&distances, &masks);
-        for (action, slot) in actions.iter_mut().zip(&slots) {
+        let observed = (&distances[..], images.as_deref().unwrap_or(&[]), &masks[..]);
+        let mut actions = actor.act(policy, seed, observed, &slots);
+        for (i, (action, slot)) in actions.iter_mut().zip(&mut slots).enumerate() {
             if slot.resetting || slot.episode >= episodes {
                 *action = IDLE_ACTION;
+            } else if let Some(last) = slot.frames.last_mut() {
+                last.glimpses = actor.glimpses(i);
             }
         }
         batch.step(
@@ -169,17 +365,12 @@ fn run(
         )?;
         for (i, slot) in slots.iter_mut().enumerate() {
             let world = &batch.worlds()[i];
-            let image = || {
-                images
-                    .as_ref()
-                    .map(|im| im[i * image_len..(i + 1) * image_len].to_vec())
-            };
             if slot.resetting {
                 // The autoreset step: the world now shows the start of its next episode.
                 slot.resetting = false;
-                if let Some(image) = image() {
+                if recording {
                     slot.frames
-                        .push((world_step(slot.episode as u64, world, None), image));
+                        .push(frame(slot.episode, world, None, &images, i));
                 }
                 continue;
             }
@@ -188,7 +379,7 @@ fn run(
             }
             slot.actions.push(actions[i] as u8);
             slot.ret += f64::from(rewards[i]);
-            if let Some(image) = image() {
+            if recording {
                 let step = Step {
                     reward: rewards[i],
                     terminated: terminated[i],
@@ -196,17 +387,24 @@ fn run(
                     executed_action: executed[i] as usize,
                     first_contact: first_contact[i],
                 };
-                let record = world_step(
-                    slot.episode as u64,
-                    world,
-                    Some((actions[i] as usize, &step)),
-                );
-                slot.frames.push((record, image));
+                let chosen = Some((actions[i] as usize, &step));
+                slot.frames
+                    .push(frame(slot.episode, world, chosen, &images, i));
             }
             if terminated[i] || truncated[i] {
                 if let Some(writer) = writer.as_deref_mut() {
-                    for (step, image) in slot.frames.drain(..) {
-                        writer.write_world_step(&step, &image, AGENT_SIZE)?;
+                    for frame in slot.frames.drain(..) {
+                        match eta {
+                            None => {
+                                writer.write_world_step(&frame.step, &frame.image, AGENT_SIZE)?
+                            }
+                            Some(eta) => writer.write_world_step_with_glimpses(
+                                &frame.step,
+                                &frame.image,
+                                AGENT_SIZE,
+                                &glimpses_of(&frame, eta),
+                            )?,
+                        }
                     }
                 }
                 finished[slot.episode] = Some(Finished {
@@ -224,6 +422,21 @@ fn run(
         .map(|f| f.expect("every episode ran"))
         .collect();
     Ok(summarise(&finished, width, start))
+}
+
+/// The recorded glimpses of `frame`: locations and their centres in pixels (§5.1).
+fn glimpses_of(frame: &Frame, eta: f32) -> StepGlimpses {
+    let side = AGENT_SIZE as f32;
+    StepGlimpses {
+        episode: frame.step.episode,
+        step: frame.step.step,
+        locations: frame.glimpses.clone(),
+        centres: frame
+            .glimpses
+            .iter()
+            .map(|&[u, v]| [(1.0 + eta * u) / 2.0 * side, (1.0 - eta * v) / 2.0 * side])
+            .collect(),
+    }
 }
 
 fn summarise(runs: &[Finished], worlds: usize, start: Instant) -> EvaluationSummary {

@@ -1,12 +1,13 @@
-//! `scaffolding evaluate`: greedy episodes of a trained policy on the world. A linear policy
+//! `scaffolding evaluate`: episodes of a trained policy on the world. A linear policy
 //! (`train-linear --save-policy`) runs in every build, as `world rollout --policy` runs it; a
-//! PyTorch agent's network needs the feature `torch`.
+//! PyTorch agent's network (the DQN, the RAA3C) needs the feature `torch`.
 
 use std::path::PathBuf;
 
 use clap::Args;
 
 use super::output::check_recording;
+use super::values::at_least_one;
 use super::world::{EpisodesRun, print_rollout};
 use super::{Failure, record_into, with_threads};
 use scaffolding::policy::{CARD_FILE, LinearPolicy};
@@ -26,6 +27,14 @@ pub(crate) struct EvaluateArgs {
     /// Scenario to evaluate in (default: the one the policy was trained in).
     #[arg(long)]
     scenario: Option<Scenario>,
+    /// Draw the RAA3C's actions and glimpse locations from its distributions, from seeded
+    /// uniforms (default: greedy, the later glimpses at the location network's mean).
+    #[arg(long)]
+    sample: bool,
+    /// libtorch's threads for the forward pass (default: 1 for the DQN, --threads for the
+    /// RAA3C; the results do not depend on it).
+    #[arg(long, value_name = "N", value_parser = at_least_one::<usize>)]
+    torch_threads: Option<usize>,
     #[command(flatten)]
     run: EpisodesRun,
 }
@@ -44,6 +53,12 @@ pub(crate) fn run(args: EvaluateArgs) -> Result<(), Failure> {
         )));
     }
     if args.policy.join(CARD_FILE).is_file() {
+        if args.sample || args.torch_threads.is_some() {
+            return Err(Failure::Usage(
+                "--sample and --torch-threads are for a PyTorch agent's policy; a linear policy acts greedily"
+                    .into(),
+            ));
+        }
         linear(&args)
     } else {
         network(&args)
@@ -96,19 +111,33 @@ fn network(args: &EvaluateArgs) -> Result<(), Failure> {
 #[cfg(feature = "torch")]
 fn network(args: &EvaluateArgs) -> Result<(), Failure> {
     use super::print_json;
-    use scaffolding::evaluation::{EvaluationSummary, evaluate, record_evaluation};
-    use scaffolding::torch_policy::Policy;
+    use scaffolding::evaluation::{EvaluationSummary, Mode, Options, evaluate, record_evaluation};
+    use scaffolding::torch_policy::{Architecture, Policy};
 
+    let options = Options {
+        mode: if args.sample {
+            Mode::Sample
+        } else {
+            Mode::Greedy
+        },
+        torch_threads: args.torch_threads,
+    };
     // libtorch's tensors are not `Send`: the policy is loaded on the thread that runs it.
     let run = || -> Result<EvaluationSummary, Failure> {
         let policy = Policy::load(&args.policy).map_err(|e| Failure::Usage(e.to_string()))?;
-        let config = world(policy.card().world, args.scenario, policy.card().n_actions)?;
+        let card = policy.card();
+        if args.sample && card.architecture != Architecture::Raa3c {
+            return Err(Failure::Usage(format!(
+                "--sample: the {} policy acts greedily; only the RAA3C draws its actions",
+                card.architecture.name()
+            )));
+        }
+        let config = world(card.world, args.scenario, card.n_actions)?;
+        let (episodes, seed) = (args.episodes, args.run.seed);
         match &args.run.record {
-            None => {
-                evaluate(&policy, config, args.episodes, args.run.seed).map_err(Failure::runtime)
-            }
-            Some(path) => record_into(path, args.run.seed, |writer| {
-                record_evaluation(&policy, config, args.episodes, args.run.seed, writer)
+            None => evaluate(&policy, config, episodes, seed, options).map_err(Failure::runtime),
+            Some(path) => record_into(path, seed, |writer| {
+                record_evaluation(&policy, config, episodes, seed, options, writer)
             }),
         }
     };

@@ -43,9 +43,9 @@ pub use dataset::write_dataset;
 
 pub use reader::{Recording, Recovered};
 pub use schema::{
-    GLANCE_SCHEMA, Glance, METADATA_NAME, PlanarPose, RAW_IMAGE_SCHEMA, TACTILE_SIDE,
-    TACTILE_TAXELS, TICK_NS, TOPIC_AGENT_IMAGE, TOPIC_GLANCE, TOPIC_PRESSURE, TOPIC_WORLD_STEP,
-    WORLD_STEP_SCHEMA, WorldStep,
+    GLANCE_SCHEMA, GLIMPSES_SCHEMA, Glance, METADATA_NAME, PlanarPose, RAW_IMAGE_SCHEMA,
+    StepGlimpses, TACTILE_SIDE, TACTILE_TAXELS, TICK_NS, TOPIC_AGENT_IMAGE, TOPIC_GLANCE,
+    TOPIC_GLIMPSES, TOPIC_PRESSURE, TOPIC_WORLD_STEP, WORLD_STEP_SCHEMA, WorldStep,
 };
 pub use writer::{ChunkLimits, Provenance, RecordingWriter, partial_path};
 

@@ -23,9 +23,9 @@ use mcap::{MAGIC, McapError};
 use super::RecordingError;
 use super::framing::ChunkFraming;
 use super::schema::{
-    GLANCE_SCHEMA, Glance, GlanceJson, METADATA_NAME, RAW_IMAGE_SCHEMA, TOPIC_AGENT_IMAGE,
-    TOPIC_GLANCE, TOPIC_PRESSURE, TOPIC_WORLD_STEP, WORLD_STEP_SCHEMA, WorldStep, decode_json,
-    decode_mono8, decode_pressure,
+    GLANCE_SCHEMA, GLIMPSES_SCHEMA, Glance, GlanceJson, METADATA_NAME, RAW_IMAGE_SCHEMA,
+    StepGlimpses, TOPIC_AGENT_IMAGE, TOPIC_GLANCE, TOPIC_GLIMPSES, TOPIC_PRESSURE,
+    TOPIC_WORLD_STEP, WORLD_STEP_SCHEMA, WorldStep, decode_json, decode_mono8, decode_pressure,
 };
 
 /// The longest record or chunk (compressed or not) the reader accepts. Our chunks hold about
@@ -208,6 +208,24 @@ impl Recording {
                     .ok_or_else(|| unpaired(TOPIC_WORLD_STEP, m))?;
                 Ok((step, decode_mono8(TOPIC_AGENT_IMAGE, &image.data, side)?))
             })
+            .collect()
+    }
+
+    /// The glimpses of every world step, in file order (empty for a file without them, which
+    /// an attention policy did not write); each pairs with the world step of its sequence
+    /// number.
+    pub fn world_glimpses(&self) -> Result<Vec<StepGlimpses>, RecordingError> {
+        let has_glimpses = self.channels.iter().any(|c| c.topic == TOPIC_GLIMPSES);
+        if !has_glimpses {
+            return Ok(Vec::new());
+        }
+        let (glimpses, _) = self.pairs(
+            (TOPIC_GLIMPSES, GLIMPSES_SCHEMA),
+            (TOPIC_WORLD_STEP, WORLD_STEP_SCHEMA),
+        )?;
+        glimpses
+            .into_iter()
+            .map(|m| decode_json(TOPIC_GLIMPSES, &m.data))
             .collect()
     }
 

@@ -25,6 +25,10 @@ pub const TOPIC_AGENT_IMAGE: &str = "/world/agent_image";
 /// Topic of a world step: poses, action, reward, episode end (`scaffolding.WorldStep`).
 pub const TOPIC_WORLD_STEP: &str = "/world/step";
 
+/// Topic of the glimpses an attention policy took on a world step's agent image
+/// (`scaffolding.Glimpses`; `evaluate --record` with the RAA3C).
+pub const TOPIC_GLIMPSES: &str = "/world/glimpses";
+
 /// Name of the metadata record that says what produced a file.
 pub const METADATA_NAME: &str = "scaffolding";
 
@@ -38,6 +42,38 @@ pub const RAW_IMAGE_SCHEMA: &str = "foxglove.RawImage";
 pub const GLANCE_SCHEMA: &str = "scaffolding.Glance";
 /// Schema name of the world-step messages.
 pub const WORLD_STEP_SCHEMA: &str = "scaffolding.WorldStep";
+/// Schema name of the glimpse messages.
+pub const GLIMPSES_SCHEMA: &str = "scaffolding.Glimpses";
+
+/// `scaffolding.Glimpses` in JSON Schema form.
+pub(crate) const GLIMPSES_JSON_SCHEMA: &str = r##"{
+  "title": "scaffolding.Glimpses",
+  "description": "The glimpses an attention policy took on the agent image of the world step with the same sequence number, in order; empty where it took none (the last state of an episode)",
+  "type": "object",
+  "$defs": {
+    "pair": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2}
+  },
+  "properties": {
+    "episode": {"type": "integer", "minimum": 0},
+    "step": {"type": "integer", "minimum": 0, "description": "Steps taken in the episode before the image"},
+    "locations": {"type": "array", "items": {"$ref": "#/$defs/pair"}, "description": "Glimpse locations (u, v) in [-1, 1]^2, v up"},
+    "centres": {"type": "array", "items": {"$ref": "#/$defs/pair"}, "description": "Glimpse centres (column, row) in pixels of the 84 x 84 image"}
+  },
+  "required": ["episode", "step", "locations", "centres"]
+}"##;
+
+/// The glimpses of one world step's agent image (`scaffolding.Glimpses`, `docs/recording.md`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StepGlimpses {
+    /// Episode index in the run, from 0.
+    pub episode: u64,
+    /// Steps taken in the episode before the image.
+    pub step: u32,
+    /// The locations `(u, v)` ∈ [-1, 1]², in the order taken.
+    pub locations: Vec<[f32; 2]>,
+    /// Their centres `(column, row)` in pixels of the agent image.
+    pub centres: Vec<[f32; 2]>,
+}
 
 /// `frame_id` of the pressure images.
 pub(crate) const PRESSURE_FRAME: &str = "tactile_array";

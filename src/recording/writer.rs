@@ -10,8 +10,9 @@ use serde::Serialize;
 
 use super::RecordingError;
 use super::schema::{
-    GLANCE_JSON_SCHEMA, GLANCE_SCHEMA, Glance, GlanceJson, METADATA_NAME, RAW_IMAGE_JSON_SCHEMA,
-    RAW_IMAGE_SCHEMA, TICK_NS, TOPIC_AGENT_IMAGE, TOPIC_GLANCE, TOPIC_PRESSURE, TOPIC_WORLD_STEP,
+    GLANCE_JSON_SCHEMA, GLANCE_SCHEMA, GLIMPSES_JSON_SCHEMA, GLIMPSES_SCHEMA, Glance, GlanceJson,
+    METADATA_NAME, RAW_IMAGE_JSON_SCHEMA, RAW_IMAGE_SCHEMA, StepGlimpses, TICK_NS,
+    TOPIC_AGENT_IMAGE, TOPIC_GLANCE, TOPIC_GLIMPSES, TOPIC_PRESSURE, TOPIC_WORLD_STEP,
     WORLD_STEP_JSON_SCHEMA, WORLD_STEP_SCHEMA, WorldStep, mono8_image, pressure_image,
 };
 use crate::atomic;
@@ -58,10 +59,11 @@ enum Topic {
     Glance,
     AgentImage,
     WorldStep,
+    Glimpses,
 }
 
 impl Topic {
-    const COUNT: usize = 4;
+    const COUNT: usize = 5;
 
     fn name(self) -> &'static str {
         match self {
@@ -69,6 +71,7 @@ impl Topic {
             Topic::Glance => TOPIC_GLANCE,
             Topic::AgentImage => TOPIC_AGENT_IMAGE,
             Topic::WorldStep => TOPIC_WORLD_STEP,
+            Topic::Glimpses => TOPIC_GLIMPSES,
         }
     }
 
@@ -77,6 +80,7 @@ impl Topic {
             Topic::Pressure | Topic::AgentImage => (RAW_IMAGE_SCHEMA, RAW_IMAGE_JSON_SCHEMA),
             Topic::Glance => (GLANCE_SCHEMA, GLANCE_JSON_SCHEMA),
             Topic::WorldStep => (WORLD_STEP_SCHEMA, WORLD_STEP_JSON_SCHEMA),
+            Topic::Glimpses => (GLIMPSES_SCHEMA, GLIMPSES_JSON_SCHEMA),
         }
     }
 }
@@ -194,6 +198,40 @@ impl RecordingWriter {
         agent_image: &[u8],
         side: usize,
     ) -> Result<(), RecordingError> {
+        self.write_world_step_with(step, agent_image, side, None)
+    }
+
+    /// [`write_world_step`](Self::write_world_step) with the glimpses a policy took on the
+    /// image, in the same frame (a file's every world step has them, or none).
+    pub fn write_world_step_with_glimpses(
+        &mut self,
+        step: &WorldStep,
+        agent_image: &[u8],
+        side: usize,
+        glimpses: &StepGlimpses,
+    ) -> Result<(), RecordingError> {
+        let finite = glimpses
+            .locations
+            .iter()
+            .chain(&glimpses.centres)
+            .flatten()
+            .all(|v| v.is_finite());
+        if !finite || glimpses.locations.len() != glimpses.centres.len() {
+            return Err(invalid(
+                TOPIC_GLIMPSES,
+                "non-finite glimpses, or locations and centres of different lengths",
+            ));
+        }
+        self.write_world_step_with(step, agent_image, side, Some(glimpses))
+    }
+
+    fn write_world_step_with(
+        &mut self,
+        step: &WorldStep,
+        agent_image: &[u8],
+        side: usize,
+        glimpses: Option<&StepGlimpses>,
+    ) -> Result<(), RecordingError> {
         if agent_image.len() != side * side {
             return Err(invalid(
                 TOPIC_AGENT_IMAGE,
@@ -217,6 +255,9 @@ impl RecordingWriter {
             time,
             &mono8_image(agent_image, side, time),
         )?;
+        if let Some(glimpses) = glimpses {
+            self.write(Topic::Glimpses, index, time, glimpses)?;
+        }
         self.world_steps += 1;
         self.end_frame()
     }

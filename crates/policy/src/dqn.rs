@@ -26,7 +26,7 @@ impl Dqn {
         let root = store.root();
         let mut width = CONTINUOUS as i64;
         let hidden = card
-            .hidden
+            .hidden()
             .iter()
             .enumerate()
             .map(|(k, &out)| {

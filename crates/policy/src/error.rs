@@ -30,18 +30,32 @@ pub enum PolicyError {
         message: String,
     },
     /// The card names a network this runtime does not define.
-    #[error("unknown policy architecture `{found}`; this runtime runs: dqn")]
+    #[error("unknown policy architecture `{found}`; this runtime runs: dqn, raa3c")]
     Architecture {
         /// The card's architecture.
         found: String,
     },
-    /// The policy reads another observation than the world's distance vector.
+    /// The DQN reads another observation than the world's distance vector.
     #[error("the policy reads the observation {found:?}, but the world gives {expected:?}")]
     Observation {
         /// The card's observation.
         found: Observation,
         /// The world's.
         expected: Observation,
+    },
+    /// The RAA3C's card states another image than the world's agent image.
+    #[error(
+        "the policy reads the image observation {found}, but the world gives [84, 84, 1] float32 in [0, 1]"
+    )]
+    ImageObservation {
+        /// The card's observation.
+        found: String,
+    },
+    /// The card lists the weights' tensors, and they are not those its hyper-parameters make.
+    #[error("the card's tensor list disagrees with its network: {message}")]
+    CardTensors {
+        /// The first disagreement.
+        message: String,
     },
     /// The card's action count disagrees with its action names or its world.
     #[error(

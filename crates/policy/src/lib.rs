@@ -7,6 +7,11 @@
 //! against the card before it is used: unknown architectures, missing or extra tensors, wrong
 //! shapes or dtypes and malformed cards are [`PolicyError`]s, never a panic.
 //!
+//! - [`Dqn`]: the DQN of Fig. 8.8 on the distance observation ([`Policy::q_values`],
+//!   [`Policy::greedy`]).
+//! - [`Raa3c`]: the RAA3C of §5.1 on the agent image, through glimpses
+//!   ([`Raa3c::forward`], its glimpses placed as [`Glimpses`] says).
+//!
 //! ```no_run
 //! let policy = policy::Policy::load("runs/dqn-1".as_ref())?;
 //! let observations = vec![0.0f32; 2 * 11];
@@ -15,6 +20,23 @@
 //! # Ok::<(), policy::PolicyError>(())
 //! ```
 //!
+//! # Choices and their reasons
+//!
+//! - **The RAA3C's draws come from the caller, as uniforms.** libtorch's generator is global
+//!   to the process and its stream depends on the order of the draws, so a batch run on other
+//!   threads, or in Python, would draw other locations. The caller passes uniforms that are a
+//!   function of (seed, episode, step) ([`uniform`]); the truncated normal is drawn from them
+//!   by its inverse distribution function with the same torch operations as Python's, and the
+//!   action by [`sample_action`], so Python reproduces every draw.
+//! - **The glimpse vectors are cut in plain Rust**, with the float32 operations torch applies
+//!   (the centre `(1 + η·u)/2 · 84`, rounding half to even, the 2 × 2 average summed row by
+//!   row): the same bits as `scaffolding.agents.raa3c.glimpse` (the equality test checks every
+//!   pixel), without a gather of a few hundred values through libtorch's dispatcher.
+//! - **The card's list of tensor shapes is checked against its hyper-parameters** before the
+//!   weights are read, so a card whose `glimpse_size`, context or widths disagree with the
+//!   weights is refused with the first tensor that differs. The glimpse count S shapes no
+//!   tensor (every glimpse passes the same layers); it is taken from the card as it stands.
+//!
 //! What this crate does not do: train, or run episodes (the `scaffolding` package evaluates a
 //! policy on the world's batches).
 #![warn(missing_docs)]
@@ -22,15 +44,22 @@
 mod card;
 mod dqn;
 mod error;
+mod raa3c;
+mod sampling;
 mod weights;
 
 use std::path::{Path, PathBuf};
 
 use tch::Tensor;
 
-pub use card::{Architecture, CONTINUOUS, Card, FORMAT, ONE_HOT, Observation, VERSION};
+pub use card::{
+    Architecture, CONTINUOUS, Card, FORMAT, LOCATION_DISTRIBUTION, Network, ONE_HOT, Observation,
+    Raa3cShape, VERSION,
+};
 pub use dqn::Dqn;
 pub use error::PolicyError;
+pub use raa3c::{Glimpses, Raa3c, Raa3cOutput};
+pub use sampling::{sample_action, uniform};
 use world2d::DISTANCE_DIM;
 
 /// The card's file name in a policy directory.
@@ -42,7 +71,13 @@ pub const WEIGHTS_FILE: &str = "model.safetensors";
 #[derive(Debug)]
 pub struct Policy {
     card: Card,
-    dqn: Dqn,
+    network: Loaded,
+}
+
+#[derive(Debug)]
+enum Loaded {
+    Dqn(Dqn),
+    Raa3c(Box<Raa3c>),
 }
 
 impl Policy {
@@ -58,10 +93,11 @@ impl Policy {
                 source: std::io::ErrorKind::NotFound.into(),
             });
         }
-        let dqn = match card.architecture {
-            Architecture::Dqn => Dqn::load(&card, &weights)?,
+        let network = match card.architecture {
+            Architecture::Dqn => Loaded::Dqn(Dqn::load(&card, &weights)?),
+            Architecture::Raa3c => Loaded::Raa3c(Box::new(Raa3c::load(&card, &weights)?)),
         };
-        Ok(Self { card, dqn })
+        Ok(Self { card, network })
     }
 
     /// The card.
@@ -70,13 +106,28 @@ impl Policy {
         &self.card
     }
 
+    /// The RAA3C, if the policy is one.
+    #[must_use]
+    pub fn raa3c(&self) -> Option<&Raa3c> {
+        match &self.network {
+            Loaded::Raa3c(net) => Some(net),
+            Loaded::Dqn(_) => None,
+        }
+    }
+
     /// The Q-values of `observations` (rows of 11 distance observations), row-major
     /// `(rows, n_actions)`.
     ///
     /// # Panics
-    /// If the length of `observations` is not a multiple of 11.
+    /// If the policy is not a DQN, or the length of `observations` is not a multiple of 11.
     #[must_use]
     pub fn q_values(&self, observations: &[f32]) -> Vec<f32> {
+        let Loaded::Dqn(dqn) = &self.network else {
+            panic!(
+                "q_values needs a DQN policy, not {}",
+                self.card.architecture.name()
+            );
+        };
         assert_eq!(
             observations.len() % DISTANCE_DIM,
             0,
@@ -85,7 +136,7 @@ impl Policy {
         let rows = (observations.len() / DISTANCE_DIM) as i64;
         let _no_grad = tch::no_grad_guard();
         let input = Tensor::from_slice(observations).view([rows, DISTANCE_DIM as i64]);
-        let q = self.dqn.forward(&input).contiguous().view([-1]);
+        let q = dqn.forward(&input).contiguous().view([-1]);
         Vec::<f32>::try_from(&q).expect("the network's output is float32")
     }
 
@@ -94,7 +145,8 @@ impl Policy {
     /// `n_actions`), see [`greedy_action`].
     ///
     /// # Panics
-    /// If the lengths of `observations` and `masks` disagree on the number of rows.
+    /// If the policy is not a DQN, or the lengths of `observations` and `masks` disagree on
+    /// the number of rows.
     #[must_use]
     pub fn greedy(&self, observations: &[f32], masks: &[bool]) -> Vec<u32> {
         let n = self.card.n_actions;

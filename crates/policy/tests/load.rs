@@ -182,9 +182,13 @@ fn wrong_shapes_dtypes_and_values_are_errors() {
 #[test]
 fn cards_of_other_networks_and_observations_are_errors() {
     let mut other = card();
-    other["architecture"] = "raa3c".into();
+    other["architecture"] = "ppo".into();
     let err = load_error(&other, &tensors());
     assert!(matches!(err, PolicyError::Architecture { .. }), "{err}");
+    // A DQN's card renamed to the RAA3C lacks the RAA3C's hyper-parameters.
+    other["architecture"] = "raa3c".into();
+    let err = load_error(&other, &tensors());
+    assert!(matches!(err, PolicyError::Card { .. }), "{err}");
     let mut image = card();
     image["observation"] =
         serde_json::json!({"kind": "image", "size": 7056, "continuous": 7056, "one_hot": 0});
