@@ -17,10 +17,12 @@ use numpy::{
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use scaffolding::logged::{LoggedError, States, rank_transitions};
-use scaffolding::ranking::{Ranking, RankingConfig, rank_action_sets};
+use scaffolding::ranking::{
+    Placements, Ranking, RankingConfig, Readings, StateSpace, ToolAxis, rank_action_sets,
+};
 use scaffolding::world2d::{Frame, Scenario};
 
-use crate::errors::{from_info, from_logged, from_ranking, from_world};
+use crate::errors::{Kind, error, from_info, from_logged, from_ranking, from_world};
 use crate::pool;
 
 /// Every estimator, in the order the docs list them.
@@ -220,12 +222,19 @@ fn ranking_dict<'py>(py: Python<'py>, ranking: &Ranking) -> PyResult<Bound<'py, 
     out.set_item("unit", &ranking.unit)?;
     out.set_item("estimator", &ranking.estimator)?;
     out.set_item("results", results)?;
+    if let Some(r) = &ranking.readings {
+        let readings = PyDict::new(py);
+        readings.set_item("placements", r.placements.name())?;
+        readings.set_item("states", r.states.name())?;
+        readings.set_item("tool_axis", r.tool_axis.name())?;
+        out.set_item("readings", readings)?;
+    }
     Ok(out)
 }
 
 /// Ranks the frames of our world (`scaffolding rank-actions`).
 #[pyfunction]
-#[pyo3(signature = (*, scenario, frames, cells, samples, transitions, repeats, estimator, unit, seed))]
+#[pyo3(signature = (*, scenario, frames, cells, samples, transitions, repeats, estimator, unit, seed, placements, states, tool_axis))]
 #[allow(clippy::too_many_arguments)] // one per keyword argument of the Python function
 pub(crate) fn rank_actions<'py>(
     py: Python<'py>,
@@ -238,7 +247,16 @@ pub(crate) fn rank_actions<'py>(
     estimator: &str,
     unit: &str,
     seed: u64,
+    placements: &str,
+    states: &str,
+    tool_axis: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let unknown = |e: scaffolding::ranking::RankingError| error(Kind::UnknownName, e.to_string());
+    let readings = Readings {
+        placements: placements.parse::<Placements>().map_err(unknown)?,
+        states: states.parse::<StateSpace>().map_err(unknown)?,
+        tool_axis: tool_axis.parse::<ToolAxis>().map_err(unknown)?,
+    };
     let frames = match frames {
         None => Frame::ALL.to_vec(),
         Some(names) => names
@@ -256,6 +274,7 @@ pub(crate) fn rank_actions<'py>(
         repeats,
         mi: mi_config(estimator, unit, 1)?,
         seed,
+        readings,
     };
     config.validate().map_err(from_ranking)?;
     let pool = pool::get(py)?;

@@ -190,7 +190,8 @@ TINY = {"samples": 300, "cells": (5, 20), "transitions": 160, "repeats": 2}
 
 
 def check_ranking(ranking: Any, names: list[str], cells: list[int], repeats: int) -> None:
-    assert set(ranking) == {"unit", "estimator", "results"}
+    # Our world's rankings say their readings; logged transitions have none.
+    assert set(ranking) - {"readings"} == {"unit", "estimator", "results"}
     results = ranking["results"]
     assert [r["cells"] for r in results] == [k for k in cells for _ in names]
     for k in cells:
@@ -200,8 +201,17 @@ def check_ranking(ranking: Any, names: list[str], cells: list[int], repeats: int
         means = [r["mean"] for r in at_k]
         assert means == sorted(means, reverse=True)
     for r in results:
-        assert set(r) == {"frame", "cells", "mean", "sem", "rank", "values"}
-        assert len(r["values"]) == repeats
+        assert set(r) == {
+            "frame",
+            "cells",
+            "mean",
+            "sem",
+            "rank",
+            "values",
+            "visited",
+            "transitions",
+        }
+        assert len(r["values"]) == repeats == len(r["visited"])
         assert math.isclose(r["mean"], float(np.mean(r["values"])), rel_tol=1e-12)
         if repeats == 1:
             assert r["sem"] is None
@@ -233,6 +243,30 @@ def test_rank_actions_options() -> None:
     )
     assert (ranking["unit"], ranking["estimator"]) == ("nats", "miller-madow")
     check_ranking(ranking, ["world", "target-tool"], [8], 1)
+    assert ranking["readings"] == {"placements": "square", "states": "joint", "tool_axis": "m1-m3"}
+
+
+def test_rank_actions_readings() -> None:
+    small = {"cells": [4], "samples": 400, "transitions": 400, "repeats": 1}
+    for placements in infotheory.PLACEMENTS:
+        for states in infotheory.STATE_SPACES:
+            for tool_axis in infotheory.TOOL_AXES:
+                ranking = infotheory.rank_actions(
+                    **small,  # type: ignore[arg-type]
+                    placements=placements,
+                    states=states,
+                    tool_axis=tool_axis,
+                )
+                readings = {"placements": placements, "states": states, "tool_axis": tool_axis}
+                assert ranking["readings"] == readings
+                bound = 4 * 5 if states == "crossed" else 4
+                assert all(1 <= r["visited"][0] <= bound for r in ranking["results"])
+    # Crossed, four distance cells are 20 states, and a walk visits more than four of them.
+    crossed = infotheory.rank_actions(**small, states="crossed")  # type: ignore[arg-type]
+    assert max(r["visited"][0] for r in crossed["results"]) > 4
+    for key in ("placements", "states", "tool_axis"):
+        with pytest.raises(scaffolding.UnknownNameError):
+            infotheory.rank_actions(**small, **{key: "disc"})  # type: ignore[arg-type]
 
 
 def test_results_do_not_depend_on_the_thread_count() -> None:
@@ -527,12 +561,17 @@ def test_mutual_information_boundary(
             "estimator",
             "unit",
             "seed",
+            "placements",
+            "states",
+            "tool_axis",
         ]
     ),
     value=st.one_of(
         counts,
         st.lists(counts, max_size=3),
-        st.sampled_from(["world", "plug-in", "bits", "extension-of-reach"]),
+        st.sampled_from(
+            ["world", "plug-in", "bits", "extension-of-reach", "visited", "crossed", "m1-m2"]
+        ),
     ),
 )
 def test_rank_actions_boundary(key: str, value: Any) -> None:
@@ -579,3 +618,23 @@ def test_documented_errors() -> None:
         infotheory.rank_actions(scenario="maze")
     with pytest.raises(scaffolding.InvalidConfigError):
         infotheory.rank_actions(cells=[10], samples=5)
+
+
+def test_rank_logged_reports_each_action_sets_visited_cells() -> None:
+    # Issue 39: integer states gave every set the file-wide count of state ids.
+    arrays = logged(np.random.default_rng(9), 3000)
+    arrays["state"] = np.where(arrays["action_set"] == 0, arrays["state"] % 2, arrays["state"])
+    ranking = infotheory.rank_logged(**arrays)
+    rows = {r["frame"]: r for r in ranking["results"]}
+    assert {r["cells"] for r in rows.values()} == {6}
+    assert rows["0"]["visited"] == [2]
+    assert rows["1"]["visited"] == [6]
+    assert rows["0"]["transitions"] + rows["1"]["transitions"] == 3000
+
+
+def test_rank_logged_refuses_an_action_set_that_misses_actions() -> None:
+    # Issue 39: one damaged row (a bogus set id) was ranked as an action set of its own.
+    arrays = logged(np.random.default_rng(10), 600)
+    arrays["action_set"][17] = 4194304001
+    with pytest.raises(scaffolding.InvalidDataError, match="action set 4194304001 never logs"):
+        infotheory.rank_logged(**arrays)

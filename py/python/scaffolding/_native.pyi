@@ -207,6 +207,9 @@ def rank_actions(
     estimator: str,
     unit: str,
     seed: int,
+    placements: str,
+    states: str,
+    tool_axis: str,
 ) -> dict[str, Any]: ...
 def rank_logged(
     state: npt.NDArray[np.float32] | npt.NDArray[np.uint32],

@@ -56,11 +56,15 @@ from scaffolding._native import (
 
 __all__ = [
     "ESTIMATORS",
+    "PLACEMENTS",
+    "STATE_SPACES",
+    "TOOL_AXES",
     "UNITS",
     "KMeansResult",
     "MutualInformation",
     "RankedActionSet",
     "Ranking",
+    "Readings",
     "assign",
     "kmeans",
     "mutual_information",
@@ -70,6 +74,13 @@ __all__ = [
 ]
 
 _U32 = 2**32
+
+PLACEMENTS = ("square", "reach", "visited")
+"""Where :func:`rank_actions` draws the placements that build the cells (``placements``)."""
+STATE_SPACES = ("joint", "crossed")
+"""How :func:`rank_actions` turns a sensor vector into a state (``states``)."""
+TOOL_AXES = ("m1-m3", "m1-m2")
+"""The second axis of Target-Tool and Goal-Tool in :func:`rank_actions` (``tool_axis``)."""
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -136,15 +147,35 @@ class RankedActionSet(TypedDict):
     """Rank among the action sets at this K (1 = most mutual information)."""
     values: list[float]
     """``⟨M⟩`` of every repeat."""
+    visited: list[int]
+    """Cells visited in every repeat (beside ``values``): those of the K in which at least one
+    of the action set's counted transitions starts, the cells that have an estimate. For
+    logged cell ids, K is the file's state space and ``visited`` the action set's own part."""
+    transitions: int
+    """Transitions counted per repeat; ``transitions / mean(visited)`` is the mean number of
+    visits of a visited cell."""
 
 
-class Ranking(TypedDict):
-    """The result of :func:`rank_actions` and :func:`rank_logged`: the CLI's JSON."""
+class Readings(TypedDict):
+    """The readings of a ranking of our world (:func:`rank_actions`)."""
 
+    placements: str
+    states: str
+    tool_axis: str
+
+
+class _RankingKeys(TypedDict):
     unit: str
     estimator: str
     results: list[RankedActionSet]
     """Grouped by K in the order asked for, ranked within each K."""
+
+
+class Ranking(_RankingKeys, total=False):
+    """The result of :func:`rank_actions` and :func:`rank_logged`: the CLI's JSON."""
+
+    readings: Readings
+    """The readings of :func:`rank_actions` (absent for logged transitions)."""
 
 
 # --- argument checks -------------------------------------------------------------------------
@@ -387,6 +418,9 @@ def rank_actions(
     estimator: str = "plug-in",
     unit: str = "bits",
     seed: int = 0,
+    placements: str = "square",
+    states: str = "joint",
+    tool_axis: str = "m1-m3",
 ) -> Ranking:
     """Ranks the frames (action sets) of our world, as ``scaffolding rank-actions`` does;
     the defaults are the thesis' setup (Tab. 9.1).
@@ -398,6 +432,17 @@ def rank_actions(
     mean ± standard error over ``repeats`` and the rank per K. ``frames``: names from
     :data:`scaffolding.FRAMES` (default all six). The full default run takes a minute or
     more and cannot be interrupted with Ctrl-C.
+
+    The readings the thesis leaves open (``docs/results/rank-actions-readings.md``), as the
+    CLI's ``--placements``, ``--states`` and ``--tool-axis``: ``placements`` (one of
+    :data:`PLACEMENTS`) is ``"square"`` (the target anywhere inside the walls, the selected
+    location any of the five), ``"reach"`` (the target where a walk can push it, the selected
+    location one that can be selected there) or ``"visited"`` (states of random walks);
+    ``states`` (:data:`STATE_SPACES`) is ``"joint"`` (the whole vector clustered into K cells)
+    or ``"crossed"`` (the distances clustered alone, crossed with the five locations: 5K
+    states); ``tool_axis`` (:data:`TOOL_AXES`) is the second axis of Target-Tool and
+    Goal-Tool, ``"m1-m3"`` or ``"m1-m2"``. Other names raise
+    :class:`scaffolding.UnknownNameError`.
     """
     ranking = _native.rank_actions(
         scenario=_name("scenario", scenario),
@@ -409,6 +454,9 @@ def rank_actions(
         estimator=_name("estimator", estimator),
         unit=_name("unit", unit),
         seed=_seed(seed),
+        placements=_name("placements", placements),
+        states=_name("states", states),
+        tool_axis=_name("tool_axis", tool_axis),
     )
     return cast(Ranking, ranking)
 
@@ -450,8 +498,11 @@ def rank_logged(
     float ``(N, D)`` sensor vectors — clustered with K-Means over all their rows for every K
     in ``cells``, each of ``repeats`` repeats with another seed — or integer ``(N,)`` cell ids,
     used as they are (``cells`` and ``repeats`` are then irrelevant: one value per action set,
-    K = the largest id + 1). Action sets are named by their id (``"0"``, ``"1"``, …).
-
+    K = the number of distinct ids, the state space the sets share, and each set's
+    ``visited`` the cells it visits itself). Action sets are named by their id (``"0"``,
+    ``"1"``, …). Every action set must log every action ``0..A`` (A = the largest action + 1),
+    as a random policy does; a set that never logs some action (what one damaged row leaves)
+    raises :class:`scaffolding.InvalidDataError` naming the set and the actions it misses.
     """
     a = _ids("action", action)
     n = len(a)
