@@ -509,6 +509,26 @@ def test_a_lockstep_run_is_reproducible_bit_for_bit(tmp_path: Path) -> None:
 
 
 @pytest.mark.full
+def test_one_lockstep_worker_makes_the_updates_of_one_asynchronous_worker(tmp_path: Path) -> None:
+    """With one worker the two modes are the same algorithm (the same snapshot, buffers, draws
+    and learning rates); only the replay's arithmetic differs (the tape against autograd), so
+    the parameters' changes agree to rounding (1.6·10⁻⁷ relative when this was written), not
+    to the bit."""
+    changes = dict(episodes=2, glimpses=2, workers=1, sync_every=1, eval_episodes=1)
+    deltas = []
+    for mode in ("lockstep", "async"):
+        args = tiny(tmp_path / mode, mode=mode, **changes)
+        raa3c.train(args)
+        torch.manual_seed(args.seed)
+        start = raa3c.RAA3C(raa3c.Shape.of(args, 10)).state_dict()
+        trained = raa3c.load_checkpoint(tmp_path / mode / "checkpoint.pt")["model"]
+        deltas.append(torch.cat([(trained[k] - start[k]).flatten() for k in start]))
+    lockstep, asynchronous = deltas
+    assert float(asynchronous.norm()) > 0
+    assert float((lockstep - asynchronous).norm() / asynchronous.norm()) < 1e-4
+
+
+@pytest.mark.full
 def test_eight_lockstep_workers_are_reproducible_and_resume_after_a_kill(tmp_path: Path) -> None:
     """Eight workers, twice the same to the bit, and killed and resumed like one never killed
     (the fault injection of ``faults.py``)."""
