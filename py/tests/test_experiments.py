@@ -10,8 +10,8 @@ import pytest
 
 pytest.importorskip("torch")
 
-from scaffolding import ScaffoldingError, _cli
-from scaffolding.experiments import _runs, table_12_1, table_c1, thesis
+from scaffolding import ScaffoldingError, _cli, thesis
+from scaffolding.experiments import _runs, table_12_1, table_c1
 
 
 def test_table_flags_take_comma_separated_glance_counts() -> None:

@@ -399,6 +399,6 @@ def test_real_simulator_glances() -> None:
 def test_package_imports_without_torch() -> None:
     code = (
         "import sys; sys.modules['torch'] = None; import scaffolding, scaffolding.agents, "
-        "scaffolding.experiments, scaffolding.agents.glances, scaffolding.experiments.thesis"
+        "scaffolding.experiments, scaffolding.agents.glances, scaffolding.thesis"
     )
     subprocess.run([sys.executable, "-c", code], check=True, timeout=60)

@@ -43,9 +43,8 @@ from typing import TYPE_CHECKING, Annotated, Any, Literal
 import numpy as np
 import tyro
 
-from scaffolding import _cli
+from scaffolding import _cli, thesis
 from scaffolding._common import atomic_write
-from scaffolding.experiments import thesis
 
 #: The image formats ``--out`` takes, by suffix.
 FORMATS = (".png", ".svg", ".pdf")

@@ -11,6 +11,6 @@
 ``python -m scaffolding.experiments TABLE`` runs any of them by name (``table-12-1``…). Every
 table's runs go through :mod:`scaffolding.experiments._executor`: local processes
 (``--jobs N``) or a Ray cluster (``--ray ADDRESS``), each run's result stored as it finishes,
-``--resume`` for the rest. The thesis' numbers live in :mod:`scaffolding.experiments.thesis`.
+``--resume`` for the rest. The thesis' numbers live in :mod:`scaffolding.thesis`.
 These modules need the ``torch`` extra.
 """

@@ -3,7 +3,7 @@ comparison with the thesis' setup, mean ± SEM, Markdown, the accuracy plot. The
 through the executor of :mod:`scaffolding.experiments._executor`.
 
 A table prints the thesis' numbers only beside runs of the thesis' setup: each table names its
-settings in a ``*_SETUP`` of :mod:`scaffolding.experiments.thesis`, :func:`setup_differences`
+settings in a ``*_SETUP`` of :mod:`scaffolding.thesis`, :func:`setup_differences`
 lists where a run departs from them, and :func:`results_table` then leaves the thesis' columns
 out and says why. A cell of one run shows its value alone (``n`` is a column of every table),
 never a standard error of 0; an error below the last digit shows one significant figure.

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from scaffolding import _cli
-from scaffolding.experiments import _raa3c, thesis
+from scaffolding import _cli, thesis
+from scaffolding.experiments import _raa3c
 
 SIZES = ("10", "20", "40", "none")
 

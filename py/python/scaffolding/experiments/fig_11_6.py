@@ -8,8 +8,8 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from scaffolding import _cli
-from scaffolding.experiments import _raa3c, thesis
+from scaffolding import _cli, thesis
+from scaffolding.experiments import _raa3c
 
 LSTMS = ("lstm1", "lstm2", "lstm3")
 

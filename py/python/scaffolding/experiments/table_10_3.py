@@ -29,10 +29,10 @@ from typing import Any, Literal, cast
 
 import numpy as np
 
-from scaffolding import _cli, _native
+from scaffolding import _cli, _native, thesis
 from scaffolding.agents import dqn
 from scaffolding.curriculum import METRICS, STRATEGIES
-from scaffolding.experiments import _executor, _runs, thesis
+from scaffolding.experiments import _executor, _runs
 
 Row = tuple[str, str | None, int]
 """(strategy or ``"none"``, metric of strategies 3 and 4 or ``None``, N_source)."""

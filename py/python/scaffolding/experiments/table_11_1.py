@@ -14,8 +14,8 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from scaffolding import _cli
-from scaffolding.experiments import _raa3c, _runs, thesis
+from scaffolding import _cli, thesis
+from scaffolding.experiments import _raa3c, _runs
 
 GLIMPSES = (3, 6, 8, 10)
 

@@ -17,8 +17,8 @@ import importlib.util
 import sys
 from collections.abc import Sequence
 
-from scaffolding import _cli
-from scaffolding.experiments import _runs, thesis
+from scaffolding import _cli, thesis
+from scaffolding.experiments import _runs
 
 GLANCES = (1, 2, 3, 6, 8, 10)
 

@@ -13,8 +13,8 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from scaffolding import _cli
-from scaffolding.experiments import _runs, thesis
+from scaffolding import _cli, thesis
+from scaffolding.experiments import _runs
 
 GLANCES = (1, 2, 3, 4, 6, 8, 10)
 

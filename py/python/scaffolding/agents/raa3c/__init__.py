@@ -136,6 +136,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Sequence
+from pathlib import Path
 
 from scaffolding import _cli
 from scaffolding.agents.checkpoints import load_checkpoint
@@ -194,8 +195,8 @@ from scaffolding.agents.raa3c.training import (
     check_args,
     evaluate,
     evaluation_points,
-    parse_args,
     restore,
+    run_device,
     train,
 )
 
@@ -260,6 +261,25 @@ __all__ = [
     "worker_gradients",
     "write_video",
 ]
+
+
+def parse_args(argv: Sequence[str] | None = None) -> Args:
+    """Command-line flags from :class:`Args` (``--glimpses 3``, ``--random-locations``),
+    parsed by tyro; ``--help`` shows each field's docstring and default. A bad value or
+    combination raises :class:`scaffolding._cli.UsageError`, and so does a ``--logdir`` that
+    cannot take the run (see :func:`scaffolding._cli.check_logdir`)."""
+    args = _cli.parse(Args, argv, module=__name__, doc=__doc__, check=check_args)
+    if args.logdir is not None and args.play is None:
+        outputs = (CHECKPOINT, RESULT, POLICY)
+        _cli.check_logdir(Path(args.logdir), outputs, force=args.force, resume=args.resume)
+    if args.video is not None:
+        # Both files, before the playback: a video and the PNG strip beside it.
+        video = Path(args.video)
+        _cli.check_output(video, VIDEO_SUFFIXES, force=args.force, flag="--video")
+        _cli.check_output(video.with_suffix(".png"), (".png",), force=args.force, flag="--video")
+    if args.play is None:
+        run_device(args)  # --device cuda without a GPU, or with --mode async
+    return args
 
 
 def main(argv: Sequence[str] | None = None) -> None:

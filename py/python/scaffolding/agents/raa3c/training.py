@@ -152,28 +152,6 @@ _RESUMABLE = {
 _CHECKPOINT_KEYS = ("args", "episodes", "curve", "windows", "pending", "model", "optimizer")
 
 
-def parse_args(argv: Sequence[str] | None = None) -> Args:
-    """Command-line flags from :class:`Args` (``--glimpses 3``, ``--random-locations``),
-    parsed by tyro; ``--help`` shows each field's docstring and default. A bad value or
-    combination raises :class:`scaffolding._cli.UsageError`, and so does a ``--logdir`` that
-    cannot take the run (see :func:`scaffolding._cli.check_logdir`)."""
-    import scaffolding.agents.raa3c as package
-
-    module = "scaffolding.agents.raa3c"
-    args = _cli.parse(Args, argv, module=module, doc=package.__doc__, check=check_args)
-    if args.logdir is not None and args.play is None:
-        outputs = (CHECKPOINT, RESULT, POLICY)
-        _cli.check_logdir(Path(args.logdir), outputs, force=args.force, resume=args.resume)
-    if args.video is not None:
-        # Both files, before the playback: a video and the PNG strip beside it.
-        video = Path(args.video)
-        _cli.check_output(video, VIDEO_SUFFIXES, force=args.force, flag="--video")
-        _cli.check_output(video.with_suffix(".png"), (".png",), force=args.force, flag="--video")
-    if args.play is None:
-        _device(args)  # --device cuda without a GPU, or with --mode async
-    return args
-
-
 def check_args(args: Args) -> str | None:
     """What is wrong with ``args``, or ``None``."""
     counts = ("episodes", "glimpses", "workers", "lr_decay_episodes", "buffer", "sync_every")
@@ -204,7 +182,7 @@ def check_args(args: Args) -> str | None:
     return None
 
 
-def _device(args: Args) -> torch.device:
+def run_device(args: Args) -> torch.device:
     """The device of the run: ``--device``, resolved; the asynchronous workers' is the CPU."""
     if args.mode == "async":
         if args.device == "cuda":
@@ -742,7 +720,7 @@ def train(args: Args) -> dict[str, Any]:
     problem = check_args(args)
     if problem:
         raise ValueError(problem)
-    device = _device(args)
+    device = run_device(args)
     if args.mode == "async":
         torch.set_num_threads(1)
     elif args.threads:
