@@ -393,22 +393,17 @@ def test_more_steps_extend_a_finished_run_as_if_it_had_been_started_that_long(
         assert torch.equal(a, b)
 
 
-@pytest.mark.parametrize(
-    ("steps", "message"),
-    [
+def test_a_resumption_that_cannot_extend_the_run_is_refused(tmp_path: Path) -> None:
+    result_of(cli(*SMALL, "--steps", "600", "--logdir", str(tmp_path)))
+    before = (tmp_path / dqn.RESULT).read_bytes()
+    for steps, message in [
         (["--steps", "300"], "extend a run, not shorten it to --steps 300"),
         (["--steps", "700"], "extend it to a multiple of 300 steps"),
         (["--steps", "1200", "--eval-points", "3"], "--eval-points 3 does not continue"),
-    ],
-)
-def test_a_resumption_that_cannot_extend_the_run_is_refused(
-    tmp_path: Path, steps: list[str], message: str
-) -> None:
-    result_of(cli(*SMALL, "--steps", "600", "--logdir", str(tmp_path)))
-    before = (tmp_path / dqn.RESULT).read_bytes()
-    done = cli(*SMALL, *steps, "--resume", "--logdir", str(tmp_path))
-    assert done.returncode == 2 and message in done.stderr and "Traceback" not in done.stderr
-    assert (tmp_path / dqn.RESULT).read_bytes() == before
+    ]:
+        done = cli(*SMALL, *steps, "--resume", "--logdir", str(tmp_path))
+        assert done.returncode == 2 and message in done.stderr and "Traceback" not in done.stderr
+        assert (tmp_path / dqn.RESULT).read_bytes() == before
 
 
 @pytest.mark.parametrize(
