@@ -3,8 +3,10 @@
 //!
 //! One repeat of the pipeline:
 //!
-//! 1. sample `samples` placements of target and tool over the accessible domain, each with a
-//!    uniformly chosen selected location, and take their distance-sensor vectors;
+//! 1. take `samples` configurations of target, tool and selected location and their
+//!    distance-sensor vectors: by default states that random walks of the scenario visit
+//!    ([`Placements`]; `docs/results/rank-actions-readings.md` measured the readings of §4.2
+//!    and §9.1 against Tab. 9.1 and chose this one);
 //! 2. standardise every dimension (zero mean, unit variance over the sample) and cluster the
 //!    vectors with K-Means into K cells for every requested K (Voronoi tessellation);
 //! 3. for every frame, count `transitions` transitions `(s, a, s')` of the random policy that
@@ -71,8 +73,8 @@ const LOCATIONS: [Location; 5] = [
 #[serde(rename_all = "kebab-case")]
 pub enum Placements {
     /// The target uniform over the walled square, the tool as in every scenario, the selected
-    /// location uniform over all five.
-    #[default]
+    /// location uniform over all five (the default until the measurement of
+    /// `docs/results/rank-actions-readings.md`).
     Square,
     /// What the scenario's rules let a walk reach: the target's centre at most
     /// [`reach_radius`] from O (where the tool, its selected location inside the interaction
@@ -83,7 +85,10 @@ pub enum Placements {
     Reach,
     /// The states a walk does visit: `samples` states of random walks of the scenario (the
     /// walks of the ranking, with seeds of their own), an equal share from each of the six
-    /// frames, with the selected location the walk had.
+    /// frames, with the selected location the walk had. The default: the reading that fits
+    /// Tab. 9.1 best on the selection seed and again on the evaluation seeds
+    /// (`docs/results/rank-actions-readings.md`).
+    #[default]
     Visited,
 }
 
@@ -224,8 +229,8 @@ impl Default for RankingConfig {
             // Plug-in estimator in bits, every visited cell counted.
             mi: MiConfig::default(),
             seed: 0,
-            // The whole square, distances and location clustered together, M1 → M3: the
-            // readings measured against each other in docs/results/rank-actions-readings.md.
+            // Placements drawn from visited states, distances and location clustered together,
+            // M1 → M3: the readings chosen by docs/results/rank-actions-readings.md.
             readings: Readings::default(),
         }
     }
@@ -902,7 +907,7 @@ mod tests {
         let json = serde_json::to_string(&Readings::default()).unwrap();
         assert_eq!(
             json,
-            r#"{"placements":"square","states":"joint","tool_axis":"m1-m3"}"#
+            r#"{"placements":"visited","states":"joint","tool_axis":"m1-m3"}"#
         );
     }
 }

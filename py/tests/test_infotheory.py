@@ -243,7 +243,7 @@ def test_rank_actions_options() -> None:
     )
     assert (ranking["unit"], ranking["estimator"]) == ("nats", "miller-madow")
     check_ranking(ranking, ["world", "target-tool"], [8], 1)
-    assert ranking["readings"] == {"placements": "square", "states": "joint", "tool_axis": "m1-m3"}
+    assert ranking["readings"] == {"placements": "visited", "states": "joint", "tool_axis": "m1-m3"}
 
 
 def test_rank_actions_readings() -> None:

@@ -78,10 +78,10 @@ pub(crate) struct RankArgs {
     /// environment (arrays `state`, `action`, `next_state`, `action_set`; see the README).
     #[arg(long, default_value = "100000")]
     transitions: Transitions,
-    /// Where the placements that build the cells are drawn: square (the target anywhere inside
-    /// the walls, the selected location any of the five; the default), reach (the target
-    /// where the scenario's rules let a walk push it, the selected location one that can be
-    /// selected there) or visited (states of random walks of the scenario). See
+    /// Where the placements that build the cells are drawn: visited (states of random walks
+    /// of the scenario; the default), square (the target anywhere inside the walls, the
+    /// selected location any of the five) or reach (the target where the scenario's rules let
+    /// a walk push it, the selected location one that can be selected there). See
     /// docs/results/rank-actions-readings.md.
     #[arg(long, value_parser = one_of::<Placements>(Placements::ALL.iter().map(|p| p.name())))]
     placements: Option<Placements>,
@@ -336,8 +336,12 @@ fn table(ranking: &Ranking, comparison: &Comparison, subject: Subject) -> String
         transitions_note(ranking, subject)
     )
     .unwrap();
-    // The readings are named where they are not the default (which the README describes).
-    if let Some(r) = ranking.readings.as_ref().filter(|r| **r != Readings::default()) {
+    // The readings are named where they are not the defaults (`--help` names those).
+    if let Some(r) = ranking
+        .readings
+        .as_ref()
+        .filter(|r| **r != Readings::default())
+    {
         let states = match r.states {
             StateSpace::Joint => "the K cells of the whole vector".to_owned(),
             StateSpace::Crossed => "K cells of the distances × 5 selected locations".to_owned(),

@@ -75,7 +75,7 @@ __all__ = [
 
 _U32 = 2**32
 
-PLACEMENTS = ("square", "reach", "visited")
+PLACEMENTS = ("visited", "square", "reach")
 """Where :func:`rank_actions` draws the placements that build the cells (``placements``)."""
 STATE_SPACES = ("joint", "crossed")
 """How :func:`rank_actions` turns a sensor vector into a state (``states``)."""
@@ -418,15 +418,15 @@ def rank_actions(
     estimator: str = "plug-in",
     unit: str = "bits",
     seed: int = 0,
-    placements: str = "square",
+    placements: str = "visited",
     states: str = "joint",
     tool_axis: str = "m1-m3",
 ) -> Ranking:
     """Ranks the frames (action sets) of our world, as ``scaffolding rank-actions`` does;
     the defaults are the thesis' setup (Tab. 9.1).
 
-    Per repeat: ``samples`` placements sampled over the accessible domain → their distance
-    sensor vectors, standardised → K-Means into K cells for each K in ``cells`` →
+    Per repeat: ``samples`` placements (by default states that random walks visit) → their
+    distance sensor vectors, standardised → K-Means into K cells for each K in ``cells`` →
     ``transitions`` random-policy transitions per frame (uniform over the valid actions
     A(s)) → ``⟨M⟩`` per frame and K. Returns the CLI's JSON as a dict (:class:`Ranking`):
     mean ± standard error over ``repeats`` and the rank per K. ``frames``: names from
@@ -435,9 +435,10 @@ def rank_actions(
 
     The readings the thesis leaves open (``docs/results/rank-actions-readings.md``), as the
     CLI's ``--placements``, ``--states`` and ``--tool-axis``: ``placements`` (one of
-    :data:`PLACEMENTS`) is ``"square"`` (the target anywhere inside the walls, the selected
-    location any of the five), ``"reach"`` (the target where a walk can push it, the selected
-    location one that can be selected there) or ``"visited"`` (states of random walks);
+    :data:`PLACEMENTS`) is ``"visited"`` (states of random walks; the default), ``"square"``
+    (the target anywhere inside the walls, the selected location any of the five) or
+    ``"reach"`` (the target where a walk can push it, the selected location one that can be
+    selected there);
     ``states`` (:data:`STATE_SPACES`) is ``"joint"`` (the whole vector clustered into K cells)
     or ``"crossed"`` (the distances clustered alone, crossed with the five locations: 5K
     states); ``tool_axis`` (:data:`TOOL_AXES`) is the second axis of Target-Tool and
