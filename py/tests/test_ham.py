@@ -21,6 +21,7 @@ torch = pytest.importorskip("torch")
 # The machines that run these tests are small and shared: one thread is faster there.
 torch.set_num_threads(1)
 
+import scaffolding  # noqa: E402
 from scaffolding import _cli  # noqa: E402
 from scaffolding._common import atomic_write  # noqa: E402
 from scaffolding.agents import glances, ham  # noqa: E402
@@ -369,6 +370,28 @@ def test_short_training_learns_the_synthetic_objects(tmp_path: Path) -> None:
     assert result["accuracy"] > 0.45, result
     assert result["accuracy_live"] is not None and result["accuracy_live"] > 0.4
     assert len(result["accuracy_per_glance"]) == 2
+
+
+class _FailingSimulator:
+    """A live source whose simulator fails in a glance, as a panic inside it reaches Python."""
+
+    objects = glances.SyntheticSource().objects
+
+    def glance(self, labels: np.ndarray, poses: np.ndarray) -> np.ndarray:  # type: ignore[type-arg]
+        raise scaffolding.SimulatorError(f"the simulator failed at object {labels[0]}, {poses[0]}")
+
+
+def test_a_simulator_failure_in_the_live_evaluation_keeps_the_checkpoint(tmp_path: Path) -> None:
+    args = ham.Args(
+        glances=1, steps=20, batch_size=4, eval_every=10, eval_batches=1, live_eval=True,
+        progress=False, threads=1, logdir=str(tmp_path),
+    )  # fmt: skip
+    with pytest.raises(scaffolding.SimulatorError, match="failed at object"):
+        ham.train(args, glances.SyntheticSource(), live=_FailingSimulator)
+    assert ham.load_checkpoint(tmp_path / ham.CHECKPOINT)["step"] == 20  # training is kept
+    assert not (tmp_path / ham.RESULT).exists()  # no result that claims a live accuracy
+    # A ScaffoldingError: the command line prints it as one line naming the glance, exit 2.
+    assert issubclass(scaffolding.SimulatorError, scaffolding.ScaffoldingError)
 
 
 @pytest.mark.parametrize("progress", [True, False])
