@@ -20,7 +20,7 @@
 //! glimpses are at the location network's mean μ.
 //!
 //! Threads: the world pool's threads step the worlds; libtorch's intra-op threads run the
-//! forward pass, one after the other, never at once. [`torch_threads`] sizes libtorch's pool
+//! forward pass, one after the other, never at once. [`TORCH_THREADS`] sizes libtorch's pool
 //! (see its docs for the measurement behind it).
 //!
 //! The digest is SHA-256 (its first 16 hex digits) over every episode in index order: the
@@ -28,7 +28,7 @@
 
 use std::time::Instant;
 
-use ::policy::{Architecture, Glimpses, Policy, Raa3c, greedy_action, sample_action, uniform};
+use ::policy::{Glimpses, Policy, Raa3c, greedy_action, sample_action, uniform};
 use serde::Serialize;
 use sha2::{Digest, Sha256};
 
@@ -64,27 +64,24 @@ pub enum Mode {
 pub struct Options {
     /// Greedy or drawn actions.
     pub mode: Mode,
-    /// libtorch's intra-op threads; `None`: [`torch_threads`] of the policy and the pool.
+    /// libtorch's intra-op threads; `None`: [`TORCH_THREADS`].
     pub torch_threads: Option<usize>,
 }
 
-/// libtorch's intra-op threads for `policy` beside a world pool of `pool` threads.
+/// libtorch's intra-op threads beside the world pool unless [`Options::torch_threads`] says
+/// otherwise: one.
 ///
-/// The DQN's forward pass over 256 rows is a few small matrix products (about 0.1 ms):
-/// splitting it gains nothing, and libtorch's idle threads spin after each product, taking
-/// the world pool's cores — on a shared machine, where the pool's threads are already short
-/// of cores, that is what made the evaluation collapse (`docs/results/policy-runtime.md`).
-/// It gets one thread. The RAA3C's products (256 rows through layers of 512–2048 units,
-/// S glimpses a step) outweigh the physics, and get the pool's threads.
-#[must_use]
-pub fn torch_threads(policy: &Policy, pool: usize) -> usize {
-    match policy.card().architecture {
-        Architecture::Dqn => 1,
-        Architecture::Raa3c => pool.max(1),
-    }
-}
+/// The forward pass and the world steps alternate; libtorch's idle threads spin after each
+/// product, taking the world pool's cores, and every product waits at a barrier for its
+/// slowest thread, which on a shared machine is one the scheduler has put aside. Measured on
+/// a loaded 2-core machine (`docs/results/policy-runtime.md`): the DQN ran 16× faster on one
+/// libtorch thread than on two beside a pool of two (its products over 256 rows take about
+/// 0.1 ms: splitting them gains nothing even on a quiet machine), and the RAA3C, whose
+/// products are large, still 3× faster. [`Options::torch_threads`] (`--torch-threads`)
+/// takes more where the cores are free.
+pub const TORCH_THREADS: usize = 1;
 
-/// Summary of a greedy evaluation.
+/// Summary of an evaluation.
 #[derive(Clone, Debug, Serialize)]
 pub struct EvaluationSummary {
     /// Episodes run.
@@ -271,12 +268,7 @@ fn run(
         return Err(Error::InvalidConfig("an evaluation needs at least one episode".into()).into());
     }
     let start = Instant::now();
-    let pool = rayon::current_num_threads();
-    ::policy::set_threads(
-        options
-            .torch_threads
-            .unwrap_or_else(|| torch_threads(policy, pool)),
-    );
+    ::policy::set_threads(options.torch_threads.unwrap_or(TORCH_THREADS));
     let width = episodes.min(WIDTH);
     let n_actions = config.n_actions();
     let image_len = AGENT_SIZE * AGENT_SIZE;
