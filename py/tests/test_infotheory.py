@@ -521,7 +521,12 @@ def test_mutual_information_boundary(
         and is_count(min_visits)
         and min_visits >= 1
     )
-    must_succeed = valid and n_states is None and n_actions is None and min_visits == 1
+    # Inferred counts whose transition key n_s² · n_a overflows 64 bits are refused too.
+    fits = valid and (
+        (int(max(np.max(states), np.max(next_states))) + 1) ** 2 * (int(np.max(actions)) + 1)
+        < 2**64
+    )
+    must_succeed = fits and n_states is None and n_actions is None and min_visits == 1
     try:
         mi = infotheory.mutual_information(
             states,

@@ -366,9 +366,11 @@ def mutual_information(
     negative when the action has no effect); ``unit``: ``"bits"`` or ``"nats"``.
 
     Memory grows with ``n_states`` (about 60 bytes a state), so pass the number of cells,
-    not a generous bound. States with fewer than ``min_visits`` (≥ 1) transitions get NaN and are
-    left out of the mean (see :class:`MutualInformation`); when no state qualifies,
-    :class:`scaffolding.NoEstimableCellsError` is raised.
+    not a generous bound; counts whose ``n_states² · n_actions`` exceeds 64 bits (the key of a
+    transition) raise :class:`scaffolding.InvalidConfigError`. States with fewer than
+    ``min_visits`` (≥ 1) transitions get NaN and are left out of the mean (see
+    :class:`MutualInformation`); when no state qualifies, :class:`scaffolding.NoEstimableCellsError`
+    is raised.
     """
     s, a, s2 = _ids("states", states), _ids("actions", actions), _ids("next_states", next_states)
     for name, array in (("actions", a), ("next_states", s2)):
