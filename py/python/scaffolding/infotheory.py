@@ -44,6 +44,7 @@ from typing import Any, TypedDict, cast
 
 import numpy as np
 import numpy.typing as npt
+from typing_extensions import NotRequired
 
 from scaffolding import _native
 from scaffolding._native import (
@@ -164,17 +165,16 @@ class Readings(TypedDict):
     tool_axis: str
 
 
-class _RankingKeys(TypedDict):
-    unit: str
-    estimator: str
-    results: list[RankedActionSet]
-    """Grouped by K in the order asked for, ranked within each K."""
-
-
-class Ranking(_RankingKeys, total=False):
+class Ranking(TypedDict):
     """The result of :func:`rank_actions` and :func:`rank_logged`: the CLI's JSON."""
 
-    readings: Readings
+    unit: str
+    """``"bits"`` or ``"nats"``, the unit of every value."""
+    estimator: str
+    """The estimator used."""
+    results: list[RankedActionSet]
+    """Grouped by K in the order asked for, ranked within each K."""
+    readings: NotRequired[Readings]
     """The readings of :func:`rank_actions` (absent for logged transitions)."""
 
 
