@@ -565,6 +565,20 @@ def test_a_damaged_policy_is_a_policy_error(tmp_path: Path) -> None:
         raa3c.load_policy(tmp_path)
 
 
+def test_a_card_with_another_glimpse_count_than_its_weights_is_a_policy_error(
+    tmp_path: Path,
+) -> None:
+    from scaffolding.agents.policies import PolicyError
+
+    raa3c.export_policy(small_model(glimpses=2), tmp_path / "policy")
+    card = tmp_path / "policy" / "card.json"
+    meta = json.loads(card.read_text())
+    assert raa3c.load_policy(tmp_path).shape.glimpses == 2
+    card.write_text(json.dumps({**meta, "glimpses": 3}))  # no tensor's shape depends on it
+    with pytest.raises(PolicyError, match="card says glimpses = 3, but the weights were exported"):
+        raa3c.load_policy(tmp_path)
+
+
 def test_video_and_strip(tmp_path: Path) -> None:
     imageio = pytest.importorskip("imageio.v2")
     raa3c.export_policy(small_model(glimpses=2), tmp_path / "policy")

@@ -86,6 +86,17 @@ pub enum PolicyError {
         /// libtorch's or safetensors' message.
         message: String,
     },
+    /// A hyper-parameter that shapes no tensor (the glimpse count, η, …) differs between the
+    /// card and the weights file's metadata, which the export writes beside the tensors.
+    #[error("the card says {key} = {card}, but the weights were exported with {key} = {weights}")]
+    CardWeights {
+        /// The hyper-parameter.
+        key: &'static str,
+        /// The card's value.
+        card: String,
+        /// The value in the weights' metadata.
+        weights: String,
+    },
     /// A tensor the network needs is not in the weights file.
     #[error("the weights lack the tensor `{name}` of the {architecture} network")]
     MissingTensor {

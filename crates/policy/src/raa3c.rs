@@ -29,7 +29,7 @@ use world2d::AGENT_SIZE;
 
 use crate::card::{Card, Network, Raa3cShape};
 use crate::error::PolicyError;
-use crate::weights::load_checked;
+use crate::weights::{load_checked, read_metadata};
 
 /// Where the glimpses of a forward pass go.
 #[derive(Clone, Copy, Debug)]
@@ -163,6 +163,7 @@ impl Raa3c {
         let policy = linear(&root / "policy", l2, card.n_actions as i64);
         let value = linear(&root / "value", l2, 1);
         check_card_tensors(&store, &shape.tensors)?;
+        check_unshaped(shape, weights)?;
         load_checked(&store, weights, "raa3c")?;
         Ok(Self {
             shape: shape.clone(),
@@ -403,6 +404,46 @@ fn truncated_normal(mu: &Tensor, sigma: &Tensor, u: &Tensor) -> Tensor {
 
 fn to_vec(t: &Tensor) -> Vec<f32> {
     Vec::<f32>::try_from(t.contiguous().view([-1])).expect("the network's output is float32")
+}
+
+/// The hyper-parameters that shape no tensor, which the export writes into the weights'
+/// metadata (`scaffolding.agents.raa3c.export_policy`), against the card: a card edited to
+/// another glimpse count would otherwise load and run a network it does not describe. A file
+/// without them (exported before they were written) is taken at the card's word.
+fn check_unshaped(shape: &Raa3cShape, weights: &Path) -> Result<(), PolicyError> {
+    let metadata = read_metadata(weights)?;
+    let card = [
+        ("glimpses", serde_json::json!(shape.glimpses)),
+        ("eta", serde_json::json!(shape.eta)),
+        ("context_init", serde_json::json!(shape.context_init)),
+        (
+            "random_locations",
+            serde_json::json!(shape.random_locations),
+        ),
+        ("sigma_min", serde_json::json!(shape.sigma_min)),
+    ];
+    for (key, card) in card {
+        let Some(text) = metadata.get(key) else {
+            continue;
+        };
+        let found: serde_json::Value =
+            serde_json::from_str(text).map_err(|e| PolicyError::Weights {
+                path: weights.to_owned(),
+                message: format!("its metadata `{key}` = {text:?} is not JSON ({e})"),
+            })?;
+        let same = match (card.as_f64(), found.as_f64()) {
+            (Some(a), Some(b)) => a == b,
+            _ => card == found,
+        };
+        if !same {
+            return Err(PolicyError::CardWeights {
+                key,
+                card: card.to_string(),
+                weights: found.to_string(),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// The card's list of tensor shapes against the network its hyper-parameters build.

@@ -3,6 +3,8 @@
 use std::collections::HashMap;
 use std::path::Path;
 
+use safetensors::SafeTensors;
+
 use tch::{Kind, nn::VarStore};
 
 use crate::error::PolicyError;
@@ -56,4 +58,16 @@ pub(crate) fn load_checked(
         Some(name) => Err(PolicyError::UnexpectedTensor { architecture, name }),
         None => Ok(()),
     }
+}
+
+/// The string metadata of the safetensors header at `path` (empty where it has none).
+pub(crate) fn read_metadata(path: &Path) -> Result<HashMap<String, String>, PolicyError> {
+    let unreadable = |message: String| PolicyError::Weights {
+        path: path.to_owned(),
+        message,
+    };
+    let bytes = std::fs::read(path).map_err(|e| unreadable(e.to_string()))?;
+    let (_, header) =
+        SafeTensors::read_metadata(&bytes).map_err(|e| unreadable(format!("{e:?}")))?;
+    Ok(header.metadata().clone().unwrap_or_default())
 }

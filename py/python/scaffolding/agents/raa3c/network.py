@@ -514,16 +514,23 @@ def card(model: RAA3C, env: gym.Env[Any, Any]) -> dict[str, Any]:
     }
 
 
+#: The card's hyper-parameters that shape no tensor. The export writes them into the weights'
+#: metadata too (each as JSON), and both runtimes refuse a card that disagrees: a card edited
+#: to another glimpse count would otherwise run a network it does not describe.
+UNSHAPED = ("glimpses", "eta", "context_init", "random_locations", "sigma_min")
+
+
 def export_policy(model: RAA3C, directory: Path) -> None:
-    """Writes ``directory/model.safetensors`` and ``directory/card.json``, each atomically
-    (the tensors on the CPU, wherever the model is)."""
+    """Writes ``directory/model.safetensors`` (with :data:`UNSHAPED` in its metadata) and
+    ``directory/card.json``, each atomically (the tensors on the CPU, wherever the model is)."""
     from safetensors.torch import save
 
     directory.mkdir(parents=True, exist_ok=True)
     tensors = {k: v.detach().cpu().contiguous() for k, v in model.state_dict().items()}
+    metadata = {k: json.dumps(getattr(model.shape, k)) for k in UNSHAPED}
     env = make_env()
     with atomic_write(directory / "model.safetensors") as f:
-        f.write(save(tensors))
+        f.write(save(tensors, metadata=metadata))
     with atomic_write(directory / "card.json", "w") as f:
         f.write(json.dumps(card(model, env), indent=1) + "\n")
     env.close()
@@ -535,6 +542,7 @@ def load_policy(directory: Path) -> RAA3C:
     if (directory / POLICY / "card.json").exists():
         directory = directory / POLICY
     meta, tensors = read_policy(directory, "raa3c")
+    _check_unshaped(meta, directory)
     try:
         shape = Shape(
             int(meta["n_actions"]),
@@ -550,3 +558,22 @@ def load_policy(directory: Path) -> RAA3C:
     except (KeyError, TypeError, ValueError, AttributeError, RuntimeError) as e:
         raise PolicyError(f"{directory}: the weights do not match the card: {e}") from e
     return model
+
+
+def _check_unshaped(card: dict[str, Any], directory: Path) -> None:
+    """The card against the :data:`UNSHAPED` values in the weights' metadata (a file exported
+    before they were written has none, and is taken at the card's word)."""
+    from safetensors import safe_open
+
+    with safe_open(directory / "model.safetensors", "pt") as f:
+        written = f.metadata() or {}
+    for key in (k for k in UNSHAPED if k in written):
+        try:
+            same = json.loads(written[key]) == card.get(key)
+        except ValueError as e:
+            raise PolicyError(f"{directory}: the weights' metadata {key} is not JSON: {e}") from e
+        if not same:
+            raise PolicyError(
+                f"{directory}: the card says {key} = {json.dumps(card.get(key))}, but the "
+                f"weights were exported with {key} = {written[key]}"
+            )
