@@ -25,7 +25,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from scaffolding.experiments import table_10
+from scaffolding.experiments.linear import table_10
 
 # The tests' loopback cluster: one definition for both.
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "py" / "tests"))

@@ -20,8 +20,8 @@ pytest.importorskip("torch")
 
 ENTRY_POINTS = [
     "scaffolding.agents.ham",
-    "scaffolding.experiments.table_12_1",
-    "scaffolding.experiments.table_c1",
+    "scaffolding.experiments.ham.table_12_1",
+    "scaffolding.experiments.ham.table_c1",
     "scaffolding.plots",
     "scaffolding.bench",
 ]
@@ -100,7 +100,15 @@ COMMANDS = [
     "scaffolding.agents.raa3c",
     *(
         f"scaffolding.experiments.{name}"
-        for name in ("table_9", "table_10", "table_10_3", "table_11_1", "fig_11_5", "tune_linear")
+        for name in (
+            "linear.table_9",
+            "linear.table_10",
+            "linear.tune_linear",
+            "dqn.table_10_3",
+            "table_10_3",
+            "raa3c.table_11_1",
+            "raa3c.fig_11_5",
+        )
     ),
 ]
 
@@ -156,11 +164,17 @@ def test_ham_reports_bad_datasets_in_one_line(tmp_path: Path) -> None:
         (["scaffolding.agents.ham", "--steps", "0"], "error: --steps must be at least 1"),
         (["scaffolding.agents.ham", "--glances", "0"], "error: --glances must be at least 1"),
         (
-            ["scaffolding.experiments.table_12_1", "--repeats", "0"],
+            ["scaffolding.experiments.ham.table_12_1", "--repeats", "0"],
             "error: --repeats must be at least 1",
         ),
-        (["scaffolding.experiments.table_c1", "--steps", "0"], "error: --steps must be at least 1"),
-        (["scaffolding.experiments.table_c1", "--jobs", "0"], "error: --jobs must be at least 1"),
+        (
+            ["scaffolding.experiments.ham.table_c1", "--steps", "0"],
+            "error: --steps must be at least 1",
+        ),
+        (
+            ["scaffolding.experiments.ham.table_c1", "--jobs", "0"],
+            "error: --jobs must be at least 1",
+        ),
         (["scaffolding.bench", "--steps", "0"], "error: --steps must be at least 1"),
         (["scaffolding.bench", "--repeat", "0"], "error: --repeat must be at least 1"),
     ],
@@ -184,7 +198,7 @@ def test_one_entry_point_runs_every_table_by_name() -> None:
 
 
 def test_table_outputs_are_checked_before_any_run(tmp_path: Path) -> None:
-    table = "scaffolding.experiments.table_12_1"
+    table = "scaffolding.experiments.ham.table_12_1"
     a_file = tmp_path / "file"
     a_file.write_text("keep")
     refused(cli(table, "--out", str(a_file / "missing" / "dir")), "error: --out")

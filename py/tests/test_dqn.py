@@ -24,7 +24,7 @@ from safetensors.torch import load_file  # noqa: E402
 
 from scaffolding.agents import dqn  # noqa: E402
 from scaffolding.envs import ExtensionOfReachEnv  # noqa: E402
-from scaffolding.experiments import table_10_3  # noqa: E402
+from scaffolding.experiments.dqn import table_10_3  # noqa: E402
 from scaffolding.vector import ExtensionOfReachVectorEnv  # noqa: E402
 
 #: A run small enough for a test: 1500 steps, learning from step 200 on, 2 evaluation points.

@@ -11,7 +11,8 @@ import pytest
 pytest.importorskip("torch")
 
 from scaffolding import ScaffoldingError, _cli, thesis
-from scaffolding.experiments import _runs, table_12_1, table_c1
+from scaffolding.experiments import _runs
+from scaffolding.experiments.ham import table_12_1, table_c1
 
 
 def test_table_flags_take_comma_separated_glance_counts() -> None:
@@ -127,7 +128,7 @@ def test_an_error_below_the_last_digit_shows_one_significant_figure() -> None:
 
 
 def test_the_linear_table_runs_run_by_run_and_resumes(tmp_path: Path) -> None:
-    from scaffolding.experiments import table_10
+    from scaffolding.experiments.linear import table_10
 
     flags = ["--runs", "2", "--steps", "1000", "--eval-points", "2", "--eval-episodes", "3"]
     flags += ["--n-source", "2", "--strategies", "strategy-1", "--no-progress"]
@@ -154,7 +155,7 @@ def test_the_linear_table_runs_run_by_run_and_resumes(tmp_path: Path) -> None:
 
 
 def test_table_9_runs_its_rows_and_ranking_through_the_executor(tmp_path: Path) -> None:
-    from scaffolding.experiments import table_9
+    from scaffolding.experiments.linear import table_9
 
     flags = ["--runs", "2", "--steps", "1000", "--eval-points", "2", "--eval-episodes", "3"]
     flags += ["--frames", "world,target-tool-goal", "--reprs", "fsr", "--mi-repeats", "2"]
@@ -171,7 +172,7 @@ def test_table_9_runs_its_rows_and_ranking_through_the_executor(tmp_path: Path) 
 
 def test_the_search_runs_run_by_run_and_its_best_parameters_are_a_preset(tmp_path: Path) -> None:
     from scaffolding import linear
-    from scaffolding.experiments import tune_linear
+    from scaffolding.experiments.linear import tune_linear
 
     flags = ["--runs", "2", "--steps", "1000", "--eval-points", "2", "--eval-episodes", "3"]
     flags += ["--trials", "2", "--start", "tuned", "--no-progress"]

@@ -655,7 +655,7 @@ def test_tables_run_their_cells_through_the_executor(
         }
 
     monkeypatch.setattr(raa3c, "train", fake_train)
-    main = importlib.import_module(f"scaffolding.experiments.{module}").main
+    main = importlib.import_module(f"scaffolding.experiments.raa3c.{module}").main
     main(["--repeats", "2", "--episodes", "4", "--out", str(tmp_path), "--no-progress"])
     assert len(planned) == 2 * cells
     assert {a.seed for a in planned} == {1, 2} and {a.episodes for a in planned} == {4}

@@ -23,7 +23,9 @@ pytest.importorskip("torch")
 
 import ray_loopback
 from scaffolding import _cli
-from scaffolding.experiments import table_10, table_10_3, table_c1, tune_linear
+from scaffolding.experiments.dqn import table_10_3
+from scaffolding.experiments.ham import table_c1
+from scaffolding.experiments.linear import table_10, tune_linear
 
 #: One loopback cluster serves every test of this module, so they run in one test process.
 pytestmark = pytest.mark.xdist_group("ray")

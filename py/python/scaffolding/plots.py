@@ -11,14 +11,14 @@ What a file holds is read from its content:
 * ``table-9.json`` (``scaffolding experiment table-9``; Fig. 9.2/9.3): one curve per frame,
   one row of panels per representation (``--repr`` keeps one);
 * ``table-10-*.json`` (``scaffolding experiment table-10``; Fig. 10.3/10.4) and the DQN's
-  ``results.json`` (``python -m scaffolding.experiments.table_10_3``; Fig. 10.5): regular
+  ``results.json`` (``python -m scaffolding.experiments table-10-3``; Fig. 10.5): regular
   learning, the fastest Strategy 1 row and the fastest row overall, as the thesis selects them,
   or every row (``--rows all``);
-* a HAM ``results.json`` (``python -m scaffolding.experiments.table_12_1`` or ``table_c1``;
+* a HAM ``results.json`` (``python -m scaffolding.experiments table-12-1`` or ``table-c1``;
   Fig. 12.5): accuracy per glance count (and policy) beside the thesis' final accuracy, when
   the runs had the thesis' setup (the file's ``thesis_differences`` is empty).
-* an RAA3C ``results.json`` (``python -m scaffolding.experiments.table_11_1``, ``fig_11_5``,
-  ``fig_11_6``; Fig. 11.3–11.6): ⟨R⟩ over the training episodes per cell;
+* an RAA3C ``results.json`` (``python -m scaffolding.experiments table-11-1``, ``fig-11-5``,
+  ``fig-11-6``; Fig. 11.3–11.6): ⟨R⟩ over the training episodes per cell;
 * one run's ``result.json`` (``--logdir`` of ``python -m scaffolding.agents.dqn``, ``ham`` or
   ``raa3c``): its evaluation curve;
 * ``curve.csv`` (``scaffolding train-linear --logdir``): its learning curves;

@@ -18,17 +18,18 @@ from collections.abc import Sequence
 
 from scaffolding import _cli
 
-#: The tables by their command-line name, and the module that runs each.
+#: The tables by their command-line name, and the module that runs each (in its family's
+#: package).
 TABLES = {
-    "table-9": "table_9",
-    "table-10": "table_10",
-    "table-10-3": "table_10_3",
-    "table-11-1": "table_11_1",
-    "fig-11-5": "fig_11_5",
-    "fig-11-6": "fig_11_6",
-    "table-12-1": "table_12_1",
-    "table-c1": "table_c1",
-    "tune-linear": "tune_linear",
+    "table-9": "linear.table_9",
+    "table-10": "linear.table_10",
+    "table-10-3": "dqn.table_10_3",
+    "table-11-1": "raa3c.table_11_1",
+    "fig-11-5": "raa3c.fig_11_5",
+    "fig-11-6": "raa3c.fig_11_6",
+    "table-12-1": "ham.table_12_1",
+    "table-c1": "ham.table_c1",
+    "tune-linear": "linear.tune_linear",
 }
 
 

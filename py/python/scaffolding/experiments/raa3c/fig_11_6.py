@@ -1,7 +1,7 @@
 """Fig. 11.6: RAA3C with 6 glimpses when the context network (40 × 40) starts LSTM 1, 2 or 3,
 next to what §11.2 says of the thesis' figure.
 
-    python -m scaffolding.experiments.fig_11_6 --repeats 4 --out DIR
+    python -m scaffolding.experiments fig-11-6 --repeats 4 --out DIR
 """
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from scaffolding import _cli, thesis
-from scaffolding.experiments import _raa3c
+from scaffolding.experiments.raa3c import _raa3c
 
 LSTMS = ("lstm1", "lstm2", "lstm3")
 

@@ -159,7 +159,7 @@ def context_sweep(
     """Figs. 11.5 and 11.6: one cell of 6-glimpse runs per value of the context network's
     ``argument`` of :class:`raa3c.Args`, its best ⟨R⟩ beside the thesis' and the curves in one
     panel. ``module`` is the figure's module name (``fig_11_5``)."""
-    options = parse(argv, f"scaffolding.experiments.{module}", doc)
+    options = parse(argv, f"scaffolding.experiments {module.replace('_', '-')}", doc)
     tags = [f"context-{v}" for v in values]
     cells = [
         Cell(t, label(v), {"glimpses": 6, argument: v}) for t, v in zip(tags, values, strict=True)

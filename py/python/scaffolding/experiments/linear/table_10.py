@@ -21,7 +21,8 @@ from pathlib import Path
 from typing import Any, Literal
 
 from scaffolding import _cli, _native
-from scaffolding.experiments import _executor, _rust_tables
+from scaffolding.experiments import _executor
+from scaffolding.experiments.linear import _rust_tables
 
 
 @dataclass

@@ -33,7 +33,8 @@ from typing import Any, Literal
 
 from scaffolding import _cli, _native
 from scaffolding._common import atomic_write
-from scaffolding.experiments import _executor, _rust_tables
+from scaffolding.experiments import _executor
+from scaffolding.experiments.linear import _rust_tables
 
 #: The search's file in ``--out``.
 REPORT = "tune-linear.json"

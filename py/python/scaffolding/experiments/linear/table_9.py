@@ -23,7 +23,8 @@ from pathlib import Path
 from typing import Any
 
 from scaffolding import _cli, _native
-from scaffolding.experiments import _executor, _rust_tables
+from scaffolding.experiments import _executor
+from scaffolding.experiments.linear import _rust_tables
 
 FRAMES = "world,tool-fixpoint,target-tool-goal,tool-centroid,target-tool,goal-tool"
 

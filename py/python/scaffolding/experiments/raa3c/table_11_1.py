@@ -1,8 +1,8 @@
 """Tab. 11.1 and Fig. 11.3/11.4: RAA3C's highest ⟨R⟩ with 3, 6, 8 and 10 glimpses, with the
 learned location policy π_loc and with random locations π_rloc, next to the thesis' numbers.
 
-    python -m scaffolding.experiments.table_11_1 --repeats 4 --out DIR
-    python -m scaffolding.experiments.table_11_1 --episodes 1000 --repeats 3 --out DIR
+    python -m scaffolding.experiments table-11-1 --repeats 4 --out DIR
+    python -m scaffolding.experiments table-11-1 --episodes 1000 --repeats 3 --out DIR
 
 ``--episodes`` counts each worker's episodes (the thesis: 8000); the second line is one eighth
 of the thesis' length. Each cell is the mean ± SEM (and the range) over ``--repeats`` runs of
@@ -15,14 +15,15 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from scaffolding import _cli, thesis
-from scaffolding.experiments import _raa3c, _runs
+from scaffolding.experiments import _runs
+from scaffolding.experiments.raa3c import _raa3c
 
 GLIMPSES = (3, 6, 8, 10)
 
 
 def main(argv: Sequence[str] | None = None) -> None:
     """Runs the table."""
-    options = _raa3c.parse(argv, "scaffolding.experiments.table_11_1", __doc__)
+    options = _raa3c.parse(argv, "scaffolding.experiments table-11-1", __doc__)
     cells = [
         _raa3c.Cell(f"{policy}-g{g}", f"{g} glimpses, {policy} locations", overrides)
         for g in GLIMPSES

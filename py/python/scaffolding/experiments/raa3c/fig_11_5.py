@@ -2,7 +2,7 @@
 or without the context network (LSTM 3 starts from zeros), next to what §11.2 reads off the
 thesis' figure.
 
-    python -m scaffolding.experiments.fig_11_5 --repeats 4 --out DIR
+    python -m scaffolding.experiments fig-11-5 --repeats 4 --out DIR
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from scaffolding import _cli, thesis
-from scaffolding.experiments import _raa3c
+from scaffolding.experiments.raa3c import _raa3c
 
 SIZES = ("10", "20", "40", "none")
 

@@ -1,7 +1,7 @@
 """Tab. 12.1 and Fig. 12.5: HAM accuracy for 1, 2, 3, 6, 8, 10 glances, trained on the grid
 dataset, evaluated on it and on the live simulator, next to the thesis' numbers.
 
-    python -m scaffolding.experiments.table_12_1 --dataset grid.mcap --repeats 3 --out DIR
+    python -m scaffolding.experiments table-12-1 --dataset grid.mcap --repeats 3 --out DIR
 
 Each cell is the mean ± SEM over ``--repeats`` runs of ``--steps`` steps; the simulation
 column evaluates every run's final model on the live simulator (the thesis evaluated its
@@ -37,7 +37,7 @@ def live_available(dataset: str) -> bool:
 def main(argv: Sequence[str] | None = None) -> None:
     """Runs the table."""
     options = _runs.parse_table_args(
-        argv, "python -m scaffolding.experiments.table_12_1", __doc__, GLANCES
+        argv, "python -m scaffolding.experiments table-12-1", __doc__, GLANCES
     )
     live = live_available(options.dataset)
     if not live:

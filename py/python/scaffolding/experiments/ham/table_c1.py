@@ -1,7 +1,7 @@
 """Tab. C.1: HAM on the floating-sensor dataset, learned locations (π_LSTM) vs random ones
 (π_rloc), for 1, 2, 3, 4, 6, 8, 10 glances, next to the thesis' numbers.
 
-    python -m scaffolding.experiments.table_c1 --dataset floating.mcap --repeats 3 --out DIR
+    python -m scaffolding.experiments table-c1 --dataset floating.mcap --repeats 3 --out DIR
 
 Each cell is the mean ± SEM over ``--repeats`` runs of ``--steps`` steps, evaluated on 100
 fresh batches of the dataset. The thesis' columns are printed only for its setup
@@ -22,7 +22,7 @@ GLANCES = (1, 2, 3, 4, 6, 8, 10)
 def main(argv: Sequence[str] | None = None) -> None:
     """Runs the table."""
     options = _runs.parse_table_args(
-        argv, "python -m scaffolding.experiments.table_c1", __doc__, GLANCES
+        argv, "python -m scaffolding.experiments table-c1", __doc__, GLANCES
     )
     cells = [
         cell
