@@ -20,8 +20,9 @@ import numpy as np
 import torch
 
 from scaffolding._native import Batch
-from scaffolding.agents.dqn import ACTIONS, QNetwork, export_policy, masked_argmax
+from scaffolding.agents.dqn import ACTIONS, QNetwork, export_policy
 from scaffolding.agents.evaluation import evaluate_greedy
+from scaffolding.agents.masks import masked_argmax
 
 SCENARIO = "extension-of-reach"
 ENV = {"frame": "target-tool-goal", "action_noise": 0.1, "max_steps": 100}

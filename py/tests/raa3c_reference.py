@@ -28,7 +28,6 @@ draws the action (the first with p > 0 whose cumulative sum in float64 exceeds `
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import math
 import time
@@ -44,13 +43,12 @@ from torch import nn
 
 from scaffolding._native import Batch
 from scaffolding.agents import raa3c
+from scaffolding.agents.evaluation import WIDTH, batch_step, play, summary
+from scaffolding.agents.masks import allowed
 
 SCENARIO = "tool-centered"
-WIDTH = 256
-"""Worlds stepped together (the Rust runtime's ``evaluation::WIDTH``)."""
 DRAWS = 0x5241_4133
 """The stream of the policy's draws under the evaluation's seed (``evaluation::DRAWS``)."""
-_IDLE_ACTION = 0
 
 _GAMMA = np.uint64(0x9E3779B97F4A7C15)
 
@@ -154,8 +152,7 @@ def act(
                 assert draws is not None
                 current = _truncated_normal(mu, sigma, draws[:, 2 * s + 2 : 2 * s + 4])
         placed.append(current)
-    allowed = masks | ~masks.any(dim=1, keepdim=True)
-    logits = model.policy(top).masked_fill(~allowed, -math.inf)
+    logits = model.policy(top).masked_fill(~allowed(masks), -math.inf)
     empty = images.new_zeros(batch, 0, 2)
     return {
         "logits": logits,
@@ -178,81 +175,33 @@ def sample_actions(probabilities: np.ndarray, u: np.ndarray) -> np.ndarray:
     return np.where(hit.any(axis=1), np.argmax(hit, axis=1), last).astype(np.int64)
 
 
-def digest(episodes: list[bytes]) -> str:
-    """``scaffolding evaluate``'s digest of action sequences."""
-    h = hashlib.sha256()
-    for actions in episodes:
-        h.update(len(actions).to_bytes(4, "little"))
-        h.update(actions)
-    return h.hexdigest()[:16]
-
-
 def evaluate(
     model: raa3c.RAA3C, *, env: Mapping[str, Any], episodes: int, seed: int, sample: bool
 ) -> dict[str, Any]:
-    """The episodes of ``scaffolding evaluate --policy DIR [--sample]``: ``min(episodes,
-    WIDTH)`` worlds of ``Batch(n=width, seed=seed)``, world ``i`` running episodes ``i, i +
-    width, …`` under next-step autoreset, one acting pass over all worlds per step; its
-    summary (the CLI's keys)."""
+    """The episodes of ``scaffolding evaluate --policy DIR [--sample]``: those of
+    :func:`scaffolding.agents.evaluation.play` in ``min(episodes, WIDTH)`` worlds of
+    ``Batch(n=width, seed=seed)``, one acting pass over all worlds per step; their summary
+    (the CLI's keys)."""
     start = time.perf_counter()
     width = min(episodes, WIDTH)
     count = model.shape.glimpses
     batch = Batch(n=width, scenario=SCENARIO, seed=seed, **dict(env))
     batch.reset([None] * width)
-    episode = np.arange(width)
-    step = np.zeros(width, dtype=np.int64)
-    resetting = np.zeros(width, dtype=bool)
-    actions: list[list[int]] = [[] for _ in range(width)]
-    returns = np.zeros(width)
-    finished: dict[int, tuple[bytes, float, bool]] = {}
+
+    def choose(episode: np.ndarray, steps: np.ndarray) -> np.ndarray:
+        assert batch.images is not None
+        images = torch.from_numpy(np.ascontiguousarray(batch.images[..., 0]))
+        masks = torch.from_numpy(batch.action_mask.copy())
+        u = uniforms(seed, episode, steps, 2 * count + 1)
+        out = act(model, images, masks, draws=torch.from_numpy(u[:, : 2 * count]), sample=sample)
+        if sample:
+            return sample_actions(out["probabilities"].numpy(), u[:, 2 * count])
+        chosen: np.ndarray = out["logits"].numpy().argmax(axis=1)
+        return chosen
+
     with torch.no_grad():
-        while (episode < episodes).any():
-            images = torch.from_numpy(np.ascontiguousarray(batch.images[..., 0]))
-            masks = torch.from_numpy(batch.action_mask.copy())
-            u = uniforms(seed, episode, step, 2 * count + 1)
-            out = act(
-                model, images, masks, draws=torch.from_numpy(u[:, : 2 * count]), sample=sample
-            )
-            if sample:
-                chosen = sample_actions(out["probabilities"].numpy(), u[:, 2 * count])
-            else:
-                chosen = out["logits"].numpy().argmax(axis=1)
-            idle = resetting | (episode >= episodes)
-            chosen[idle] = _IDLE_ACTION
-            batch.step(chosen)
-            running = ~idle
-            returns[running] += batch.rewards[running]
-            for i in np.flatnonzero(running):
-                actions[i].append(int(chosen[i]))
-            step[running] += 1
-            ended = running & (batch.terminated | batch.truncated)
-            for i in np.flatnonzero(ended):
-                finished[int(episode[i])] = (
-                    bytes(actions[i]),
-                    float(returns[i]),
-                    bool(batch.terminated[i]),
-                )
-                actions[i] = []
-                returns[i] = 0.0
-            episode[ended] += width
-            step[ended] = 0
-            resetting = ended
-    wall = time.perf_counter() - start
-    runs = [finished[e] for e in range(episodes)]
-    rets = np.array([r for _, r, _ in runs])
-    steps = sum(len(a) for a, _, _ in runs)
-    return {
-        "episodes": episodes,
-        "worlds": width,
-        "steps": steps,
-        "success_rate": sum(s for _, _, s in runs) / episodes,
-        "mean_return": float(rets.mean()),
-        "sem_return": float(rets.std(ddof=1) / math.sqrt(episodes)) if episodes > 1 else 0.0,
-        "mean_episode_length": steps / episodes,
-        "episodes_per_s": episodes / max(wall, 1e-9),
-        "wall_seconds": wall,
-        "digest": digest([a for a, _, _ in runs]),
-    }
+        runs = play(batch_step(batch), choose, width=width, episodes=episodes)
+    return summary(runs, width, time.perf_counter() - start)
 
 
 def observations(n: int, env: Mapping[str, Any], seed: int) -> tuple[np.ndarray, np.ndarray]:

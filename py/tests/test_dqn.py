@@ -22,7 +22,7 @@ torch.set_num_threads(1)
 
 from safetensors.torch import load_file  # noqa: E402
 
-from scaffolding.agents import dqn  # noqa: E402
+from scaffolding.agents import dqn, masks  # noqa: E402
 from scaffolding.envs import ExtensionOfReachEnv  # noqa: E402
 from scaffolding.experiments.dqn import table_10_3  # noqa: E402
 from scaffolding.vector import ExtensionOfReachVectorEnv  # noqa: E402
@@ -79,8 +79,8 @@ def test_masked_greedy_choice_takes_the_best_allowed_action() -> None:
     )
     # Row 0: 5 is masked, 3 ties between 2 and 3 (the lowest wins); row 1: a tie of all
     # allowed; row 2: a dead end, the unmasked best.
-    assert dqn.masked_argmax(q, mask).tolist() == [2, 0, 2]
-    assert dqn.masked_max(q, mask).tolist() == [3.0, 2.0, 9.0]
+    assert masks.masked_argmax(q, mask).tolist() == [2, 0, 2]
+    assert masks.masked_max(q, mask).tolist() == [3.0, 2.0, 9.0]
 
 
 def test_masked_td_target_maximises_over_the_next_allowed_actions() -> None:
@@ -285,7 +285,7 @@ def test_batched_evaluation_equals_one_world_at_a_time() -> None:
             with torch.no_grad():
                 q = network(torch.from_numpy(obs).unsqueeze(0))
             mask = torch.from_numpy(np.asarray(info["action_mask"], dtype=bool)).unsqueeze(0)
-            obs, reward, terminated, truncated, info = env.step(int(dqn.masked_argmax(q, mask)))
+            obs, reward, terminated, truncated, info = env.step(int(masks.masked_argmax(q, mask)))
             total += float(reward)
             done, reached = terminated or truncated, terminated
         returns.append(total)

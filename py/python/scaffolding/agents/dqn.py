@@ -107,7 +107,9 @@ from scaffolding._common import atomic_write
 from scaffolding._native import CheckpointError
 from scaffolding.agents.checkpoints import load_checkpoint, save_checkpoint
 from scaffolding.agents.devices import Device, resolve
+from scaffolding.agents.evaluation import Outcome, greedy, play
 from scaffolding.agents.finite import check_finite
+from scaffolding.agents.masks import masked_max
 from scaffolding.agents.policies import FORMAT, VERSION, PolicyError, read_policy
 from scaffolding.curriculum import METRICS, STRATEGIES, SkillTransfer
 from scaffolding.envs import ExtensionOfReachEnv
@@ -314,7 +316,7 @@ def check_args(args: Args) -> str | None:
 
 
 # ---------------------------------------------------------------------------------------------
-# The network, greedy choices and the exported policy
+# The network, the learning step and the exported policy
 
 
 class QNetwork(nn.Module):
@@ -375,22 +377,6 @@ class QNetwork(nn.Module):
             if i:
                 width = layers[i - 1].out_features
                 grad = torch.mm(grad, layer.weight[:, :width]).mul_(x[:, :width] > 0)
-
-
-def _allowed(mask: torch.Tensor) -> torch.Tensor:
-    """The mask with every action allowed in the rows that allow none (dead ends)."""
-    return mask | ~mask.any(dim=1, keepdim=True)
-
-
-def masked_argmax(q: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
-    """The greedy actions ``(B,)``: the best allowed action of each row, ties to the lowest
-    index; in a dead end the best of all."""
-    return q.masked_fill(~_allowed(mask), -math.inf).argmax(dim=1)
-
-
-def masked_max(q: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
-    """max over the allowed actions of each row ``(B,)`` (over all in a dead end)."""
-    return q.masked_fill(~_allowed(mask), -math.inf).amax(dim=1)
 
 
 def ends_return(terminated: bool, truncated: bool, truncation: str) -> bool:
@@ -668,25 +654,27 @@ def action_mask(info: Mapping[str, Any], shape: tuple[int, ...]) -> npt.NDArray[
 def evaluate(network: QNetwork, env: Any, seed: int) -> tuple[float, float]:
     """Mean return and success rate (the share of episodes that terminated) of one greedy
     episode in each world of the vector environment ``env``, started from the seed ``seed``:
-    one forward pass per step for all worlds."""
-    obs, info = env.reset(seed=seed)
+    one forward pass per step for all worlds (:func:`scaffolding.agents.evaluation.play`)."""
     n_actions = network.head.out_features
     device = network.head.weight.device
+    obs, info = env.reset(seed=seed)
     mask = action_mask(info, (env.num_envs, n_actions))
-    active = np.ones(env.num_envs, dtype=bool)
-    returns = np.zeros(env.num_envs)
-    solved = np.zeros(env.num_envs, dtype=bool)
+
+    def step(actions: npt.NDArray[np.int64]) -> Outcome:
+        nonlocal obs, mask
+        obs, reward, terminated, truncated, info = env.step(actions)
+        mask = action_mask(info, (env.num_envs, n_actions))
+        return reward, terminated, truncated
+
     with torch.no_grad():
-        while active.any():
-            q = network(torch.from_numpy(obs).to(device))
-            actions = masked_argmax(q, torch.from_numpy(mask).to(device)).cpu()
-            obs, reward, terminated, truncated, info = env.step(actions.numpy())
-            # A world whose episode ended is reset by its next step: count its first only.
-            returns += np.where(active, reward, 0.0)
-            solved |= active & terminated
-            active &= ~(terminated | truncated)
-            mask = action_mask(info, (env.num_envs, n_actions))
-    return float(returns.mean()), float(solved.mean())
+        episodes = play(
+            step,
+            lambda _episode, _steps: greedy(network, obs, mask, device),
+            width=env.num_envs,
+            episodes=env.num_envs,
+        )
+    returns = np.array([e.reward for e in episodes])
+    return float(returns.mean()), float(np.mean([e.terminated for e in episodes]))
 
 
 def epsilon(args: Args, step: int) -> float:
@@ -940,8 +928,7 @@ def _train(args: Args) -> dict[str, Any]:
                 action = int(pool[rng.integers(len(pool))])
             else:
                 with torch.no_grad():
-                    q = network(torch.from_numpy(obs).unsqueeze(0).to(device))
-                    action = int(masked_argmax(q, torch.from_numpy(mask).unsqueeze(0).to(device)))
+                    action = int(greedy(network, obs[None], mask[None], device)[0])
             next_obs, reward, terminated, truncated, info = run.env.step(action)
             check_finite(next_obs, "the observation", t + 1)
             check_finite(float(reward), "the reward", t + 1)
