@@ -108,18 +108,6 @@ def test_a_step_at_the_step_limit_ends_the_return_only_as_alg_5_does(
     assert y.tolist() == [expected]  # r = 1, γ·max over the allowed = 0.5·2
 
 
-def test_the_losses_and_their_gradients_are_the_hand_computed_ones() -> None:
-    q = torch.tensor([1.0, 0.0, 3.0, -2.0])
-    y = torch.tensor([0.5, 0.0, 0.0, 0.0])  # errors 0.5, 0, 3, -2
-    value, grad = dqn.td_loss(q.clone(), y, "mse")
-    assert float(value) == pytest.approx((0.25 + 0 + 9 + 4) / 4)
-    assert grad.tolist() == pytest.approx([2 * 0.5 / 4, 0.0, 2 * 3 / 4, 2 * -2 / 4])
-    # Huber (β = 1): e²/2 within |e| ≤ 1, |e| − 1/2 beyond; the gradient is e clipped to ±1.
-    value, grad = dqn.td_loss(q.clone(), y, "huber")
-    assert float(value) == pytest.approx((0.125 + 0 + 2.5 + 1.5) / 4)
-    assert grad.tolist() == pytest.approx([0.5 / 4, 0.0, 1 / 4, -1 / 4])
-
-
 def test_the_presets_set_the_two_choices_and_a_flag_overrides_its_preset() -> None:
     def choices(*flags: str) -> tuple[object, object]:
         args = dqn.with_preset(dqn.parse_args(list(flags)))
@@ -167,82 +155,6 @@ def test_learned_q_converges_to_the_chain_values() -> None:
     right = torch.tensor([gamma**2, gamma, 1.0])
     expected = torch.stack([right, gamma * right], dim=1)
     assert torch.allclose(q[:, :2], expected, atol=0.03), q
-
-
-@pytest.mark.parametrize("loss", ["huber", "mse"])
-def test_the_hand_written_gradient_is_autograds(loss: str) -> None:
-    """:func:`dqn.learn` backpropagates by hand; its gradient must be the one autograd gives
-    for the same loss, dead units, masked and terminal next states included."""
-    torch.manual_seed(1)
-    network = dqn.QNetwork(11, hidden=(16, 16, 16))
-    with torch.no_grad():
-        network.hidden[0].bias[:4] = -100.0  # four units that never fire
-    target = dqn.QNetwork(11, hidden=(16, 16, 16))
-    batch_size = 7
-    obs, next_obs = torch.rand(batch_size, 11), torch.rand(batch_size, 11)
-    next_mask = torch.rand(batch_size, 11) < 0.5
-    next_mask[0] = False  # a dead end
-    batch = (
-        obs,
-        torch.randint(11, (batch_size,)),
-        torch.randn(batch_size) * 3,  # errors beyond the Huber loss's quadratic part
-        next_obs,
-        torch.tensor([True, False, False, True, False, False, False]),
-        next_mask,
-    )
-    reference = dqn.QNetwork(11, hidden=(16, 16, 16))
-    reference.load_state_dict(network.state_dict())
-    y = dqn.td_target(batch[2], batch[4], target(next_obs).detach(), next_mask, 0.9)
-    q = reference(obs).gather(1, batch[1].unsqueeze(1)).squeeze(1)
-    functional = torch.nn.functional
-    expected_loss = (functional.smooth_l1_loss if loss == "huber" else functional.mse_loss)(q, y)
-    expected_loss.backward()  # type: ignore[no-untyped-call, unused-ignore]
-
-    # A plain gradient step of size 1 makes the gradient the parameters' change.
-    before = {k: v.clone() for k, v in network.state_dict().items()}
-    optimizer = torch.optim.SGD(network.parameters(), lr=1.0)
-    value = dqn.learn(network, target, optimizer, batch, 0.9, loss=loss)
-    assert torch.allclose(value, expected_loss)
-    for name, p in reference.named_parameters():
-        assert p.grad is not None
-        change = before[name] - network.state_dict()[name]
-        assert torch.allclose(change, p.grad, rtol=1e-5, atol=1e-7), name
-        assert float(p.grad.abs().sum()) > 0, name
-
-
-def _never(*args: object) -> None:
-    raise AssertionError("called")
-
-
-def test_the_learning_steps_adam_is_torchs_fused_adam(monkeypatch: pytest.MonkeyPatch) -> None:
-    """:func:`dqn.learn` calls the fused Adam's kernel directly; the parameters and the
-    optimiser's state must stay those of ``optimizer.step()``, step after step."""
-    torch.manual_seed(2)
-    networks = [dqn.QNetwork(11, hidden=(16, 16, 16)) for _ in range(2)]
-    networks[1].load_state_dict(networks[0].state_dict())
-    target = dqn.QNetwork(11, hidden=(16, 16, 16))
-    optimizers = [torch.optim.Adam(n.parameters(), lr=1e-2, fused=True) for n in networks]
-    rng = np.random.default_rng(0)
-    buffer = dqn.ReplayBuffer(64, 11, 11)
-    for _ in range(64):
-        obs = rng.random(11, dtype=np.float32)
-        buffer.add(
-            obs, int(rng.integers(11)), float(rng.normal()), obs, False, rng.random(11) < 0.5
-        )
-    for i in range(5):
-        batch = buffer.sample(rng, 8)
-        dqn.learn(networks[0], target, optimizers[0], batch, 0.9)
-        if i == 0:  # the state exists now: from here on the kernel is called directly
-            monkeypatch.setattr(optimizers[0], "step", _never)
-        with monkeypatch.context() as plain:  # the reference: the optimiser's own step
-            plain.setattr(dqn, "_step", lambda optimizer: optimizer.step())
-            dqn.learn(networks[1], target, optimizers[1], batch, 0.9)
-    for a, b in zip(networks[0].parameters(), networks[1].parameters(), strict=True):
-        assert torch.equal(a, b)
-        assert torch.equal(
-            optimizers[0].state[a]["exp_avg_sq"], optimizers[1].state[b]["exp_avg_sq"]
-        )
-        assert float(optimizers[0].state[a]["step"]) == 5.0
 
 
 def test_network_layout_and_the_one_hot_enters_after_the_last_hidden_layer() -> None:

@@ -107,6 +107,7 @@ from scaffolding._common import atomic_write
 from scaffolding._native import CheckpointError
 from scaffolding.agents.checkpoints import load_checkpoint, save_checkpoint
 from scaffolding.agents.devices import Device, resolve
+from scaffolding.agents.dqn_kernels import td_step
 from scaffolding.agents.evaluation import Outcome, greedy, play
 from scaffolding.agents.finite import check_finite
 from scaffolding.agents.masks import masked_max
@@ -350,7 +351,8 @@ class QNetwork(nn.Module):
 
     def layer_inputs(self, obs: torch.Tensor) -> list[torch.Tensor]:
         """The input of each layer (the hidden layers', then the head's) in the forward pass
-        of ``obs``."""
+        of ``obs``: the hand-written gradient (:mod:`scaffolding.agents.dqn_kernels`) reads
+        them."""
         h = obs[:, : self.continuous]
         inputs = [h]
         for layer in self.hidden:
@@ -358,25 +360,6 @@ class QNetwork(nn.Module):
             inputs.append(h)
         inputs[-1] = torch.cat([h, obs[:, self.continuous :]], dim=1)
         return inputs
-
-    def write_gradient(self, inputs: Sequence[torch.Tensor], grad_q: torch.Tensor) -> None:
-        """Writes into each parameter's ``.grad`` the gradient of a loss whose gradient with
-        respect to the Q-values of the forward pass with :meth:`layer_inputs` ``inputs`` is
-        ``grad_q``. Backpropagation by hand: at this network's size and a minibatch of 32,
-        autograd's bookkeeping costs about a quarter of a learning step; the floats are
-        autograd's."""
-        layers = [*self.hidden, self.head]
-        grad = grad_q
-        for i in reversed(range(len(layers))):
-            layer, x = layers[i], inputs[i]
-            if layer.weight.grad is None:
-                layer.weight.grad = torch.zeros_like(layer.weight)
-                layer.bias.grad = torch.zeros_like(layer.bias)
-            torch.mm(grad.t(), x, out=layer.weight.grad)
-            torch.sum(grad, dim=0, out=layer.bias.grad)
-            if i:
-                width = layers[i - 1].out_features
-                grad = torch.mm(grad, layer.weight[:, :width]).mul_(x[:, :width] > 0)
 
 
 def ends_return(terminated: bool, truncated: bool, truncation: str) -> bool:
@@ -397,15 +380,6 @@ def td_target(
     return reward + gamma * (~terminated).to(reward.dtype) * masked_max(next_q, next_mask)
 
 
-def td_loss(q_taken: torch.Tensor, y: torch.Tensor, loss: str) -> tuple[torch.Tensor, torch.Tensor]:
-    """The mean loss of the TD errors Q(s, a) − y (``"mse"``: squared; ``"huber"``: smooth
-    L1 with β = 1) and its gradient with respect to ``q_taken``."""
-    error = q_taken - y
-    if loss == "huber":
-        return F.smooth_l1_loss(q_taken, y), error.clamp(-1.0, 1.0).div_(len(y))
-    return F.mse_loss(q_taken, y), (2.0 * error).div_(len(y))
-
-
 def learn(
     network: QNetwork,
     target: QNetwork,
@@ -415,62 +389,14 @@ def learn(
     loss: str = "mse",
 ) -> torch.Tensor:
     """One gradient step on a minibatch (obs, action, reward, next_obs, ends_return,
-    next_mask) towards the target network's TD targets with the loss ``loss`` (see
-    :func:`td_loss`); returns the loss."""
+    next_mask) towards the target network's TD targets with the loss ``loss`` (``mse`` or
+    ``huber``); returns the loss. The backward pass and Adam's step are written out for speed
+    (:mod:`scaffolding.agents.dqn_kernels`), with autograd's and ``optimizer.step()``'s
+    floats."""
     obs, action, reward, next_obs, ended, next_mask = batch
     with torch.no_grad():
         y = td_target(reward, ended, target(next_obs), next_mask, gamma)
-        inputs = network.layer_inputs(obs)
-        q = network.head(inputs[-1])
-        chosen = action.unsqueeze(1)
-        value, grad = td_loss(q.gather(1, chosen).squeeze(1), y, loss)
-        network.write_gradient(inputs, torch.zeros_like(q).scatter_(1, chosen, grad.unsqueeze(1)))
-    _step(optimizer)
-    return value
-
-
-#: Options of a fused Adam that :func:`_step`'s direct call does not handle.
-_UNHANDLED_ADAM = ("amsgrad", "maximize", "decoupled_weight_decay", "capturable", "differentiable")
-
-
-def _step(optimizer: torch.optim.Optimizer) -> None:
-    """``optimizer.step()``. For a fused Adam past its first step (which creates its state),
-    the fused kernel is called as ``Optimizer.step`` calls it, without its hooks, profiler
-    scope and grouping of tensors by device: those cost a tenth of a learning step here. The
-    same kernel on the same tensors gives the same floats."""
-    groups = optimizer.param_groups
-    group = groups[0]
-    if not (
-        isinstance(optimizer, torch.optim.Adam)
-        and len(groups) == 1
-        and group["fused"]
-        and not any(group[option] for option in _UNHANDLED_ADAM)
-        and optimizer.state
-    ):
-        optimizer.step()
-        return
-    params = group["params"]
-    states = [optimizer.state[p] for p in params]
-    steps = [state["step"] for state in states]
-    beta1, beta2 = group["betas"]
-    torch._foreach_add_(steps, 1)
-    torch._fused_adam_(
-        params,
-        [p.grad for p in params],
-        [state["exp_avg"] for state in states],
-        [state["exp_avg_sq"] for state in states],
-        [],
-        steps,
-        lr=group["lr"],
-        beta1=beta1,
-        beta2=beta2,
-        weight_decay=group["weight_decay"],
-        eps=group["eps"],
-        amsgrad=False,
-        maximize=False,
-        grad_scale=None,
-        found_inf=None,
-    )
+    return td_step(network, optimizer, obs, action, y, loss)
 
 
 def export_policy(
