@@ -4,6 +4,8 @@
   (nearest recorded pose), a live simulator, or analytic toy shapes. numpy only.
 * :mod:`scaffolding.agents.checkpoints` — every trainer's checkpoints: atomic writes, and a
   :class:`scaffolding.CheckpointError` naming the file for a damaged one.
+* :mod:`scaffolding.agents.rundir` — every trainer's ``--logdir``: the ``--resume`` and
+  directory checks, the TensorBoard writer.
 * :mod:`scaffolding.agents.finite` — ``check_finite``, which every trainer applies to what
   enters learning (a :class:`scaffolding.NonFiniteInputError` at the step it enters).
 * :mod:`scaffolding.agents.ham` — the haptic attention model (§6.2, §12.2 of the thesis),

@@ -105,6 +105,7 @@ from torch import nn
 from scaffolding import _cli, _native
 from scaffolding._common import atomic_write
 from scaffolding._native import CheckpointError
+from scaffolding.agents import rundir
 from scaffolding.agents.checkpoints import load_checkpoint, save_checkpoint
 from scaffolding.agents.devices import Device, resolve
 from scaffolding.agents.dqn_kernels import td_step
@@ -267,9 +268,7 @@ def parse_args(argv: Sequence[str] | None = None) -> Args:
     value or combination raises :class:`scaffolding._cli.UsageError`, and so does a
     ``--logdir`` that cannot take the run (see :func:`scaffolding._cli.check_logdir`)."""
     args = _cli.parse(Args, argv, module="scaffolding.agents.dqn", doc=__doc__, check=check_args)
-    if args.logdir is not None:
-        outputs = (CHECKPOINT, RESULT, POLICY)
-        _cli.check_logdir(Path(args.logdir), outputs, force=args.force, resume=args.resume)
+    rundir.check_logdir(args, (CHECKPOINT, RESULT, POLICY))
     return args
 
 
@@ -306,8 +305,8 @@ def check_args(args: Args) -> str | None:
     for name in ("gamma", "epsilon_start", "epsilon_end", "success_threshold"):
         if not 0 <= getattr(args, name) <= 1:
             return f"--{name.replace('_', '-')} must lie in [0, 1], got {getattr(args, name)}"
-    if args.resume and args.logdir is None:
-        return "--resume needs --logdir"
+    if problem := rundir.check_resume(args):
+        return problem
     if args.env_id != OWN_ENV and (args.resume or args.curriculum != "none"):
         return (
             f"--resume and --curriculum need --env-id {OWN_ENV}: another environment's state "
@@ -738,17 +737,6 @@ class Run:
 # The training loop
 
 
-def _writer(logdir: str | None) -> Any:
-    """A TensorBoard writer, or ``None`` without a logdir or without tensorboard."""
-    if logdir is None:
-        return None
-    try:
-        from torch.utils.tensorboard import SummaryWriter
-    except ImportError:
-        return None
-    return SummaryWriter(logdir)
-
-
 def _seed_of(seed: int, stream: int) -> int:
     """A 63-bit seed for ``stream`` of the run ``seed``."""
     return int(np.random.SeedSequence([seed, stream]).generate_state(1, np.uint64)[0] >> 1)
@@ -841,7 +829,7 @@ def _train(args: Args) -> dict[str, Any]:
     assert loss is not None and truncation is not None, "train() sets them from the preset"
     eval_steps = _native.eval_steps(steps=args.steps, eval_points=args.eval_points)
     eval_seed = _seed_of(args.seed, _EVAL_ENV)
-    writer = _writer(args.logdir)
+    writer = rundir.tensorboard(args.logdir)
     progress = _cli.progress(args.steps, "dqn", enabled=args.progress, initial=run.step)
     try:
         while run.step < args.steps:

@@ -55,6 +55,7 @@ from torch import nn
 from scaffolding import _cli
 from scaffolding._common import atomic_write
 from scaffolding._native import CheckpointError, InvalidConfigError
+from scaffolding.agents import rundir
 from scaffolding.agents.checkpoints import load_checkpoint, save_checkpoint
 from scaffolding.agents.devices import Device, resolve
 from scaffolding.agents.finite import check_finite
@@ -167,10 +168,7 @@ def parse_args(argv: Sequence[str] | None = None) -> Args:
     combination raises :class:`scaffolding._cli.UsageError`, and so does a ``--logdir`` that
     cannot take the run (see :func:`scaffolding._cli.check_logdir`)."""
     args = _cli.parse(Args, argv, module="scaffolding.agents.ham", doc=__doc__, check=check_args)
-    if args.logdir is not None:
-        _cli.check_logdir(
-            Path(args.logdir), (CHECKPOINT, RESULT), force=args.force, resume=args.resume
-        )
+    rundir.check_logdir(args, (CHECKPOINT, RESULT))
     return args
 
 
@@ -197,9 +195,7 @@ def check_args(args: Args) -> str | None:
         return f"{', '.join('--' + n.replace('_', '-') for n in reals)} must be finite and ≥ 0"
     if not 0 < args.sigma_min < 1:
         return "--sigma-min must be in (0, 1)"
-    if args.resume and args.logdir is None:
-        return "--resume needs --logdir"
-    return None
+    return rundir.check_resume(args)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -532,17 +528,6 @@ def dataset_setup(source: GlanceSource) -> str:
     return type(source).__name__
 
 
-def _writer(logdir: str | None) -> Any:
-    """A TensorBoard writer, or ``None`` without a logdir or without tensorboard."""
-    if logdir is None:
-        return None
-    try:
-        from torch.utils.tensorboard import SummaryWriter
-    except ImportError:
-        return None
-    return SummaryWriter(logdir)
-
-
 def train(
     args: Args,
     source: GlanceSource | None = None,
@@ -575,7 +560,7 @@ def train(
         logdir.mkdir(parents=True, exist_ok=True)
         if args.resume and (logdir / CHECKPOINT).exists():
             run.restore(logdir / CHECKPOINT, args)
-    writer = _writer(args.logdir)
+    writer = rundir.tensorboard(args.logdir)
     progress = _cli.progress(args.steps, "ham", enabled=args.progress, initial=run.step)
     try:
         while run.step < args.steps:

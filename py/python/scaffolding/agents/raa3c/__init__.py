@@ -139,6 +139,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from scaffolding import _cli
+from scaffolding.agents import rundir
 from scaffolding.agents.checkpoints import load_checkpoint
 from scaffolding.agents.raa3c.loss import (
     Batch,
@@ -269,9 +270,8 @@ def parse_args(argv: Sequence[str] | None = None) -> Args:
     combination raises :class:`scaffolding._cli.UsageError`, and so does a ``--logdir`` that
     cannot take the run (see :func:`scaffolding._cli.check_logdir`)."""
     args = _cli.parse(Args, argv, module=__name__, doc=__doc__, check=check_args)
-    if args.logdir is not None and args.play is None:
-        outputs = (CHECKPOINT, RESULT, POLICY)
-        _cli.check_logdir(Path(args.logdir), outputs, force=args.force, resume=args.resume)
+    if args.play is None:
+        rundir.check_logdir(args, (CHECKPOINT, RESULT, POLICY))
     if args.video is not None:
         # Both files, before the playback: a video and the PNG strip beside it.
         video = Path(args.video)

@@ -25,6 +25,7 @@ import torch
 from scaffolding import _cli
 from scaffolding._common import atomic_write
 from scaffolding._native import CheckpointError, ScaffoldingError
+from scaffolding.agents import rundir
 from scaffolding.agents.checkpoints import load_checkpoint, save_checkpoint
 from scaffolding.agents.devices import Device, resolve
 from scaffolding.agents.finite import check_finite
@@ -173,8 +174,8 @@ def check_args(args: Args) -> str | None:
         return "--mode must be lockstep or async"
     if args.threads < 0:
         return "--threads must be at least 0"
-    if args.resume and args.logdir is None:
-        return "--resume needs --logdir"
+    if problem := rundir.check_resume(args):
+        return problem
     if args.video is not None and args.play is None:
         return "--video needs --play"
     if args.play_episodes < 1:
@@ -307,17 +308,6 @@ class Progress:
     """rewards of the training episodes since the last window"""
     recorded: int = 0
     """training episodes (of all workers) recorded"""
-
-
-def _writer(logdir: str | None) -> Any:
-    """A TensorBoard writer, or ``None`` without a logdir or without tensorboard."""
-    if logdir is None:
-        return None
-    try:
-        from torch.utils.tensorboard import SummaryWriter
-    except ImportError:
-        return None
-    return SummaryWriter(logdir)
 
 
 def _evaluate(
@@ -749,7 +739,7 @@ def train(args: Args) -> dict[str, Any]:
                 raise CheckpointError(f"{checkpoint}: {e}") from e
     evaluated = progress.curve[-1]["episode"] if progress.curve else -1
     points = [p for p in evaluation_points(args) if p > evaluated]
-    writer = _writer(args.logdir)
+    writer = rundir.tensorboard(args.logdir)
     total = args.episodes * args.workers
     bar = _cli.progress(total, "raa3c", enabled=args.progress, initial=done * args.workers)
     with bar:
