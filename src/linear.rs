@@ -11,7 +11,7 @@
 use std::path::Path;
 use std::time::Instant;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::envs::{CurriculumEnv, EnvError, WorldEnv};
 use crate::linear_rl::{
@@ -191,6 +191,69 @@ impl Default for LinearConfig {
             // Regular learning (§9).
             curriculum: None,
         }
+    }
+}
+
+/// A `tune-linear` search: the job every trial runs and the search over its parameters. The
+/// settings of `scaffolding tune-linear` and of `python -m scaffolding.experiments tune-linear`
+/// (the extension's `TuneConfig`), defaults included: both front ends read them from
+/// [`Default`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TuneConfig {
+    /// Scenario, frame (action set), rewards, noise and step limit of every trial.
+    pub world: WorldConfig,
+    /// The representation (with the thesis' features for it, [`FeatureConfig::thesis`]).
+    pub repr: Repr,
+    /// Steps, evaluation, runs and seed of every trial.
+    pub protocol: Protocol,
+    /// Restrict choices to the world's valid actions A(s).
+    pub use_action_mask: bool,
+    /// Where the parameters are drawn, how many and with which seed, and trial 0's.
+    pub search: SearchConfig,
+}
+
+impl Default for TuneConfig {
+    fn default() -> Self {
+        let job = LinearConfig::default();
+        Self {
+            world: job.world,
+            repr: job.features.repr(),
+            protocol: job.protocol,
+            use_action_mask: job.use_action_mask,
+            // Tab. B.1, 40 draws (App. B.1.2), from scratch.
+            search: SearchConfig::default(),
+        }
+    }
+}
+
+impl TuneConfig {
+    /// The `train-linear` job of every trial, with the default parameters that each trial
+    /// replaces by its own.
+    #[must_use]
+    pub fn job(&self) -> LinearConfig {
+        LinearConfig {
+            world: self.world,
+            features: FeatureConfig::thesis(self.repr),
+            params: Params::default(),
+            protocol: self.protocol,
+            use_action_mask: self.use_action_mask,
+            curriculum: None,
+        }
+    }
+
+    /// Makes the preset `spec` (see [`resolve_preset`]) for this frame and representation
+    /// the search's trial 0.
+    pub fn start_from(&mut self, spec: &str) -> Result<(), LinearError> {
+        self.search.start = Some(resolve_preset(spec, self.world.frame, self.repr)?.1);
+        Ok(())
+    }
+
+    /// Checks the world, the protocol and the search before any run.
+    pub fn validate(&self) -> Result<(), LinearError> {
+        self.world.validate()?;
+        self.protocol.validate()?;
+        self.search.candidates()?;
+        Ok(())
     }
 }
 
@@ -397,13 +460,13 @@ pub struct TuneReport {
 }
 
 impl TuneReport {
-    fn new(config: &LinearConfig, search: &SearchConfig, result: SearchResult, wall: f64) -> Self {
+    fn new(config: &TuneConfig, result: SearchResult, wall: f64) -> Self {
         Self {
             scenario: config.world.scenario.name().into(),
             frame: config.world.frame.name().into(),
-            repr: config.features.repr().name().into(),
+            repr: config.repr.name().into(),
             protocol: config.protocol,
-            search: *search,
+            search: config.search,
             best: result.trials[result.best].clone(),
             trials: result.trials,
             wall_seconds: wall,
@@ -442,25 +505,20 @@ impl TuneReport {
     }
 }
 
-/// Random search for `config`'s world and features (its `params` are ignored unless given
-/// as `search.start`); `progress` is called once per evaluation point of every run.
-pub fn tune(
-    config: &LinearConfig,
-    search: &SearchConfig,
-    progress: &(dyn Fn() + Sync),
-) -> Result<TuneReport, LinearError> {
+/// The random search `config`; `progress` is called once per evaluation point of every run.
+pub fn tune(config: &TuneConfig, progress: &(dyn Fn() + Sync)) -> Result<TuneReport, LinearError> {
     config.world.validate()?;
     let start = Instant::now();
+    let job = config.job();
     let result = linear_rl::random_search(
-        &env_factory(config),
-        &config.features,
-        search,
+        &env_factory(&job),
+        &job.features,
+        &config.search,
         &config.protocol,
         progress,
     )?;
     Ok(TuneReport::new(
         config,
-        search,
         result,
         start.elapsed().as_secs_f64(),
     ))
@@ -469,30 +527,24 @@ pub fn tune(
 /// Run `r` of trial `trial` of the search, alone and single-threaded: the run [`tune`]
 /// makes, so a search's runs can be spread over processes or machines and gathered with
 /// [`tune_from_runs`].
-pub fn tune_run(
-    config: &LinearConfig,
-    search: &SearchConfig,
-    trial: usize,
-    r: usize,
-) -> Result<RunResult, LinearError> {
-    let candidates = search.candidates()?;
+pub fn tune_run(config: &TuneConfig, trial: usize, r: usize) -> Result<RunResult, LinearError> {
+    let candidates = config.search.candidates()?;
     check_run(candidates.len(), config.protocol.runs, trial, r)?;
-    let config = LinearConfig {
+    let job = LinearConfig {
         params: candidates[trial],
-        ..config.clone()
+        ..config.job()
     };
-    train_run(&config, r)
+    train_run(&job, r)
 }
 
 /// The search whose trials' runs (in trial and run order, every trial's) were made one by
 /// one with [`tune_run`], as [`tune`] reports it; `wall_seconds` is what the caller measured.
 pub fn tune_from_runs(
-    config: &LinearConfig,
-    search: &SearchConfig,
+    config: &TuneConfig,
     runs: Vec<Vec<RunResult>>,
     wall_seconds: f64,
 ) -> Result<TuneReport, LinearError> {
-    let candidates = search.candidates()?;
+    let candidates = config.search.candidates()?;
     check_rows(candidates.len(), config.protocol.runs, &runs)?;
     if runs.len() != candidates.len() {
         return Err(linear_rl::Error::InvalidProtocol(format!(
@@ -507,7 +559,7 @@ pub fn tune_from_runs(
         .map(|trial| linear_rl::summarise(&config.protocol, trial))
         .collect();
     let result = SearchResult::gather(candidates, summaries);
-    Ok(TuneReport::new(config, search, result, wall_seconds))
+    Ok(TuneReport::new(config, result, wall_seconds))
 }
 
 /// Refuses run `run` of row `row` of a table of `rows` rows of `runs` runs each.
@@ -559,7 +611,7 @@ mod tests {
 
     #[test]
     fn a_search_made_run_by_run_is_the_search_of_a_whole_run() {
-        let config = LinearConfig {
+        let config = TuneConfig {
             protocol: Protocol {
                 steps: 600,
                 eval_points: 2,
@@ -568,29 +620,29 @@ mod tests {
                 seed: 3,
                 ..Protocol::default()
             },
-            ..LinearConfig::default()
+            search: SearchConfig {
+                trials: 2,
+                start: Some(TUNED),
+                seed: 9,
+                ..SearchConfig::default()
+            },
+            ..TuneConfig::default()
         };
-        let search = SearchConfig {
-            trials: 2,
-            start: Some(TUNED),
-            seed: 9,
-            ..SearchConfig::default()
-        };
-        let whole = tune(&config, &search, &|| {}).unwrap();
+        let whole = tune(&config, &|| {}).unwrap();
         let runs = (0..3)
-            .map(|t| {
-                (0..2)
-                    .map(|r| tune_run(&config, &search, t, r).unwrap())
-                    .collect()
-            })
+            .map(|t| (0..2).map(|r| tune_run(&config, t, r).unwrap()).collect())
             .collect();
-        let gathered = tune_from_runs(&config, &search, runs, whole.wall_seconds).unwrap();
+        let gathered = tune_from_runs(&config, runs, whole.wall_seconds).unwrap();
         let json = |r: &TuneReport| serde_json::to_string(r).unwrap();
         assert_eq!(json(&gathered), json(&whole));
         assert_eq!(gathered.table(), whole.table());
-        assert!(tune_run(&config, &search, 3, 0).is_err());
-        assert!(tune_from_runs(&config, &search, vec![vec![]], 0.0).is_err());
-        assert!(tune_from_runs(&config, &search, Vec::new(), 0.0).is_err());
+        assert!(tune_run(&config, 3, 0).is_err());
+        assert!(tune_from_runs(&config, vec![vec![]], 0.0).is_err());
+        assert!(tune_from_runs(&config, Vec::new(), 0.0).is_err());
+        let mut started = TuneConfig::default();
+        started.start_from("tuned").unwrap();
+        assert_eq!(started.search.start, Some(TUNED));
+        assert!(started.start_from("nonsense").is_err());
     }
 
     #[test]

@@ -188,8 +188,9 @@ pub fn reach_radius() -> f32 {
     RANGE_RADIUS + span + TARGET_RADIUS
 }
 
-/// What to rank and how; defaults are the thesis' setup (§9.1).
-#[derive(Clone, Debug)]
+/// What to rank and how; defaults are the thesis' setup (§9.1), those of `rank-actions` and
+/// of Table 9's ranking.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RankingConfig {
     /// Scenario of the random walks.
     pub scenario: Scenario,

@@ -217,7 +217,7 @@ fn name<T: std::str::FromStr<Err = world2d::Error>>(
     text.parse().map_err(from_world)
 }
 
-fn number(what: &str, value: &Bound<'_, PyAny>) -> PyResult<f64> {
+pub(crate) fn number(what: &str, value: &Bound<'_, PyAny>) -> PyResult<f64> {
     if value.is_instance_of::<PyBool>() {
         return Err(error(
             Kind::InvalidConfig,
@@ -267,7 +267,25 @@ pub(crate) fn count(what: &str, value: &Bound<'_, PyAny>, max: u64) -> PyResult<
     })
 }
 
-fn flag(what: &str, value: &Bound<'_, PyAny>) -> PyResult<bool> {
+/// A whole number in `[0, u64::MAX]` (not a bool): a count that may be 0, or a seed.
+pub(crate) fn whole(what: &str, value: &Bound<'_, PyAny>) -> PyResult<u64> {
+    let n = if value.is_instance_of::<PyBool>() {
+        None
+    } else {
+        value.extract::<u64>().ok()
+    };
+    n.ok_or_else(|| {
+        error(
+            Kind::InvalidConfig,
+            format!(
+                "{what} must be a whole number (0 or more), got {}",
+                repr(value)
+            ),
+        )
+    })
+}
+
+pub(crate) fn flag(what: &str, value: &Bound<'_, PyAny>) -> PyResult<bool> {
     value.extract::<bool>().map_err(|_| {
         error(
             Kind::InvalidConfig,

@@ -232,6 +232,25 @@ fn ranking_dict<'py>(py: Python<'py>, ranking: &Ranking) -> PyResult<Bound<'py, 
     Ok(out)
 }
 
+/// The keyword arguments of `scaffolding.infotheory.rank_actions` at their defaults, those of
+/// `scaffolding rank-actions` ([`RankingConfig::default`], the thesis' setup).
+pub(crate) fn ranking_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let config = RankingConfig::default();
+    let defaults = PyDict::new(py);
+    defaults.set_item("scenario", config.scenario.name())?;
+    defaults.set_item("cells", config.cells)?;
+    defaults.set_item("samples", config.samples)?;
+    defaults.set_item("transitions", config.transitions)?;
+    defaults.set_item("repeats", config.repeats)?;
+    defaults.set_item("estimator", config.mi.estimator.name())?;
+    defaults.set_item("unit", config.mi.unit.name())?;
+    defaults.set_item("seed", config.seed)?;
+    defaults.set_item("placements", config.readings.placements.name())?;
+    defaults.set_item("states", config.readings.states.name())?;
+    defaults.set_item("tool_axis", config.readings.tool_axis.name())?;
+    Ok(defaults)
+}
+
 /// Ranks the frames of our world (`scaffolding rank-actions`).
 #[pyfunction]
 #[pyo3(signature = (*, scenario, frames, cells, samples, transitions, repeats, estimator, unit, seed, placements, states, tool_axis))]

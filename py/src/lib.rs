@@ -16,7 +16,8 @@
 //! * `tactile` — the tactile simulator behind `scaffolding.tactile`.
 //! * `recording` — glance datasets in MCAP, behind `scaffolding.tactile`.
 //! * `curriculum` — the skill-transfer sampler behind `scaffolding.curriculum`.
-//! * `experiments` — the Rust tables' plan, runs and reports, for Python's executor.
+//! * `experiments` — the Rust tables' and the search's settings, plan, runs and reports, for
+//!   Python's executor.
 #![warn(missing_docs)]
 
 mod batch;
@@ -54,16 +55,10 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(linear::train_linear, m)?)?;
     m.add_function(wrap_pyfunction!(linear::eval_steps, m)?)?;
     m.add_function(wrap_pyfunction!(linear::score_curve, m)?)?;
-    m.add_function(wrap_pyfunction!(experiments::table9_rows, m)?)?;
-    m.add_function(wrap_pyfunction!(experiments::table9_run, m)?)?;
-    m.add_function(wrap_pyfunction!(experiments::table9_ranking, m)?)?;
-    m.add_function(wrap_pyfunction!(experiments::table9_report, m)?)?;
-    m.add_function(wrap_pyfunction!(experiments::table10_rows, m)?)?;
-    m.add_function(wrap_pyfunction!(experiments::table10_run, m)?)?;
-    m.add_function(wrap_pyfunction!(experiments::table10_report, m)?)?;
-    m.add_function(wrap_pyfunction!(experiments::tune_trials, m)?)?;
-    m.add_function(wrap_pyfunction!(experiments::tune_run, m)?)?;
-    m.add_function(wrap_pyfunction!(experiments::tune_report, m)?)?;
+    m.add_class::<experiments::PyTable9Config>()?;
+    m.add_class::<experiments::PyTable10Config>()?;
+    m.add_class::<experiments::PyTuneConfig>()?;
+    m.add_class::<experiments::PyReport>()?;
     m.add_function(wrap_pyfunction!(recording::read_glances, m)?)?;
     m.add_function(wrap_pyfunction!(recording::write_glances, m)?)?;
     m.add(
@@ -72,6 +67,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     )?;
     m.add("UNITS", info::UNITS.map(infotheory::Unit::name).to_vec())?;
     m.add("MAX_ENVS", batch::MAX_ENVS)?;
+    m.add("RANKING_DEFAULTS", info::ranking_defaults(m.py())?)?;
     m.add(
         "ENV_DEFAULTS",
         config::EnvSpec::default().arguments(m.py())?,

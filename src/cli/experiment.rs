@@ -8,7 +8,7 @@ use clap::{Args, Subcommand};
 
 use super::linear::{RunProtocol, from_linear, reprs, similarities, strategies, usage};
 use super::output::{Overwrite, check_dir};
-use super::values::{at_least_one, one_of};
+use super::values::{at_least_one, listed, one_of};
 use super::{Failure, bar, command_line, with_threads, write_output};
 use scaffolding::curriculum::{Similarity, Strategy};
 use scaffolding::experiments::table9::{self, Table9Config};
@@ -35,25 +35,27 @@ pub(crate) enum ExperimentCommand {
 #[derive(Args)]
 pub(crate) struct Table10Args {
     /// The learner's representation: fsr (Tab. 10.1) or rbf (Tab. 10.2).
-    #[arg(long, default_value = "fsr", value_parser = reprs())]
+    #[arg(long, default_value_t = Table10Config::default().repr, value_parser = reprs())]
     learner: Repr,
     #[command(flatten)]
     protocol: RunProtocol,
     /// Parameters of every run (see `train-linear --help`).
-    #[arg(long, default_value = "auto")]
+    #[arg(long, default_value_t = Table10Config::default().preset)]
     preset: String,
     /// Numbers of source tasks, comma-separated.
-    #[arg(long, value_delimiter = ',', default_value = "1,15,25,50,100,5000",
+    #[arg(long, value_delimiter = ',', default_value = listed(Table10Config::default().n_sources),
           value_parser = at_least_one::<usize>)]
     n_source: Vec<usize>,
     /// Strategies, comma-separated (default: all four).
     #[arg(long, value_delimiter = ',', value_parser = strategies())]
     strategies: Option<Vec<Strategy>>,
     /// Metrics of strategies 3 and 4, comma-separated.
-    #[arg(long, value_delimiter = ',', default_value = "cos,pearson", value_parser = similarities())]
+    #[arg(long, value_delimiter = ',', default_value = listed(Table10Config::default().similarities),
+          value_parser = similarities())]
     metrics: Vec<Similarity>,
     /// Source tasks sampled for the clustering of strategies 3 and 4.
-    #[arg(long, default_value_t = 10_000, value_parser = at_least_one::<usize>)]
+    #[arg(long, default_value_t = Table10Config::default().cluster_samples,
+          value_parser = at_least_one::<usize>)]
     cluster_samples: usize,
     /// Directory for table-10-<learner>.md and .json (default: Markdown on stdout).
     #[arg(long, value_name = "DIR")]
@@ -67,22 +69,25 @@ pub(crate) struct Table9Args {
     #[command(flatten)]
     protocol: RunProtocol,
     /// Parameters of every run (see `train-linear --help`).
-    #[arg(long, default_value = "auto")]
+    #[arg(long, default_value_t = Table9Config::default().preset)]
     preset: String,
     /// Frames, comma-separated (default: all six).
     #[arg(long, value_delimiter = ',', value_parser = one_of::<Frame>(Frame::ALL.map(Frame::name)))]
     frames: Option<Vec<Frame>>,
     /// Representations, comma-separated.
-    #[arg(long, value_delimiter = ',', default_value = "fsr,rbf", value_parser = reprs())]
+    #[arg(long, value_delimiter = ',', default_value = listed(Table9Config::default().reprs),
+          value_parser = reprs())]
     reprs: Vec<Repr>,
     /// Repeats of the mutual-information ranking (0 skips it).
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = Table9Config::default().ranking.repeats)]
     mi_repeats: usize,
     /// Placements sampled for the ranking's cells.
-    #[arg(long, default_value_t = 50_000, value_parser = at_least_one::<usize>)]
+    #[arg(long, default_value_t = Table9Config::default().ranking.samples,
+          value_parser = at_least_one::<usize>)]
     mi_samples: usize,
     /// Transitions counted per frame for the ranking.
-    #[arg(long, default_value_t = 100_000, value_parser = at_least_one::<usize>)]
+    #[arg(long, default_value_t = Table9Config::default().ranking.transitions,
+          value_parser = at_least_one::<usize>)]
     mi_transitions: usize,
     /// Directory for table-9.md and table-9.json (default: Markdown on stdout).
     #[arg(long, value_name = "DIR")]
@@ -108,20 +113,18 @@ fn table10(args: Table10Args) -> Result<(), Failure> {
             args.force,
         )?;
     }
-    let protocol = args.protocol.protocol()?;
+    let defaults = Table10Config::default();
     let config = Table10Config {
         repr: args.learner,
         n_sources: args.n_source.clone(),
-        strategies: args
-            .strategies
-            .clone()
-            .unwrap_or_else(|| Strategy::ALL.to_vec()),
+        strategies: args.strategies.clone().unwrap_or(defaults.strategies),
         similarities: args.metrics.clone(),
-        protocol,
+        protocol: args.protocol.protocol(),
         preset: args.preset.clone(),
         cluster_samples: args.cluster_samples,
         ..Table10Config::default()
     };
+    config.validate().map_err(usage)?;
     if let Some(dir) = &args.out {
         std::fs::create_dir_all(dir)
             .map_err(|e| Failure::Runtime(format!("cannot create {}: {e}", dir.display())))?;
@@ -175,25 +178,21 @@ fn table9(args: Table9Args) -> Result<(), Failure> {
     if let Some(dir) = &args.out {
         check_dir("--out", dir, &["table-9.md", "table-9.json"], args.force)?;
     }
-    let protocol = args.protocol.protocol()?;
-    let ranking = (args.mi_repeats > 0).then(|| RankingConfig {
-        repeats: args.mi_repeats,
-        samples: args.mi_samples,
-        transitions: args.mi_transitions,
-        seed: args.protocol.seed,
-        ..RankingConfig::default()
-    });
-    if let Some(r) = &ranking {
-        r.validate().map_err(usage)?;
-    }
+    let defaults = Table9Config::default();
     let config = Table9Config {
-        frames: args.frames.clone().unwrap_or_else(|| Frame::ALL.to_vec()),
+        frames: args.frames.clone().unwrap_or(defaults.frames),
         reprs: args.reprs.clone(),
-        protocol,
+        protocol: args.protocol.protocol(),
         preset: args.preset.clone(),
-        ranking,
+        ranking: RankingConfig {
+            repeats: args.mi_repeats,
+            samples: args.mi_samples,
+            transitions: args.mi_transitions,
+            ..defaults.ranking
+        },
         ..Table9Config::default()
     };
+    config.validate().map_err(usage)?;
     let bar = bar("table-9", config.work_units());
     let table = with_threads(args.protocol.threads, || {
         table9::table9(&config, &|| bar.inc(1))

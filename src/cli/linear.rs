@@ -9,16 +9,15 @@ use clap::Args;
 use clap::builder::TypedValueParser;
 
 use super::output::{Overwrite, check_dir, check_file};
-use super::values::{at_least_one, one_of};
+use super::values::{at_least_one, one_of, serde_name};
 use super::{Failure, bar, command_line, with_threads, write_output};
 use scaffolding::curriculum::{CurriculumConfig, Error as CurriculumError, Similarity, Strategy};
-use scaffolding::linear::{self, LinearConfig, LinearError, PRESET_HELP, TrainReport};
+use scaffolding::linear::{self, LinearConfig, LinearError, PRESET_HELP, TrainReport, TuneConfig};
 use scaffolding::linear_rl::{
-    BoyanClock, FeatureConfig, Params, Protocol, Repr, SearchConfig, SearchSpace, TraceMode,
-    Truncation,
+    BoyanClock, FeatureConfig, Params, Protocol, Repr, SearchConfig, TraceMode, Truncation,
 };
 use scaffolding::policy;
-use scaffolding::world2d::{Frame, NoiseActions, OUTSIDE_MAX, Scenario, WorldConfig};
+use scaffolding::world2d::{Frame, NoiseActions, Scenario, WorldConfig};
 
 /// World, features, parameters and protocol: shared by `train-linear` and `tune-linear`.
 #[derive(Args)]
@@ -32,7 +31,7 @@ pub(crate) struct JobArgs {
           value_parser = one_of::<Frame>(Frame::ALL.map(Frame::name)))]
     frame: Frame,
     /// State representation: fixed sparse (fsr) or Gaussian RBF features.
-    #[arg(long, default_value = "fsr", value_parser = reprs())]
+    #[arg(long, default_value_t = TuneConfig::default().repr, value_parser = reprs())]
     repr: Repr,
     #[command(flatten)]
     protocol: RunProtocol,
@@ -43,10 +42,11 @@ pub(crate) struct JobArgs {
     #[arg(long)]
     contact_reward: bool,
     /// What the action noise draws from: the whole action space, or the valid actions A(s).
-    #[arg(long, default_value = "all", value_parser = one_of::<NoiseActions>(["all", "valid"]))]
+    #[arg(long, default_value = serde_name(&WorldConfig::default().noise_actions),
+          value_parser = one_of::<NoiseActions>(["all", "valid"]))]
     noise_actions: NoiseActions,
     /// Extension-of-Reach targets start at most this far from O (at least 10.5).
-    #[arg(long, default_value_t = OUTSIDE_MAX)]
+    #[arg(long, default_value_t = WorldConfig::default().outside_max)]
     outside_max: f32,
 }
 
@@ -63,10 +63,11 @@ impl JobArgs {
             },
             features: FeatureConfig::thesis(self.repr),
             params,
-            protocol: self.protocol.protocol()?,
+            protocol: self.protocol.protocol(),
             use_action_mask: !self.no_mask,
             curriculum: None,
         };
+        config.protocol.validate().map_err(usage)?;
         Ok(config)
     }
 
@@ -256,23 +257,27 @@ pub(crate) struct TuneArgs {
     #[command(flatten)]
     job: JobArgs,
     /// Parameter sets drawn from Tab. B.1.
-    #[arg(long, default_value_t = 40, value_parser = at_least_one::<usize>)]
+    #[arg(long, default_value_t = TuneConfig::default().search.trials,
+          value_parser = at_least_one::<usize>)]
     trials: usize,
     /// Seed of the parameter draws.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = TuneConfig::default().search.seed)]
     search_seed: u64,
     /// Also evaluate this preset (name or file) as trial 0.
     #[arg(long)]
     start: Option<String>,
     /// What the Boyan decay's t counts in every trial: updates (§8.5.1), episodes or rlpy.
-    #[arg(long, default_value = "updates", value_parser = boyan_clocks())]
+    #[arg(long, default_value = serde_name(&TuneConfig::default().search.space.boyan_clock),
+          value_parser = boyan_clocks())]
     boyan_clock: BoyanClock,
     /// The trace of every trial: watkins (Alg. 4) or rlpy.
-    #[arg(long, default_value = "watkins", value_parser = traces())]
+    #[arg(long, default_value = serde_name(&TuneConfig::default().search.space.trace),
+          value_parser = traces())]
     trace: TraceMode,
     /// The end of a cut episode in every trial: terminal (Alg. 4) or bootstrap (RLPy; the
     /// tuned preset's).
-    #[arg(long, default_value = "terminal", value_parser = truncations())]
+    #[arg(long, default_value = serde_name(&TuneConfig::default().search.space.truncation),
+          value_parser = truncations())]
     truncation: Truncation,
     /// Write the search (best preset first) as JSON to this file (.json); `--preset FILE`
     /// reads it.
@@ -282,24 +287,26 @@ pub(crate) struct TuneArgs {
     force: Overwrite,
 }
 
-/// The learning protocol of a command's runs (§9.1, the thesis' by default), their seed and
-/// the threads they run on.
+/// The learning protocol of a command's runs (§9.1, the thesis' by default: [`Protocol`]'s
+/// defaults), their seed and the threads they run on.
 #[derive(Args)]
 pub(crate) struct RunProtocol {
     /// Independent runs (of every row of a table), in parallel.
-    #[arg(long, default_value_t = 20, value_parser = at_least_one::<usize>)]
+    #[arg(long, default_value_t = Protocol::default().runs, value_parser = at_least_one::<usize>)]
     runs: usize,
     /// Learning steps per run (source-task steps included).
-    #[arg(long, default_value_t = 500_000, value_parser = at_least_one::<u64>)]
+    #[arg(long, default_value_t = Protocol::default().steps, value_parser = at_least_one::<u64>)]
     steps: u64,
     /// Evaluation points.
-    #[arg(long, default_value_t = 25, value_parser = at_least_one::<usize>)]
+    #[arg(long, default_value_t = Protocol::default().eval_points,
+          value_parser = at_least_one::<usize>)]
     eval_points: usize,
     /// Greedy evaluation episodes per point.
-    #[arg(long, default_value_t = 100, value_parser = at_least_one::<usize>)]
+    #[arg(long, default_value_t = Protocol::default().eval_episodes,
+          value_parser = at_least_one::<usize>)]
     eval_episodes: usize,
     /// Master seed.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = Protocol::default().seed)]
     pub(super) seed: u64,
     /// Worker threads (default: all cores); the results do not depend on it.
     #[arg(long, value_parser = at_least_one::<usize>)]
@@ -307,17 +314,16 @@ pub(crate) struct RunProtocol {
 }
 
 impl RunProtocol {
-    pub(super) fn protocol(&self) -> Result<Protocol, Failure> {
-        let protocol = Protocol {
+    /// The protocol of the flags (checked by the command's configuration).
+    pub(super) fn protocol(&self) -> Protocol {
+        Protocol {
             steps: self.steps,
             eval_points: self.eval_points,
             eval_episodes: self.eval_episodes,
             runs: self.runs,
             seed: self.seed,
             ..Protocol::default()
-        };
-        protocol.validate().map_err(usage)?;
-        Ok(protocol)
+        }
     }
 }
 
@@ -458,30 +464,30 @@ fn write_curves(dir: &std::path::Path, report: &TrainReport) -> Result<(), Failu
 
 pub(crate) fn tune(args: TuneArgs) -> Result<(), Failure> {
     check_file("--out", &args.out, &["json"], args.force)?;
-    let start = match &args.start {
-        Some(spec) => Some(
-            linear::resolve_preset(spec, args.job.frame, args.job.repr)
-                .map_err(usage)?
-                .1,
-        ),
-        None => None,
-    };
-    let config = args.job.config(Params::default())?;
-    let search = SearchConfig {
-        space: SearchSpace {
-            boyan_clock: args.boyan_clock,
-            trace: args.trace,
-            truncation: args.truncation,
-            ..SearchSpace::default()
+    let job = args.job.config(Params::default())?;
+    let defaults = TuneConfig::default().search;
+    let mut config = TuneConfig {
+        world: job.world,
+        repr: args.job.repr,
+        protocol: job.protocol,
+        use_action_mask: job.use_action_mask,
+        search: SearchConfig {
+            trials: args.trials,
+            seed: args.search_seed,
+            ..defaults
         },
-        trials: args.trials,
-        start,
-        seed: args.search_seed,
     };
-    let n_trials = (args.trials + usize::from(start.is_some())) as u64;
+    config.search.space.boyan_clock = args.boyan_clock;
+    config.search.space.trace = args.trace;
+    config.search.space.truncation = args.truncation;
+    if let Some(spec) = &args.start {
+        config.start_from(spec).map_err(usage)?;
+    }
+    config.validate().map_err(from_linear)?;
+    let n_trials = (args.trials + usize::from(config.search.start.is_some())) as u64;
     let bar = bar("tune-linear", n_trials * args.job.work_units());
     let report = with_threads(args.job.protocol.threads, || {
-        linear::tune(&config, &search, &|| bar.inc(1))
+        linear::tune(&config, &|| bar.inc(1))
     })?
     .map_err(from_linear)?;
     bar.finish_and_clear();

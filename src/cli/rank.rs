@@ -10,7 +10,7 @@ use clap::{Args, ValueEnum};
 use serde::Serialize;
 
 use super::output::{Overwrite, check_file};
-use super::values::{at_least_one, one_of};
+use super::values::{at_least_one, listed, one_of};
 use super::{Failure, bar, write_output};
 use scaffolding::experiments::{mean_se, over, thesis};
 use scaffolding::infotheory::{Estimator, MiConfig, Unit};
@@ -60,6 +60,15 @@ impl Format {
     }
 }
 
+/// `--samples`' help: without a file of transitions it defaults to the thesis' (and Table 9's)
+/// placements, [`RankingConfig::default`]'s.
+fn samples_help() -> String {
+    format!(
+        "Placements sampled to build the cells (default: {})",
+        RankingConfig::default().samples
+    )
+}
+
 #[derive(Args)]
 pub(crate) struct RankArgs {
     /// Scenario of the random walks (default: extension-of-reach).
@@ -69,14 +78,15 @@ pub(crate) struct RankArgs {
     #[arg(long, value_delimiter = ',', value_parser = one_of::<Frame>(Frame::ALL.map(Frame::name)))]
     frames: Option<Vec<Frame>>,
     /// Numbers of Voronoi cells, comma-separated.
-    #[arg(long, value_delimiter = ',', default_value = "100,1000", value_parser = at_least_one::<usize>)]
+    #[arg(long, value_delimiter = ',', default_value = listed(RankingConfig::default().cells),
+          value_parser = at_least_one::<usize>)]
     cells: Vec<usize>,
-    /// Placements sampled to build the cells (default: 50000).
-    #[arg(long, value_parser = at_least_one::<usize>)]
+    // The help names the default: `samples_help`.
+    #[arg(long, value_parser = at_least_one::<usize>, help = samples_help())]
     samples: Option<usize>,
     /// Transitions counted per frame, or a .npz file of logged transitions of any
     /// environment (arrays `state`, `action`, `next_state`, `action_set`; see the README).
-    #[arg(long, default_value = "100000")]
+    #[arg(long, default_value = listed([RankingConfig::default().transitions]))]
     transitions: Transitions,
     /// Where the placements that build the cells are drawn: visited (states of random walks
     /// of the scenario; the default), square (the target anywhere inside the walls, the
@@ -95,7 +105,8 @@ pub(crate) struct RankArgs {
     #[arg(long, value_parser = one_of::<ToolAxis>(ToolAxis::ALL.iter().map(|p| p.name())))]
     tool_axis: Option<ToolAxis>,
     /// Independent repeats (for a file: K-Means restarts with different seeds).
-    #[arg(long, default_value_t = 10, value_parser = at_least_one::<usize>)]
+    #[arg(long, default_value_t = RankingConfig::default().repeats,
+          value_parser = at_least_one::<usize>)]
     repeats: usize,
     /// Entropy estimator.
     #[arg(long, default_value = "plug-in",

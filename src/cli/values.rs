@@ -30,3 +30,19 @@ where
         )),
     }
 }
+
+/// A default that Rust computes, as `default_value` takes it: `values` comma-separated (the
+/// way list-valued flags take and show them), made `'static` once per command line.
+pub(crate) fn listed<T: Display>(values: impl IntoIterator<Item = T>) -> &'static str {
+    let text: Vec<String> = values.into_iter().map(|v| v.to_string()).collect();
+    Box::leak(text.join(",").into_boxed_str())
+}
+
+/// The name of a choice without a `Display` (`all`, `updates`) as its serde form writes it,
+/// for a `default_value`.
+pub(crate) fn serde_name(value: &impl serde::Serialize) -> &'static str {
+    match serde_json::to_value(value) {
+        Ok(serde_json::Value::String(name)) => Box::leak(name.into_boxed_str()),
+        other => unreachable!("a choice serialises as its name, not {other:?}"),
+    }
+}

@@ -9,7 +9,7 @@
 use std::fmt::Write as _;
 use std::time::Instant;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::thesis::{self, Table10Row};
 use super::{footer, mean_se};
@@ -22,8 +22,10 @@ use curriculum::{CurriculumConfig, Similarity, Strategy};
 pub type Scheme = Option<CurriculumConfig>;
 
 /// The Table 10.1/10.2 experiment for one learner: regular learning and every strategy ×
-/// metric × N_source on Extension-of-Reach (Target-Tool-Goal).
-#[derive(Clone, Debug)]
+/// metric × N_source on Extension-of-Reach (Target-Tool-Goal). The settings of `scaffolding
+/// experiment table-10` and of `python -m scaffolding.experiments table-10` (the extension's
+/// `Table10Config`), defaults included: both front ends read them from [`Default`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Table10Config {
     /// FSR (Tab. 10.1) or RBF (Tab. 10.2).
     pub repr: Repr,
@@ -64,6 +66,11 @@ impl Default for Table10Config {
 }
 
 impl Table10Config {
+    /// Checks the protocol before any run.
+    pub fn validate(&self) -> Result<(), LinearError> {
+        Ok(self.protocol.validate()?)
+    }
+
     /// The rows in the order they are run: regular learning, then for each N_source (in the
     /// order given) every strategy and, for 3 and 4, every metric. The report lists them in
     /// the thesis' order whatever this order; running the most telling N_source first makes

@@ -3,7 +3,7 @@
 
 use std::time::Instant;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::{footer, mean_se, over, thesis};
 use crate::linear::{
@@ -14,8 +14,10 @@ use crate::ranking::{Ranking, RankingConfig, rank_action_sets};
 use crate::world2d::{Frame, WorldConfig};
 
 /// The Table 9 experiment: every frame with both representations on Extension-of-Reach,
-/// ranked by R_global, beside the mutual-information ranking.
-#[derive(Clone, Debug)]
+/// ranked by R_global, beside the mutual-information ranking. The settings of `scaffolding
+/// experiment table-9` and of `python -m scaffolding.experiments table-9` (the extension's
+/// `Table9Config`), defaults included: both front ends read them from [`Default`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Table9Config {
     /// Frames to train.
     pub frames: Vec<Frame>,
@@ -27,8 +29,10 @@ pub struct Table9Config {
     pub protocol: Protocol,
     /// Preset spec for every job (see [`resolve_preset`]; a file applies to all).
     pub preset: String,
-    /// The mutual-information ranking to put beside it (`None` skips it).
-    pub ranking: Option<RankingConfig>,
+    /// The mutual-information ranking to put beside it: its `repeats`, `samples` and
+    /// `transitions` are `--mi-repeats`, `--mi-samples` and `--mi-transitions` (0 repeats skip
+    /// it), its seed is the protocol's ([`Table9Config::ranking`]).
+    pub ranking: RankingConfig,
 }
 
 impl Default for Table9Config {
@@ -44,8 +48,8 @@ impl Default for Table9Config {
             protocol: Protocol::default(),
             // Our parameters (the thesis' do not transfer, see `TUNED`).
             preset: "auto".into(),
-            // The thesis' ranking setup (K = 100 and 1000, 10 repeats).
-            ranking: Some(RankingConfig::default()),
+            // The thesis' ranking setup (K = 100 and 1000, 10 repeats), as `rank-actions`'.
+            ranking: RankingConfig::default(),
         }
     }
 }
@@ -56,6 +60,24 @@ impl Table9Config {
     pub fn rows(&self) -> Vec<(Repr, Frame)> {
         let frames = |&repr| self.frames.iter().map(move |&frame| (repr, frame));
         self.reprs.iter().flat_map(frames).collect()
+    }
+
+    /// The ranking the table computes, seeded by the protocol's seed; `None` with 0 repeats.
+    #[must_use]
+    pub fn ranking(&self) -> Option<RankingConfig> {
+        (self.ranking.repeats > 0).then(|| RankingConfig {
+            seed: self.protocol.seed,
+            ..self.ranking.clone()
+        })
+    }
+
+    /// Checks the protocol and the ranking before any run.
+    pub fn validate(&self) -> Result<(), LinearError> {
+        self.protocol.validate()?;
+        if let Some(ranking) = self.ranking() {
+            ranking.validate()?;
+        }
+        Ok(())
     }
 
     /// The `train-linear` job of a row and its preset's label.
@@ -80,7 +102,7 @@ impl Table9Config {
     pub fn work_units(&self) -> u64 {
         let train = self.frames.len() * self.reprs.len() * self.protocol.runs;
         (train * self.protocol.eval_points) as u64
-            + self.ranking.as_ref().map_or(0, RankingConfig::work_units)
+            + self.ranking().as_ref().map_or(0, RankingConfig::work_units)
     }
 }
 
@@ -103,7 +125,7 @@ pub fn table9(config: &Table9Config, progress: &(dyn Fn() + Sync)) -> Result<Tab
         let (preset, job) = config.job(row)?;
         results.push(train(&job, &preset, progress)?);
     }
-    let ranking = match &config.ranking {
+    let ranking = match &config.ranking() {
         Some(r) => Some(rank_action_sets(r, progress)?),
         None => None,
     };
@@ -126,9 +148,8 @@ pub fn table9_run(config: &Table9Config, row: usize, run: usize) -> Result<RunRe
 /// The mutual-information ranking of the table, if it has one, as [`table9`] computes it.
 pub fn table9_ranking(config: &Table9Config) -> Result<Option<Ranking>, LinearError> {
     config
-        .ranking
-        .as_ref()
-        .map(|r| rank_action_sets(r, &|| {}))
+        .ranking()
+        .map(|r| rank_action_sets(&r, &|| {}))
         .transpose()
         .map_err(LinearError::from)
 }
@@ -314,13 +335,13 @@ mod tests {
                 seed: 5,
                 ..Protocol::default()
             },
-            ranking: Some(RankingConfig {
+            ranking: RankingConfig {
                 repeats: 2,
                 samples: 300,
                 transitions: 500,
                 cells: vec![20],
                 ..RankingConfig::default()
-            }),
+            },
             ..Table9Config::default()
         };
         let whole = table9(&config, &|| {}).unwrap();

@@ -4,6 +4,7 @@
 use scaffolding::experiments::table9::{Table9Config, table9, table9_markdown};
 use scaffolding::linear::{LinearConfig, resolve_preset, train};
 use scaffolding::linear_rl::{FeatureConfig, Params, Protocol, Repr};
+use scaffolding::ranking::RankingConfig;
 use scaffolding::world2d::{Frame, WorldConfig};
 
 fn smoke(repr: Repr) -> LinearConfig {
@@ -113,7 +114,10 @@ fn table_9_markdown_ranks_frames_beside_the_thesis() {
         world: WorldConfig::default(),
         protocol: smoke(Repr::Fsr).protocol,
         preset: "thesis".into(),
-        ranking: None,
+        ranking: RankingConfig {
+            repeats: 0,
+            ..RankingConfig::default()
+        },
     };
     let table = table9(&config, &|| ()).unwrap();
     assert_eq!(table.results.len(), 2);

@@ -17,6 +17,7 @@ __all__ = [
     "GOAL_RADIUS",
     "MAX_ENVS",
     "RANGE_RADIUS",
+    "RANKING_DEFAULTS",
     "RENDER_SIZE",
     "SCENARIOS",
     "UNITS",
@@ -39,12 +40,16 @@ __all__ = [
     "RecordingError",
     "RecordingFileError",
     "RecordingSchemaError",
+    "Report",
     "ScaffoldingError",
     "SimulatorError",
+    "Table9Config",
+    "Table10Config",
     "TactileSimulator",
     "TooManyClustersError",
     "TransitionsFileError",
     "TruncatedRecordingError",
+    "TuneConfig",
     "UnknownNameError",
     "World",
     "assign",
@@ -59,22 +64,13 @@ __all__ = [
     "read_glances",
     "score_curve",
     "set_num_threads",
-    "table9_ranking",
-    "table9_report",
-    "table9_rows",
-    "table9_run",
-    "table10_report",
-    "table10_rows",
-    "table10_run",
     "train_linear",
-    "tune_report",
-    "tune_run",
-    "tune_trials",
     "write_glances",
 ]
 
 MAX_ENVS: int
 ENV_DEFAULTS: dict[str, Any]
+RANKING_DEFAULTS: dict[str, Any]
 DEFAULT_SCENARIO: str
 DISTANCE_DIM: int
 AGENT_SIZE: int
@@ -276,26 +272,60 @@ def score_curve(
     success: list[float],
     success_threshold: float,
 ) -> tuple[float, int | None]: ...
-def table9_rows(spec: dict[str, Any]) -> list[str]: ...
-def table9_run(spec: dict[str, Any], row: int, run: int) -> dict[str, Any]: ...
-def table9_ranking(spec: dict[str, Any]) -> dict[str, Any] | None: ...
-def table9_report(
-    spec: dict[str, Any],
-    rows: list[list[dict[str, Any]]],
-    ranking: dict[str, Any] | None,
-    wall_seconds: float,
-    command: str,
-) -> tuple[str, str]: ...
-def table10_rows(spec: dict[str, Any]) -> list[str]: ...
-def table10_run(spec: dict[str, Any], row: int, run: int) -> dict[str, Any]: ...
-def table10_report(
-    spec: dict[str, Any], rows: list[list[dict[str, Any]]], wall_seconds: float, command: str
-) -> tuple[str, str]: ...
-def tune_trials(spec: dict[str, Any]) -> list[dict[str, Any]]: ...
-def tune_run(spec: dict[str, Any], trial: int, run: int) -> dict[str, Any]: ...
-def tune_report(
-    spec: dict[str, Any], trials: list[list[dict[str, Any]]], wall_seconds: float
-) -> tuple[str, str]: ...
+
+@final
+class Report:
+    @property
+    def value(self) -> dict[str, Any]: ...
+    @property
+    def json(self) -> str: ...
+    @property
+    def text(self) -> str: ...
+
+@final
+class Table9Config:
+    def __new__(cls, **arguments: object) -> Table9Config: ...
+    def arguments(self) -> dict[str, Any]: ...
+    def rows(self) -> list[str]: ...
+    def run(self, row: int, run: int) -> dict[str, Any]: ...
+    def ranking(self) -> dict[str, Any] | None: ...
+    def report(
+        self,
+        rows: list[list[dict[str, Any]]],
+        ranking: dict[str, Any] | None,
+        wall_seconds: float,
+        command: str,
+    ) -> Report: ...
+    def __eq__(self, value: object, /) -> bool: ...
+    def __reduce__(self) -> tuple[Any, tuple[str]]: ...
+    @classmethod
+    def _from_json(cls, text: str) -> Table9Config: ...
+
+@final
+class Table10Config:
+    def __new__(cls, **arguments: object) -> Table10Config: ...
+    def arguments(self) -> dict[str, Any]: ...
+    def rows(self) -> list[str]: ...
+    def run(self, row: int, run: int) -> dict[str, Any]: ...
+    def report(
+        self, rows: list[list[dict[str, Any]]], wall_seconds: float, command: str
+    ) -> Report: ...
+    def __eq__(self, value: object, /) -> bool: ...
+    def __reduce__(self) -> tuple[Any, tuple[str]]: ...
+    @classmethod
+    def _from_json(cls, text: str) -> Table10Config: ...
+
+@final
+class TuneConfig:
+    def __new__(cls, **arguments: object) -> TuneConfig: ...
+    def arguments(self) -> dict[str, Any]: ...
+    def trials(self) -> list[dict[str, Any]]: ...
+    def run(self, trial: int, run: int) -> dict[str, Any]: ...
+    def report(self, trials: list[list[dict[str, Any]]], wall_seconds: float) -> Report: ...
+    def __eq__(self, value: object, /) -> bool: ...
+    def __reduce__(self) -> tuple[Any, tuple[str]]: ...
+    @classmethod
+    def _from_json(cls, text: str) -> TuneConfig: ...
 
 @final
 class CurriculumSampler:

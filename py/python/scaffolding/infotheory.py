@@ -409,20 +409,24 @@ def mutual_information(
     )
 
 
+#: :func:`rank_actions`' defaults: the Rust package's, those of ``scaffolding rank-actions``.
+_RANKING = _native.RANKING_DEFAULTS
+
+
 def rank_actions(
     *,
-    scenario: str = "extension-of-reach",
+    scenario: str = _RANKING["scenario"],
     frames: Sequence[str] | None = None,
-    cells: Sequence[int] = (100, 1000),
-    samples: int = 50_000,
-    transitions: int = 100_000,
-    repeats: int = 10,
-    estimator: str = "plug-in",
-    unit: str = "bits",
-    seed: int = 0,
-    placements: str = "visited",
-    states: str = "joint",
-    tool_axis: str = "m1-m3",
+    cells: Sequence[int] = tuple(_RANKING["cells"]),
+    samples: int = _RANKING["samples"],
+    transitions: int = _RANKING["transitions"],
+    repeats: int = _RANKING["repeats"],
+    estimator: str = _RANKING["estimator"],
+    unit: str = _RANKING["unit"],
+    seed: int = _RANKING["seed"],
+    placements: str = _RANKING["placements"],
+    states: str = _RANKING["states"],
+    tool_axis: str = _RANKING["tool_axis"],
 ) -> Ranking:
     """Ranks the frames (action sets) of our world, as ``scaffolding rank-actions`` does;
     the defaults are the thesis' setup (Tab. 9.1).

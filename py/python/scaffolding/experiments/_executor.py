@@ -296,6 +296,13 @@ class _Store:
 
 
 def _jsonable(args: Any) -> dict[str, Any]:
-    """A run's arguments as they are stored with its result."""
+    """A run's arguments as they are stored with its result: the settings objects of the
+    extension (``_native.Table9Config``…) as their keyword arguments, what JSON cannot hold
+    otherwise as its text."""
     fields = dataclasses.asdict(args)
-    return json.loads(json.dumps(fields, default=str))  # type: ignore[no-any-return]
+    return json.loads(json.dumps(fields, default=_plain))  # type: ignore[no-any-return]
+
+
+def _plain(value: Any) -> Any:
+    arguments = getattr(value, "arguments", None)
+    return arguments() if callable(arguments) else str(value)

@@ -6,7 +6,6 @@ writes them."""
 
 from __future__ import annotations
 
-import json
 import shlex
 import sys
 from collections.abc import Sequence
@@ -14,24 +13,27 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from scaffolding import _cli
+from scaffolding import _cli, _native
 from scaffolding._common import atomic_write
 from scaffolding.experiments import _executor
+
+#: The protocol's defaults, the Rust package's (those of every table and of the search).
+PROTOCOL = _native.Table9Config().arguments()
 
 
 @dataclass
 class RunArgs(_executor.ExecutionArgs):
     """The protocol flags of the linear learners' runs, and how to run them."""
 
-    runs: int = 20
+    runs: int = PROTOCOL["runs"]
     """independent runs of every row (of every trial of a search)"""
-    steps: int = 500_000
+    steps: int = PROTOCOL["steps"]
     """learning steps per run (source-task steps included)"""
-    eval_points: int = 25
+    eval_points: int = PROTOCOL["eval_points"]
     """evaluation points"""
-    eval_episodes: int = 100
+    eval_episodes: int = PROTOCOL["eval_episodes"]
     """greedy evaluation episodes per point"""
-    seed: int = 0
+    seed: int = PROTOCOL["seed"]
     """master seed"""
 
 
@@ -39,13 +41,13 @@ class RunArgs(_executor.ExecutionArgs):
 class ProtocolArgs(RunArgs):
     """The protocol flags of `scaffolding experiment table-9/10`, and how to run them."""
 
-    preset: str = "auto"
+    preset: str = PROTOCOL["preset"]
     """parameters of every run (see scaffolding train-linear --help)"""
 
 
 def protocol(options: RunArgs) -> dict[str, Any]:
-    """The protocol's part of a table's or search's settings as the Rust package reads them
-    (with the parameters' preset of a table)."""
+    """The protocol's keyword arguments of a table's or search's settings (with the
+    parameters' preset of a table)."""
     names = ("steps", "eval_points", "eval_episodes", "runs", "seed", "preset")
     return {name: getattr(options, name) for name in names if hasattr(options, name)}
 
@@ -85,19 +87,19 @@ def outputs(stem: str) -> tuple[str, str, str]:
     return (f"{stem}.md", f"{stem}.json", f"{stem}.png")
 
 
-def write(out: Path | None, stem: str, document: str, markdown: str) -> None:
-    """Prints the report; with ``out``, writes it, the JSON document and the figure
+def write(out: Path | None, stem: str, report: _native.Report) -> None:
+    """Prints the report; with ``out``, writes it, its JSON document and the figure
     (:func:`scaffolding.plots.figure_from`; skipped with a message without matplotlib)."""
-    print(markdown)
+    print(report.text)
     if out is None:
         return
     with atomic_write(out / f"{stem}.json", "w") as f:
-        f.write(document)
+        f.write(report.json)
     with atomic_write(out / f"{stem}.md", "w") as f:
-        f.write(markdown)
+        f.write(report.text)
     from scaffolding import plots
 
     try:
-        plots.save(plots.figure_from(json.loads(document)), out / f"{stem}.png")
+        plots.save(plots.figure_from(report.value), out / f"{stem}.png")
     except ImportError as e:
         print(f"{e}: no plot", file=sys.stderr)

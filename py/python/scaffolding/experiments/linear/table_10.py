@@ -4,11 +4,11 @@ through the executor (local processes or a Ray cluster), next to the thesis' num
     python -m scaffolding.experiments table-10 --learner fsr --runs 20 --jobs 2 --out DIR
     python -m scaffolding.experiments table-10 --learner rbf --ray auto --out DIR --resume
 
-The table is `scaffolding experiment table-10`'s: its rows, every run and the report come from
-the Rust package (``_native.table10_rows``, ``table10_run``, ``table10_report``), so the two
-commands give the same numbers; this one spreads the runs over processes or machines and keeps
-each finished run in ``DIR/runs``. With ``--out`` it writes ``table-10-LEARNER.md``, ``.json``
-and ``.png`` (the fastest rows' curves).
+The table is `scaffolding experiment table-10`'s: its settings (``_native.Table10Config``,
+whose defaults are the flags'), rows, every run and the report come from the Rust package, so
+the two commands give the same numbers; this one spreads the runs over processes or machines
+and keeps each finished run in ``DIR/runs``. With ``--out`` it writes ``table-10-LEARNER.md``,
+``.json`` and ``.png`` (the fastest rows' curves).
 """
 
 from __future__ import annotations
@@ -24,20 +24,23 @@ from scaffolding import _cli, _native
 from scaffolding.experiments import _executor
 from scaffolding.experiments.linear import _rust_tables
 
+#: The table's defaults, the Rust package's.
+DEFAULTS = _native.Table10Config().arguments()
+
 
 @dataclass
 class TableArgs(_rust_tables.ProtocolArgs):
     """The flags of `scaffolding experiment table-10`, and how to run them."""
 
-    learner: Literal["fsr", "rbf"] = "fsr"
+    learner: Literal["fsr", "rbf"] = DEFAULTS["learner"]
     """the learner's representation: fsr (Tab. 10.1) or rbf (Tab. 10.2)"""
-    n_source: str = "1,15,25,50,100,5000"
+    n_source: str = ",".join(map(str, DEFAULTS["n_sources"]))
     """numbers of source tasks, comma-separated"""
-    strategies: str = "strategy-1,strategy-2,strategy-3,strategy-4"
+    strategies: str = ",".join(DEFAULTS["strategies"])
     """strategies, comma-separated"""
-    metrics: str = "cos,pearson"
+    metrics: str = ",".join(DEFAULTS["metrics"])
     """metrics of strategies 3 and 4, comma-separated"""
-    cluster_samples: int = 10_000
+    cluster_samples: int = DEFAULTS["cluster_samples"]
     """source tasks sampled for the clustering of strategies 3 and 4"""
     out: Path | None = None
     """directory for the runs and table-10-LEARNER.md, .json and .png"""
@@ -49,26 +52,26 @@ class TableArgs(_rust_tables.ProtocolArgs):
 class Table10Run:
     """Run ``run`` of row ``row`` of the table ``spec``."""
 
-    spec: dict[str, Any]
+    spec: _native.Table10Config
     row: int
     run: int
 
 
 def train(args: Table10Run) -> dict[str, Any]:
     """One run, single-threaded, as `scaffolding experiment table-10` runs it."""
-    return _native.table10_run(args.spec, args.row, args.run)
+    return args.spec.run(args.row, args.run)
 
 
-def spec(options: TableArgs) -> dict[str, Any]:
-    """The table's settings as the Rust package reads them."""
-    return {
-        "learner": options.learner,
-        "n_sources": _rust_tables.counts("--n-source", options.n_source),
-        "strategies": _rust_tables.names(options.strategies),
-        "metrics": _rust_tables.names(options.metrics),
-        "cluster_samples": options.cluster_samples,
+def spec(options: TableArgs) -> _native.Table10Config:
+    """The table's settings, checked by the Rust package."""
+    return _native.Table10Config(
+        learner=options.learner,
+        n_sources=_rust_tables.counts("--n-source", options.n_source),
+        strategies=_rust_tables.names(options.strategies),
+        metrics=_rust_tables.names(options.metrics),
+        cluster_samples=options.cluster_samples,
         **_rust_tables.protocol(options),
-    }
+    )
 
 
 def _check(options: TableArgs) -> str | None:
@@ -83,7 +86,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     stem = f"table-10-{options.learner}"
     _executor.check(options, options.out, _rust_tables.outputs(stem), force=options.force)
     settings = spec(options)
-    rows = _native.table10_rows(settings)  # also checks the settings before any run
+    rows = settings.rows()
     plan = [
         _executor.Run(f"{key}-r{r}", f"{key}, run {r}", Table10Run(settings, row, r))
         for row, key in enumerate(rows)
@@ -95,10 +98,10 @@ def main(argv: Sequence[str] | None = None) -> None:
     )
     n = options.runs
     by_row = [results[i * n : (i + 1) * n] for i in range(len(rows))]
-    document, markdown = _native.table10_report(
-        settings, by_row, time.monotonic() - started, _rust_tables.command("table-10", args)
+    report = settings.report(
+        by_row, time.monotonic() - started, _rust_tables.command("table-10", args)
     )
-    _rust_tables.write(options.out, stem, document, markdown)
+    _rust_tables.write(options.out, stem, report)
 
 
 if __name__ == "__main__":

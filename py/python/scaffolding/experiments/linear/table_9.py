@@ -5,9 +5,9 @@ cluster), next to the thesis' numbers.
     python -m scaffolding.experiments table-9 --runs 20 --jobs 2 --out DIR
     python -m scaffolding.experiments table-9 --reprs rbf --ray auto --out DIR --resume
 
-The table is `scaffolding experiment table-9`'s: its rows, every run, the ranking and the
-report come from the Rust package (``_native.table9_rows``, ``table9_run``, ``table9_ranking``,
-``table9_report``), so the two commands give the same numbers. The ranking is one run of its
+The table is `scaffolding experiment table-9`'s: its settings (``_native.Table9Config``, whose
+defaults are the flags'), rows, every run, the ranking and the report come from the Rust
+package, so the two commands give the same numbers. The ranking is one run of its
 own, on every core of the process that runs it. With ``--out`` it writes ``table-9.md``,
 ``.json`` and ``.png`` (the learning curves of the first representation).
 """
@@ -26,22 +26,23 @@ from scaffolding import _cli, _native
 from scaffolding.experiments import _executor
 from scaffolding.experiments.linear import _rust_tables
 
-FRAMES = "world,tool-fixpoint,target-tool-goal,tool-centroid,target-tool,goal-tool"
+#: The table's defaults, the Rust package's.
+DEFAULTS = _native.Table9Config().arguments()
 
 
 @dataclass
 class TableArgs(_rust_tables.ProtocolArgs):
     """The flags of `scaffolding experiment table-9`, and how to run them."""
 
-    frames: str = FRAMES
+    frames: str = ",".join(DEFAULTS["frames"])
     """frames, comma-separated"""
-    reprs: str = "fsr,rbf"
+    reprs: str = ",".join(DEFAULTS["reprs"])
     """representations, comma-separated"""
-    mi_repeats: int = 10
+    mi_repeats: int = DEFAULTS["mi_repeats"]
     """repeats of the mutual-information ranking (0 skips it)"""
-    mi_samples: int = 50_000
+    mi_samples: int = DEFAULTS["mi_samples"]
     """placements sampled for the ranking's cells"""
-    mi_transitions: int = 100_000
+    mi_transitions: int = DEFAULTS["mi_transitions"]
     """transitions counted per frame for the ranking"""
     out: Path | None = None
     """directory for the runs and table-9.md, .json and .png"""
@@ -53,7 +54,7 @@ class TableArgs(_rust_tables.ProtocolArgs):
 class Table9Run:
     """Run ``run`` of row ``row`` of the table ``spec``, or (``row`` ``None``) its ranking."""
 
-    spec: dict[str, Any]
+    spec: _native.Table9Config
     row: int | None
     run: int = 0
 
@@ -63,21 +64,21 @@ def train(args: Table9Run) -> dict[str, Any]:
     them."""
     if args.row is None:
         started = time.monotonic()
-        ranking = _native.table9_ranking(args.spec)
+        ranking = args.spec.ranking()
         return {"ranking": ranking, "wall_seconds": time.monotonic() - started}
-    return _native.table9_run(args.spec, args.row, args.run)
+    return args.spec.run(args.row, args.run)
 
 
-def spec(options: TableArgs) -> dict[str, Any]:
-    """The table's settings as the Rust package reads them."""
-    return {
-        "frames": _rust_tables.names(options.frames),
-        "reprs": _rust_tables.names(options.reprs),
-        "mi_repeats": options.mi_repeats,
-        "mi_samples": options.mi_samples,
-        "mi_transitions": options.mi_transitions,
+def spec(options: TableArgs) -> _native.Table9Config:
+    """The table's settings, checked by the Rust package."""
+    return _native.Table9Config(
+        frames=_rust_tables.names(options.frames),
+        reprs=_rust_tables.names(options.reprs),
+        mi_repeats=options.mi_repeats,
+        mi_samples=options.mi_samples,
+        mi_transitions=options.mi_transitions,
         **_rust_tables.protocol(options),
-    }
+    )
 
 
 def _check(options: TableArgs) -> str | None:
@@ -99,7 +100,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     options = _cli.parse(TableArgs, args, module=module, doc=__doc__, check=_check)
     _executor.check(options, options.out, _rust_tables.outputs("table-9"), force=options.force)
     settings = spec(options)
-    rows = _native.table9_rows(settings)  # also checks the settings before any run
+    rows = settings.rows()
     plan = [
         _executor.Run(f"{key}-r{r}", f"{key}, run {r}", Table9Run(settings, row, r))
         for row, key in enumerate(rows)
@@ -113,10 +114,10 @@ def main(argv: Sequence[str] | None = None) -> None:
     n = options.runs
     by_row = [results[i * n : (i + 1) * n] for i in range(len(rows))]
     ranking = results[-1]["ranking"] if options.mi_repeats > 0 else None
-    document, markdown = _native.table9_report(
-        settings, by_row, ranking, time.monotonic() - started, _rust_tables.command("table-9", args)
+    report = settings.report(
+        by_row, ranking, time.monotonic() - started, _rust_tables.command("table-9", args)
     )
-    _rust_tables.write(options.out, "table-9", document, markdown)
+    _rust_tables.write(options.out, "table-9", report)
 
 
 if __name__ == "__main__":

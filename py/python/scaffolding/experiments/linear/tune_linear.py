@@ -5,9 +5,9 @@ through the executor (local processes) or trial by trial on Ray Tune.
     python -m scaffolding.experiments tune-linear --frame world --repr rbf --ray auto --out DIR
     python -m scaffolding.experiments tune-linear ... --ray auto --out DIR --resume
 
-The search is the Rust package's: its seeded draws (``_native.tune_trials``), every run of a
-trial (``tune_run``) and the report (``tune_report``), so every backend evaluates the same
-parameter sets and writes the JSON of ``scaffolding tune-linear --out`` to
+The search is the Rust package's: its settings (``_native.TuneConfig``, whose defaults are
+the flags'), its seeded draws, every run of a trial and the report, so every backend evaluates
+the same parameter sets and writes the JSON of ``scaffolding tune-linear --out`` to
 ``DIR/tune-linear.json`` (``--preset DIR/tune-linear.json`` reads its best parameters).
 
 Locally each run of each trial is a run of the executor, kept in ``DIR/runs``. With ``--ray``
@@ -42,37 +42,39 @@ REPORT = "tune-linear.json"
 TUNE, EXPERIMENT = "tune", "search"
 #: The settings of the search kept in Tune's storage, to resume only the same search.
 SETTINGS = "settings.json"
+#: The search's defaults, the Rust package's.
+DEFAULTS = _native.TuneConfig().arguments()
 
 
 @dataclass(kw_only=True)
 class SearchArgs(_rust_tables.RunArgs):
     """The flags of `scaffolding tune-linear`, and how to run them."""
 
-    scenario: str = _native.DEFAULT_SCENARIO
+    scenario: str = DEFAULTS["scenario"]
     """scenario"""
-    frame: str = _native.ENV_DEFAULTS["frame"]
+    frame: str = DEFAULTS["frame"]
     """coordinate frame (action set)"""
-    repr: Literal["fsr", "rbf"] = "fsr"
+    repr: Literal["fsr", "rbf"] = DEFAULTS["repr"]
     """state representation: fixed sparse (fsr) or Gaussian RBF features"""
-    no_mask: bool = False
+    no_mask: bool = DEFAULTS["no_mask"]
     """let the learner choose among all actions, not only the valid ones A(s)"""
-    contact_reward: bool = False
+    contact_reward: bool = DEFAULTS["contact_reward"]
     """reward the first tool–target contact of an episode with 0.1 · r_goal"""
-    noise_actions: Literal["all", "valid"] = "all"
+    noise_actions: Literal["all", "valid"] = DEFAULTS["noise_actions"]
     """what the action noise draws from: the whole action space, or the valid actions A(s)"""
-    outside_max: float | None = None
-    """Extension-of-Reach targets start at most this far from O (default: the world's)"""
-    trials: int = 40
+    outside_max: float = DEFAULTS["outside_max"]
+    """Extension-of-Reach targets start at most this far from O (at least 10.5)"""
+    trials: int = DEFAULTS["trials"]
     """parameter sets drawn from Tab. B.1"""
-    search_seed: int = 0
+    search_seed: int = DEFAULTS["search_seed"]
     """seed of the parameter draws"""
-    start: str | None = None
+    start: str | None = DEFAULTS["start"]
     """also evaluate this preset (name or file) as trial 0"""
-    boyan_clock: Literal["updates", "episodes", "rlpy"] = "updates"
+    boyan_clock: Literal["updates", "episodes", "rlpy"] = DEFAULTS["boyan_clock"]
     """what the Boyan decay's t counts in every trial"""
-    trace: Literal["watkins", "rlpy"] = "watkins"
+    trace: Literal["watkins", "rlpy"] = DEFAULTS["trace"]
     """the eligibility trace of every trial"""
-    truncation: Literal["terminal", "bootstrap"] = "terminal"
+    truncation: Literal["terminal", "bootstrap"] = DEFAULTS["truncation"]
     """the end of an episode cut by the step limit in every trial"""
     out: Path
     """directory for tune-linear.json and the runs (runs/, or Ray Tune's tune/)"""
@@ -84,23 +86,25 @@ class SearchArgs(_rust_tables.RunArgs):
 class TrialRun:
     """Run ``run`` of trial ``trial`` of the search ``spec``."""
 
-    spec: dict[str, Any]
+    spec: _native.TuneConfig
     trial: int
     run: int
 
 
 def train(args: TrialRun) -> dict[str, Any]:
     """One run of a trial, single-threaded, as `scaffolding tune-linear` runs it."""
-    return _native.tune_run(args.spec, args.trial, args.run)
+    return args.spec.run(args.trial, args.run)
 
 
-def spec(options: SearchArgs) -> dict[str, Any]:
-    """The search's settings as the Rust package reads them."""
+def spec(options: SearchArgs) -> _native.TuneConfig:
+    """The search's settings, checked by the Rust package."""
     names = (
         "scenario", "frame", "repr", "no_mask", "contact_reward", "noise_actions",
         "outside_max", "trials", "search_seed", "start", "boyan_clock", "trace", "truncation",
     )  # fmt: skip
-    return {**{n: getattr(options, n) for n in names}, **_rust_tables.protocol(options)}
+    return _native.TuneConfig(
+        **{n: getattr(options, n) for n in names}, **_rust_tables.protocol(options)
+    )
 
 
 def _check(options: SearchArgs) -> str | None:
@@ -113,7 +117,7 @@ def _describe(result: dict[str, Any]) -> str:
     return f"R_global {result['r_global']:.2f}"
 
 
-def _local(settings: dict[str, Any], trials: int, options: SearchArgs) -> list[list[Any]]:
+def _local(settings: _native.TuneConfig, trials: int, options: SearchArgs) -> list[list[Any]]:
     """Every run of every trial through the executor; the runs by trial."""
     n = options.runs
     plan = [
@@ -131,14 +135,15 @@ def tune_trial(config: dict[str, Any]) -> None:
     a trial started again goes on after its last finished run."""
     from ray import tune
 
-    settings, trial = config["spec"], config["trial"]
+    settings: _native.TuneConfig = config["spec"]
+    trial = config["trial"]
     runs: list[dict[str, Any]] = []
     checkpoint = tune.get_checkpoint()
     if checkpoint is not None:
         with checkpoint.as_directory() as directory:
             runs = json.loads((Path(directory) / "runs.json").read_text(encoding="utf-8"))
-    for r in range(len(runs), settings["runs"]):
-        runs.append(_native.tune_run(settings, trial, r))
+    for r in range(len(runs), settings.arguments()["runs"]):
+        runs.append(settings.run(trial, r))
         with tempfile.TemporaryDirectory() as directory:
             (Path(directory) / "runs.json").write_text(json.dumps(runs), encoding="utf-8")
             scores = [run["r_global"] for run in runs]
@@ -146,7 +151,7 @@ def tune_trial(config: dict[str, Any]) -> None:
             tune.report(metrics, checkpoint=tune.Checkpoint.from_directory(directory))
 
 
-def _on_ray_tune(settings: dict[str, Any], trials: int, options: SearchArgs) -> list[list[Any]]:
+def _on_ray_tune(settings: _native.TuneConfig, trials: int, options: SearchArgs) -> list[list[Any]]:
     """Every trial as a Ray Tune trial on the cluster at ``options.ray``; the runs by trial.
     Raises :class:`scaffolding.experiments._executor.RunsFailed` naming the trials that did
     not finish; the finished ones stay in Tune's storage for ``--resume``."""
@@ -154,10 +159,11 @@ def _on_ray_tune(settings: dict[str, Any], trials: int, options: SearchArgs) -> 
     storage = (options.out / TUNE).resolve()
     path = storage / EXPERIMENT
     resumed = options.resume and (path / SETTINGS).exists()
+    arguments = json.loads(json.dumps(settings.arguments()))
     if resumed:
         stored = json.loads((path / SETTINGS).read_text(encoding="utf-8"))
-        if stored != settings:
-            changed = sorted(k for k in stored | settings if stored.get(k) != settings.get(k))
+        if stored != arguments:
+            changed = sorted(k for k in stored | arguments if stored.get(k) != arguments.get(k))
             raise _cli.UsageError(
                 f"--resume: {path} holds a search with other settings ({', '.join(changed)}); "
                 "give its earlier flags, or --force to start afresh"
@@ -174,7 +180,7 @@ def _on_ray_tune(settings: dict[str, Any], trials: int, options: SearchArgs) -> 
                 shutil.rmtree(path)  # --force (checked), or a search that never began
             path.mkdir(parents=True)
             with atomic_write(path / SETTINGS, "w") as f:
-                f.write(json.dumps(settings, indent=1) + "\n")
+                f.write(json.dumps(arguments, indent=1) + "\n")
             tuner = tune.Tuner(
                 trainable,
                 param_space={"spec": settings, "trial": tune.grid_search(list(range(trials)))},
@@ -240,14 +246,14 @@ def main(argv: Sequence[str] | None = None) -> None:
     options = _cli.parse(SearchArgs, args, module=module, doc=__doc__, check=_check)
     _executor.check(options, options.out, (REPORT, TUNE), force=options.force)
     settings = spec(options)
-    trials = len(_native.tune_trials(settings))  # also checks the settings before any run
+    trials = len(settings.trials())
     started = time.monotonic()
     backend = _local if options.ray is None else _on_ray_tune
     runs = backend(settings, trials, options)
-    document, table = _native.tune_report(settings, runs, time.monotonic() - started)
-    print(table, end="")
+    report = settings.report(runs, time.monotonic() - started)
+    print(report.text, end="")
     with atomic_write(options.out / REPORT, "w") as f:
-        f.write(document)
+        f.write(report.json)
     print(f"wrote {options.out / REPORT}", file=sys.stderr)
 
 
