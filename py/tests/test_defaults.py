@@ -28,7 +28,10 @@ BINARY = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target")) / "ci" / "sca
 def cli_defaults(*command: str) -> dict[str, str]:
     """Each flag of ``scaffolding COMMAND --help`` that shows a default, with its text."""
     if not BINARY.exists():
-        pytest.skip(f"no {BINARY} (cargo build --profile ci builds it)")
+        missing = f"no {BINARY} (cargo build --profile ci builds it)"
+        if os.environ.get("CI"):  # scripts/test builds it before the Python tests
+            pytest.fail(missing)
+        pytest.skip(missing)
     shown = subprocess.run(
         [str(BINARY), *command, "--help"], capture_output=True, text=True, check=True
     ).stdout
