@@ -5,6 +5,7 @@ silently clamped)."""
 from __future__ import annotations
 
 import contextlib
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -320,3 +321,33 @@ def test_bad_seeds_raise_gymnasiums_error() -> None:
         envs.reset(seed=[1, 2, 3])
     with pytest.raises(scaffolding.InvalidConfigError):
         envs.reset(seed=1.5)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("agent", ["dqn", "ham", "raa3c"])
+def test_an_agents_bad_arguments_are_scaffolding_errors(agent: str) -> None:
+    """What ``check_args`` refuses, :func:`train` refuses too, as an error of the package's
+    table (the command lines print it in one line, exit status 2)."""
+    pytest.importorskip("torch")
+    import dataclasses
+    import importlib
+
+    module = importlib.import_module(f"scaffolding.agents.{agent}")
+    count = "episodes" if agent == "raa3c" else "steps"
+    for changes, message in [({count: 0}, "must be at least 1"), ({"resume": True}, "--logdir")]:
+        args = dataclasses.replace(module.Args(), **changes)
+        with pytest.raises(scaffolding.InvalidConfigError, match=message):
+            module.train(args)
+
+
+def test_the_agents_helpers_refuse_bad_arguments_as_scaffolding_errors(tmp_path: Path) -> None:
+    pytest.importorskip("torch")
+    from scaffolding.agents import devices
+    from scaffolding.agents.evaluation import evaluate_greedy
+    from scaffolding.agents.raa3c import write_video
+
+    with pytest.raises(scaffolding.InvalidConfigError, match="episodes must be at least 1"):
+        evaluate_greedy(lambda x: x, scenario="extension-of-reach", env={}, episodes=0, seed=1)
+    with pytest.raises(scaffolding.InvalidConfigError, match="--device must be"):
+        devices.resolve("tpu")  # type: ignore[arg-type]
+    with pytest.raises(scaffolding.InvalidConfigError, match="the video must be one of"):
+        write_video([], tmp_path / "video.avi", 1)

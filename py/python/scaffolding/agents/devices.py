@@ -7,18 +7,21 @@ from typing import Literal
 
 import torch
 
-from scaffolding._cli import UsageError
+from scaffolding._native import InvalidConfigError
 
 Device = Literal["auto", "cpu", "cuda"]
 """The choices of ``--device``."""
 
 
 def resolve(device: Device) -> torch.device:
-    """The torch device of ``--device``; ``cuda`` without a GPU is a :class:`UsageError`."""
+    """The torch device of ``--device``; ``cuda`` without a GPU is an
+    :class:`scaffolding.InvalidConfigError` (reported as one line by the command lines)."""
     if device == "auto":
         return torch.device("cuda" if torch.cuda.is_available() else "cpu")
     if device == "cuda" and not torch.cuda.is_available():
-        raise UsageError("--device cuda: torch sees no CUDA device here (try --device auto)")
+        raise InvalidConfigError(
+            "--device cuda: torch sees no CUDA device here (try --device auto)"
+        )
     if device not in ("cpu", "cuda"):
-        raise UsageError(f"--device must be auto, cpu or cuda, got {device!r}")
+        raise InvalidConfigError(f"--device must be auto, cpu or cuda, got {device!r}")
     return torch.device(device)

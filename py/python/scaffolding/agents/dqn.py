@@ -104,7 +104,7 @@ from torch import nn
 
 from scaffolding import _cli, _native
 from scaffolding._common import atomic_write
-from scaffolding._native import CheckpointError
+from scaffolding._native import CheckpointError, InvalidConfigError
 from scaffolding.agents import rundir
 from scaffolding.agents.checkpoints import load_checkpoint, save_checkpoint
 from scaffolding.agents.devices import Device, resolve
@@ -547,7 +547,7 @@ def make_env(args: Args) -> Any:
 
 def make_foreign_env(env_id: str, num_envs: int = 0) -> Any:
     """``gym.make(env_id)`` (or ``gym.make_vec`` of ``num_envs``) with float32 observations;
-    a :class:`scaffolding._cli.UsageError` unless it is registered and has a flat ``Box``
+    an :class:`scaffolding.InvalidConfigError` unless it is registered and has a flat ``Box``
     observation and ``Discrete`` actions."""
     try:
         if num_envs:
@@ -555,14 +555,14 @@ def make_foreign_env(env_id: str, num_envs: int = 0) -> Any:
             return gym.wrappers.vector.DtypeObservation(envs, np.float32)
         env = gym.make(env_id)
     except gym.error.Error as e:
-        raise _cli.UsageError(f"--env-id {env_id}: {e}") from e
+        raise InvalidConfigError(f"--env-id {env_id}: {e}") from e
     obs_space, action_space = env.observation_space, env.action_space
     if not (
         isinstance(obs_space, gym.spaces.Box)
         and len(obs_space.shape) == 1
         and isinstance(action_space, gym.spaces.Discrete)
     ):
-        raise _cli.UsageError(
+        raise InvalidConfigError(
             f"--env-id {env_id}: the DQN needs a flat Box observation and Discrete actions, "
             f"not {obs_space} and {action_space}"
         )
@@ -753,7 +753,7 @@ def train(args: Args) -> dict[str, Any]:
     """Trains one DQN and returns the result (what the CLI prints)."""
     problem = check_args(args)
     if problem:
-        raise ValueError(problem)
+        raise InvalidConfigError(problem)
     with _subnormals_flushed():
         return _train(with_preset(args))
 

@@ -32,7 +32,7 @@ import numpy as np
 import numpy.typing as npt
 import torch
 
-from scaffolding._native import Batch
+from scaffolding._native import Batch, InvalidConfigError
 from scaffolding.agents.masks import masked_argmax
 
 __all__ = [
@@ -168,9 +168,9 @@ def evaluate_greedy(
     """Runs ``episodes`` greedy episodes of ``q_network`` (distance observations
     ``(n, 11)`` float32 → Q-values ``(n, n_actions)``) in worlds of ``scenario`` with the
     environment arguments ``env``; returns their :func:`summary`. Fewer than one episode is
-    a ``ValueError``."""
+    an :class:`scaffolding.InvalidConfigError`."""
     if episodes < 1:
-        raise ValueError(f"episodes must be at least 1, got {episodes}")
+        raise InvalidConfigError(f"episodes must be at least 1, got {episodes}")
     start = time.perf_counter()
     width = min(episodes, WIDTH)
     batch = Batch(n=width, scenario=scenario, seed=seed, **{**env, "obs": "distance"})

@@ -268,7 +268,8 @@ def parse_args(argv: Sequence[str] | None = None) -> Args:
     """Command-line flags from :class:`Args` (``--glimpses 3``, ``--random-locations``),
     parsed by tyro; ``--help`` shows each field's docstring and default. A bad value or
     combination raises :class:`scaffolding._cli.UsageError`, and so does a ``--logdir`` that
-    cannot take the run (see :func:`scaffolding._cli.check_logdir`)."""
+    cannot take the run (see :func:`scaffolding._cli.check_logdir`); a ``--device`` the run
+    cannot have is an :class:`scaffolding.InvalidConfigError`."""
     args = _cli.parse(Args, argv, module=__name__, doc=__doc__, check=check_args)
     if args.play is None:
         rundir.check_logdir(args, (CHECKPOINT, RESULT, POLICY))
@@ -285,11 +286,4 @@ def parse_args(argv: Sequence[str] | None = None) -> Args:
 def main(argv: Sequence[str] | None = None) -> None:
     """The CLI: trains (or plays), prints the result as one JSON line."""
     args = parse_args(argv)
-    if args.play is None:
-        print(json.dumps(train(args)))
-        return
-    try:
-        result = play(args)
-    except ValueError as e:  # not a policy directory
-        raise _cli.UsageError(str(e)) from e
-    print(json.dumps(result))
+    print(json.dumps(train(args) if args.play is None else play(args)))

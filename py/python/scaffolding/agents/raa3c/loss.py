@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 import torch
 
+from scaffolding._native import CheckpointError
 from scaffolding.agents.raa3c.network import RAA3C, Forward, Tape
 
 if TYPE_CHECKING:
@@ -226,7 +227,7 @@ class SharedAdam(torch.optim.Adam):
         """Copies a ``state_dict()`` into the state in place."""
         params = [p for group in self.param_groups for p in group["params"]]
         if len(saved["state"]) != len(params):
-            raise ValueError("the optimiser state has another number of parameters")
+            raise CheckpointError("the optimiser state has another number of parameters")
         for index, p in enumerate(params):
             for key, tensor in self.state[p].items():
                 tensor.copy_(saved["state"][index][key])

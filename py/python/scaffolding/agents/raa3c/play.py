@@ -14,6 +14,7 @@ import numpy.typing as npt
 import torch
 
 from scaffolding._common import atomic_write
+from scaffolding._native import InvalidConfigError
 from scaffolding.agents.raa3c.network import (
     COARSE,
     GLIMPSE,
@@ -117,7 +118,7 @@ def write_video(pictures: Sequence[npt.NDArray[np.uint8]], video: Path, glimpses
     from PIL import Image
 
     if video.suffix not in VIDEO_SUFFIXES:
-        raise ValueError(f"{video}: the video must be one of {', '.join(VIDEO_SUFFIXES)}")
+        raise InvalidConfigError(f"{video}: the video must be one of {', '.join(VIDEO_SUFFIXES)}")
     # The encoders write to a named file: a temporary one beside, renamed when complete.
     tmp = video.with_name(f".{video.stem}.tmp{video.suffix}")
     # 4 frames a second: ffmpeg takes a rate, Pillow a duration per frame (ms).

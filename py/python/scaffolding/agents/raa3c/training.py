@@ -24,7 +24,7 @@ import torch
 
 from scaffolding import _cli
 from scaffolding._common import atomic_write
-from scaffolding._native import CheckpointError, ScaffoldingError
+from scaffolding._native import CheckpointError, InvalidConfigError, ScaffoldingError
 from scaffolding.agents import rundir
 from scaffolding.agents.checkpoints import load_checkpoint, save_checkpoint
 from scaffolding.agents.devices import Device, resolve
@@ -187,7 +187,7 @@ def run_device(args: Args) -> torch.device:
     """The device of the run: ``--device``, resolved; the asynchronous workers' is the CPU."""
     if args.mode == "async":
         if args.device == "cuda":
-            raise _cli.UsageError("--device cuda: the asynchronous workers run on the CPU")
+            raise InvalidConfigError("--device cuda: the asynchronous workers run on the CPU")
         return torch.device("cpu")
     return resolve(args.device)
 
@@ -381,13 +381,13 @@ def restore(
 ) -> int:
     """Loads a checkpoint of a run with the same arguments into the model and optimiser (in
     place) and ``progress``; returns the episodes each worker had finished. A checkpoint of
-    other arguments is a ``ValueError``."""
+    other arguments is a :class:`scaffolding.CheckpointError`."""
     saved = state["args"]
     changed = [
         k for k, v in dataclasses.asdict(args).items() if k not in _RESUMABLE and saved.get(k) != v
     ]
     if changed:
-        raise ValueError(f"the checkpoint was made with other arguments: {changed}")
+        raise CheckpointError(f"the checkpoint was made with other arguments: {changed}")
     model.load_state_dict(state["model"])
     optimizer.restore(state["optimizer"])
     progress.curve = list(state["curve"])
@@ -709,7 +709,7 @@ def train(args: Args) -> dict[str, Any]:
     returns the result."""
     problem = check_args(args)
     if problem:
-        raise ValueError(problem)
+        raise InvalidConfigError(problem)
     device = run_device(args)
     if args.mode == "async":
         torch.set_num_threads(1)
