@@ -292,7 +292,12 @@ def test_more_steps_extend_a_finished_run_as_if_it_had_been_started_that_long(
 ) -> None:
     first, fresh = tmp_path / "extended", tmp_path / "fresh"
     result_of(cli(*SMALL, "--steps", "600", "--logdir", str(first)))
+    earlier = dqn.load_checkpoint(first / dqn.CHECKPOINT)["wall_seconds"]
     extended = result_of(cli(*SMALL, "--steps", "1200", "--resume", "--logdir", str(first)))
+    # The run's time adds up over its processes; its rate is the resumed process's own.
+    assert earlier > 0
+    this_process = 600 / extended["steps_per_second"]  # type: ignore[operator]
+    assert extended["wall_seconds"] == pytest.approx(earlier + this_process)
     whole = result_of(cli(*SMALL, "--steps", "1200", "--eval-points", "4", "--logdir", str(fresh)))
     assert [p["step"] for p in extended["curve"]] == [300, 600, 900, 1200]  # type: ignore[index]
     assert extended["curve"] == whole["curve"]

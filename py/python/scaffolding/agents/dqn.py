@@ -664,11 +664,20 @@ class Run:
     source_steps: int = 0
     source_episodes: int = 0
     curve: list[dict[str, Any]] = field(default_factory=list)
+    started: float = field(default_factory=time.monotonic)
+    """when this process began the run"""
+    earlier_seconds: float = 0.0
+    """wall-clock seconds of the run's earlier processes, before it was resumed"""
+
+    def wall_seconds(self) -> float:
+        """The run's wall-clock seconds so far, over all its processes."""
+        return self.earlier_seconds + time.monotonic() - self.started
 
     def state(self, args: Args) -> dict[str, Any]:
         """The checkpoint contents."""
         return {
             "args": dataclasses.asdict(args),
+            "wall_seconds": self.wall_seconds(),
             "step": self.step,
             "episodes": self.episodes,
             "episode_return": self.episode_return,
@@ -731,6 +740,8 @@ class Run:
         self.episode_return = float(state["episode_return"])
         self.source = bool(state["source"])
         self.curve = list(state["curve"])
+        # Checkpoints written before it was saved lack it: their earlier time is unknown.
+        self.earlier_seconds = float(state.get("wall_seconds", 0.0))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -775,7 +786,7 @@ def _train(args: Args) -> dict[str, Any]:
     """:func:`train` on checked arguments."""
     if args.threads:
         torch.set_num_threads(args.threads)
-    started = time.monotonic()
+    started = time.monotonic()  # the run's own clock starts here too (Run.started)
 
     # Seeding: every random stream of the run, in one place.
     random.seed(args.seed)
@@ -816,6 +827,7 @@ def _train(args: Args) -> dict[str, Any]:
         source=bool(info.get("source_task", False)),
         episodes=1,
         source_episodes=int(info.get("source_task", False)),
+        started=started,
     )
     logdir = Path(args.logdir) if args.logdir is not None else None
     if logdir is not None:
@@ -927,7 +939,8 @@ def _train(args: Args) -> dict[str, Any]:
         "episodes": run.episodes,
         "source_steps": run.source_steps,
         "source_episodes": run.source_episodes,
-        "wall_seconds": wall,
+        # Over every process of a resumed run; the rate is this process's own.
+        "wall_seconds": run.earlier_seconds + wall,
         "steps_per_second": (run.step - first_step) / wall,
     }
     if logdir is not None:
