@@ -20,6 +20,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from scaffolding._common import atomic_write
+from scaffolding.agents.masks import allowed
 from scaffolding.agents.policies import FORMAT, VERSION, PolicyError, read_policy
 
 if TYPE_CHECKING:
@@ -364,9 +365,8 @@ class RAA3C(nn.Module):
             top, locations, log_prob, sigma = self._act(images, generator)
         else:
             top, log_prob, sigma = self._replay(images, locations, tape)
-        allowed = masks | ~masks.any(dim=1, keepdim=True)
         return Forward(
-            _linear(self.policy, top, tape).masked_fill(~allowed, -math.inf),
+            _linear(self.policy, top, tape).masked_fill(~allowed(masks), -math.inf),
             _linear(self.value, top, tape).squeeze(1),
             locations,
             log_prob,
