@@ -35,7 +35,7 @@ macro_rules! exceptions {
     ($($(#[doc = $doc:literal])+ $kind:ident: $name:literal($($base:expr),+);)+) => {
         /// Which exception a failure raises.
         #[derive(Clone, Copy)]
-        #[expect(dead_code, reason = "CheckpointError is only raised by the Python trainers")]
+        #[expect(dead_code, reason = "CheckpointError and PolicyError are only raised by the Python agents")]
         pub(crate) enum Kind {
             $($(#[doc = $doc])+ $kind,)+
         }
@@ -71,6 +71,9 @@ exceptions! {
     NonFiniteInput: "NonFiniteInputError"(Parent::Ours(Kind::Base), Parent::ValueError);
     /// A training checkpoint that cannot be read: truncated, corrupted or not a checkpoint.
     Checkpoint: "CheckpointError"(Parent::Ours(Kind::Base), Parent::ValueError);
+    /// An exported policy directory that is not one this package writes, or whose weights do
+    /// not match its card.
+    Policy: "PolicyError"(Parent::Ours(Kind::Base), Parent::ValueError);
     /// Input data (points, centroids, transitions) of the wrong shape, dtype or length, with
     /// NaN or infinite values, or with ids out of range.
     InvalidData: "InvalidDataError"(Parent::Ours(Kind::Base), Parent::ValueError);

@@ -232,14 +232,14 @@ def test_exported_policy_reloads_into_the_same_q_values(tmp_path: Path) -> None:
 
 
 def test_a_foreign_directory_is_not_a_policy(tmp_path: Path) -> None:
-    with pytest.raises(dqn.PolicyError, match="not a readable policy"):
+    with pytest.raises(scaffolding.PolicyError, match="not a readable policy"):
         dqn.load_policy(tmp_path)
     dqn.export_policy(tmp_path, dqn.QNetwork(11), frame="world", env={})
     card = json.loads((tmp_path / "card.json").read_text())
     (tmp_path / "card.json").write_text(json.dumps({**card, "hidden": [128, 128, 128]}))
-    with pytest.raises(dqn.PolicyError, match="do not match"):
+    with pytest.raises(scaffolding.PolicyError, match="do not match"):
         dqn.load_policy(tmp_path)
-    with pytest.raises(dqn.PolicyError, match="no such policy directory"):
+    with pytest.raises(scaffolding.PolicyError, match="no such policy directory"):
         dqn.load_policy(tmp_path / "nothing")
 
 
@@ -247,7 +247,7 @@ def test_a_truncated_weights_file_is_a_policy_error_naming_the_directory(tmp_pat
     dqn.export_policy(tmp_path, dqn.QNetwork(11), frame="world", env={})
     weights = tmp_path / "model.safetensors"
     weights.write_bytes(weights.read_bytes()[:1000])
-    with pytest.raises(dqn.PolicyError, match=f"{tmp_path} is not a readable policy") as e:
+    with pytest.raises(scaffolding.PolicyError, match=f"{tmp_path} is not a readable policy") as e:
         dqn.load_policy(tmp_path)
     assert isinstance(e.value, scaffolding.ScaffoldingError)  # one line on the command lines
 

@@ -300,7 +300,7 @@ def test_every_exception_class_is_documented_importable_and_pickles() -> None:
         for value in vars(_native).values()
         if isinstance(value, type) and issubclass(value, scaffolding.ScaffoldingError)
     ]
-    assert len(classes) == 22
+    assert len(classes) == 23
     for cls in classes:
         assert cls.__module__ == "scaffolding" and getattr(scaffolding, cls.__name__) is cls
         assert cls.__doc__ and cls.__doc__.endswith(".") and "  " not in cls.__doc__

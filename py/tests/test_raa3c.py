@@ -551,7 +551,7 @@ def test_eight_lockstep_workers_are_reproducible_and_resume_after_a_kill(tmp_pat
 
 
 def test_a_damaged_policy_is_a_policy_error(tmp_path: Path) -> None:
-    from scaffolding.agents.policies import PolicyError
+    from scaffolding import PolicyError
 
     raa3c.export_policy(small_model(glimpses=2), tmp_path / "policy")
     card = tmp_path / "policy" / "card.json"
@@ -568,7 +568,7 @@ def test_a_damaged_policy_is_a_policy_error(tmp_path: Path) -> None:
 def test_a_card_with_another_glimpse_count_than_its_weights_is_a_policy_error(
     tmp_path: Path,
 ) -> None:
-    from scaffolding.agents.policies import PolicyError
+    from scaffolding import PolicyError
 
     raa3c.export_policy(small_model(glimpses=2), tmp_path / "policy")
     card = tmp_path / "policy" / "card.json"

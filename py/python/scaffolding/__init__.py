@@ -33,8 +33,8 @@ invalid values raise subclasses that are also :class:`ValueError` (``InvalidActi
 ``InvalidStateError``, and for :mod:`scaffolding.infotheory` ``InvalidDataError``,
 ``TooManyClustersError``, ``NoEstimableCellsError``; for :mod:`scaffolding.tactile`
 ``InvalidPoseError``; a learner's NaN or infinite observation or reward
-``NonFiniteInputError``; an unreadable training checkpoint ``CheckpointError``), a broken
-physics state raises
+``NonFiniteInputError``; an unreadable training checkpoint ``CheckpointError``; an exported
+policy that is not one this package writes ``PolicyError``), a broken physics state raises
 ``NonFiniteStateError`` and a failed tactile simulator call ``SimulatorError`` (both also
 :class:`RuntimeError`), an unreadable transitions file
 ``TransitionsFileError`` (also an :class:`OSError`); MCAP recordings raise subclasses of
@@ -84,6 +84,7 @@ from scaffolding._native import (
     NoGlancesError,
     NonFiniteInputError,
     NonFiniteStateError,
+    PolicyError,
     RecordingError,
     RecordingFileError,
     RecordingSchemaError,
@@ -120,6 +121,7 @@ __all__ = [
     "NoGlancesError",
     "NonFiniteInputError",
     "NonFiniteStateError",
+    "PolicyError",
     "RecordingError",
     "RecordingFileError",
     "RecordingSchemaError",

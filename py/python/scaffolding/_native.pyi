@@ -36,6 +36,7 @@ __all__ = [
     "NoGlancesError",
     "NonFiniteInputError",
     "NonFiniteStateError",
+    "PolicyError",
     "PoseIndex",
     "RecordingError",
     "RecordingFileError",
@@ -111,6 +112,10 @@ class NonFiniteInputError(ScaffoldingError, ValueError):
 
 class CheckpointError(ScaffoldingError, ValueError):
     """A training checkpoint that cannot be read: truncated, corrupted or not a checkpoint."""
+
+class PolicyError(ScaffoldingError, ValueError):
+    """An exported policy directory that is not one this package writes, or whose weights do not
+    match its card."""
 
 class NonFiniteStateError(ScaffoldingError, RuntimeError):
     """The physics produced a non-finite state; the episode cannot continue, reset the world."""

@@ -99,12 +99,11 @@ import numpy as np
 import numpy.typing as npt
 import torch
 import torch.nn.functional as F
-from safetensors.torch import save
 from torch import nn
 
 from scaffolding import _cli, _native
 from scaffolding._common import atomic_write
-from scaffolding._native import CheckpointError, InvalidConfigError
+from scaffolding._native import CheckpointError, InvalidConfigError, PolicyError
 from scaffolding.agents import rundir
 from scaffolding.agents.checkpoints import load_checkpoint, save_checkpoint
 from scaffolding.agents.devices import Device, resolve
@@ -112,7 +111,7 @@ from scaffolding.agents.dqn_kernels import td_step
 from scaffolding.agents.evaluation import Outcome, greedy, play
 from scaffolding.agents.finite import check_finite
 from scaffolding.agents.masks import masked_max
-from scaffolding.agents.policies import FORMAT, VERSION, PolicyError, read_policy
+from scaffolding.agents.policies import FORMAT, VERSION, read_policy, write_policy
 from scaffolding.curriculum import METRICS, STRATEGIES, SkillTransfer
 from scaffolding.envs import ExtensionOfReachEnv
 from scaffolding.vector import ExtensionOfReachVectorEnv
@@ -411,10 +410,6 @@ def export_policy(
     the card's ``scenario`` is its id, its ``observation`` of kind ``"box"`` and its actions
     the indices."""
     out = Path(directory)
-    out.mkdir(parents=True, exist_ok=True)
-    tensors = {
-        k: v.detach().to("cpu", torch.float32).contiguous() for k, v in network.state_dict().items()
-    }
     n_actions = network.head.out_features
     continuous, one_hot = network.continuous, network.one_hot
     own = scenario == SCENARIO
@@ -435,10 +430,7 @@ def export_policy(
         "n_actions": n_actions,
         "actions": list(ACTIONS[:n_actions]) if own else [str(a) for a in range(n_actions)],
     }
-    with atomic_write(out / "model.safetensors") as f:
-        f.write(save(tensors))
-    with atomic_write(out / "card.json", "w") as f:
-        f.write(json.dumps(card, indent=1) + "\n")
+    write_policy(out, card, network)
     return out
 
 

@@ -1,6 +1,6 @@
-"""Reading an exported policy directory (``card.json`` and ``model.safetensors``) for every
-agent: data only, and every way it can be wrong a :class:`PolicyError` that names the
-directory."""
+"""An exported policy directory (``card.json`` and ``model.safetensors``) for every agent:
+written atomically, read as data only, and every way it can be wrong a :class:`PolicyError`
+that names the directory."""
 
 from __future__ import annotations
 
@@ -9,7 +9,8 @@ import os
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from scaffolding._native import ScaffoldingError
+from scaffolding._common import atomic_write
+from scaffolding._native import PolicyError
 
 if TYPE_CHECKING:
     import torch
@@ -19,9 +20,26 @@ FORMAT = "scaffolding-policy"
 VERSION = 1
 
 
-class PolicyError(ScaffoldingError, ValueError):
-    """A policy directory that is not one this package exports, or whose weights do not match
-    its card; the command lines report it in one line (exit status 2)."""
+def write_policy(
+    directory: Path,
+    card: dict[str, Any],
+    network: torch.nn.Module,
+    metadata: dict[str, str] | None = None,
+) -> None:
+    """Writes ``directory/model.safetensors`` (the network's tensors as float32 on the CPU,
+    wherever it runs, with ``metadata`` in the header) and ``directory/card.json``, each
+    atomically."""
+    import torch
+    from safetensors.torch import save
+
+    directory.mkdir(parents=True, exist_ok=True)
+    tensors = {
+        k: v.detach().to("cpu", torch.float32).contiguous() for k, v in network.state_dict().items()
+    }
+    with atomic_write(directory / "model.safetensors") as f:
+        f.write(save(tensors, metadata=metadata))
+    with atomic_write(directory / "card.json", "w") as f:
+        f.write(json.dumps(card, indent=1) + "\n")
 
 
 def read_policy(

@@ -19,9 +19,9 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from scaffolding._common import atomic_write
+from scaffolding._native import PolicyError
 from scaffolding.agents.masks import allowed
-from scaffolding.agents.policies import FORMAT, VERSION, PolicyError, read_policy
+from scaffolding.agents.policies import FORMAT, VERSION, read_policy, write_policy
 
 if TYPE_CHECKING:
     from scaffolding.agents.raa3c.training import Args
@@ -523,22 +523,15 @@ UNSHAPED = ("glimpses", "eta", "context_init", "random_locations", "sigma_min")
 def export_policy(model: RAA3C, directory: Path) -> None:
     """Writes ``directory/model.safetensors`` (with :data:`UNSHAPED` in its metadata) and
     ``directory/card.json``, each atomically (the tensors on the CPU, wherever the model is)."""
-    from safetensors.torch import save
-
-    directory.mkdir(parents=True, exist_ok=True)
-    tensors = {k: v.detach().cpu().contiguous() for k, v in model.state_dict().items()}
     metadata = {k: json.dumps(getattr(model.shape, k)) for k in UNSHAPED}
     env = make_env()
-    with atomic_write(directory / "model.safetensors") as f:
-        f.write(save(tensors, metadata=metadata))
-    with atomic_write(directory / "card.json", "w") as f:
-        f.write(json.dumps(card(model, env), indent=1) + "\n")
+    write_policy(directory, card(model, env), model, metadata)
     env.close()
 
 
 def load_policy(directory: Path) -> RAA3C:
     """The network of an exported policy (``directory`` or ``directory/policy``), on the CPU;
-    anything else is a :class:`scaffolding.agents.policies.PolicyError`."""
+    anything else is a :class:`scaffolding.PolicyError`."""
     if (directory / POLICY / "card.json").exists():
         directory = directory / POLICY
     meta, tensors = read_policy(directory, "raa3c")
