@@ -57,6 +57,38 @@ trait Settings: Default + Serialize + DeserializeOwned {
     fn check(&self) -> PyResult<()>;
 }
 
+/// The methods every settings type implements alike: each keeps its runs' protocol in its
+/// field `protocol` and checks itself with its `validate`.
+macro_rules! shared_settings {
+    () => {
+        fn protocol(&self) -> &Protocol {
+            &self.protocol
+        }
+
+        fn protocol_mut(&mut self) -> &mut Protocol {
+            &mut self.protocol
+        }
+
+        fn check(&self) -> PyResult<()> {
+            self.validate().map_err(from_linear)
+        }
+    };
+}
+
+/// The `preset` keyword argument of the tables (their field `preset`).
+macro_rules! preset_argument {
+    () => {
+        Argument {
+            name: "preset",
+            set: |c, v| {
+                c.preset = text("preset", v)?;
+                Ok(())
+            },
+            get: |c, py| c.preset.as_str().into_bound_py_any(py),
+        }
+    };
+}
+
 /// The protocol's keyword arguments, which every settings type has.
 fn protocol_arguments<C: Settings>() -> [Argument<C>; 5] {
     [
@@ -275,28 +307,11 @@ impl Settings for Table9Config {
             },
         ];
         all.extend(protocol_arguments());
-        all.push(Argument {
-            name: "preset",
-            set: |c, v| {
-                c.preset = text("preset", v)?;
-                Ok(())
-            },
-            get: |c, py| c.preset.as_str().into_bound_py_any(py),
-        });
+        all.push(preset_argument!());
         all
     }
 
-    fn protocol(&self) -> &Protocol {
-        &self.protocol
-    }
-
-    fn protocol_mut(&mut self) -> &mut Protocol {
-        &mut self.protocol
-    }
-
-    fn check(&self) -> PyResult<()> {
-        self.validate().map_err(from_linear)
-    }
+    shared_settings!();
 }
 
 impl Settings for Table10Config {
@@ -352,28 +367,11 @@ impl Settings for Table10Config {
             },
         ];
         all.extend(protocol_arguments());
-        all.push(Argument {
-            name: "preset",
-            set: |c, v| {
-                c.preset = text("preset", v)?;
-                Ok(())
-            },
-            get: |c, py| c.preset.as_str().into_bound_py_any(py),
-        });
+        all.push(preset_argument!());
         all
     }
 
-    fn protocol(&self) -> &Protocol {
-        &self.protocol
-    }
-
-    fn protocol_mut(&mut self) -> &mut Protocol {
-        &mut self.protocol
-    }
-
-    fn check(&self) -> PyResult<()> {
-        self.validate().map_err(from_linear)
-    }
+    shared_settings!();
 }
 
 impl Settings for TuneConfig {
@@ -510,17 +508,7 @@ impl Settings for TuneConfig {
         all
     }
 
-    fn protocol(&self) -> &Protocol {
-        &self.protocol
-    }
-
-    fn protocol_mut(&mut self) -> &mut Protocol {
-        &mut self.protocol
-    }
-
-    fn check(&self) -> PyResult<()> {
-        self.validate().map_err(from_linear)
-    }
+    shared_settings!();
 }
 
 /// A table's or a search's report.
