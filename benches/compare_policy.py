@@ -14,8 +14,8 @@ directory. For each agent it times, on ``--threads`` threads (world pool and tor
   (``evaluation::TORCH_THREADS``: one);
 * ``rust, torch T``: the same with ``--torch-threads T``: the world pool's and libtorch's
   threads both sized to the machine, which is what the runtime did before;
-* ``python``: the same episodes from Python on the native batch, one forward pass per step
-  (:func:`scaffolding.agents.evaluation.evaluate_greedy` for the DQN;
+* ``python``: the same episodes from Python on the native batch, one forward pass per chunk
+  of worlds and step, as Rust takes them (:func:`scaffolding.agents.evaluation.evaluate_greedy` for the DQN;
   ``py/tests/raa3c_reference.py``'s ``evaluate`` for the RAA3C, drawn actions and glimpses);
   the digests must agree with Rust's;
 * ``own``: the agent's own evaluation — the DQN's batched one,
@@ -23,7 +23,8 @@ directory. For each agent it times, on ``--threads`` threads (world pool and tor
   environment), or the RAA3C's, :func:`scaffolding.agents.raa3c.evaluate` (one environment,
   one image per forward pass; on ``min(episodes, 16)`` episodes, its rate scaled per episode);
 * ``forward``: PyTorch's forward passes alone over the observations of the ``python`` run,
-  batch by batch as they were taken (the bound that no evaluation on this network passes);
+  step by step, each step's chunks joined again into one forward pass (the bound that no
+  evaluation on this network passes);
 * for the DQN also ``python, torch 1`` and ``forward, torch 1``: the same with torch on one
   thread, the runtime's choice for the DQN (Python suffers the same oversubscription);
 
@@ -50,7 +51,7 @@ from typing import Any
 import scaffolding
 import torch
 from scaffolding.agents import dqn, raa3c
-from scaffolding.agents.evaluation import evaluate_greedy
+from scaffolding.agents.evaluation import WIDTH, chunks, evaluate_greedy
 from scaffolding.vector import ExtensionOfReachVectorEnv
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -105,8 +106,21 @@ def best(runs: int, run: Callable[[], dict[str, Any]]) -> dict[str, Any]:
     return min((run() for _ in range(runs)), key=lambda s: s["wall_seconds"])
 
 
+def whole_steps(
+    recorded: list[tuple[Any, ...]], episodes: int
+) -> list[tuple[Any, ...]]:
+    """The forward passes' inputs of ``recorded`` chunks, joined step by step."""
+    per_step = len(chunks(min(episodes, WIDTH)))
+    return [
+        tuple(
+            torch.cat(parts) for parts in zip(*recorded[k : k + per_step], strict=True)
+        )
+        for k in range(0, len(recorded), per_step)
+    ]
+
+
 def timed_forward(batches: list[tuple[Any, ...]], forward: Callable[..., Any]) -> float:
-    """Seconds of ``forward`` over every recorded batch, in order."""
+    """Seconds of ``forward`` over every batch, in order."""
     with torch.no_grad():
         start = time.perf_counter()
         for batch in batches:
@@ -184,6 +198,7 @@ def bench_dqn(args: argparse.Namespace, tmp: Path) -> None:
     evaluate_greedy(
         recording, scenario=card["scenario"], env=env_args, episodes=n, seed=0
     )
+    batches = whole_steps(batches, n)
     own = getattr(dqn, "evaluate", None)
     if own is not None:
         fastest = float("inf")
@@ -254,6 +269,7 @@ def bench_raa3c(args: argparse.Namespace, tmp: Path) -> None:
         python_run()
     finally:
         raa3c_reference.act = act  # type: ignore[assignment]
+    batches = whole_steps(batches, n)
     few = min(n, 16)
     fastest = float("inf")
     for _ in range(args.repeat):

@@ -19,9 +19,11 @@
 //! or the thread that runs them. Greedy, the action is the best allowed one and the later
 //! glimpses are at the location network's mean μ.
 //!
-//! Threads: the world pool's threads step the worlds; libtorch's intra-op threads run the
-//! forward pass, one after the other, never at once. [`TORCH_THREADS`] sizes libtorch's pool
-//! (see its docs for the measurement behind it).
+//! Threads: the world pool's threads step the worlds, then run the forward passes, one per
+//! chunk of worlds ([`LANES`]), each on its own [`Policy::replica`] and with libtorch on the
+//! calling thread ([`TORCH_THREADS`] intra-op threads each, see its docs for the measurement
+//! behind it). Every core works on both, and no pool of libtorch's waits beside the world
+//! pool's.
 //!
 //! The digest is SHA-256 (its first 16 hex digits) over every episode in index order: the
 //! number of actions (`u32`, little-endian) and the chosen actions, one byte each.
@@ -29,6 +31,7 @@
 use std::time::Instant;
 
 use ::policy::{Glimpses, Policy, Raa3c, greedy_action, sample_action, uniform};
+use rayon::prelude::*;
 use serde::Serialize;
 use sha2::{Digest, Sha256};
 
@@ -41,6 +44,13 @@ use crate::world2d::{
 /// Worlds stepped together: wide enough that a step's forward pass and thread hand-offs cost
 /// little beside the physics, narrow enough that few worlds idle at the end of a run.
 pub const WIDTH: usize = 256;
+
+/// Forward passes per step: the worlds' rows go through the network in this many chunks of
+/// `⌈worlds / LANES⌉` rows (fewer for fewer worlds), the chunks at once on the world pool's
+/// threads. The chunks depend on the number of worlds only, not on the thread count, so
+/// neither do the episodes; four of them let a thread take over another's chunk when the
+/// machine is shared.
+pub const LANES: usize = 4;
 
 /// The `select home` action (index 0 in every scenario): an idle world's action.
 const IDLE_ACTION: u32 = 0;
@@ -68,17 +78,17 @@ pub struct Options {
     pub torch_threads: Option<usize>,
 }
 
-/// libtorch's intra-op threads beside the world pool unless [`Options::torch_threads`] says
-/// otherwise: one.
+/// libtorch's intra-op threads for each chunk's forward pass unless
+/// [`Options::torch_threads`] says otherwise: one, so that a forward pass runs on the thread
+/// that calls it.
 ///
-/// The forward pass and the world steps alternate; libtorch's idle threads spin after each
+/// Measured on a loaded 2-core machine (`docs/results/policy-runtime.md`), when the world
+/// pool and libtorch's pool still took turns: libtorch's idle threads spin after each
 /// product, taking the world pool's cores, and every product waits at a barrier for its
-/// slowest thread, which on a shared machine is one the scheduler has put aside. Measured on
-/// a loaded 2-core machine (`docs/results/policy-runtime.md`): the DQN ran 16× faster on one
-/// libtorch thread than on two beside a pool of two (its products over 256 rows take about
-/// 0.1 ms: splitting them gains nothing even on a quiet machine), and the RAA3C, whose
-/// products are large, still 3× faster. [`Options::torch_threads`] (`--torch-threads`)
-/// takes more where the cores are free.
+/// slowest thread, which on a shared machine is one the scheduler has put aside. The DQN ran
+/// 16× faster on one libtorch thread than on two beside a pool of two, and the RAA3C, whose
+/// products are large, still 3× faster. With the forward passes in lanes on the pool's own
+/// threads, one libtorch thread each keeps every core busy without a second pool.
 pub const TORCH_THREADS: usize = 1;
 
 /// Summary of an evaluation.
@@ -163,97 +173,121 @@ struct Finished {
     success: bool,
 }
 
-/// The actor of a run: the DQN on the distances, or the RAA3C on the images.
-enum Actor<'a> {
-    Dqn,
-    Raa3c {
-        net: &'a Raa3c,
-        sample: bool,
-        /// The images as the network reads them (byte / 255).
-        pixels: Vec<f32>,
-        uniforms: Vec<f32>,
-        /// The last forward pass's glimpse locations `(worlds, S, 2)`.
-        locations: Vec<f32>,
-    },
+/// The actor of a run: the DQN on the distances, or the RAA3C on the images, one replica of
+/// the policy per chunk of worlds (see [`LANES`]).
+struct Actor {
+    lanes: Vec<Policy>,
+    mode: Mode,
+    /// The last forward pass's glimpse locations `(worlds, S, 2)` (the RAA3C's).
+    locations: Vec<f32>,
 }
 
-impl Actor<'_> {
-    /// The actions of every world, given its episode and the steps taken in it.
+impl Actor {
+    /// The actions of every world, given its episode and the steps taken in it: each chunk's
+    /// forward pass on a thread of the pool, on its own replica.
     fn act(
         &mut self,
-        policy: &Policy,
         seed: u64,
         (distances, images, masks): (&[f32], &[u8], &[bool]),
         slots: &[Slot],
     ) -> Vec<u32> {
-        let n = policy.card().n_actions;
-        let Actor::Raa3c {
-            net,
-            sample,
-            pixels,
-            uniforms,
-            locations,
-        } = self
-        else {
-            return policy.greedy(distances, masks);
-        };
-        let count = net.shape().glimpses;
-        for (p, &b) in pixels.iter_mut().zip(images) {
-            *p = f32::from(b) / 255.0;
-        }
-        let per_world = 2 * count + 1;
-        let mut action_draws = Vec::with_capacity(slots.len());
-        uniforms.clear();
-        for slot in slots {
-            let path = |j: usize| {
-                [
-                    DRAWS,
-                    slot.episode as u64,
-                    slot.actions.len() as u64,
-                    j as u64,
-                ]
-            };
-            uniforms.extend((0..2 * count).map(|j| uniform(seed, &path(j))));
-            action_draws.push(uniform(seed, &path(per_world - 1)));
-        }
-        let out = net.forward(
-            pixels,
-            masks,
-            Glimpses::Drawn {
-                uniforms: uniforms.as_slice(),
-                sample: *sample,
-            },
-        );
-        *locations = out.locations;
-        out.probabilities
-            .chunks(n)
-            .zip(out.logits.chunks(n))
-            .zip(masks.chunks(n))
-            .zip(action_draws)
-            .map(|(((p, logits), mask), u)| {
-                let a = if *sample {
-                    sample_action(p, u)
-                } else {
-                    greedy_action(logits, mask)
-                };
-                a as u32
+        let n = self.lanes[0].card().n_actions;
+        let chunk = slots.len().div_ceil(self.lanes.len());
+        let sample = self.mode == Mode::Sample;
+        let image_len = AGENT_SIZE * AGENT_SIZE;
+        let chunks: Vec<(Vec<u32>, Vec<f32>)> = self
+            .lanes
+            .par_iter_mut()
+            .enumerate()
+            .map(|(k, policy)| {
+                let rows = k * chunk..((k + 1) * chunk).min(slots.len());
+                let masks = &masks[rows.start * n..rows.end * n];
+                match policy.raa3c() {
+                    None => {
+                        let distances =
+                            &distances[rows.start * DISTANCE_DIM..rows.end * DISTANCE_DIM];
+                        (policy.greedy(distances, masks), Vec::new())
+                    }
+                    Some(net) => {
+                        let images = &images[rows.start * image_len..rows.end * image_len];
+                        raa3c_actions(net, sample, seed, (images, masks), &slots[rows])
+                    }
+                }
             })
-            .collect()
+            .collect();
+        self.locations.clear();
+        let mut actions = Vec::with_capacity(slots.len());
+        for (chosen, locations) in chunks {
+            actions.extend(chosen);
+            self.locations.extend(locations);
+        }
+        actions
     }
 
     /// World `i`'s glimpse locations in the last forward pass.
     fn glimpses(&self, i: usize) -> Vec<[f32; 2]> {
-        match self {
-            Actor::Dqn => Vec::new(),
-            Actor::Raa3c { net, locations, .. } => {
-                let count = net.shape().glimpses;
-                locations[i * count * 2..(i + 1) * count * 2]
-                    .chunks(2)
-                    .map(|xy| [xy[0], xy[1]])
-                    .collect()
-            }
-        }
+        let Some(net) = self.lanes[0].raa3c() else {
+            return Vec::new();
+        };
+        let count = net.shape().glimpses;
+        self.locations[i * count * 2..(i + 1) * count * 2]
+            .chunks(2)
+            .map(|xy| [xy[0], xy[1]])
+            .collect()
     }
+}
+
+/// The RAA3C's actions and glimpse locations for the worlds of `slots`, with their images and
+/// masks: one forward pass, its draws those of the module docs.
+fn raa3c_actions(
+    net: &Raa3c,
+    sample: bool,
+    seed: u64,
+    (images, masks): (&[u8], &[bool]),
+    slots: &[Slot],
+) -> (Vec<u32>, Vec<f32>) {
+    let n = net.n_actions();
+    let count = net.shape().glimpses;
+    let pixels: Vec<f32> = images.iter().map(|&b| f32::from(b) / 255.0).collect();
+    let per_world = 2 * count + 1;
+    let mut uniforms = Vec::with_capacity(slots.len() * 2 * count);
+    let mut action_draws = Vec::with_capacity(slots.len());
+    for slot in slots {
+        let path = |j: usize| {
+            [
+                DRAWS,
+                slot.episode as u64,
+                slot.actions.len() as u64,
+                j as u64,
+            ]
+        };
+        uniforms.extend((0..2 * count).map(|j| uniform(seed, &path(j))));
+        action_draws.push(uniform(seed, &path(per_world - 1)));
+    }
+    let out = net.forward(
+        &pixels,
+        masks,
+        Glimpses::Drawn {
+            uniforms: &uniforms,
+            sample,
+        },
+    );
+    let actions = out
+        .probabilities
+        .chunks(n)
+        .zip(out.logits.chunks(n))
+        .zip(masks.chunks(n))
+        .zip(action_draws)
+        .map(|(((p, logits), mask), u)| {
+            let a = if sample {
+                sample_action(p, u)
+            } else {
+                greedy_action(logits, mask)
+            };
+            a as u32
+        })
+        .collect();
+    (actions, out.locations)
 }
 
 fn run(
@@ -268,30 +302,29 @@ fn run(
         return Err(Error::InvalidConfig("an evaluation needs at least one episode".into()).into());
     }
     let start = Instant::now();
-    ::policy::set_threads(options.torch_threads.unwrap_or(TORCH_THREADS));
+    let torch_threads = options.torch_threads.unwrap_or(TORCH_THREADS);
+    ::policy::set_threads(torch_threads);
+    rayon::broadcast(|_| ::policy::set_threads(torch_threads));
     let width = episodes.min(WIDTH);
     let n_actions = config.n_actions();
     let image_len = AGENT_SIZE * AGENT_SIZE;
-    let mut actor = match (policy.raa3c(), options.mode) {
-        (Some(net), mode) => Actor::Raa3c {
-            net,
-            sample: mode == Mode::Sample,
-            pixels: vec![0.0; width * image_len],
-            uniforms: Vec::new(),
-            locations: Vec::new(),
-        },
-        (None, Mode::Greedy) => Actor::Dqn,
-        (None, Mode::Sample) => {
-            return Err(Error::InvalidConfig(format!(
-                "a {} policy acts greedily only; drawn actions need the RAA3C",
-                policy.card().architecture.name()
-            ))
-            .into());
-        }
+    if policy.raa3c().is_none() && options.mode == Mode::Sample {
+        return Err(Error::InvalidConfig(format!(
+            "a {} policy acts greedily only; drawn actions need the RAA3C",
+            policy.card().architecture.name()
+        ))
+        .into());
+    }
+    let mut actor = Actor {
+        lanes: (0..width.div_ceil(width.div_ceil(LANES)))
+            .map(|_| policy.replica())
+            .collect(),
+        mode: options.mode,
+        locations: Vec::new(),
     };
     // The RAA3C's glimpses are recorded with their centres, which need η.
     let eta = policy.raa3c().map(|net| net.shape().eta as f32);
-    let needs_images = writer.is_some() || matches!(actor, Actor::Raa3c { .. });
+    let needs_images = writer.is_some() || eta.is_some();
     let mut batch = Batch::new(config, width, seed)?;
     batch.reset(&vec![None; width])?;
     let mut distances = vec![0.0; width * DISTANCE_DIM];
@@ -335,7 +368,7 @@ fn run(
             mask.copy_from_slice(&world.action_mask()[..n_actions]);
         }
         let observed = (&distances[..], images.as_deref().unwrap_or(&[]), &masks[..]);
-        let mut actions = actor.act(policy, seed, observed, &slots);
+        let mut actions = actor.act(seed, observed, &slots);
         for (i, (action, slot)) in actions.iter_mut().zip(&mut slots).enumerate() {
             if slot.resetting || slot.episode >= episodes {
                 *action = IDLE_ACTION;

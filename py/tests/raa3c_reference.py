@@ -43,7 +43,7 @@ from torch import nn
 
 from scaffolding._native import Batch
 from scaffolding.agents import raa3c
-from scaffolding.agents.evaluation import WIDTH, batch_step, play, summary
+from scaffolding.agents.evaluation import WIDTH, batch_step, chunks, play, summary
 from scaffolding.agents.masks import allowed
 
 SCENARIO = "tool-centered"
@@ -180,7 +180,8 @@ def evaluate(
 ) -> dict[str, Any]:
     """The episodes of ``scaffolding evaluate --policy DIR [--sample]``: those of
     :func:`scaffolding.agents.evaluation.play` in ``min(episodes, WIDTH)`` worlds of
-    ``Batch(n=width, seed=seed)``, one acting pass over all worlds per step; their summary
+    ``Batch(n=width, seed=seed)``, one acting pass per chunk of worlds and step (the Rust
+    runtime's chunks); their summary
     (the CLI's keys)."""
     start = time.perf_counter()
     width = min(episodes, WIDTH)
@@ -192,11 +193,15 @@ def evaluate(
         assert batch.images is not None
         images = torch.from_numpy(np.ascontiguousarray(batch.images[..., 0]))
         masks = torch.from_numpy(batch.action_mask.copy())
-        u = uniforms(seed, episode, steps, 2 * count + 1)
-        out = act(model, images, masks, draws=torch.from_numpy(u[:, : 2 * count]), sample=sample)
+        u = torch.from_numpy(uniforms(seed, episode, steps, 2 * count + 1))
+        outs = [
+            act(model, images[rows], masks[rows], draws=u[rows, : 2 * count], sample=sample)
+            for rows in chunks(width)
+        ]
         if sample:
-            return sample_actions(out["probabilities"].numpy(), u[:, 2 * count])
-        chosen: np.ndarray = out["logits"].numpy().argmax(axis=1)
+            probabilities = torch.cat([out["probabilities"] for out in outs]).numpy()
+            return sample_actions(probabilities, u[:, 2 * count].numpy())
+        chosen: np.ndarray = torch.cat([out["logits"] for out in outs]).numpy().argmax(axis=1)
         return chosen
 
     with torch.no_grad():

@@ -31,8 +31,8 @@ pub(crate) struct EvaluateArgs {
     /// uniforms (default: greedy, the later glimpses at the location network's mean).
     #[arg(long)]
     sample: bool,
-    /// libtorch's threads for the forward pass (default: 1, which beside the world pool is
-    /// the fastest on a shared machine; the results do not depend on it).
+    /// libtorch's threads for each of a step's forward passes, which run at once on the world
+    /// pool's threads (default: 1; the results do not depend on it).
     #[arg(long, value_name = "N", value_parser = at_least_one::<usize>)]
     torch_threads: Option<usize>,
     #[command(flatten)]

@@ -10,7 +10,7 @@ use tch::{Device, Tensor, nn, nn::Module};
 
 use crate::card::{CONTINUOUS, Card, ONE_HOT};
 use crate::error::PolicyError;
-use crate::weights::load_checked;
+use crate::weights::{load_checked, share};
 
 /// The DQN with the weights of a policy directory.
 #[derive(Debug)]
@@ -43,6 +43,14 @@ impl Dqn {
         );
         load_checked(&store, weights, "dqn")?;
         Ok(Self { hidden, head })
+    }
+
+    /// Another handle on the same weights (see [`crate::Policy::replica`]).
+    pub(crate) fn replica(&self) -> Self {
+        Self {
+            hidden: self.hidden.iter().map(share).collect(),
+            head: share(&self.head),
+        }
     }
 
     /// Q-values `(rows, n_actions)` of observations `(rows, 11)`.

@@ -106,6 +106,21 @@ impl Policy {
         &self.card
     }
 
+    /// Another handle on the same weights, without copying them, for another thread: a policy
+    /// is `Send` but not `Sync` (libtorch's tensors are not), so threads that run forward
+    /// passes at once each hold a replica.
+    #[must_use]
+    pub fn replica(&self) -> Self {
+        let network = match &self.network {
+            Loaded::Dqn(dqn) => Loaded::Dqn(dqn.replica()),
+            Loaded::Raa3c(net) => Loaded::Raa3c(Box::new(net.replica())),
+        };
+        Self {
+            card: self.card.clone(),
+            network,
+        }
+    }
+
     /// The RAA3C, if the policy is one.
     #[must_use]
     pub fn raa3c(&self) -> Option<&Raa3c> {
@@ -180,7 +195,8 @@ pub fn greedy_action(q: &[f32], mask: &[bool]) -> usize {
     best.unwrap_or(0)
 }
 
-/// libtorch's number of intra-op threads (the forward passes' parallelism).
+/// libtorch's number of intra-op threads (each forward pass's parallelism) for the calling
+/// thread and for threads that have not run a forward pass yet.
 pub fn set_threads(threads: usize) {
     tch::set_num_threads(i32::try_from(threads).unwrap_or(i32::MAX));
 }

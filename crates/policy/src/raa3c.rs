@@ -29,7 +29,7 @@ use world2d::AGENT_SIZE;
 
 use crate::card::{Card, Network, Raa3cShape};
 use crate::error::PolicyError;
-use crate::weights::{load_checked, read_metadata};
+use crate::weights::{load_checked, read_metadata, share};
 
 /// Where the glimpses of a forward pass go.
 #[derive(Clone, Copy, Debug)]
@@ -83,6 +83,15 @@ impl Cell {
             weight_hh: path.var("weight_hh", &[4 * hidden, hidden], zeros),
             bias_ih: path.var("bias_ih", &[4 * hidden], zeros),
             bias_hh: path.var("bias_hh", &[4 * hidden], zeros),
+        }
+    }
+
+    fn replica(&self) -> Self {
+        Self {
+            weight_ih: self.weight_ih.shallow_clone(),
+            weight_hh: self.weight_hh.shallow_clone(),
+            bias_ih: self.bias_ih.shallow_clone(),
+            bias_hh: self.bias_hh.shallow_clone(),
         }
     }
 
@@ -179,6 +188,30 @@ impl Raa3c {
             policy,
             value,
         })
+    }
+
+    /// Another handle on the same weights (see [`crate::Policy::replica`]).
+    pub(crate) fn replica(&self) -> Self {
+        Self {
+            shape: self.shape.clone(),
+            n_actions: self.n_actions,
+            patch: share(&self.patch),
+            place: share(&self.place),
+            merge: self.merge.each_ref().map(share),
+            lstm: self.lstm.each_ref().map(Cell::replica),
+            context: self.context.as_ref().map(share),
+            location_hidden: share(&self.location_hidden),
+            mu: share(&self.mu),
+            sigma: share(&self.sigma),
+            policy: share(&self.policy),
+            value: share(&self.value),
+        }
+    }
+
+    /// The number of actions (the policy head's width).
+    #[must_use]
+    pub fn n_actions(&self) -> usize {
+        self.n_actions
     }
 
     /// The hyper-parameters.

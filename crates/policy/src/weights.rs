@@ -5,7 +5,7 @@ use std::path::Path;
 
 use safetensors::SafeTensors;
 
-use tch::{Kind, nn::VarStore};
+use tch::{Kind, Tensor, nn, nn::VarStore};
 
 use crate::error::PolicyError;
 
@@ -70,4 +70,12 @@ pub(crate) fn read_metadata(path: &Path) -> Result<HashMap<String, String>, Poli
     let (_, header) =
         SafeTensors::read_metadata(&bytes).map_err(|e| unreadable(format!("{e:?}")))?;
     Ok(header.metadata().clone().unwrap_or_default())
+}
+
+/// Another handle on `layer`'s weights (no copy): what [`crate::Policy::replica`] is made of.
+pub(crate) fn share(layer: &nn::Linear) -> nn::Linear {
+    nn::Linear {
+        ws: layer.ws.shallow_clone(),
+        bs: layer.bs.as_ref().map(Tensor::shallow_clone),
+    }
 }

@@ -10,7 +10,8 @@ action, ties to the lowest index, the best of all in a dead end.
 
 The Rust policy runtime (``scaffolding evaluate --policy DIR``, cargo feature ``torch``) and
 :func:`evaluate_greedy` run the same episodes: ``min(episodes, WIDTH)`` worlds of
-``scaffolding._native.Batch(n=width, seed=seed)``, reset once with their streams continuing.
+``scaffolding._native.Batch(n=width, seed=seed)``, reset once with their streams continuing,
+their observations through the network in :data:`LANES` chunks (:func:`in_chunks`).
 The DQN's own evaluation plays one episode per world of the Gymnasium vector environment,
 whose worlds Gymnasium seeds through numpy; :func:`evaluate_greedy` seeds them from the Rust
 batch's seed, which the Rust runtime can reproduce.
@@ -36,18 +37,26 @@ from scaffolding._native import Batch, InvalidConfigError
 from scaffolding.agents.masks import masked_argmax
 
 __all__ = [
+    "LANES",
     "WIDTH",
     "Episode",
     "action_digest",
     "batch_step",
+    "chunks",
     "evaluate_greedy",
     "greedy",
+    "in_chunks",
     "play",
     "summary",
 ]
 
 WIDTH = 256
 """Worlds stepped together (the Rust runtime's ``evaluation::WIDTH``)."""
+
+LANES = 4
+"""Forward passes per step (the Rust runtime's ``evaluation::LANES``, whose threads run them at
+once): the worlds' rows in chunks of ``⌈width / LANES⌉``. The reference takes the same chunks,
+so that every row sees the same products."""
 
 IDLE_ACTION = 0
 """What a world without a running episode does: select home, which runs no physics."""
@@ -84,6 +93,19 @@ def greedy(
     q = q_network(torch.from_numpy(obs).to(device))
     actions: Actions = masked_argmax(q, torch.from_numpy(mask).to(device)).cpu().numpy()
     return actions
+
+
+def chunks(width: int) -> list[slice]:
+    """The rows of ``width`` worlds in :data:`LANES` chunks (fewer for fewer worlds)."""
+    size = -(-width // LANES)
+    return [slice(start, start + size) for start in range(0, width, size)]
+
+
+def in_chunks(
+    q_network: Callable[[torch.Tensor], torch.Tensor],
+) -> Callable[[torch.Tensor], torch.Tensor]:
+    """``q_network`` over :func:`chunks` of its rows, one forward pass each, joined again."""
+    return lambda x: torch.cat([q_network(x[rows]) for rows in chunks(len(x))])
 
 
 def play(step: Step, choose: Choose, *, width: int, episodes: int) -> list[Episode]:
@@ -178,7 +200,9 @@ def evaluate_greedy(
     with torch.no_grad():
         runs = play(
             batch_step(batch),
-            lambda _episode, _steps: greedy(q_network, batch.distances, batch.action_mask),
+            lambda _episode, _steps: greedy(
+                in_chunks(q_network), batch.distances, batch.action_mask
+            ),
             width=width,
             episodes=episodes,
         )
