@@ -11,19 +11,18 @@
 //! `tune-linear` or run by run in processes, on a Ray cluster or on Ray Tune. A report
 //! crosses once: its serde value as Python objects, beside the JSON the CLI writes.
 
-use std::str::FromStr;
-
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyType};
 use pyo3::{IntoPyObjectExt, intern};
+use scaffolding::curriculum::{Similarity, Strategy};
 use scaffolding::experiments::table9::{self, Table9Config};
 use scaffolding::experiments::table10::{self, Table10Config};
 use scaffolding::linear::{self, TuneConfig};
-use scaffolding::linear_rl::{Params, Protocol, RunResult};
+use scaffolding::linear_rl::{BoyanClock, Params, Repr, RunResult, TraceMode, Truncation};
 use scaffolding::ranking::Ranking;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
-use world2d::WorldConfig;
+use world2d::{Frame, NoiseActions, Scenario, WorldConfig};
 
 use crate::config::{flag, number, repr, whole};
 use crate::errors::{
@@ -47,93 +46,171 @@ trait Settings: Default + Serialize + DeserializeOwned {
     /// Its keyword arguments, in the order they are read.
     fn arguments() -> Vec<Argument<Self>>;
 
-    /// The protocol of its runs.
-    fn protocol(&self) -> &Protocol;
-
-    /// The same, to set.
-    fn protocol_mut(&mut self) -> &mut Protocol;
-
     /// Refuses settings that cannot run.
     fn check(&self) -> PyResult<()>;
 }
 
-/// The methods every settings type implements alike: each keeps its runs' protocol in its
-/// field `protocol` and checks itself with its `validate`.
+/// The type of a settings field that a keyword argument sets as it is: read from a Python
+/// value (a user's mistake an `InvalidConfigError` or `UnknownNameError` that names the
+/// argument), and shown as Python sees it (a choice by its name).
+trait Field: Sized {
+    fn read(what: &str, value: &Bound<'_, PyAny>) -> PyResult<Self>;
+
+    fn shown<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>>;
+}
+
+/// The keyword argument `$name` that sets the field `$field` (a path below the settings, in
+/// an `impl Settings`).
+macro_rules! field {
+    ($name:literal, $($field:ident).+) => {
+        Argument {
+            name: $name,
+            set: |c: &mut Self, v| {
+                c.$($field).+ = Field::read($name, v)?;
+                Ok(())
+            },
+            get: |c: &Self, py| c.$($field).+.shown(py),
+        }
+    };
+}
+
+/// The keyword arguments of the runs' protocol and of their parameters' preset, which every
+/// settings type has (its fields `protocol` and `preset`, if `preset` is given).
+macro_rules! protocol_arguments {
+    () => {
+        [
+            field!("steps", protocol.steps),
+            field!("eval_points", protocol.eval_points),
+            field!("eval_episodes", protocol.eval_episodes),
+            field!("runs", protocol.runs),
+            field!("seed", protocol.seed),
+        ]
+    };
+    (preset) => {{
+        let [steps, points, episodes, runs, seed] = protocol_arguments!();
+        [
+            steps,
+            points,
+            episodes,
+            runs,
+            seed,
+            field!("preset", preset),
+        ]
+    }};
+}
+
+/// The methods every settings type implements alike: each checks itself with its `validate`.
 macro_rules! shared_settings {
     () => {
-        fn protocol(&self) -> &Protocol {
-            &self.protocol
-        }
-
-        fn protocol_mut(&mut self) -> &mut Protocol {
-            &mut self.protocol
-        }
-
         fn check(&self) -> PyResult<()> {
             self.validate().map_err(from_linear)
         }
     };
 }
 
-/// The `preset` keyword argument of the tables (their field `preset`).
-macro_rules! preset_argument {
-    () => {
-        Argument {
-            name: "preset",
-            set: |c, v| {
-                c.preset = text("preset", v)?;
-                Ok(())
-            },
-            get: |c, py| c.preset.as_str().into_bound_py_any(py),
-        }
-    };
+impl Field for usize {
+    fn read(what: &str, value: &Bound<'_, PyAny>) -> PyResult<Self> {
+        usize::try_from(whole(what, value)?)
+            .map_err(|_| error(Kind::InvalidConfig, format!("{what} is too large")))
+    }
+
+    fn shown<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.into_bound_py_any(py)
+    }
 }
 
-/// The protocol's keyword arguments, which every settings type has.
-fn protocol_arguments<C: Settings>() -> [Argument<C>; 5] {
-    [
-        Argument {
-            name: "steps",
-            set: |c, v| {
-                c.protocol_mut().steps = whole("steps", v)?;
-                Ok(())
-            },
-            get: |c, py| c.protocol().steps.into_bound_py_any(py),
-        },
-        Argument {
-            name: "eval_points",
-            set: |c, v| {
-                c.protocol_mut().eval_points = size("eval_points", v)?;
-                Ok(())
-            },
-            get: |c, py| c.protocol().eval_points.into_bound_py_any(py),
-        },
-        Argument {
-            name: "eval_episodes",
-            set: |c, v| {
-                c.protocol_mut().eval_episodes = size("eval_episodes", v)?;
-                Ok(())
-            },
-            get: |c, py| c.protocol().eval_episodes.into_bound_py_any(py),
-        },
-        Argument {
-            name: "runs",
-            set: |c, v| {
-                c.protocol_mut().runs = size("runs", v)?;
-                Ok(())
-            },
-            get: |c, py| c.protocol().runs.into_bound_py_any(py),
-        },
-        Argument {
-            name: "seed",
-            set: |c, v| {
-                c.protocol_mut().seed = whole("seed", v)?;
-                Ok(())
-            },
-            get: |c, py| c.protocol().seed.into_bound_py_any(py),
-        },
-    ]
+impl Field for u64 {
+    fn read(what: &str, value: &Bound<'_, PyAny>) -> PyResult<Self> {
+        whole(what, value)
+    }
+
+    fn shown<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.into_bound_py_any(py)
+    }
 }
+
+impl Field for bool {
+    fn read(what: &str, value: &Bound<'_, PyAny>) -> PyResult<Self> {
+        flag(what, value)
+    }
+
+    fn shown<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.into_bound_py_any(py)
+    }
+}
+
+impl Field for String {
+    fn read(what: &str, value: &Bound<'_, PyAny>) -> PyResult<Self> {
+        value.extract().map_err(|_| {
+            error(
+                Kind::InvalidConfig,
+                format!("{what} must be a string, got {}", repr(value)),
+            )
+        })
+    }
+
+    fn shown<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.into_bound_py_any(py)
+    }
+}
+
+/// A list of values (not a string, which would be a list of letters).
+impl<T: Field> Field for Vec<T> {
+    fn read(what: &str, value: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let items: Option<Vec<Bound<'_, PyAny>>> = if value.is_instance_of::<PyString>() {
+            None
+        } else {
+            value.extract().ok()
+        };
+        let items = items.ok_or_else(|| {
+            error(
+                Kind::InvalidConfig,
+                format!("{what} must be a list, got {}", repr(value)),
+            )
+        })?;
+        items.iter().map(|v| T::read(what, v)).collect()
+    }
+
+    fn shown<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let items = self
+            .iter()
+            .map(|v| v.shown(py))
+            .collect::<PyResult<Vec<_>>>()?;
+        items.into_bound_py_any(py)
+    }
+}
+
+/// Choices read by their names (`FromStr`, its error made a Python one by `$unknown`), and
+/// shown by their `name()` or, for those without one, by their serde form (`updates`, `all`).
+macro_rules! choices {
+    ($shown:ident: $($choice:ty => $unknown:path),+ $(,)?) => {$(
+        impl Field for $choice {
+            fn read(what: &str, value: &Bound<'_, PyAny>) -> PyResult<Self> {
+                String::read(what, value)?.parse().map_err($unknown)
+            }
+
+            fn shown<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+                choices!(@$shown self, py)
+            }
+        }
+    )+};
+    (@name $value:ident, $py:ident) => { $value.name().into_bound_py_any($py) };
+    (@serde $value:ident, $py:ident) => { pythonized($py, $value) };
+}
+
+choices!(name:
+    Frame => from_world,
+    Scenario => from_world,
+    Repr => from_repr,
+    Strategy => from_curriculum,
+    Similarity => from_curriculum,
+);
+choices!(serde:
+    NoiseActions => from_world,
+    BoyanClock => from_learner,
+    TraceMode => from_learner,
+    Truncation => from_learner,
+);
 
 /// Settings from keyword arguments (each one read in the order of [`Settings::arguments`]),
 /// the others at their defaults, checked.
@@ -189,63 +266,6 @@ fn from_json<C: Settings>(text: &str) -> PyResult<C> {
     Ok(settings)
 }
 
-fn size(what: &str, value: &Bound<'_, PyAny>) -> PyResult<usize> {
-    usize::try_from(whole(what, value)?)
-        .map_err(|_| error(Kind::InvalidConfig, format!("{what} is too large")))
-}
-
-fn text(what: &str, value: &Bound<'_, PyAny>) -> PyResult<String> {
-    value.extract().map_err(|_| {
-        error(
-            Kind::InvalidConfig,
-            format!("{what} must be a string, got {}", repr(value)),
-        )
-    })
-}
-
-/// A list of values (not a string, which would be a list of letters).
-fn list<'py>(what: &str, value: &Bound<'py, PyAny>) -> PyResult<Vec<Bound<'py, PyAny>>> {
-    let items = if value.is_instance_of::<PyString>() {
-        None
-    } else {
-        value.extract().ok()
-    };
-    items.ok_or_else(|| {
-        error(
-            Kind::InvalidConfig,
-            format!("{what} must be a list, got {}", repr(value)),
-        )
-    })
-}
-
-fn name<T: FromStr>(
-    what: &str,
-    value: &Bound<'_, PyAny>,
-    unknown: fn(T::Err) -> PyErr,
-) -> PyResult<T> {
-    text(what, value)?.parse().map_err(unknown)
-}
-
-fn names<T: FromStr>(
-    what: &str,
-    value: &Bound<'_, PyAny>,
-    unknown: fn(T::Err) -> PyErr,
-) -> PyResult<Vec<T>> {
-    list(what, value)?
-        .iter()
-        .map(|v| name(what, v, unknown))
-        .collect()
-}
-
-fn sizes(what: &str, value: &Bound<'_, PyAny>) -> PyResult<Vec<usize>> {
-    list(what, value)?.iter().map(|v| size(what, v)).collect()
-}
-
-/// A choice as its serde form names it (`updates`, `all`).
-fn named<'py>(py: Python<'py>, value: &impl Serialize) -> PyResult<Bound<'py, PyAny>> {
-    pythonized(py, value)
-}
-
 fn pythonized<'py>(py: Python<'py>, value: &impl Serialize) -> PyResult<Bound<'py, PyAny>> {
     pythonize::pythonize(py, value).map_err(|e| error(Kind::Base, e.to_string()))
 }
@@ -258,56 +278,14 @@ impl Settings for Table9Config {
     const NAME: &'static str = "Table9Config";
 
     fn arguments() -> Vec<Argument<Self>> {
-        let mut all: Vec<Argument<Self>> = vec![
-            Argument {
-                name: "frames",
-                set: |c, v| {
-                    c.frames = names("frames", v, from_world)?;
-                    Ok(())
-                },
-                get: |c, py| {
-                    let names: Vec<_> = c.frames.iter().map(|f| f.name()).collect();
-                    names.into_bound_py_any(py)
-                },
-            },
-            Argument {
-                name: "reprs",
-                set: |c, v| {
-                    c.reprs = names("reprs", v, from_repr)?;
-                    Ok(())
-                },
-                get: |c, py| {
-                    let names: Vec<_> = c.reprs.iter().map(|r| r.name()).collect();
-                    names.into_bound_py_any(py)
-                },
-            },
-            Argument {
-                name: "mi_repeats",
-                set: |c, v| {
-                    c.ranking.repeats = size("mi_repeats", v)?;
-                    Ok(())
-                },
-                get: |c, py| c.ranking.repeats.into_bound_py_any(py),
-            },
-            Argument {
-                name: "mi_samples",
-                set: |c, v| {
-                    c.ranking.samples = size("mi_samples", v)?;
-                    Ok(())
-                },
-                get: |c, py| c.ranking.samples.into_bound_py_any(py),
-            },
-            Argument {
-                name: "mi_transitions",
-                set: |c, v| {
-                    c.ranking.transitions = size("mi_transitions", v)?;
-                    Ok(())
-                },
-                get: |c, py| c.ranking.transitions.into_bound_py_any(py),
-            },
+        let mut all = vec![
+            field!("frames", frames),
+            field!("reprs", reprs),
+            field!("mi_repeats", ranking.repeats),
+            field!("mi_samples", ranking.samples),
+            field!("mi_transitions", ranking.transitions),
         ];
-        all.extend(protocol_arguments());
-        all.push(preset_argument!());
+        all.extend(protocol_arguments!(preset));
         all
     }
 
@@ -318,56 +296,14 @@ impl Settings for Table10Config {
     const NAME: &'static str = "Table10Config";
 
     fn arguments() -> Vec<Argument<Self>> {
-        let mut all: Vec<Argument<Self>> = vec![
-            Argument {
-                name: "learner",
-                set: |c, v| {
-                    c.repr = name("learner", v, from_repr)?;
-                    Ok(())
-                },
-                get: |c, py| c.repr.name().into_bound_py_any(py),
-            },
-            Argument {
-                name: "n_sources",
-                set: |c, v| {
-                    c.n_sources = sizes("n_sources", v)?;
-                    Ok(())
-                },
-                get: |c, py| c.n_sources.clone().into_bound_py_any(py),
-            },
-            Argument {
-                name: "strategies",
-                set: |c, v| {
-                    c.strategies = names("strategies", v, from_curriculum)?;
-                    Ok(())
-                },
-                get: |c, py| {
-                    let names: Vec<_> = c.strategies.iter().map(|s| s.name()).collect();
-                    names.into_bound_py_any(py)
-                },
-            },
-            Argument {
-                name: "metrics",
-                set: |c, v| {
-                    c.similarities = names("metrics", v, from_curriculum)?;
-                    Ok(())
-                },
-                get: |c, py| {
-                    let names: Vec<_> = c.similarities.iter().map(|s| s.name()).collect();
-                    names.into_bound_py_any(py)
-                },
-            },
-            Argument {
-                name: "cluster_samples",
-                set: |c, v| {
-                    c.cluster_samples = size("cluster_samples", v)?;
-                    Ok(())
-                },
-                get: |c, py| c.cluster_samples.into_bound_py_any(py),
-            },
+        let mut all = vec![
+            field!("learner", repr),
+            field!("n_sources", n_sources),
+            field!("strategies", strategies),
+            field!("metrics", similarities),
+            field!("cluster_samples", cluster_samples),
         ];
-        all.extend(protocol_arguments());
-        all.push(preset_argument!());
+        all.extend(protocol_arguments!(preset));
         all
     }
 
@@ -378,31 +314,10 @@ impl Settings for TuneConfig {
     const NAME: &'static str = "TuneConfig";
 
     fn arguments() -> Vec<Argument<Self>> {
-        let mut all: Vec<Argument<Self>> = vec![
-            Argument {
-                name: "scenario",
-                set: |c, v| {
-                    c.world.scenario = name("scenario", v, from_world)?;
-                    Ok(())
-                },
-                get: |c, py| c.world.scenario.name().into_bound_py_any(py),
-            },
-            Argument {
-                name: "frame",
-                set: |c, v| {
-                    c.world.frame = name("frame", v, from_world)?;
-                    Ok(())
-                },
-                get: |c, py| c.world.frame.name().into_bound_py_any(py),
-            },
-            Argument {
-                name: "repr",
-                set: |c, v| {
-                    c.repr = name("repr", v, from_repr)?;
-                    Ok(())
-                },
-                get: |c, py| c.repr.name().into_bound_py_any(py),
-            },
+        let mut all = vec![
+            field!("scenario", world.scenario),
+            field!("frame", world.frame),
+            field!("repr", repr),
             Argument {
                 name: "no_mask",
                 set: |c, v| {
@@ -411,22 +326,8 @@ impl Settings for TuneConfig {
                 },
                 get: |c, py| (!c.use_action_mask).into_bound_py_any(py),
             },
-            Argument {
-                name: "contact_reward",
-                set: |c, v| {
-                    c.world.contact_reward = flag("contact_reward", v)?;
-                    Ok(())
-                },
-                get: |c, py| c.world.contact_reward.into_bound_py_any(py),
-            },
-            Argument {
-                name: "noise_actions",
-                set: |c, v| {
-                    c.world.noise_actions = name("noise_actions", v, from_world)?;
-                    Ok(())
-                },
-                get: |c, py| named(py, &c.world.noise_actions),
-            },
+            field!("contact_reward", world.contact_reward),
+            field!("noise_actions", world.noise_actions),
             Argument {
                 name: "outside_max",
                 set: |c, v| {
@@ -439,50 +340,13 @@ impl Settings for TuneConfig {
                 },
                 get: |c, py| f64::from(c.world.outside_max).into_bound_py_any(py),
             },
+            field!("trials", search.trials),
+            field!("search_seed", search.seed),
+            field!("boyan_clock", search.space.boyan_clock),
+            field!("trace", search.space.trace),
+            field!("truncation", search.space.truncation),
         ];
-        all.extend::<[Argument<Self>; 5]>([
-            Argument {
-                name: "trials",
-                set: |c, v| {
-                    c.search.trials = size("trials", v)?;
-                    Ok(())
-                },
-                get: |c, py| c.search.trials.into_bound_py_any(py),
-            },
-            Argument {
-                name: "search_seed",
-                set: |c, v| {
-                    c.search.seed = whole("search_seed", v)?;
-                    Ok(())
-                },
-                get: |c, py| c.search.seed.into_bound_py_any(py),
-            },
-            Argument {
-                name: "boyan_clock",
-                set: |c, v| {
-                    c.search.space.boyan_clock = name("boyan_clock", v, from_learner)?;
-                    Ok(())
-                },
-                get: |c, py| named(py, &c.search.space.boyan_clock),
-            },
-            Argument {
-                name: "trace",
-                set: |c, v| {
-                    c.search.space.trace = name("trace", v, from_learner)?;
-                    Ok(())
-                },
-                get: |c, py| named(py, &c.search.space.trace),
-            },
-            Argument {
-                name: "truncation",
-                set: |c, v| {
-                    c.search.space.truncation = name("truncation", v, from_learner)?;
-                    Ok(())
-                },
-                get: |c, py| named(py, &c.search.space.truncation),
-            },
-        ]);
-        all.extend(protocol_arguments());
+        all.extend(protocol_arguments!());
         all.push(
             // Last: a preset's parameters depend on the frame and the representation.
             Argument {
@@ -491,7 +355,8 @@ impl Settings for TuneConfig {
                     if v.is_none() {
                         c.search.start = None;
                     } else if v.is_instance_of::<PyString>() {
-                        c.start_from(&text("start", v)?).map_err(from_linear)?;
+                        c.start_from(&String::read("start", v)?)
+                            .map_err(from_linear)?;
                     } else {
                         let params: Params = depythonized(v, "start")?;
                         params.validate().map_err(from_learner)?;

@@ -1,21 +1,23 @@
 """What the tables and the search built by the Rust package (``table-9``, ``table-10``,
 ``tune-linear``) share when Python's executor runs them: the flags of their protocol, their
-comma-separated flags, the command line their reports name, and the tables' files in ``--out``
-(``table-N….md``, ``.json`` and the figure), written as ``scaffolding experiment … --out``
-writes them."""
+comma-separated flags, a table's plan of runs by row, the command line their reports name,
+and the tables' files in ``--out`` (``table-N….md``, ``.json`` and the figure), written as
+``scaffolding experiment … --out`` writes them."""
 
 from __future__ import annotations
 
 import shlex
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from scaffolding import _cli, _native
 from scaffolding._common import atomic_write
 from scaffolding.experiments import _executor
+
+A = TypeVar("A")
 
 #: The protocol's defaults, the Rust package's (those of every table and of the search).
 PROTOCOL = _native.Table9Config().arguments()
@@ -75,6 +77,23 @@ def counts(flag: str, text: str) -> list[int]:
     if any(v < 1 for v in values):
         raise _cli.UsageError(f"{flag} counts must be at least 1")
     return values
+
+
+def row_runs(
+    rows: Sequence[str], runs: int, job: Callable[[int, int], A]
+) -> list[_executor.Run[A]]:
+    """A table's plan: ``runs`` runs of every row (``rows``: their keys, in order), run ``r``
+    of row ``row`` the job ``job(row, r)``."""
+    return [
+        _executor.Run(f"{key}-r{r}", f"{key}, run {r}", job(row, r))
+        for row, key in enumerate(rows)
+        for r in range(runs)
+    ]
+
+
+def by_row(results: Sequence[Any], rows: Sequence[str], runs: int) -> list[list[Any]]:
+    """The results of :func:`row_runs`' plan (in its order), row by row."""
+    return [list(results[i * runs : (i + 1) * runs]) for i in range(len(rows))]
 
 
 def command(table: str, argv: Sequence[str]) -> str:

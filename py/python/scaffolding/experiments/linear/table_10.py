@@ -87,17 +87,12 @@ def main(argv: Sequence[str] | None = None) -> None:
     _executor.check(options, options.out, _rust_tables.outputs(stem), force=options.force)
     settings = spec(options)
     rows = settings.rows()
-    plan = [
-        _executor.Run(f"{key}-r{r}", f"{key}, run {r}", Table10Run(settings, row, r))
-        for row, key in enumerate(rows)
-        for r in range(options.runs)
-    ]
+    plan = _rust_tables.row_runs(rows, options.runs, lambda row, r: Table10Run(settings, row, r))
     started = time.monotonic()
     results = _executor.execute(
         train, plan, options, out=options.out, describe=lambda r: f"R_global {r['r_global']:.2f}"
     )
-    n = options.runs
-    by_row = [results[i * n : (i + 1) * n] for i in range(len(rows))]
+    by_row = _rust_tables.by_row(results, rows, options.runs)
     report = settings.report(
         by_row, time.monotonic() - started, _rust_tables.command("table-10", args)
     )

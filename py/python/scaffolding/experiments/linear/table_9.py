@@ -101,18 +101,13 @@ def main(argv: Sequence[str] | None = None) -> None:
     _executor.check(options, options.out, _rust_tables.outputs("table-9"), force=options.force)
     settings = spec(options)
     rows = settings.rows()
-    plan = [
-        _executor.Run(f"{key}-r{r}", f"{key}, run {r}", Table9Run(settings, row, r))
-        for row, key in enumerate(rows)
-        for r in range(options.runs)
-    ]
+    plan = _rust_tables.row_runs(rows, options.runs, lambda row, r: Table9Run(settings, row, r))
     if options.mi_repeats > 0:
         ranking_run = Table9Run(settings, None)
         plan.append(_executor.Run("ranking", "ranking", ranking_run, cpus=os.cpu_count() or 1))
     started = time.monotonic()
     results = _executor.execute(train, plan, options, out=options.out, describe=_describe)
-    n = options.runs
-    by_row = [results[i * n : (i + 1) * n] for i in range(len(rows))]
+    by_row = _rust_tables.by_row(results, rows, options.runs)
     ranking = results[-1]["ranking"] if options.mi_repeats > 0 else None
     report = settings.report(
         by_row, ranking, time.monotonic() - started, _rust_tables.command("table-9", args)
