@@ -17,6 +17,7 @@ from hypothesis.extra import numpy as hnp
 
 import scaffolding
 from scaffolding.envs import SingleObjectEnv, ToolCenteredEnv
+from scaffolding.vector import SingleObjectVectorEnv, ToolCenteredVectorEnv
 
 DTYPES = st.sampled_from(
     [
@@ -109,7 +110,7 @@ def test_made_env_step(action: Any) -> None:
 @SETTINGS
 @given(actions=st.one_of(scalars, arrays(), arrays(st.just((3,)))))
 def test_vector_env_step(actions: Any) -> None:
-    envs = scaffolding.vector.SingleObjectVectorEnv(num_envs=3)
+    envs = SingleObjectVectorEnv(num_envs=3)
     envs.reset(seed=0)
     array = None
     with contextlib.suppress(Exception):
@@ -168,7 +169,7 @@ def test_reset_task(task: Any) -> None:
     )
 )
 def test_vector_reset_task(task: Any) -> None:
-    envs = scaffolding.vector.ToolCenteredVectorEnv(num_envs=2)
+    envs = ToolCenteredVectorEnv(num_envs=2)
     _, before = envs.reset(seed=0)
     try:
         _, info = envs.reset(seed=0, options={"task": task})
@@ -245,7 +246,7 @@ def test_documented_config_errors(kwargs: dict[str, Any], error: type[Exception]
     with pytest.raises(error):
         SingleObjectEnv(**kwargs)
     with pytest.raises(error):
-        scaffolding.vector.SingleObjectVectorEnv(num_envs=2, **kwargs)
+        SingleObjectVectorEnv(num_envs=2, **kwargs)
     if "render_mode" not in kwargs:
         with pytest.raises(error):
             gym.make("scaffolding/SingleObject-v0", **kwargs)
@@ -314,7 +315,7 @@ def test_bad_seeds_raise_gymnasiums_error() -> None:
     for seed in (-1, 1.5, "1"):
         with pytest.raises(gym.error.Error):
             env.reset(seed=seed)  # type: ignore[arg-type]
-    envs = scaffolding.vector.SingleObjectVectorEnv(num_envs=2)
+    envs = SingleObjectVectorEnv(num_envs=2)
     with pytest.raises(gym.error.Error):
         envs.reset(seed=-1)
     with pytest.raises(scaffolding.InvalidConfigError):
