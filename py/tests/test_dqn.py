@@ -9,6 +9,7 @@ import math
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -272,6 +273,24 @@ def test_source_steps_are_steps_of_the_run() -> None:
     result = dqn.train(args)
     assert result["steps"] == 1500
     assert 0 < result["source_steps"] < 1500 and result["source_episodes"] >= 3
+
+
+@pytest.mark.parametrize("every", [1, 7])
+def test_a_minibatch_is_learned_every_train_frequency_steps_after_learning_starts(
+    every: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    calls: list[None] = []
+    learn = dqn.learn
+
+    def counted(*args: Any, **kwargs: Any) -> Any:
+        calls.append(None)
+        return learn(*args, **kwargs)
+
+    monkeypatch.setattr(dqn, "learn", counted)
+    run = ["--steps", "100", "--learning-starts", "30", "--batch-size", "4", "--hidden", "8"]
+    run += ["--eval-points", "1", "--eval-episodes", "1", "--no-progress"]
+    dqn.train(dqn.parse_args([*run, "--train-frequency", str(every)]))
+    assert len(calls) == sum(t % every == 0 for t in range(31, 101))
 
 
 def test_training_leaves_subnormal_arithmetic_as_it_found_it() -> None:

@@ -5,9 +5,10 @@ and its binary part (the one-hot picking location): the six distances go through
 connected layers of 256 rectified units, the five one-hot entries are concatenated with the
 last layer's features, and a linear head gives one Q-value per action. He-normal weights,
 zero biases. Learning is DQN's: experience replay (E = 10⁵ transitions, learning from
-E_start = 5·10³ on, one minibatch of 32 per step), a target network copied every τ = 200
-steps, Adam with the constant α = 2.5·10⁻⁴, γ = 0.95, ε-greedy exploration with ε decaying
-linearly from 1 to 0.1 over 5·10⁵ steps (the defaults are Tab. B.9's).
+E_start = 5·10³ on, one minibatch of 32 per step, ``--train-frequency``), a target network
+copied every τ = 200 steps, Adam with the constant α = 2.5·10⁻⁴, γ = 0.95, ε-greedy
+exploration with ε decaying linearly from 1 to 0.1 over 5·10⁵ steps (the defaults are Tab.
+B.9's).
 
 Two choices make the learner, each a flag, both set by ``--preset`` (:data:`PRESETS`):
 
@@ -178,6 +179,8 @@ class Args:
     """transitions stored before learning starts (E_start)"""
     batch_size: int = 32
     """transitions per minibatch"""
+    train_frequency: int = 1
+    """steps between two minibatch updates (Alg. 5: one every step)"""
     target_update: int = 200
     """steps between two copies of the network into the target network (τ)"""
     learning_rate: float = 2.5e-4
@@ -243,6 +246,8 @@ def with_preset(args: Args) -> Args:
 _RESUMABLE = {"resume", "force", "threads", "progress", "logdir", "checkpoint_every", "device"}
 #: Fields that a resumption may raise together, as :func:`extended` checks.
 _EXTENSIBLE = {"steps", "eval_points"}
+# A checkpoint written before an argument existed was made with its default.
+_DEFAULTS = {f.name: f.default for f in dataclasses.fields(Args)}
 
 #: What a checkpoint holds (:meth:`Run.state`).
 _CHECKPOINT_KEYS = (
@@ -273,7 +278,14 @@ def parse_args(argv: Sequence[str] | None = None) -> Args:
 
 def check_args(args: Args) -> str | None:
     """What is wrong with ``args``, or ``None``."""
-    counts = ("steps", "buffer_size", "batch_size", "target_update", "eval_points")
+    counts = (
+        "steps",
+        "buffer_size",
+        "batch_size",
+        "train_frequency",
+        "target_update",
+        "eval_points",
+    )
     for name in (*counts, "eval_episodes", "checkpoint_every", "epsilon_decay_steps"):
         if getattr(args, name) < 1:
             return f"--{name.replace('_', '-')} must be at least 1"
@@ -701,7 +713,7 @@ class Run:
         changed = [
             k
             for k, v in dataclasses.asdict(args).items()
-            if k not in free and _plain(saved.get(k)) != _plain(v)
+            if k not in free and _plain(saved.get(k, _DEFAULTS.get(k))) != _plain(v)
         ]
         if changed:
             raise CheckpointError(
@@ -857,7 +869,7 @@ def _train(args: Args) -> dict[str, Any]:
             run.episode_return += float(reward)
             run.source_steps += run.source
 
-            if t > args.learning_starts:
+            if t > args.learning_starts and t % args.train_frequency == 0:
                 batch = buffer.sample(rng, args.batch_size, device)
                 value = learn(network, target, optimizer, batch, args.gamma, loss)
                 if writer is not None and t % _LOG_EVERY == 0:
