@@ -41,7 +41,7 @@ SkillTransfer` (§7, Tab. 10.3): its source-task steps are steps of the run.
         --curriculum strategy-3 --metric cos --n-source 100
     python -m scaffolding.agents.dqn --env-id CartPole-v1 --steps 100000 --preset tuned \\
         --gamma 0.99 --buffer-size 10000 --learning-starts 10000 --batch-size 128 \\
-        --target-update 500 --epsilon-end 0.05 --epsilon-decay-steps 50000 --hidden 120 84
+        --target-update 500 --epsilon-end 0.05 --epsilon-decay-steps 50000 --hidden 256 256
 
 ``--env-id ID`` trains on any registered Gymnasium environment with a flat ``Box``
 observation and ``Discrete`` actions, as cleanrl's ``--env-id`` does. The network is then
