@@ -24,6 +24,7 @@ class Square:
     x: int
     fail: bool = False
     missing: str | None = None
+    logdir: str | None = None
 
 
 def square(args: Square) -> dict[str, Any]:
@@ -36,6 +37,10 @@ def square(args: Square) -> dict[str, Any]:
 
 def plan(*xs: int, failing: int | None = None) -> list[_executor.Run[Square]]:
     return [_executor.Run(f"x{x}", f"x = {x}", Square(x, fail=x == failing)) for x in xs]
+
+
+def never(args: Square) -> dict[str, Any]:
+    raise AssertionError("a finished run ran again")
 
 
 def describe(result: dict[str, Any]) -> str:
@@ -53,7 +58,7 @@ def test_results_come_in_plan_order_and_are_stored(tmp_path: Path, jobs: int) ->
     )
     assert [r["y"] for r in results] == [9, 1, 4]
     record = json.loads((tmp_path / "runs" / "x3.json").read_text())
-    args = {"x": 3, "fail": False, "missing": None}
+    args = {"x": 3, "fail": False, "missing": None, "logdir": None}
     assert record == {"args": args, "result": {"y": 9, "wall_seconds": 0.0}}
 
 
@@ -132,6 +137,34 @@ def test_resume_refuses_the_records_of_other_settings(tmp_path: Path) -> None:
     other = [_executor.Run("x1", "x = 1", Square(1, fail=True))]
     with pytest.raises(_cli.UsageError, match=r"other settings \(fail\)"):
         _executor.execute(square, other, quiet(resume=True), out=tmp_path, describe=describe)
+
+
+def test_a_moved_table_directory_resumes_with_its_finished_runs(tmp_path: Path) -> None:
+    def placed(out: Path) -> list[_executor.Run[Square]]:
+        return [_executor.Run("x1", "x = 1", Square(1, logdir=str(out / "x1")))]
+
+    _executor.execute(
+        square, placed(tmp_path / "a"), quiet(), out=tmp_path / "a", describe=describe
+    )
+    (tmp_path / "a").rename(tmp_path / "b")
+
+    moved = placed(tmp_path / "b")
+    results = _executor.execute(
+        never, moved, quiet(resume=True), out=tmp_path / "b", describe=describe
+    )
+    assert results == [{"y": 1, "wall_seconds": 0.0}]
+
+
+def test_a_record_from_before_an_argument_existed_reads_as_made_with_its_default(
+    tmp_path: Path,
+) -> None:
+    _executor.execute(square, plan(1), quiet(), out=tmp_path, describe=describe)
+    path = tmp_path / "runs" / "x1.json"
+    record = json.loads(path.read_text())
+    del record["args"]["missing"]
+    path.write_text(json.dumps(record))
+    results = _executor.execute(never, plan(1), quiet(resume=True), out=tmp_path, describe=describe)
+    assert results == [{"y": 1, "wall_seconds": 0.0}]
 
 
 def test_flags_that_do_not_fit_are_refused(tmp_path: Path) -> None:

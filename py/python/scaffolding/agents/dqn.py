@@ -93,13 +93,14 @@ import time
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import gymnasium as gym
 import numpy as np
 import numpy.typing as npt
 import torch
 import torch.nn.functional as F
+import tyro
 from torch import nn
 
 from scaffolding import _cli, _native
@@ -197,10 +198,12 @@ class Args:
     """units of the fully connected layers on the distances"""
     preset: Literal["thesis", "tuned"] = "thesis"
     """thesis: Alg. 5 (squared error, step limit terminal); tuned: Huber, bootstrap at the limit"""
-    loss: Literal["mse", "huber"] | None = None
-    """loss of the TD error, squared or Huber; None: the preset's"""
-    truncation: Literal["terminal", "bootstrap"] | None = None
-    """the step limit ends the return (terminal) or bootstraps (bootstrap); None: the preset's"""
+    loss: Annotated[Literal["mse", "huber"] | None, tyro.conf.arg(metavar="{mse,huber}")] = None
+    """loss of the TD error, squared or Huber; None (left out): the --preset's"""
+    truncation: Annotated[
+        Literal["terminal", "bootstrap"] | None, tyro.conf.arg(metavar="{terminal,bootstrap}")
+    ] = None
+    """the step limit ends the return or bootstraps; None (left out): the --preset's"""
     eval_points: int = 25
     """evaluation points, evenly spaced over the run"""
     eval_episodes: int = 100

@@ -10,7 +10,8 @@ depend on the backend, on ``--jobs`` or on the order runs finish in.
 With ``--out``, each run's result is written to ``runs/KEY.json`` (with the run's arguments)
 as soon as it finishes; ``--resume`` keeps the results an interrupted table left there and
 runs only the rest, continuing a run it left under way from the checkpoint in the run's logdir
-where the agent writes one (its arguments have ``resume``; it continues bit for bit). A run
+where the agent writes one (its arguments have ``resume``; it continues bit for bit). A table's
+directory may be moved, and the ``runs/`` of tables of the same settings merged. A run
 that fails (an exception, or on Ray a worker that died more often than ``--retries``) does not
 stop the others: when every run has ended, :class:`RunsFailed` names the failed runs and the
 finished ones stay on disk. Bad input found by a run (a :class:`scaffolding.ScaffoldingError`,
@@ -272,8 +273,8 @@ class _Store:
 
     def finished(self, plan: Sequence[Run[Any]]) -> dict[str, Result]:
         """The stored results of the plan's runs. A record made with other arguments than
-        its run's now raises :class:`scaffolding._cli.UsageError`: resuming would mix two
-        tables."""
+        its run's now (:func:`_changed`) raises :class:`scaffolding._cli.UsageError`:
+        resuming would mix two tables."""
         results = {}
         for run in plan:
             path = self.directory / f"{run.key}.json"
@@ -284,9 +285,8 @@ class _Store:
                 stored, result = record["args"], record["result"]
             except (ValueError, KeyError, TypeError) as e:
                 raise _cli.UsageError(f"--resume: {path} is not a run's result: {e}") from e
-            planned = _jsonable(run.args)
-            if stored != planned:
-                changed = sorted(k for k in stored | planned if stored.get(k) != planned.get(k))
+            changed = _changed(stored, run.args)
+            if changed:
                 raise _cli.UsageError(
                     f"--resume: {path} was made with other settings ({', '.join(changed)}); "
                     "give the table's earlier flags, or --force to start afresh"
@@ -295,11 +295,28 @@ class _Store:
         return results
 
 
+def _changed(stored: dict[str, Any], args: Any) -> list[str]:
+    """The arguments in which a stored record differs from ``args``. A record written before
+    an argument existed was made with its default. The ``logdir`` follows ``--out``, so a
+    table's directory still resumes when it was moved, or merged with another's."""
+    planned = _jsonable(args)
+    fields = dataclasses.fields(args)
+    defaults = _as_json({f.name: f.default for f in fields if f.default is not dataclasses.MISSING})
+    return sorted(
+        k
+        for k in stored | planned
+        if k != "logdir" and stored.get(k, defaults.get(k)) != planned.get(k)
+    )
+
+
 def _jsonable(args: Any) -> dict[str, Any]:
     """A run's arguments as they are stored with its result: the settings objects of the
     extension (``_native.Table9Config``…) as their keyword arguments, what JSON cannot hold
     otherwise as its text."""
-    fields = dataclasses.asdict(args)
+    return _as_json(dataclasses.asdict(args))
+
+
+def _as_json(fields: dict[str, Any]) -> dict[str, Any]:
     return json.loads(json.dumps(fields, default=_plain))  # type: ignore[no-any-return]
 
 

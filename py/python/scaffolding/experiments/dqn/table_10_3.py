@@ -272,7 +272,8 @@ def markdown(
         f"The learner: the {options.preset!r} preset of scaffolding.agents.dqn "
         f"({', '.join(f'{k} {v}' for k, v in dqn.PRESETS[options.preset].items())}). "
         "Steps to 80 %: first evaluation point where the mean success rate reaches 0.8. "
-        f"Source steps: mean learning steps spent on source tasks. Wall time {wall:.0f} s."
+        f"Source steps: mean learning steps spent on source tasks. Wall time {wall:.0f} s"
+        + (" (not counting the runs --resume kept)." if options.resume else ".")
     )
     best = best_transfer_ratio(summaries)
     if best is not None:
