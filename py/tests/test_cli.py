@@ -96,6 +96,7 @@ def test_a_closed_pipe_ends_quietly_with_status_141() -> None:
 #: Every ``python -m`` command line of the package.
 COMMANDS = [
     *ENTRY_POINTS,
+    "scaffolding.experiments",
     "scaffolding.agents.dqn",
     "scaffolding.agents.raa3c",
     *(

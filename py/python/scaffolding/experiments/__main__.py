@@ -39,7 +39,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     if not args:
         raise _cli.UsageError(f"name a table: {', '.join(TABLES)}")
     if args[0] in ("-h", "--help"):
-        print(__doc__)
+        print(_cli.plain(__doc__))
         print(f"tables: {', '.join(TABLES)}")
         return
     name, rest = args[0], args[1:]
